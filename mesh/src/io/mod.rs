@@ -1,0 +1,335 @@
+//! Mesh file formats: one file per format, each with its own reader (and writer, where tetvis
+//! writes the format).
+//!
+//! Every reader takes the file's bytes and its path (for messages) and returns a [`Dataset`] or
+//! an [`ImportError`] that names the file, the line or byte offset, and the reason. No input
+//! makes a reader panic, loop or allocate without bound: a count claimed by a header is checked
+//! against the bytes that remain before anything is reserved ([`check_count`]).
+//!
+//! Writers go through [`write_atomic`]: the data goes to a temporary file in the target
+//! folder, which is renamed into place only when complete, so a failed write never leaves half
+//! a file and never destroys an existing one.
+
+pub mod gltf;
+pub mod medit;
+pub mod msh;
+pub mod obj;
+pub mod off;
+pub mod plot3d;
+pub mod tetgen;
+pub mod vtk_legacy;
+pub mod vtu;
+pub mod xyz;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::cells::MixedMesh;
+use crate::error::{ImportError, Location};
+use crate::grid::Grid;
+use crate::tetmesh::TetMesh;
+
+/// What a file holds.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Dataset {
+    /// Points and cells of any type: volume meshes, surfaces, point sets.
+    Unstructured(MixedMesh),
+    /// A uniform, rectilinear or curvilinear grid.
+    Grid(Grid),
+}
+
+/// The file formats tetvis knows.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Format {
+    /// VTK legacy `.vtk`.
+    VtkLegacy,
+    /// VTK XML unstructured grid `.vtu` (and poly data `.vtp`).
+    Vtu,
+    /// Gmsh `.msh`, 2.2 and 4.1.
+    Msh,
+    /// TetGen `.node` / `.ele`.
+    TetGen,
+    /// MEDIT `.mesh`.
+    Medit,
+    /// Wavefront `.obj`.
+    Obj,
+    /// glTF `.gltf` / `.glb`.
+    Gltf,
+    /// Geomview `.off`.
+    Off,
+    /// Plain point lists `.xyz` / `.pts`.
+    Xyz,
+    /// PLOT3D whole grid (and Q) files, `.bin` / `.x` / `.xyz.bin`.
+    Plot3d,
+}
+
+/// The extensions [`Format::from_path`] knows, for messages.
+pub const KNOWN_EXTENSIONS: &str =
+    ".vtk .vtu .vtp .msh .node .ele .mesh .obj .gltf .glb .off .xyz .pts .bin .x .q";
+
+impl Format {
+    /// The format a file name says, from its extension.
+    #[must_use]
+    pub fn from_path(path: &Path) -> Option<Self> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        Some(match ext.as_str() {
+            "vtk" => Self::VtkLegacy,
+            "vtu" | "vtp" => Self::Vtu,
+            "msh" => Self::Msh,
+            "node" | "ele" => Self::TetGen,
+            "mesh" => Self::Medit,
+            "obj" => Self::Obj,
+            "gltf" | "glb" => Self::Gltf,
+            "off" => Self::Off,
+            "xyz" | "pts" => Self::Xyz,
+            "bin" | "x" | "q" | "p3d" => Self::Plot3d,
+            _ => return None,
+        })
+    }
+
+    /// A short name (`"vtu"`, `"msh"`, …).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::VtkLegacy => "vtk",
+            Self::Vtu => "vtu",
+            Self::Msh => "msh",
+            Self::TetGen => "tetgen",
+            Self::Medit => "medit",
+            Self::Obj => "obj",
+            Self::Gltf => "gltf",
+            Self::Off => "off",
+            Self::Xyz => "xyz",
+            Self::Plot3d => "plot3d",
+        }
+    }
+}
+
+/// The largest file tetvis reads into memory (64 GiB); larger ones are refused up front.
+pub const MAX_FILE_BYTES: u64 = 64 << 30;
+
+/// Reads the whole file, refusing files above [`MAX_FILE_BYTES`].
+///
+/// # Errors
+/// [`ImportError::Io`] when the file cannot be read.
+pub fn read_file_bytes(path: &Path) -> Result<Vec<u8>, ImportError> {
+    let meta = std::fs::metadata(path).map_err(|e| ImportError::io(path, e))?;
+    if meta.is_dir() {
+        return Err(ImportError::malformed(
+            path,
+            Location::File,
+            "is a directory, not a mesh file",
+        ));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(ImportError::unsupported(
+            path,
+            Location::File,
+            format!(
+                "file of {} bytes is larger than the {MAX_FILE_BYTES}-byte limit",
+                meta.len()
+            ),
+        ));
+    }
+    std::fs::read(path).map_err(|e| ImportError::io(path, e))
+}
+
+/// Reads a mesh file, choosing the reader from the extension.
+///
+/// TetGen `.node`/`.ele` and PLOT3D grid/Q files come in pairs: the partner is looked up next
+/// to the file named (see [`tetgen::read_files`] and [`plot3d::read_files`]).
+///
+/// # Errors
+/// [`ImportError::UnknownFormat`] for an unknown extension, or whatever the reader reports.
+pub fn read(path: &Path) -> Result<Dataset, ImportError> {
+    let format = Format::from_path(path).ok_or_else(|| ImportError::UnknownFormat {
+        path: path.to_path_buf(),
+        known: KNOWN_EXTENSIONS,
+    })?;
+    match format {
+        Format::TetGen => tetgen::read_files(path),
+        Format::Plot3d => plot3d::read_files(path, None),
+        Format::Gltf => gltf::read_file(path),
+        f => {
+            let bytes = read_file_bytes(path)?;
+            read_bytes(f, path, &bytes)
+        }
+    }
+}
+
+/// Reads a mesh from bytes in a given format; `path` is used in messages only.
+///
+/// For TetGen the bytes are one `.node` file (a point set) or one `.ele` file is an error
+/// (it needs its `.node`); for PLOT3D they are a grid file without a Q file.
+///
+/// # Errors
+/// Whatever the reader reports.
+pub fn read_bytes(format: Format, path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
+    match format {
+        Format::VtkLegacy => vtk_legacy::read(path, bytes),
+        Format::Vtu => vtu::read(path, bytes),
+        Format::Msh => msh::read(path, bytes),
+        Format::TetGen => tetgen::read_node_only(path, bytes),
+        Format::Medit => medit::read(path, bytes),
+        Format::Obj => obj::read(path, bytes),
+        Format::Gltf => gltf::read(path, bytes),
+        Format::Off => off::read(path, bytes),
+        Format::Xyz => xyz::read(path, bytes),
+        Format::Plot3d => plot3d::read_grid(path, bytes),
+    }
+}
+
+/// Options for [`write`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct WriteOptions {
+    /// Write text instead of binary where the format has both (`.vtu`, `.vtk`, `.msh`).
+    pub ascii: bool,
+}
+
+impl WriteOptions {
+    /// Binary, compressed where the format allows.
+    pub const DEFAULT: Self = Self { ascii: false };
+
+    /// Sets [`WriteOptions::ascii`].
+    #[must_use]
+    pub const fn with_ascii(mut self, ascii: bool) -> Self {
+        self.ascii = ascii;
+        self
+    }
+}
+
+impl Default for WriteOptions {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Writes `mesh` to `path` in the format its extension names (`.vtu`, `.msh`, `.vtk`),
+/// atomically.
+///
+/// # Errors
+/// [`ImportError::UnknownFormat`] / [`ImportError::Unsupported`] for formats tetvis does not
+/// write, [`ImportError::Io`] when writing fails (the target is then left as it was).
+pub fn write(mesh: &TetMesh, path: &Path, opts: &WriteOptions) -> Result<(), ImportError> {
+    let format = Format::from_path(path).ok_or_else(|| ImportError::UnknownFormat {
+        path: path.to_path_buf(),
+        known: ".vtu .msh .vtk",
+    })?;
+    match format {
+        Format::Vtu => write_atomic(path, |w| vtu::write(mesh, w, opts)),
+        Format::Msh => write_atomic(path, |w| msh::write(mesh, w, opts)),
+        Format::VtkLegacy => write_atomic(path, |w| vtk_legacy::write(mesh, w, opts)),
+        f => Err(ImportError::unsupported(
+            path,
+            Location::File,
+            format!(
+                "tetvis does not write {} files (it writes .vtu, .msh and .vtk)",
+                f.name()
+            ),
+        )),
+    }
+}
+
+/// Writes through a temporary file in `path`'s folder, renamed onto `path` only once `f`
+/// succeeded and the data is flushed; on any failure `path` is untouched.
+///
+/// # Errors
+/// [`ImportError::Io`] naming `path`.
+pub fn write_atomic(
+    path: &Path,
+    f: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), ImportError> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let io = |e| ImportError::io(path, e);
+    let tmp = tempfile::Builder::new()
+        .prefix(".tetvis-")
+        .suffix(".tmp")
+        .tempfile_in(&dir)
+        .map_err(io)?;
+    {
+        let mut w = std::io::BufWriter::with_capacity(1 << 20, tmp.as_file());
+        f(&mut w).map_err(io)?;
+        w.flush().map_err(io)?;
+    }
+    tmp.as_file().sync_all().map_err(io)?;
+    tmp.persist(path)
+        .map_err(|e| ImportError::io(path, e.error))?;
+    Ok(())
+}
+
+/// Checks a count read from a header before anything is reserved for it: `count` items of at
+/// least `min_bytes_each` bytes must fit in the `remaining` bytes of input. Returns the count
+/// as a `usize`.
+///
+/// # Errors
+/// [`ImportError::Malformed`] naming `what` when they cannot fit.
+pub fn check_count(
+    path: &Path,
+    at: Location,
+    what: &str,
+    count: u64,
+    min_bytes_each: u64,
+    remaining: usize,
+) -> Result<usize, ImportError> {
+    let need = count.checked_mul(min_bytes_each.max(1));
+    match need {
+        Some(n) if n <= remaining as u64 => usize::try_from(count)
+            .map_err(|_| ImportError::malformed(path, at, format!("{what}: count {count} is too large"))),
+        _ => Err(ImportError::malformed(
+            path,
+            at,
+            format!(
+                "{what}: the header claims {count}, which needs at least {} bytes, but only {remaining} remain",
+                count.saturating_mul(min_bytes_each.max(1))
+            ),
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_keeps_old_file_on_failure() -> Result<(), ImportError> {
+        let dir = tempfile::tempdir().map_err(|e| ImportError::io("tmp", e))?;
+        let p = dir.path().join("a.txt");
+        write_atomic(&p, |w| w.write_all(b"old"))?;
+        let r = write_atomic(&p, |w| {
+            w.write_all(b"half")?;
+            Err(std::io::Error::other("boom"))
+        });
+        assert!(r.is_err());
+        assert_eq!(
+            std::fs::read(&p).map_err(|e| ImportError::io(&p, e))?,
+            b"old"
+        );
+        let leftovers = std::fs::read_dir(dir.path())
+            .map_err(|e| ImportError::io("tmp", e))?
+            .count();
+        assert_eq!(leftovers, 1, "temporary file left behind");
+        Ok(())
+    }
+
+    #[test]
+    fn huge_claimed_counts_are_errors() {
+        let e = check_count(
+            Path::new("x"),
+            Location::Line(3),
+            "cells",
+            1_000_000_000_000,
+            4,
+            100,
+        );
+        assert!(e.is_err());
+        assert_eq!(
+            check_count(Path::new("x"), Location::Line(3), "cells", 10, 4, 100).ok(),
+            Some(10)
+        );
+    }
+}

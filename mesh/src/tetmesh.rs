@@ -1,0 +1,352 @@
+//! [`TetMesh`]: points (f64), positively oriented tetrahedra, their face adjacency and fields.
+
+use std::sync::OnceLock;
+
+use rayon::prelude::*;
+
+use crate::cells::{MixedMesh, TetConversion};
+use crate::error::MeshError;
+use crate::field::FieldSet;
+use crate::ids::{CellId, VertexId};
+use crate::io::Dataset;
+use crate::predicates::{orient3d, Orientation};
+use crate::topology::Adjacency;
+
+/// An axis-aligned box.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Bounds {
+    /// The smallest x, y, z.
+    pub min: [f64; 3],
+    /// The largest x, y, z.
+    pub max: [f64; 3],
+}
+
+impl Bounds {
+    /// The box of `points`, ignoring non-finite coordinates; `None` when there is no finite
+    /// point.
+    #[must_use]
+    pub fn of(points: &[[f64; 3]]) -> Option<Self> {
+        let mut min = [f64::INFINITY; 3];
+        let mut max = [f64::NEG_INFINITY; 3];
+        for p in points.iter().filter(|p| p.iter().all(|c| c.is_finite())) {
+            for a in 0..3 {
+                min[a] = min[a].min(p[a]);
+                max[a] = max[a].max(p[a]);
+            }
+        }
+        (min[0] <= max[0]).then_some(Self { min, max })
+    }
+
+    /// `[xmin, ymin, zmin, xmax, ymax, zmax]`.
+    #[must_use]
+    pub fn to_array(&self) -> [f64; 6] {
+        [
+            self.min[0],
+            self.min[1],
+            self.min[2],
+            self.max[0],
+            self.max[1],
+            self.max[2],
+        ]
+    }
+}
+
+/// A tetrahedral mesh.
+///
+/// Every cell is stored positively oriented: det[b−a, c−a, d−a] > 0 for cell (a, b, c, d),
+/// decided exactly. Constructors re-orient inverted cells by swapping their first two
+/// vertices, and keep zero-volume cells but list them ([`TetMesh::degenerate_cells`]).
+/// Neighbour `i` of a cell is across the face opposite its vertex `i`; the adjacency is built
+/// on first use ([`TetMesh::adjacency`]).
+#[derive(Debug)]
+pub struct TetMesh {
+    points: Vec<[f64; 3]>,
+    cells: Vec<[u32; 4]>,
+    point_data: FieldSet,
+    cell_data: FieldSet,
+    parent: Option<Vec<u32>>,
+    reoriented: usize,
+    degenerate: Vec<CellId>,
+    adjacency: OnceLock<Adjacency>,
+}
+
+impl Clone for TetMesh {
+    fn clone(&self) -> Self {
+        let adjacency = OnceLock::new();
+        if let Some(a) = self.adjacency.get() {
+            let _ = adjacency.set(a.clone());
+        }
+        Self {
+            points: self.points.clone(),
+            cells: self.cells.clone(),
+            point_data: self.point_data.clone(),
+            cell_data: self.cell_data.clone(),
+            parent: self.parent.clone(),
+            reoriented: self.reoriented,
+            degenerate: self.degenerate.clone(),
+            adjacency,
+        }
+    }
+}
+
+impl TetMesh {
+    /// Makes a mesh from points and cells, re-orienting inverted cells.
+    ///
+    /// # Errors
+    /// [`MeshError::PointOutOfRange`] when a cell names a missing point, and
+    /// [`MeshError::TooLarge`] past 2³² − 2 points or cells.
+    pub fn new(points: Vec<[f64; 3]>, mut cells: Vec<[u32; 4]>) -> Result<Self, MeshError> {
+        for (what, n) in [("points", points.len()), ("cells", cells.len())] {
+            if n as u64 >= u64::from(u32::MAX - 1) {
+                return Err(MeshError::TooLarge {
+                    what,
+                    count: n as u64,
+                    max: u64::from(u32::MAX - 2),
+                });
+            }
+        }
+        let np = points.len();
+        if let Some((ci, &p)) = cells
+            .iter()
+            .enumerate()
+            .find_map(|(ci, c)| c.iter().find(|&&v| v as usize >= np).map(|p| (ci, p)))
+        {
+            return Err(MeshError::PointOutOfRange {
+                cell: ci,
+                point: u64::from(p),
+                num_points: np,
+            });
+        }
+        let signs: Vec<Orientation> = cells
+            .par_iter_mut()
+            .with_min_len(4096)
+            .map(|c| {
+                let [a, b, cc, d] = c.map(|v| points[v as usize]);
+                let o = orient3d(a, b, cc, d);
+                if o == Orientation::Negative {
+                    c.swap(0, 1);
+                }
+                o
+            })
+            .collect();
+        let reoriented = signs
+            .iter()
+            .filter(|&&o| o == Orientation::Negative)
+            .count();
+        let degenerate = signs
+            .iter()
+            .enumerate()
+            .filter(|(_, &o)| o == Orientation::Zero)
+            .map(|(i, _)| CellId(i as u32))
+            .collect();
+        Ok(Self {
+            points,
+            cells,
+            point_data: FieldSet::new(),
+            cell_data: FieldSet::new(),
+            parent: None,
+            reoriented,
+            degenerate,
+            adjacency: OnceLock::new(),
+        })
+    }
+
+    /// Converts a mixed mesh: solid cells become tetrahedra (see [`crate::cells`]), fields
+    /// are kept, and each child keeps its parent's id and cell data.
+    ///
+    /// # Errors
+    /// What [`MixedMesh::check`] and [`TetMesh::new`] find.
+    pub fn from_mixed(m: MixedMesh) -> Result<(Self, TetConversion), MeshError> {
+        let all_tets = m.types.iter().all(|&t| t == crate::cells::CellType::Tetra);
+        let (tets, parent, conv) = if all_tets {
+            m.check()?;
+            let tets: Vec<[u32; 4]> = m
+                .connectivity
+                .chunks_exact(4)
+                .map(|c| [c[0], c[1], c[2], c[3]])
+                .collect();
+            let conv = TetConversion {
+                tets: tets.len(),
+                skipped_lower_dimension: 0,
+            };
+            (tets, None, conv)
+        } else {
+            let (t, p, c) = m.to_tets()?;
+            (t, Some(p), c)
+        };
+        let MixedMesh {
+            points,
+            point_data,
+            cell_data,
+            ..
+        } = m;
+        let mut mesh = Self::new(points, tets)?;
+        mesh.point_data = point_data;
+        mesh.cell_data = match &parent {
+            Some(p) => cell_data.map(|f| f.gather(p)),
+            None => cell_data,
+        };
+        mesh.parent = parent;
+        Ok((mesh, conv))
+    }
+
+    /// Converts whatever a file held: a mixed mesh as [`TetMesh::from_mixed`], a grid as
+    /// [`crate::Grid::to_tet_mesh`].
+    ///
+    /// # Errors
+    /// As those functions.
+    pub fn from_dataset(d: Dataset) -> Result<(Self, TetConversion), MeshError> {
+        match d {
+            Dataset::Unstructured(m) => Self::from_mixed(m),
+            Dataset::Grid(g) => g.to_tet_mesh(),
+        }
+    }
+
+    /// The number of points.
+    #[must_use]
+    pub fn num_points(&self) -> usize {
+        self.points.len()
+    }
+
+    /// The number of tetrahedra.
+    #[must_use]
+    pub fn num_cells(&self) -> usize {
+        self.cells.len()
+    }
+
+    /// All points.
+    #[must_use]
+    pub fn points(&self) -> &[[f64; 3]] {
+        &self.points
+    }
+
+    /// Point `v`.
+    ///
+    /// # Panics
+    /// If `v` is out of range.
+    #[must_use]
+    pub fn point(&self, v: VertexId) -> [f64; 3] {
+        self.points[v.index()]
+    }
+
+    /// All cells, as point indices.
+    #[must_use]
+    pub fn cells(&self) -> &[[u32; 4]] {
+        &self.cells
+    }
+
+    /// The vertices of cell `c`.
+    ///
+    /// # Panics
+    /// If `c` is out of range.
+    #[must_use]
+    pub fn cell(&self, c: CellId) -> [VertexId; 4] {
+        self.cells[c.index()].map(VertexId)
+    }
+
+    /// The corner coordinates of cell `c`.
+    ///
+    /// # Panics
+    /// If `c` is out of range.
+    #[must_use]
+    pub fn cell_points(&self, c: CellId) -> [[f64; 3]; 4] {
+        self.cells[c.index()].map(|v| self.points[v as usize])
+    }
+
+    /// Point fields.
+    #[must_use]
+    pub fn point_data(&self) -> &FieldSet {
+        &self.point_data
+    }
+
+    /// Cell fields.
+    #[must_use]
+    pub fn cell_data(&self) -> &FieldSet {
+        &self.cell_data
+    }
+
+    /// Adds or replaces a point field.
+    ///
+    /// # Errors
+    /// [`MeshError::FieldSize`] when it does not have one tuple per point.
+    pub fn insert_point_field(&mut self, f: crate::Field) -> Result<(), MeshError> {
+        let mut s = FieldSet::new();
+        s.insert(f);
+        s.check_len(self.num_points())?;
+        for f in s.iter() {
+            self.point_data.insert(f.clone());
+        }
+        Ok(())
+    }
+
+    /// Adds or replaces a cell field.
+    ///
+    /// # Errors
+    /// [`MeshError::FieldSize`] when it does not have one tuple per cell.
+    pub fn insert_cell_field(&mut self, f: crate::Field) -> Result<(), MeshError> {
+        let mut s = FieldSet::new();
+        s.insert(f);
+        s.check_len(self.num_cells())?;
+        for f in s.iter() {
+            self.cell_data.insert(f.clone());
+        }
+        Ok(())
+    }
+
+    /// For each tetrahedron, the index of the input cell it came from; `None` when every
+    /// input cell was a tetrahedron (the identity).
+    #[must_use]
+    pub fn parent_cells(&self) -> Option<&[u32]> {
+        self.parent.as_deref()
+    }
+
+    /// How many input cells were inverted and re-oriented on construction.
+    #[must_use]
+    pub fn num_reoriented(&self) -> usize {
+        self.reoriented
+    }
+
+    /// Cells whose four points are exactly coplanar (zero volume).
+    #[must_use]
+    pub fn degenerate_cells(&self) -> &[CellId] {
+        &self.degenerate
+    }
+
+    /// The bounding box of the points, `None` for a mesh without finite points.
+    #[must_use]
+    pub fn bounds(&self) -> Option<Bounds> {
+        Bounds::of(&self.points)
+    }
+
+    /// The face adjacency, built on first call (expected O(n), in parallel).
+    pub fn adjacency(&self) -> &Adjacency {
+        self.adjacency
+            .get_or_init(|| Adjacency::build(&self.cells, self.points.len()))
+    }
+
+    /// The neighbour across the face of `c` opposite its vertex `i`.
+    ///
+    /// # Panics
+    /// If `c` is out of range or `i >= 4`.
+    pub fn neighbor(&self, c: CellId, i: usize) -> Option<CellId> {
+        self.adjacency().neighbor(c, i)
+    }
+
+    /// Heap bytes held by the mesh (points, cells, fields, parents, and the adjacency if
+    /// built): the "size of the mesh in memory".
+    #[must_use]
+    pub fn heap_bytes(&self) -> usize {
+        self.points.capacity() * 24
+            + self.cells.capacity() * 16
+            + self.point_data.heap_bytes()
+            + self.cell_data.heap_bytes()
+            + self.parent.as_ref().map_or(0, |p| p.capacity() * 4)
+            + self.degenerate.capacity() * 4
+            + self.adjacency.get().map_or(0, Adjacency::heap_bytes)
+    }
+
+    /// Checks the mesh and returns every problem found (see [`crate::validate`]).
+    pub fn validate(&self) -> crate::validate::Report {
+        crate::validate::validate_mesh(self)
+    }
+}

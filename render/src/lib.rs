@@ -1,0 +1,1 @@
+//! tetvis-render: skeleton; filled in by later issues.

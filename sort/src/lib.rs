@@ -1,0 +1,1 @@
+//! tetvis-sort: skeleton; filled in by later issues.

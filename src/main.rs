@@ -1,0 +1,2 @@
+//! The tetvis command-line tool.
+fn main() {}
