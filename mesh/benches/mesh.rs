@@ -1,1 +1,2 @@
+//! Mesh benchmarks (criterion).
 fn main() {}
