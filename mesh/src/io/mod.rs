@@ -16,6 +16,7 @@ pub mod msh;
 pub mod obj;
 pub mod off;
 pub mod plot3d;
+pub mod ply;
 pub mod tetgen;
 pub mod vtk_legacy;
 pub mod vtu;
@@ -60,13 +61,15 @@ pub enum Format {
     Off,
     /// Plain point lists `.xyz` / `.pts`.
     Xyz,
+    /// Stanford `.ply` (surfaces and point sets).
+    Ply,
     /// PLOT3D whole grid (and Q) files, `.bin` / `.x` / `.xyz.bin`.
     Plot3d,
 }
 
 /// The extensions [`Format::from_path`] knows, for messages.
 pub const KNOWN_EXTENSIONS: &str =
-    ".vtk .vtu .vtp .msh .node .ele .mesh .obj .gltf .glb .off .xyz .pts .bin .x .q";
+    ".vtk .vtu .vtp .msh .node .ele .mesh .obj .gltf .glb .off .ply .xyz .pts .bin .x .q";
 
 impl Format {
     /// The format a file name says, from its extension.
@@ -82,6 +85,7 @@ impl Format {
             "obj" => Self::Obj,
             "gltf" | "glb" => Self::Gltf,
             "off" => Self::Off,
+            "ply" => Self::Ply,
             "xyz" | "pts" => Self::Xyz,
             "bin" | "x" | "q" | "p3d" => Self::Plot3d,
             _ => return None,
@@ -101,6 +105,7 @@ impl Format {
             Self::Gltf => "gltf",
             Self::Off => "off",
             Self::Xyz => "xyz",
+            Self::Ply => "ply",
             Self::Plot3d => "plot3d",
         }
     }
@@ -176,6 +181,7 @@ pub fn read_bytes(format: Format, path: &Path, bytes: &[u8]) -> Result<Dataset, 
         Format::Gltf => gltf::read(path, bytes),
         Format::Off => off::read(path, bytes),
         Format::Xyz => xyz::read(path, bytes),
+        Format::Ply => ply::read(path, bytes),
         Format::Plot3d => plot3d::read_grid(path, bytes),
     }
 }
