@@ -1,5 +1,6 @@
 //! Integration tests of tetvis-mesh: one binary, one module per topic.
 
+mod core;
 mod io_legacy;
 mod io_misc;
 mod io_msh;
