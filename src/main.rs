@@ -1,2 +1,92 @@
-//! The tetvis command-line tool.
-fn main() {}
+//! The tetvis command-line tool: thin subcommands over the tetvis crates.
+//!
+//! Exit codes: 0 on success, 1 when a check fails, 2 on bad input or usage.
+
+mod convert;
+mod info;
+mod load;
+mod progress;
+mod validate;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Visibility, sorting and volume rendering for unstructured tetrahedral meshes.
+#[derive(Parser, Debug)]
+#[command(name = "tetvis", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    /// No progress bars or notes on standard error.
+    #[arg(short, long, global = true)]
+    quiet: bool,
+
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Print a mesh's points, cells, fields, bounds, boundary and validation summary.
+    Info(info::Args),
+    /// Convert a mesh to another format (.vtu, .msh, .vtk), keeping every field.
+    Convert(convert::Args),
+    /// Check a mesh and list every problem found; exits 1 when there is one.
+    Validate(validate::Args),
+}
+
+/// How a subcommand failed.
+#[derive(Debug)]
+pub enum Failure {
+    /// The input or the usage is bad (exit 2).
+    BadInput(anyhow::Error),
+    /// A check ran and failed (exit 1); the report has been printed.
+    CheckFailed,
+}
+
+impl<E: Into<anyhow::Error>> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Self::BadInput(e.into())
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return match e.kind() {
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => ExitCode::SUCCESS,
+                _ => ExitCode::from(2),
+            };
+        }
+    };
+    let result = match &cli.command {
+        Command::Info(a) => info::run(a, cli.quiet),
+        Command::Convert(a) => convert::run(a, cli.quiet),
+        Command::Validate(a) => validate::run(a, cli.quiet),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::CheckFailed) => ExitCode::from(1),
+        Err(Failure::BadInput(e)) => {
+            eprintln!("error: {}", error_line(&e));
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// The error and its causes on one line, leaving out causes already spelled out by the
+/// message before them.
+fn error_line(e: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if !line.contains(&text) {
+            if !line.is_empty() {
+                line.push_str(": ");
+            }
+            line.push_str(&text);
+        }
+    }
+    line
+}

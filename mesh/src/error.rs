@@ -103,6 +103,11 @@ impl ImportError {
         }
     }
 
+    /// A [`ImportError::Mesh`] error.
+    pub fn mesh(path: impl Into<PathBuf>, source: MeshError) -> Self {
+        Self::Mesh { path: path.into(), source }
+    }
+
     /// A [`ImportError::Io`] error.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Self::Io {

@@ -1,0 +1,128 @@
+//! `tetvis info`: what a mesh file holds.
+
+use std::time::Instant;
+
+use serde_json::json;
+use tetvis::mesh::{Association, Field};
+
+use crate::load::{load, peak_rss_bytes, InputArgs};
+use crate::progress::Stages;
+use crate::Failure;
+
+/// Arguments of `tetvis info`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    input: InputArgs,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+fn field_json(f: &Field, assoc: Association) -> serde_json::Value {
+    let [min, max] = f.range();
+    json!({
+        "name": f.name(),
+        "association": assoc.as_str(),
+        "components": f.components(),
+        "min": if min.is_finite() { json!(min) } else { json!(null) },
+        "max": if max.is_finite() { json!(max) } else { json!(null) },
+    })
+}
+
+fn kind(f: &Field) -> String {
+    match f.components() {
+        1 => "scalar".into(),
+        3 => "vector".into(),
+        n => format!("{n} components"),
+    }
+}
+
+/// Runs `tetvis info`.
+pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
+    let stages = Stages::new(quiet);
+    let t0 = Instant::now();
+    let loaded = load(&args.input, &stages)?;
+    stages.stage("building the face adjacency");
+    let mesh = &loaded.mesh;
+    let boundary = mesh.adjacency().boundary_faces().len();
+    let seconds = t0.elapsed().as_secs_f64();
+    stages.stage("validating");
+    let report = mesh.validate();
+    stages.finish();
+
+    let fields: Vec<(&Field, Association)> = mesh
+        .point_data()
+        .iter()
+        .map(|f| (f, Association::Point))
+        .chain(mesh.cell_data().iter().map(|f| (f, Association::Cell)))
+        .collect();
+    let bounds = mesh.bounds().map(|b| b.to_array());
+    if args.json {
+        let by_type: serde_json::Map<String, serde_json::Value> =
+            loaded.input_cells.iter().map(|(t, n)| (t.name().to_string(), json!(n))).collect();
+        let v = json!({
+            "file": args.input.file.display().to_string(),
+            "format": loaded.format.name(),
+            "points": mesh.num_points(),
+            "cells": mesh.num_cells(),
+            "input_cells": by_type,
+            "grid": loaded.grid.map(|(d, k)| json!({"dims": d, "kind": k})),
+            "skipped_lower_dimension_cells": loaded.conversion.skipped_lower_dimension,
+            "fields": fields.iter().map(|(f, a)| field_json(f, *a)).collect::<Vec<_>>(),
+            "bounds": bounds,
+            "boundary_faces": boundary,
+            "valid": report.is_valid(),
+            "validation": report.summary(),
+            "reoriented_cells": mesh.num_reoriented(),
+            "degenerate_cells": mesh.degenerate_cells().len(),
+            "seconds": seconds,
+            "read_seconds": loaded.read_seconds,
+            "mesh_bytes": mesh.heap_bytes(),
+            "peak_rss_bytes": peak_rss_bytes(),
+        });
+        println!("{v}");
+        return Ok(());
+    }
+    let file = args.input.file.display();
+    println!("file            {file} ({})", loaded.format.name());
+    if let Some((d, k)) = loaded.grid {
+        println!("grid            {k}, {} x {} x {} points", d[0], d[1], d[2]);
+    }
+    println!("points          {}", mesh.num_points());
+    let cells: Vec<String> = loaded.input_cells.iter().map(|(t, n)| format!("{n} {t}")).collect();
+    println!("cells           {}", if cells.is_empty() { "none".into() } else { cells.join(", ") });
+    println!("tetrahedra      {}", mesh.num_cells());
+    if loaded.conversion.skipped_lower_dimension > 0 {
+        println!(
+            "                ({} surface, line or vertex cells give no tetrahedra)",
+            loaded.conversion.skipped_lower_dimension
+        );
+    }
+    match bounds {
+        Some(b) => println!("bounds          x [{}, {}]  y [{}, {}]  z [{}, {}]", b[0], b[3], b[1], b[4], b[2], b[5]),
+        None => println!("bounds          none"),
+    }
+    println!("boundary faces  {boundary}");
+    if fields.is_empty() {
+        println!("fields          none");
+    }
+    for (i, (f, a)) in fields.iter().enumerate() {
+        let [lo, hi] = f.range();
+        let what = if f.is_scalar() { "" } else { "|v| " };
+        println!(
+            "{}{:<5} {:<24} {:<14} {what}[{lo}, {hi}]",
+            if i == 0 { "fields          " } else { "                " },
+            a.as_str(),
+            f.name(),
+            kind(f)
+        );
+    }
+    println!(
+        "validation      {} ({} cells re-oriented on import)",
+        report.summary(),
+        mesh.num_reoriented()
+    );
+    println!("time            {seconds:.3} s (read, convert, adjacency)");
+    Ok(())
+}

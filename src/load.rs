@@ -1,0 +1,87 @@
+//! Loading a mesh file for a subcommand: read, convert to tetrahedra, time each step.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use tetvis::mesh::cells::TetConversion;
+use tetvis::mesh::io::{self, Dataset};
+use tetvis::mesh::{CellType, TetMesh};
+
+use crate::progress::Stages;
+
+/// What was loaded, and how.
+pub struct Loaded {
+    /// The format read.
+    pub format: io::Format,
+    /// The input cells by type (for grids: hexahedra or quads).
+    pub input_cells: Vec<(CellType, usize)>,
+    /// Grid dimensions and kind, when the file held a grid.
+    pub grid: Option<([usize; 3], &'static str)>,
+    /// The tetrahedral mesh.
+    pub mesh: TetMesh,
+    /// What the conversion did.
+    pub conversion: TetConversion,
+    /// Seconds spent reading the file and converting it.
+    pub read_seconds: f64,
+}
+
+/// Options shared by the subcommands that read a mesh.
+#[derive(clap::Args, Debug, Clone)]
+pub struct InputArgs {
+    /// The mesh file (.vtk .vtu .vtp .msh .node/.ele .mesh .obj .gltf/.glb .off .ply .xyz/.pts,
+    /// PLOT3D .bin/.x/.q).
+    pub file: PathBuf,
+    /// PLOT3D only: the Q (solution) file; by default the grid file's name with `xyz`
+    /// replaced by `q` is used when it exists.
+    #[arg(long, value_name = "FILE")]
+    pub q: Option<PathBuf>,
+}
+
+/// Reads and converts the input.
+pub fn load(args: &InputArgs, stages: &Stages) -> anyhow::Result<Loaded> {
+    let path = args.file.as_path();
+    let format = io::Format::from_path(path).ok_or_else(|| tetvis::mesh::ImportError::UnknownFormat {
+        path: path.to_path_buf(),
+        known: io::KNOWN_EXTENSIONS,
+    })?;
+    if args.q.is_some() && format != io::Format::Plot3d {
+        anyhow::bail!("--q is for PLOT3D grids only, and {} is not one", path.display());
+    }
+    stages.stage(format!("reading {}", display_name(path)));
+    let t0 = Instant::now();
+    let data = match (&args.q, format) {
+        (Some(q), io::Format::Plot3d) => io::plot3d::read_files(path, Some(q.as_path()))?,
+        _ => io::read(path)?,
+    };
+    let (input_cells, grid) = match &data {
+        Dataset::Unstructured(m) => (m.type_counts(), None),
+        Dataset::Grid(g) => {
+            let kind = match g.geometry() {
+                tetvis::mesh::GridGeometry::Uniform { .. } => "uniform",
+                tetvis::mesh::GridGeometry::Rectilinear { .. } => "rectilinear",
+                tetvis::mesh::GridGeometry::Curvilinear { .. } => "curvilinear",
+            };
+            let t = if g.is_solid() { CellType::Hexahedron } else { CellType::Quad };
+            let n = g.num_cells();
+            (if n > 0 { vec![(t, n)] } else { vec![] }, Some((g.dims(), kind)))
+        }
+    };
+    stages.stage(format!("converting {} to tetrahedra", display_name(path)));
+    let (mesh, conversion) =
+        TetMesh::from_dataset(data).with_context(|| format!("{}: not a valid mesh", path.display()))?;
+    let read_seconds = t0.elapsed().as_secs_f64();
+    Ok(Loaded { format, input_cells, grid, mesh, conversion, read_seconds })
+}
+
+fn display_name(p: &Path) -> String {
+    p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// The peak resident memory of this process, in bytes (Linux; `None` elsewhere).
+pub fn peak_rss_bytes() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
