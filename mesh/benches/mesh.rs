@@ -1,2 +1,47 @@
-//! Mesh benchmarks (criterion).
-fn main() {}
+//! Mesh benchmarks (criterion): one entry point, one module per topic, fixed inputs.
+//!
+//! `cargo bench -p tetvis-mesh`. The side-by-side comparison with VTK's reader on the 1M-tet
+//! peer mesh is `scripts/bench_read_vs_vtk.py` (see the README).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use tetvis_mesh::{Grid, GridGeometry, TetMesh};
+
+/// A 6-tets-per-hexahedron mesh of an n³ block (6·n³ tetrahedra).
+fn block(n: usize) -> TetMesh {
+    let g = Grid::new([n + 1; 3], GridGeometry::Uniform { origin: [0.0; 3], spacing: [1.0; 3] });
+    match g.and_then(|g| g.to_tet_mesh()) {
+        Ok((m, _)) => m,
+        Err(e) => panic!("bench input: {e}"),
+    }
+}
+
+mod adjacency {
+    use super::*;
+    use tetvis_mesh::Adjacency;
+
+    pub fn bench(c: &mut Criterion) {
+        let m = block(40); // 384 000 tets
+        let mut g = c.benchmark_group("adjacency");
+        g.sample_size(10);
+        g.bench_function("build_384k_tets", |b| b.iter(|| Adjacency::build(m.cells(), m.num_points())));
+        g.finish();
+    }
+}
+
+mod orient {
+    use super::*;
+
+    pub fn bench(c: &mut Criterion) {
+        let m = block(40);
+        let (pts, cells) = (m.points().to_vec(), m.cells().to_vec());
+        let mut g = c.benchmark_group("orient");
+        g.sample_size(10);
+        g.bench_function("new_384k_tets", |b| {
+            b.iter(|| TetMesh::new(pts.clone(), cells.clone()).map(|m| m.num_reoriented()))
+        });
+        g.finish();
+    }
+}
+
+criterion_group!(benches, adjacency::bench, orient::bench);
+criterion_main!(benches);
