@@ -167,7 +167,10 @@ impl<'a> Cursor<'a> {
             Location::Byte(at as u64)
         } else {
             let end = at.min(self.b.len());
-            let nl = self.b.get(..end).map_or(0, |s| s.iter().filter(|&&c| c == b'\n').count());
+            let nl = self
+                .b
+                .get(..end)
+                .map_or(0, |s| s.iter().filter(|&&c| c == b'\n').count());
             Location::Line(nl as u64 + 1)
         }
     }
@@ -192,14 +195,23 @@ impl<'a> Cursor<'a> {
     ) -> Result<usize, ImportError> {
         // In text, n numbers need 2n - 1 bytes: allow for the missing last separator.
         let slack = usize::from(!self.binary && min_each >= 2);
+        // The location is found only on failure: counting lines is linear in the offset.
         check_count(
             self.path,
-            self.loc(at),
+            Location::File,
             what,
             count,
             min_each,
             self.remaining().saturating_add(slack),
         )
+        .map_err(|e| match e {
+            ImportError::Malformed { path, reason, .. } => ImportError::Malformed {
+                path,
+                at: self.loc(at),
+                reason,
+            },
+            e => e,
+        })
     }
 
     /// Moves past white space.
@@ -252,11 +264,7 @@ impl<'a> Cursor<'a> {
         let Some(s) = self.b.get(self.pos..self.pos.saturating_add(k.len())) else {
             return false;
         };
-        s.eq_ignore_ascii_case(k)
-            && self
-                .b
-                .get(self.pos + k.len())
-                .is_none_or(|&c| is_space(c))
+        s.eq_ignore_ascii_case(k) && self.b.get(self.pos + k.len()).is_none_or(|&c| is_space(c))
     }
 
     /// The next word parsed as a non-negative integer.
@@ -268,7 +276,10 @@ impl<'a> Cursor<'a> {
             .ok_or_else(|| {
                 self.err(
                     at,
-                    format!("expected {what} (a non-negative integer), found '{}'", show(w)),
+                    format!(
+                        "expected {what} (a non-negative integer), found '{}'",
+                        show(w)
+                    ),
                 )
             })?;
         Ok((at, v))
@@ -304,7 +315,11 @@ impl<'a> Cursor<'a> {
     /// The words left on the current line; the line end is consumed.
     pub(super) fn rest_of_line(&mut self) -> Vec<&'a [u8]> {
         self.line()
-            .map(|l| l.split(|&c| is_space(c)).filter(|w| !w.is_empty()).collect())
+            .map(|l| {
+                l.split(|&c| is_space(c))
+                    .filter(|w| !w.is_empty())
+                    .collect()
+            })
             .unwrap_or_default()
     }
 
@@ -325,10 +340,13 @@ impl<'a> Cursor<'a> {
         what: &str,
     ) -> Result<Vec<T>, ImportError> {
         if dt == DType::Str {
-            return Err(self.unsupported(at, format!("{what}: string values where numbers are needed")));
+            return Err(self.unsupported(
+                at,
+                format!("{what}: string values where numbers are needed"),
+            ));
         }
         if self.binary {
-            self.binary_array(at, count, dt, what)
+            self.binary_array(count, dt, what)
         } else {
             self.ascii_array(at, count, dt, what)
         }
@@ -336,7 +354,7 @@ impl<'a> Cursor<'a> {
 
     fn binary_array<T: Num>(
         &mut self,
-        at: usize,
+
         count: u64,
         dt: DType,
         what: &str,
@@ -358,19 +376,32 @@ impl<'a> Cursor<'a> {
                 return Err(truncated(self, nbytes));
             }
             let n = usize::try_from(count).map_err(|_| truncated(self, nbytes))?;
-            let bytes = self.b.get(start..start + nbytes as usize).unwrap_or_default();
+            let bytes = self
+                .b
+                .get(start..start + nbytes as usize)
+                .unwrap_or_default();
             let mut out = Vec::with_capacity(n);
             for i in 0..n {
                 let byte = bytes.get(i / 8).copied().unwrap_or(0);
                 let bit = (byte >> (7 - (i % 8))) & 1;
-                out.push(T::from_i64(i64::from(bit)).ok_or_else(|| self.err(start, format!("{what}: bad value")))?);
+                out.push(
+                    T::from_i64(i64::from(bit))
+                        .ok_or_else(|| self.err(start, format!("{what}: bad value")))?,
+                );
             }
             self.pos = start + nbytes as usize;
             return Ok(out);
         };
         let need = count.saturating_mul(size as u64);
-        let n = check_count(self.path, self.loc(at), what, count, size as u64, self.remaining())
-            .map_err(|_| truncated(self, need))?;
+        let n = check_count(
+            self.path,
+            Location::File,
+            what,
+            count,
+            size as u64,
+            self.remaining(),
+        )
+        .map_err(|_| truncated(self, need))?;
         let bytes = self
             .b
             .get(start..start + n * size)
@@ -462,12 +493,23 @@ impl<'a> Cursor<'a> {
             for i in 0..n {
                 let p = self.pos;
                 let first = *self.b.get(p).ok_or_else(|| {
-                    self.err(p, format!("{what}: binary data truncated at string {i} of {n}"))
+                    self.err(
+                        p,
+                        format!("{what}: binary data truncated at string {i} of {n}"),
+                    )
                 })?;
                 let (hdr, len) = match first >> 6 {
                     3 => (1usize, u64::from(first & 0x3f)),
-                    2 => (2, self.be_uint(p, 2).map(|v| v & 0x3fff).unwrap_or(u64::MAX)),
-                    1 => (4, self.be_uint(p, 4).map(|v| v & 0x3fff_ffff).unwrap_or(u64::MAX)),
+                    2 => (
+                        2,
+                        self.be_uint(p, 2).map(|v| v & 0x3fff).unwrap_or(u64::MAX),
+                    ),
+                    1 => (
+                        4,
+                        self.be_uint(p, 4)
+                            .map(|v| v & 0x3fff_ffff)
+                            .unwrap_or(u64::MAX),
+                    ),
                     _ => (8, self.be_uint(p, 8).unwrap_or(u64::MAX)),
                 };
                 let end = (p as u64)
@@ -475,7 +517,10 @@ impl<'a> Cursor<'a> {
                     .and_then(|e| e.checked_add(len))
                     .filter(|&e| e <= self.b.len() as u64)
                     .ok_or_else(|| {
-                        self.err(p, format!("{what}: binary data truncated at string {i} of {n}"))
+                        self.err(
+                            p,
+                            format!("{what}: binary data truncated at string {i} of {n}"),
+                        )
                     })?;
                 self.pos = end as usize;
             }
@@ -513,7 +558,10 @@ impl<'a> Cursor<'a> {
         }
         let _ = self.line();
         while let Some(l) = self.line() {
-            let words: Vec<&[u8]> = l.split(|&c| is_space(c)).filter(|w| !w.is_empty()).collect();
+            let words: Vec<&[u8]> = l
+                .split(|&c| is_space(c))
+                .filter(|w| !w.is_empty())
+                .collect();
             let Some(first) = words.first() else {
                 break;
             };
@@ -631,7 +679,10 @@ mod tests {
         assert_eq!(&v[..3], &[1.0, 2.5, -300.0]);
         assert!(v[3].is_nan());
         let mut c = cur(b"1 2\nx3", false);
-        let e = c.array::<f32>(0, 3, DType::F32, "x").err().map(|e| e.to_string());
+        let e = c
+            .array::<f32>(0, 3, DType::F32, "x")
+            .err()
+            .map(|e| e.to_string());
         assert_eq!(
             e.as_deref(),
             Some("t.vtk, line 2: x: bad number 'x3' (value 2 of 3)")
@@ -650,7 +701,10 @@ mod tests {
         assert_eq!(v, vec![-2]);
         let v: Vec<f32> = cur(&[0xb0], true).array(0, 4, DType::Bit, "x")?;
         assert_eq!(v, vec![1.0, 0.0, 1.0, 1.0]);
-        let e = cur(&b, true).array::<f64>(0, 3, DType::F32, "x").err().map(|e| e.to_string());
+        let e = cur(&b, true)
+            .array::<f64>(0, 3, DType::F32, "x")
+            .err()
+            .map(|e| e.to_string());
         assert_eq!(
             e.as_deref(),
             Some("t.vtk, byte 0: x: binary data truncated: 3 values need 12 bytes, only 8 remain")

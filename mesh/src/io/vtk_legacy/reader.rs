@@ -88,7 +88,10 @@ pub(super) fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
     }
     // The title (any text, possibly empty).
     if c.line().is_none() {
-        return Err(c.err(c.pos(), "the file ends after its first line: expected a title"));
+        return Err(c.err(
+            c.pos(),
+            "the file ends after its first line: expected a title",
+        ));
     }
     let (at, fmt) = c.word("ASCII or BINARY")?;
     if fmt.eq_ignore_ascii_case(b"BINARY") {
@@ -105,10 +108,7 @@ pub(super) fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
         if kw.eq_ignore_ascii_case(b"FIELD") {
             return Err(c.unsupported(at, "a file of field data only (no DATASET)"));
         }
-        return Err(c.err(
-            at,
-            format!("expected DATASET, found '{}'", show(kw)),
-        ));
+        return Err(c.err(at, format!("expected DATASET, found '{}'", show(kw))));
     }
     let (at, ty) = c.word("a dataset type")?;
     let kind = match ty.to_ascii_uppercase().as_slice() {
@@ -165,10 +165,11 @@ impl Reader<'_> {
             let k = String::from_utf8_lossy(kw).to_ascii_uppercase();
             let kind = self.kind;
             match k.as_str() {
-                "POINTS" if matches!(
-                    kind,
-                    Kind::Unstructured | Kind::StructuredGrid | Kind::PolyData
-                ) =>
+                "POINTS"
+                    if matches!(
+                        kind,
+                        Kind::Unstructured | Kind::StructuredGrid | Kind::PolyData
+                    ) =>
                 {
                     self.read_points(at)?;
                 }
@@ -186,7 +187,8 @@ impl Reader<'_> {
                     if self.poly.get(i).is_some_and(Option::is_some) {
                         return Err(self.c.err(at, format!("a second {k} block")));
                     }
-                    let b = self.cell_block(at, POLY_KEYWORDS.get(i).copied().unwrap_or("cells"))?;
+                    let b =
+                        self.cell_block(at, POLY_KEYWORDS.get(i).copied().unwrap_or("cells"))?;
                     if let Some(slot) = self.poly.get_mut(i) {
                         *slot = Some(b);
                     }
@@ -195,15 +197,14 @@ impl Reader<'_> {
                     let mut d = [0usize; 3];
                     for (i, v) in d.iter_mut().enumerate() {
                         let (wat, n) = self.c.count("a grid dimension")?;
-                        *v = usize::try_from(n)
-                            .ok()
-                            .filter(|&n| n >= 1)
-                            .ok_or_else(|| {
-                                self.c.err(
-                                    wat,
-                                    format!("DIMENSIONS: dimension {i} is {n}; each must be at least 1"),
-                                )
-                            })?;
+                        *v = usize::try_from(n).ok().filter(|&n| n >= 1).ok_or_else(|| {
+                            self.c.err(
+                                wat,
+                                format!(
+                                    "DIMENSIONS: dimension {i} is {n}; each must be at least 1"
+                                ),
+                            )
+                        })?;
                     }
                     d.iter()
                         .try_fold(1usize, |a, &x| a.checked_mul(x))
@@ -266,9 +267,18 @@ impl Reader<'_> {
                     self.c.rewind(at);
                     self.c.skip_metadata(self.last_components);
                 }
-                "SCALARS" | "COLOR_SCALARS" | "LOOKUP_TABLE" | "VECTORS" | "NORMALS"
-                | "TEXTURE_COORDINATES" | "TENSORS" | "TENSORS6" | "GLOBAL_IDS"
-                | "PEDIGREE_IDS" | "EDGE_FLAGS" | "RATIONAL_WEIGHTS"
+                "SCALARS"
+                | "COLOR_SCALARS"
+                | "LOOKUP_TABLE"
+                | "VECTORS"
+                | "NORMALS"
+                | "TEXTURE_COORDINATES"
+                | "TENSORS"
+                | "TENSORS6"
+                | "GLOBAL_IDS"
+                | "PEDIGREE_IDS"
+                | "EDGE_FLAGS"
+                | "RATIONAL_WEIGHTS"
                 | "HIGHER_ORDER_DEGREES" => self.attribute(at, &k)?,
                 _ => {
                     return Err(self.c.err(
@@ -288,8 +298,7 @@ impl Reader<'_> {
     /// The next word as a value type.
     fn dtype(&mut self) -> Result<DType, ImportError> {
         let (at, w) = self.c.word("a value type")?;
-        DType::parse(w)
-            .ok_or_else(|| self.c.unsupported(at, format!("value type '{}'", show(w))))
+        DType::parse(w).ok_or_else(|| self.c.unsupported(at, format!("value type '{}'", show(w))))
     }
 
     fn read_points(&mut self, at: usize) -> Result<(), ImportError> {
@@ -322,7 +331,11 @@ impl Reader<'_> {
                 .peek_word()
                 .is_some_and(|w| w.eq_ignore_ascii_case(b"OFFSETS"))
         };
-        let int = if self.c.binary { DType::I32 } else { DType::I64 };
+        let int = if self.c.binary {
+            DType::I32
+        } else {
+            DType::I64
+        };
         if !new_layout {
             if a > b {
                 return Err(self.c.err(
@@ -346,7 +359,8 @@ impl Reader<'_> {
                 };
                 let k = *data.get(i).ok_or_else(ends)?;
                 let k = usize::try_from(k).map_err(|_| {
-                    self.c.err(at, format!("{what}: cell {cell} has {k} points"))
+                    self.c
+                        .err(at, format!("{what}: cell {cell} has {k} points"))
                 })?;
                 let ids = i
                     .checked_add(1)
@@ -390,7 +404,9 @@ impl Reader<'_> {
         let mut offsets = Vec::with_capacity(offs.len().max(1));
         offsets.push(0u32);
         if offs.is_empty() && !data.is_empty() {
-            return Err(self.c.err(oat, "OFFSETS: no offsets for a non-empty CONNECTIVITY"));
+            return Err(self
+                .c
+                .err(oat, "OFFSETS: no offsets for a non-empty CONNECTIVITY"));
         }
         if offs.first().is_some_and(|&o| o != 0) {
             return Err(self.c.err(oat, "OFFSETS must start at 0"));
@@ -400,7 +416,9 @@ impl Reader<'_> {
             if o < prev || o > b as i64 {
                 return Err(self.c.err(
                     oat,
-                    format!("OFFSETS: offset {i} is {o}, after {prev}, with {b} connectivity entries"),
+                    format!(
+                        "OFFSETS: offset {i} is {o}, after {prev}, with {b} connectivity entries"
+                    ),
                 ));
             }
             prev = o;
@@ -453,7 +471,11 @@ impl Reader<'_> {
         }
         let (_, n) = self.c.count("a cell count")?;
         self.c.end_header();
-        let int = if self.c.binary { DType::I32 } else { DType::I64 };
+        let int = if self.c.binary {
+            DType::I32
+        } else {
+            DType::I64
+        };
         let codes: Vec<i64> = self.c.array(at, n, int, "CELL_TYPES")?;
         self.c.skip_metadata(1);
         let mut types = Vec::with_capacity(codes.len());
@@ -464,13 +486,17 @@ impl Reader<'_> {
                 None if (0..=100).contains(&code) => {
                     return Err(self.c.unsupported(
                         at,
-                        format!("CELL_TYPES: cell {i} has VTK cell type {code}, which tetvis does not read"),
+                        format!(
+                        "CELL_TYPES: cell {i} has VTK cell type {code}, which tetvis does not read"
+                    ),
                     ))
                 }
                 None => {
                     return Err(self.c.err(
                         at,
-                        format!("CELL_TYPES: cell {i} has type code {code}, which is not a VTK cell type"),
+                        format!(
+                        "CELL_TYPES: cell {i} has type code {code}, which is not a VTK cell type"
+                    ),
                     ))
                 }
             }
@@ -505,10 +531,9 @@ impl Reader<'_> {
         for (i, &t) in types.iter().enumerate() {
             let k = b.cell(i).len();
             if !t.accepts(k) {
-                return Err(self.c.err(
-                    *tat,
-                    format!("cell {i} is a {t} but has {k} points"),
-                ));
+                return Err(self
+                    .c
+                    .err(*tat, format!("cell {i} is a {t} but has {k} points")));
             }
         }
         Ok(())
@@ -638,9 +663,10 @@ impl Reader<'_> {
 
     /// `tuples × components`, checked.
     fn tuples(&self, at: usize, n: usize, k: u64) -> Result<u64, ImportError> {
-        (n as u64)
-            .checked_mul(k)
-            .ok_or_else(|| self.c.err(at, format!("{n} tuples of {k} values: too many")))
+        (n as u64).checked_mul(k).ok_or_else(|| {
+            self.c
+                .err(at, format!("{n} tuples of {k} values: too many"))
+        })
     }
 
     /// Reads `n` tuples of `ncomp` values and keeps them as a field (strings are skipped).
@@ -695,7 +721,10 @@ impl Reader<'_> {
             let dt = self.dtype()?;
             self.c.end_header();
             let count = ncomp.checked_mul(ntuples).ok_or_else(|| {
-                self.c.err(aat, format!("array '{name}': {ncomp} × {ntuples} values: too many"))
+                self.c.err(
+                    aat,
+                    format!("array '{name}': {ncomp} × {ntuples} values: too many"),
+                )
             })?;
             match target {
                 Some((assoc, n)) if dt != DType::Str => {
@@ -820,10 +849,17 @@ impl Reader<'_> {
                     }
                     _ => {
                         let mut axes: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
-                        for (i, (slot, axis)) in std::mem::take(&mut self.coords).into_iter().zip(&mut axes).enumerate() {
+                        for (i, (slot, axis)) in std::mem::take(&mut self.coords)
+                            .into_iter()
+                            .zip(&mut axes)
+                            .enumerate()
+                        {
                             let name = ["X", "Y", "Z"].get(i).copied().unwrap_or("X");
                             let (v, cat) = slot.ok_or_else(|| {
-                                self.c.err(dat, format!("RECTILINEAR_GRID without {name}_COORDINATES"))
+                                self.c.err(
+                                    dat,
+                                    format!("RECTILINEAR_GRID without {name}_COORDINATES"),
+                                )
                             })?;
                             let want = dims.get(i).copied().unwrap_or(0);
                             if v.len() != want {
@@ -853,8 +889,15 @@ impl Reader<'_> {
 
     /// Checks that every point id of a cell block names a point.
     fn check_ids(&self, b: &CellBlock, num_points: usize) -> Result<(), ImportError> {
-        if let Some(pos) = b.connectivity.iter().position(|&p| p as usize >= num_points) {
-            let cell = b.offsets.partition_point(|&o| o as usize <= pos).saturating_sub(1);
+        if let Some(pos) = b
+            .connectivity
+            .iter()
+            .position(|&p| p as usize >= num_points)
+        {
+            let cell = b
+                .offsets
+                .partition_point(|&o| o as usize <= pos)
+                .saturating_sub(1);
             let p = b.connectivity.get(pos).copied().unwrap_or(0);
             return Err(self.c.err(
                 b.at,

@@ -74,7 +74,7 @@ impl Out<'_> {
             vals,
             per_line,
             |v, b| b.extend_from_slice(&v.to_be_bytes()),
-            |v, s| fmt_f64(v, s),
+            fmt_f64,
         )
     }
 
@@ -83,7 +83,7 @@ impl Out<'_> {
             vals,
             per_line,
             |v, b| b.extend_from_slice(&v.to_be_bytes()),
-            |v, s| fmt_f32(v, s),
+            fmt_f32,
         )
     }
 
@@ -228,15 +228,32 @@ mod tests {
 
     #[test]
     fn floats_print_shortest_and_read_back() {
-        for v in [0.1f64, 1e-300, -2.5e20, 3.0, 123456.789, f64::MIN_POSITIVE, 0.0, -0.0] {
+        for v in [
+            0.1f64,
+            1e-300,
+            -2.5e20,
+            3.0,
+            123456.789,
+            f64::MIN_POSITIVE,
+            0.0,
+            -0.0,
+        ] {
             let mut s = String::new();
             fmt_f64(v, &mut s);
-            assert_eq!(s.parse::<f64>().ok().map(f64::to_bits), Some(v.to_bits()), "{s}");
+            assert_eq!(
+                s.parse::<f64>().ok().map(f64::to_bits),
+                Some(v.to_bits()),
+                "{s}"
+            );
         }
         for v in [0.1f32, 1e-30, -2.5e20, 3.0, f32::MAX, 1e-45] {
             let mut s = String::new();
             fmt_f32(v, &mut s);
-            assert_eq!(s.parse::<f32>().ok().map(f32::to_bits), Some(v.to_bits()), "{s}");
+            assert_eq!(
+                s.parse::<f32>().ok().map(f32::to_bits),
+                Some(v.to_bits()),
+                "{s}"
+            );
         }
     }
 
@@ -244,6 +261,9 @@ mod tests {
     fn names_are_encoded() {
         assert_eq!(encode_name("a b%c"), "a%20b%25c");
         assert_eq!(encode_name(""), "unnamed");
-        assert_eq!(super::super::cursor::decode_name(encode_name("é x").as_bytes()), "é x");
+        assert_eq!(
+            super::super::cursor::decode_name(encode_name("é x").as_bytes()),
+            "é x"
+        );
     }
 }
