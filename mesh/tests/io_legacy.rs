@@ -867,6 +867,9 @@ fn round_trip_is_bit_exact() -> R {
     )?;
     check_round_trip(&bare, false)?;
     check_round_trip(&bare, true)?;
+    let empty = TetMesh::new(vec![[1.0, 2.0, 3.0]], Vec::new())?;
+    check_round_trip(&empty, false)?;
+    check_round_trip(&empty, true)?;
     let (cut, _) = TetMesh::from_mixed(mixed(read(&fixture("post_cut.vtk"))?)?)?;
     check_round_trip(&cut, false)?;
     check_round_trip(&cut, true)?;
@@ -1069,7 +1072,7 @@ fn bad_numbers_and_keywords_are_clean_errors() {
     let e = reads_err(ascii("POLYGONS 1 4\n3 0 1 2\n").as_bytes());
     assert_eq!(
         e,
-        "bad.vtk, line 5: unexpected keyword 'POLYGONS' in a UNSTRUCTURED_GRID dataset"
+        "bad.vtk, line 5: unexpected keyword 'POLYGONS' for DATASET UNSTRUCTURED_GRID"
     );
     let e = reads_err(b"# vtk DataFile Version 4.2\nx\nASCII\nDATASET FOO\n");
     assert_eq!(e, "bad.vtk, line 4: unknown dataset type 'FOO'");
@@ -1227,4 +1230,32 @@ fn mismatched_attribute_counts_are_clean_errors() {
         e,
         "bad.vtk, line 8: Y_COORDINATES has 3 values, DIMENSIONS say 2"
     );
+}
+
+#[test]
+fn odd_but_valid_attributes_read() -> R {
+    let body = format!(
+        "{TET}\nCELL_DATA 1\n\nscalars two%20comp Double 2\n1.5 -2\nPOINT_DATA 4\n\
+         FIELD FieldData 3\nNULL_ARRAY\nnames 1 4 string\na\n\nc%20d\ne\n\
+         counts 2 4 unsigned_long\n0 1 2 3 4 5 6 7\n\
+         SCALARS nolut int\n7 8 9 10\nLOOKUP_TABLE mine 2\n0 0 0 1 1 1 1 1\n\
+         METADATA\nINFORMATION 0\n\n"
+    );
+    let m = mixed(read_bytes(
+        Format::VtkLegacy,
+        Path::new("ok.vtk"),
+        ascii(&body).as_bytes(),
+    )?)?;
+    assert_eq!(names(&m.cell_data), vec![("two comp".into(), 2)]);
+    assert_eq!(field(&m.cell_data, "two comp")?.values(), &[1.5, -2.0]);
+    assert_eq!(
+        names(&m.point_data),
+        vec![("counts".into(), 2), ("nolut".into(), 1)]
+    );
+    assert_eq!(field(&m.point_data, "counts")?.tuple(3), &[6.0, 7.0]);
+    assert_eq!(
+        field(&m.point_data, "nolut")?.values(),
+        &[7.0, 8.0, 9.0, 10.0]
+    );
+    Ok(())
 }

@@ -284,7 +284,7 @@ impl Reader<'_> {
                     return Err(self.c.err(
                         at,
                         format!(
-                            "unexpected keyword '{}' in a {} dataset",
+                            "unexpected keyword '{}' for DATASET {}",
                             show(kw),
                             kind_name(kind)
                         ),
