@@ -7,7 +7,7 @@
 //! turns an unbounded allocation into an abort, and a watchdog aborts a mutant that runs
 //! for more than a minute (a hang), printing the fixture and the seed to reproduce it.
 //!
-//! `TETVIS_MUTANTS` sets the mutants per fixture (default 120).
+//! `TETVIS_MUTANTS` sets the mutants per fixture (default 300).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -143,7 +143,7 @@ fn exercise(format: Format, path: &Path, bytes: &[u8]) {
 fn mutated_fixtures_never_panic_hang_or_exhaust_memory() {
     let files = fixtures();
     assert!(!files.is_empty(), "no fixtures found");
-    let per_file: u64 = std::env::var("TETVIS_MUTANTS").ok().and_then(|s| s.parse().ok()).unwrap_or(120);
+    let per_file: u64 = std::env::var("TETVIS_MUTANTS").ok().and_then(|s| s.parse().ok()).unwrap_or(300);
 
     // Watchdog: abort the whole run if one mutant takes more than a minute.
     let current = Arc::new(Mutex::new(String::new()));

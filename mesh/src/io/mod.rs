@@ -186,7 +186,7 @@ pub fn read_bytes(format: Format, path: &Path, bytes: &[u8]) -> Result<Dataset, 
     }
 }
 
-/// Options for [`write`].
+/// Options for [`write()`].
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub struct WriteOptions {
