@@ -178,12 +178,17 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
             return Err(bad(
                 path,
                 first_no,
-                format!("not an OFF file: expected the keyword OFF (or COFF, NOFF, …), found `{kw_text}`"),
+                format!(
+                "not an OFF file: expected the keyword OFF (or COFF, NOFF, …), found `{kw_text}`"
+            ),
             ))
         }
     };
     let four = kw.four;
-    if toks.first().is_some_and(|t| t.eq_ignore_ascii_case("BINARY")) {
+    if toks
+        .first()
+        .is_some_and(|t| t.eq_ignore_ascii_case("BINARY"))
+    {
         return Err(ImportError::unsupported(
             path,
             Location::Line(first_no),
@@ -223,7 +228,11 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
         parse_num::<u64>(path, tok_line, ne, "edge count")?;
     }
     if it.next().is_some() {
-        return Err(bad(path, tok_line, "too many numbers on the OFF counts line"));
+        return Err(bad(
+            path,
+            tok_line,
+            "too many numbers on the OFF counts line",
+        ));
     }
     let rem = lines.remaining() + 1;
     let nv = check_count(path, Location::Line(tok_line), "vertices", nv, 6, rem)?;
@@ -295,7 +304,11 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
         face.clear();
         for _ in 0..k {
             let tok = t.next().ok_or_else(|| {
-                bad(path, no, format!("the face has fewer than the {k} vertex indices it claims"))
+                bad(
+                    path,
+                    no,
+                    format!("the face has fewer than the {k} vertex indices it claims"),
+                )
             })?;
             face.push(parse_num::<u32>(path, no, tok, "vertex index")?);
         }
@@ -303,10 +316,11 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
             empty += 1;
             continue;
         };
-        mesh.push_cell(ty, &face).map_err(|source| ImportError::Mesh {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        mesh.push_cell(ty, &face)
+            .map_err(|source| ImportError::Mesh {
+                path: path.to_path_buf(),
+                source,
+            })?;
         let start = face_colors.len();
         for tok in t {
             face_colors.push(parse_num(path, no, tok, "face colour")?);
@@ -346,10 +360,9 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
         Some(n) if n > 0 && face_colors_ok => mesh
             .cell_data
             .insert(Field::new("colors", n, face_colors).map_err(mesh_err)?),
-        Some(n) if n > 0 || !face_colors_ok => log::warn!(
-            "{}: face colours of varying sizes; dropped",
-            path.display()
-        ),
+        Some(n) if n > 0 || !face_colors_ok => {
+            log::warn!("{}: face colours of varying sizes; dropped", path.display())
+        }
         _ => {}
     }
     mesh.check().map_err(mesh_err)?;
@@ -372,7 +385,9 @@ mod tests {
     fn keywords() {
         assert!(keyword("OFF").is_some());
         let k = keyword("STCNOFF");
-        assert!(k.as_ref().is_some_and(|k| k.texcoords && k.colors && k.normals && !k.ndim));
+        assert!(k
+            .as_ref()
+            .is_some_and(|k| k.texcoords && k.colors && k.normals && !k.ndim));
         assert!(keyword("nOFF").is_some_and(|k| k.ndim));
         assert!(keyword("OFFX").is_none());
         assert!(keyword("off").is_none());
@@ -386,8 +401,14 @@ mod tests {
         )?;
         assert_eq!(m.points[2], [0.0, 1.0, 0.0]);
         assert_eq!(m.point_data.get("colors").map(Field::components), Some(4));
-        assert_eq!(m.point_data.get("normals").map(|f| f.tuple(1).to_vec()), Some(vec![0.0, 0.0, 1.0]));
-        assert_eq!(m.cell_data.get("colors").map(|f| f.tuple(0).to_vec()), Some(vec![0.5; 3]));
+        assert_eq!(
+            m.point_data.get("normals").map(|f| f.tuple(1).to_vec()),
+            Some(vec![0.0, 0.0, 1.0])
+        );
+        assert_eq!(
+            m.cell_data.get("colors").map(|f| f.tuple(0).to_vec()),
+            Some(vec![0.5; 3])
+        );
         Ok(())
     }
 

@@ -285,7 +285,11 @@ fn multigrid_fit(bytes: &[u8]) -> Option<(usize, Endian)> {
             }
         }
         let head = 4 + 12 * g as u64;
-        if ok && [12u64, 16, 24, 28].iter().any(|&b| head + total * b == bytes.len() as u64) {
+        if ok
+            && [12u64, 16, 24, 28]
+                .iter()
+                .any(|&b| head + total * b == bytes.len() as u64)
+        {
             return Some((g, e));
         }
     }
@@ -366,7 +370,10 @@ pub fn read_grid_struct(path: &Path, bytes: &[u8]) -> Result<Grid, ImportError> 
     // A layout that explains every byte is taken at once; one that leaves bytes over only when
     // the file is not exactly a Q file or a multi-grid file.
     if chosen.is_none_or(|l| l.end != bytes.len()) {
-        if candidates(bytes, Kind::Q).first().is_some_and(|q| q.end == bytes.len()) {
+        if candidates(bytes, Kind::Q)
+            .first()
+            .is_some_and(|q| q.end == bytes.len())
+        {
             return Err(ImportError::malformed(
                 path,
                 Location::File,
@@ -409,13 +416,17 @@ pub fn read_grid_struct(path: &Path, bytes: &[u8]) -> Result<Grid, ImportError> 
         let at = l.data_at + 3 * block;
         let mut raw = Vec::with_capacity(n);
         for i in 0..n {
-            raw.push(i32_at(bytes, at + 4 * i, l.endian).ok_or_else(|| truncated(path, at + 4 * i))?);
+            raw.push(
+                i32_at(bytes, at + 4 * i, l.endian).ok_or_else(|| truncated(path, at + 4 * i))?,
+            );
         }
         grid.visible = Some(raw.iter().map(|&v| v != 0).collect());
-        let field = Field::scalar("iblank", raw.iter().map(|&v| v as f32).collect())
-            .map_err(|source| ImportError::Mesh {
-                path: path.to_path_buf(),
-                source,
+        let field =
+            Field::scalar("iblank", raw.iter().map(|&v| v as f32).collect()).map_err(|source| {
+                ImportError::Mesh {
+                    path: path.to_path_buf(),
+                    source,
+                }
             })?;
         grid.point_data.insert(field);
     }
@@ -463,7 +474,8 @@ pub fn read_q(path: &Path, bytes: &[u8], grid: &mut Grid) -> Result<Freestream, 
     }
     warn_trailing(path, bytes, &l);
     let n: usize = l.dims.iter().product();
-    let fs = read_block(bytes, l.freestream_at, 4, &l).ok_or_else(|| truncated(path, l.freestream_at))?;
+    let fs = read_block(bytes, l.freestream_at, 4, &l)
+        .ok_or_else(|| truncated(path, l.freestream_at))?;
     let freestream = Freestream {
         mach: fs[0],
         alpha: fs[1],
@@ -493,9 +505,8 @@ pub fn read_q(path: &Path, bytes: &[u8], grid: &mut Grid) -> Result<Freestream, 
             velocity.extend([f32::NAN; 3]);
         }
     }
-    grid.point_data.insert(
-        Field::scalar("density", rho.iter().map(|&v| v as f32).collect()).map_err(mesh)?,
-    );
+    grid.point_data
+        .insert(Field::scalar("density", rho.iter().map(|&v| v as f32).collect()).map_err(mesh)?);
     grid.point_data
         .insert(Field::new("momentum", 3, momentum).map_err(mesh)?);
     grid.point_data
@@ -667,11 +678,17 @@ mod tests {
             grid_2x2x2(true)[..50].to_vec(),
         ] {
             let e = read_grid(p, &bytes);
-            let msg = e.err().map(|e| e.to_string()).unwrap_or_else(|| format!("{bytes:?}"));
+            let msg = e
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_else(|| format!("{bytes:?}"));
             assert!(msg.contains("bad.bin"), "{msg}");
         }
         let multi = encode(true, &[3, 2, 2, 2, 2, 2, 2, 2, 2, 2], &[0.0; 72]);
-        let msg = read_grid(p, &multi).err().map(|e| e.to_string()).unwrap_or_default();
+        let msg = read_grid(p, &multi)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
         assert!(msg.contains("multi-grid"), "{msg}");
     }
 

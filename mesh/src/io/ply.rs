@@ -151,9 +151,9 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header, ImportError> {
                 let (Some(name), Some(count)) = (words.next(), words.next()) else {
                     return Err(bad(path, line_no, "`element` needs a name and a count"));
                 };
-                let count = count.parse::<u64>().map_err(|_| {
-                    bad(path, line_no, format!("bad element count `{count}`"))
-                })?;
+                let count = count
+                    .parse::<u64>()
+                    .map_err(|_| bad(path, line_no, format!("bad element count `{count}`")))?;
                 elements.push(Element {
                     name: name.to_string(),
                     count,
@@ -182,20 +182,17 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header, ImportError> {
                         }
                         Property {
                             name: (*name).to_string(),
-                            kind: Kind::List { count, item: ty(i)? },
+                            kind: Kind::List {
+                                count,
+                                item: ty(i)?,
+                            },
                         }
                     }
                     [t, name] => Property {
                         name: (*name).to_string(),
                         kind: Kind::Scalar(ty(t)?),
                     },
-                    _ => {
-                        return Err(bad(
-                            path,
-                            line_no,
-                            format!("bad property line `{text}`"),
-                        ))
-                    }
+                    _ => return Err(bad(path, line_no, format!("bad property line `{text}`"))),
                 };
                 el.props.push(prop);
             }
@@ -209,7 +206,8 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header, ImportError> {
             }
         }
     }
-    let encoding = encoding.ok_or_else(|| bad(path, line_no, "the PLY header has no `format` line"))?;
+    let encoding =
+        encoding.ok_or_else(|| bad(path, line_no, "the PLY header has no `format` line"))?;
     Ok(Header {
         encoding,
         elements,
@@ -360,10 +358,7 @@ impl<'a> Body<'a> {
 
 /// Groups the named scalar columns into fields: `nx ny nz` → `normals`, `red green blue
 /// [alpha]` → `colors`, the rest one field each.
-fn fields(
-    path: &Path,
-    mut cols: Vec<(String, Vec<f32>)>,
-) -> Result<Vec<Field>, ImportError> {
+fn fields(path: &Path, mut cols: Vec<(String, Vec<f32>)>) -> Result<Vec<Field>, ImportError> {
     let mesh = |source: MeshError| ImportError::Mesh {
         path: path.to_path_buf(),
         source,
@@ -601,20 +596,27 @@ mod tests {
         let c = m.point_data.get("colors").ok_or("no colors")?;
         assert_eq!(c.components(), 3);
         assert_eq!(c.tuple(3), &[1.0, 2.0, 3.0]);
-        assert_eq!(m.point_data.get("quality").map(|f| f.values()[2]), Some(2.5));
-        assert_eq!(m.cell_data.get("flags").map(|f| f.values().to_vec()), Some(vec![7.0, 8.0]));
+        assert_eq!(
+            m.point_data.get("quality").map(|f| f.values()[2]),
+            Some(2.5)
+        );
+        assert_eq!(
+            m.cell_data.get("flags").map(|f| f.values().to_vec()),
+            Some(vec![7.0, 8.0])
+        );
         Ok(())
     }
 
     fn encode_binary(big: bool) -> Vec<u8> {
-        let mut v = format!(
+        let mut v =
+            format!(
             "ply\r\nformat {} 1.0\r\nelement vertex 3\r\nproperty double x\r\nproperty float y\r\n\
              property short z\r\nproperty list uchar float junk\r\nelement material 2\r\n\
              property list ushort uchar name\r\nelement face 1\r\n\
              property list uchar uint vertex_index\r\nend_header\r\n",
             if big { "binary_big_endian" } else { "binary_little_endian" }
         )
-        .into_bytes();
+            .into_bytes();
         macro_rules! put {
             ($x:expr) => {
                 if big {
@@ -646,7 +648,10 @@ mod tests {
     fn binary_both_orders() -> Result<(), String> {
         for big in [false, true] {
             let m = mesh(read(Path::new("b.ply"), &encode_binary(big)))?;
-            assert_eq!(m.points, vec![[0.5, 0.0, 0.0], [1.5, 2.0, -1.0], [2.5, 4.0, -2.0]]);
+            assert_eq!(
+                m.points,
+                vec![[0.5, 0.0, 0.0], [1.5, 2.0, -1.0], [2.5, 4.0, -2.0]]
+            );
             assert_eq!(m.cell(0), &[2, 1, 0]);
             assert!(m.point_data.is_empty());
         }
@@ -654,7 +659,9 @@ mod tests {
     }
 
     fn err(bytes: &[u8]) -> String {
-        mesh(read(Path::new("bad.ply"), bytes)).err().unwrap_or_default()
+        mesh(read(Path::new("bad.ply"), bytes))
+            .err()
+            .unwrap_or_default()
     }
 
     #[test]
@@ -667,15 +674,27 @@ mod tests {
         let huge = ASCII.replace("element vertex 4", "element vertex 1000000000000");
         assert!(err(huge.as_bytes()).contains("line 4"));
         let bad_num = ASCII.replace("1 0 0 0 255 0 1.5", "1 0 x 0 255 0 1.5");
-        assert!(err(bad_num.as_bytes()).contains("line 20"), "{}", err(bad_num.as_bytes()));
+        assert!(
+            err(bad_num.as_bytes()).contains("line 20"),
+            "{}",
+            err(bad_num.as_bytes())
+        );
         let bad_idx = ASCII.replace("3 0 1 2 7", "3 0 1 9 7");
         assert!(err(bad_idx.as_bytes()).contains("point 9"));
         let neg = ASCII.replace("3 0 1 2 7", "3 0 -1 2 7");
-        assert!(err(neg.as_bytes()).contains("line 24"), "{}", err(neg.as_bytes()));
+        assert!(
+            err(neg.as_bytes()).contains("line 24"),
+            "{}",
+            err(neg.as_bytes())
+        );
         assert!(err(b"plyx\n").contains("line 1"));
-        assert!(err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n")
-            .contains("`y`"));
-        assert!(err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty flt x\n").contains("line 4"));
+        assert!(
+            err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n")
+                .contains("`y`")
+        );
+        assert!(
+            err(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty flt x\n").contains("line 4")
+        );
         let huge_list = ASCII.replace("3 0 1 2 7", "4000000000 0 1 2 7");
         assert!(err(huge_list.as_bytes()).contains("bad.ply"));
     }

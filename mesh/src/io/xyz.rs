@@ -109,14 +109,15 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
     };
     let mut mesh = MixedMesh::new();
     if ncols == 9 {
-        mesh.points = values
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect();
+        mesh.points = values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         mesh.types.reserve(rows);
         for r in 0..rows {
             let b = u32::try_from(3 * r).map_err(|_| {
-                bad(path, lines.line(), "too many triangles for 32-bit point ids")
+                bad(
+                    path,
+                    lines.line(),
+                    "too many triangles for 32-bit point ids",
+                )
             })?;
             mesh.push_cell(CellType::Triangle, &[b, b + 1, b + 2])
                 .map_err(mesh_err)?;
@@ -158,13 +159,19 @@ mod tests {
         assert_eq!(m.points, vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
         assert_eq!(m.num_cells(), 0);
         let m = mesh("2\n1 2 3 0 0 1\n4 5 6 0 1 0\n")?;
-        assert_eq!(m.point_data.get("normals").map(|f| f.tuple(1).to_vec()), Some(vec![0.0, 1.0, 0.0]));
+        assert_eq!(
+            m.point_data.get("normals").map(|f| f.tuple(1).to_vec()),
+            Some(vec![0.0, 1.0, 0.0])
+        );
         let m = mesh("1 1 1 1 1 1 1 1 1\n0 0 0 1 0 0 0 1 0\n")?;
         assert_eq!(m.points.len(), 6);
         assert_eq!(m.cell(1), &[3, 4, 5]);
         let m = mesh("1 2 3 7 8 9 10\n")?;
         let v = m.point_data.get("values").ok_or("no values")?;
-        assert_eq!((v.components(), v.tuple(0).to_vec()), (4, vec![7.0, 8.0, 9.0, 10.0]));
+        assert_eq!(
+            (v.components(), v.tuple(0).to_vec()),
+            (4, vec![7.0, 8.0, 9.0, 10.0])
+        );
         let m = mesh("0\n")?;
         assert!(m.points.is_empty());
         Ok(())
