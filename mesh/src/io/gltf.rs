@@ -20,7 +20,8 @@
 //!   scaled as the specification says. Where a primitive lacks an attribute another has, its
 //!   points get NaN. Application-specific attributes (`_NAME`) are dropped.
 //! - Not applied: skins and morph targets (the stored bind pose is read). Files that require
-//!   Draco or meshopt compression are refused.
+//!   Draco or meshopt compression or GPU instancing are refused; other required extensions
+//!   (materials, textures, `KHR_mesh_quantization`, …) do not change what is read.
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -236,22 +237,36 @@ fn parse_document(path: &Path, json_bytes: &[u8], base: u64) -> Result<Document,
             ));
         }
     }
+    // Required extensions: those that change the geometry are refused; the others (materials,
+    // textures, lights, quantised attributes, which the accessor reader decodes anyway) do not
+    // matter for geometry and are removed, since the validator refuses every extension it was
+    // not built with.
+    if let Some(req) = value
+        .get("extensionsRequired")
+        .and_then(json::Value::as_array)
+    {
+        for ext in req.iter().filter_map(json::Value::as_str) {
+            let what = match ext {
+                "KHR_draco_mesh_compression"
+                | "EXT_meshopt_compression"
+                | "KHR_meshopt_compression" => "compressed geometry",
+                "EXT_mesh_gpu_instancing" => "GPU instancing",
+                _ => continue,
+            };
+            return Err(ImportError::unsupported(
+                path,
+                Location::File,
+                format!("required extension {ext} ({what})"),
+            ));
+        }
+    }
+    if let Some(obj) = value.as_object_mut() {
+        obj.remove("extensionsRequired");
+    }
     patch_json(&mut value)
         .map_err(|e| bad(path, Location::File, format!("invalid glTF document: {e}")))?;
     let root: json::Root = json::deserialize::from_value(value)
         .map_err(|e| bad(path, Location::File, format!("invalid glTF document: {e}")))?;
-    for ext in &root.extensions_required {
-        if ext == "KHR_draco_mesh_compression"
-            || ext.starts_with("EXT_meshopt_compression")
-            || ext.starts_with("KHR_meshopt")
-        {
-            return Err(ImportError::unsupported(
-                path,
-                Location::File,
-                format!("required extension {ext} (compressed geometry)"),
-            ));
-        }
-    }
     // The validation of `gltf-json` 1.4 indexes one list unchecked (see `patch_json`); in
     // case another such spot exists, a panic in it is turned into an error too.
     let validated =
@@ -1056,6 +1071,18 @@ mod tests {
             "{}",
             e(ext.as_bytes())
         );
+        let draco = doc(r#"{"mesh":0}"#, "").replacen(
+            '{',
+            r#"{"extensionsRequired":["KHR_draco_mesh_compression"],"#,
+            1,
+        );
+        assert!(
+            e(draco.as_bytes()).contains("unsupported"),
+            "{}",
+            e(draco.as_bytes())
+        );
+        let quant = doc(r#"{"mesh":0}"#, "").replacen('{', r#"{"extensionsRequired":["KHR_mesh_quantization"],"extensionsUsed":["KHR_mesh_quantization"],"#, 1);
+        assert!(mesh(read(Path::new("q.gltf"), quant.as_bytes())).is_ok());
         let cyc = doc(r#"{"mesh":0,"children":[0]}"#, "");
         let r = mesh(read(Path::new("cyc.gltf"), cyc.as_bytes()));
         assert!(r.is_err() || r.is_ok_and(|m| m.num_cells() <= 1));

@@ -315,7 +315,17 @@ fn no_layout(path: &Path, bytes: &[u8], kind: Kind) -> ImportError {
         let d: Vec<String> = (0..3)
             .map(|k| i32_at(bytes, 4 * k, e).map_or_else(String::new, |v| v.to_string()))
             .collect();
-        format!("{} header ({}, {}, {})", e.name(), d[0], d[1], d[2])
+        let need = dims_at(bytes, 0, e).map_or_else(String::new, |(_, n)| {
+            let n = n as u64;
+            match kind {
+                Kind::Grid => format!(
+                    ", which needs {} bytes with float32 coordinates",
+                    12 + 12 * n
+                ),
+                Kind::Q => format!(", which needs {} bytes with float32 values", 28 + 20 * n),
+            }
+        });
+        format!("{} header ({}, {}, {}){need}", e.name(), d[0], d[1], d[2])
     };
     ImportError::malformed(
         path,
