@@ -44,7 +44,8 @@ pub struct Grid {
     pub point_data: FieldSet,
     /// One tuple per cell.
     pub cell_data: FieldSet,
-    /// Per point: `false` where the point is blanked (PLOT3D IBLANK = 0 or negative); cells
+    /// Per point: `false` where the point is blanked (PLOT3D IBLANK = 0, as VTK reads it;
+    /// negative values mark overset interface points, which stay visible); cells
     /// with a blanked corner are left out of the tetrahedral mesh.
     pub visible: Option<Vec<bool>>,
 }
