@@ -3,6 +3,9 @@
 //! `cargo bench -p tetvis-mesh`. The side-by-side comparison with VTK's reader on the 1M-tet
 //! peer mesh is `scripts/bench_read_vs_vtk.py` (see the README).
 
+// criterion's macros generate undocumented public functions.
+#![allow(missing_docs)]
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use tetvis_mesh::{Grid, GridGeometry, TetMesh};
 
