@@ -14,7 +14,12 @@ fn fixture(name: &str) -> PathBuf {
 
 fn datasets() -> Option<PathBuf> {
     let p = std::env::var_os("TETVIS_DATASETS").map_or_else(
-        || PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/datasets")),
+        || {
+            PathBuf::from(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../shared/datasets"
+            ))
+        },
         PathBuf::from,
     );
     if p.is_dir() {
@@ -39,17 +44,31 @@ fn read(p: &Path) -> Result<MixedMesh, Box<dyn std::error::Error>> {
 fn read_bytes(name: &str, bytes: &[u8]) -> Result<MixedMesh, ImportError> {
     match io::read_bytes(Format::Vtu, Path::new(name), bytes)? {
         Dataset::Unstructured(m) => Ok(m),
-        Dataset::Grid(_) => Err(ImportError::malformed(name, tetvis_mesh::Location::File, "grid")),
+        Dataset::Grid(_) => Err(ImportError::malformed(
+            name,
+            tetvis_mesh::Location::File,
+            "grid",
+        )),
     }
 }
 
-fn field<'m>(m: &'m MixedMesh, point: bool, name: &str) -> Result<&'m Field, Box<dyn std::error::Error>> {
+fn field<'m>(
+    m: &'m MixedMesh,
+    point: bool,
+    name: &str,
+) -> Result<&'m Field, Box<dyn std::error::Error>> {
     let set = if point { &m.point_data } else { &m.cell_data };
-    set.get(name).ok_or_else(|| format!("no field {name}").into())
+    set.get(name)
+        .ok_or_else(|| format!("no field {name}").into())
 }
 
 /// Tuple `i` of a field, widened to f64 (exact).
-fn tuple(m: &MixedMesh, point: bool, name: &str, i: usize) -> Result<Vec<f64>, Box<dyn std::error::Error>> {
+fn tuple(
+    m: &MixedMesh,
+    point: bool,
+    name: &str,
+    i: usize,
+) -> Result<Vec<f64>, Box<dyn std::error::Error>> {
     let f = field(m, point, name)?;
     Ok(f.tuple(i).iter().map(|&v| f64::from(v)).collect())
 }
@@ -76,8 +95,14 @@ fn dataset_tetrahedron_raw_appended_uint64() -> R {
     assert_eq!(m.cell(0), &[0, 1, 4, 27]);
     assert_eq!(m.cell(95), &[26, 16, 17, 34]);
     assert_eq!(m.points[34], [1.5, 1.5, 1.5]);
-    assert_eq!(tuple(&m, true, "DistanceToCenter", 0)?, vec![1.732_050_776_481_628_4]);
-    assert_eq!(tuple(&m, true, "DistanceToCenter", 34)?, vec![0.866_025_388_240_814_2]);
+    assert_eq!(
+        tuple(&m, true, "DistanceToCenter", 0)?,
+        vec![1.732_050_776_481_628_4]
+    );
+    assert_eq!(
+        tuple(&m, true, "DistanceToCenter", 34)?,
+        vec![0.866_025_388_240_814_2]
+    );
     assert_eq!(tuple(&m, true, "Polynomial", 17)?, vec![6.0]);
     Ok(())
 }
@@ -89,7 +114,10 @@ fn dataset_quadratic_tetra() -> R {
     assert_eq!(m.points.len(), 189);
     assert_eq!(counts(&m), vec![(CellType::QuadraticTetra, 96)]);
     assert_eq!(m.cell(95), &[26, 16, 17, 174, 188, 111, 187, 181, 178, 177]);
-    assert_eq!(tuple(&m, true, "DistanceToCenter", 94)?, vec![1.118_034_005_165_1]);
+    assert_eq!(
+        tuple(&m, true, "DistanceToCenter", 94)?,
+        vec![1.118_034_005_165_1]
+    );
     assert_eq!(tuple(&m, true, "Polynomial", 188)?, vec![5.0]);
     Ok(())
 }
@@ -99,7 +127,14 @@ fn dataset_tetra_v01_ascii() -> R {
     let Some(d) = datasets() else { return Ok(()) };
     let m = read(&d.join("vtk-unstructured/tetra.vtu"))?;
     assert_eq!(m.points.len(), 22);
-    assert_eq!(m.types, vec![CellType::QuadraticTetra, CellType::QuadraticTriangle, CellType::QuadraticTriangle]);
+    assert_eq!(
+        m.types,
+        vec![
+            CellType::QuadraticTetra,
+            CellType::QuadraticTriangle,
+            CellType::QuadraticTriangle
+        ]
+    );
     assert_eq!(m.cell(2), &[16, 17, 18, 19, 20, 21]);
     assert_eq!(m.points[21], [1.0, 0.0, -0.75]);
     assert_eq!(tuple(&m, true, "scalars", 0)?, vec![1.0]);
@@ -113,9 +148,22 @@ fn dataset_kiefer_inline_zlib() -> R {
     let m = read(&d.join("vtk-unstructured/kiefer_dataset.vtu"))?;
     assert_eq!(m.points.len(), 102_578);
     assert_eq!(counts(&m), vec![(CellType::QuadraticTetra, 56_786)]);
-    assert_eq!(m.cell(0), &[13677, 14397, 16465, 16374, 94107, 97820, 94112, 94111, 97818, 102_576]);
-    assert_eq!(m.cell(56_785), &[205, 4562, 8891, 9077, 17885, 43883, 17887, 17888, 43885, 67761]);
-    assert_eq!(m.points[0], [-1.075_000_047_683_715_8, -1.316_500_031_827_710_2e-16, 0.725_000_023_841_857_9]);
+    assert_eq!(
+        m.cell(0),
+        &[13677, 14397, 16465, 16374, 94107, 97820, 94112, 94111, 97818, 102_576]
+    );
+    assert_eq!(
+        m.cell(56_785),
+        &[205, 4562, 8891, 9077, 17885, 43883, 17887, 17888, 43885, 67761]
+    );
+    assert_eq!(
+        m.points[0],
+        [
+            -1.075_000_047_683_715_8,
+            -1.316_500_031_827_710_2e-16,
+            0.725_000_023_841_857_9
+        ]
+    );
     let s = "Equivalent (von-Mises) Stress (psi)";
     assert_eq!(tuple(&m, false, s, 0)?, vec![2.413_100_004_196_167]);
     assert_eq!(tuple(&m, false, s, 28_393)?, vec![1.019_400_000_572_204_6]);
@@ -130,23 +178,50 @@ fn dataset_can_field_data_and_string_arrays_skipped() -> R {
     let m = read(&d.join("vtk-unstructured/can.vtu"))?;
     assert_eq!(m.points.len(), 6724);
     assert_eq!(counts(&m), vec![(CellType::Hexahedron, 4800)]);
-    assert_eq!(m.cell(4799), &[5001, 5042, 6723, 6682, 5000, 5041, 6722, 6681]);
+    assert_eq!(
+        m.cell(4799),
+        &[5001, 5042, 6723, 6682, 5000, 5041, 6722, 6681]
+    );
     let names: Vec<&str> = m.point_data.iter().map(Field::name).collect();
-    assert_eq!(names, ["DISPL", "VEL", "ACCL", "GlobalNodeId", "PedigreeNodeId"]);
+    assert_eq!(
+        names,
+        ["DISPL", "VEL", "ACCL", "GlobalNodeId", "PedigreeNodeId"]
+    );
     let names: Vec<&str> = m.cell_data.iter().map(Field::name).collect();
     assert_eq!(names, ["EQPS"]);
     assert_eq!(
         tuple(&m, true, "DISPL", 0)?,
-        as_f32(&[-6.593_651_294_708_252, -3.559_450_387_954_712, -13.429_172_515_869_14])
+        as_f32(&[
+            -6.593_651_294_708_252,
+            -3.559_450_387_954_712,
+            -13.429_172_515_869_14
+        ])
     );
     assert_eq!(
         tuple(&m, true, "VEL", 3362)?,
-        as_f32(&[-2784.692_382_812_5, -2116.869_384_765_625, 2256.382_080_078_125])
+        as_f32(&[
+            -2_784.692_382_812_5,
+            -2_116.869_384_765_625,
+            2_256.382_080_078_125
+        ])
     );
-    assert_eq!(tuple(&m, true, "ACCL", 6723)?, as_f32(&[-1_578_497.0, -1_595_007.125, 0.0]));
+    assert_eq!(
+        tuple(&m, true, "ACCL", 6723)?,
+        as_f32(&[-1_578_497.0, -1_595_007.125, 0.0])
+    );
     assert_eq!(tuple(&m, true, "GlobalNodeId", 3362)?, vec![3405.0]);
-    assert_eq!(tuple(&m, false, "EQPS", 2400)?, as_f32(&[1.504_291_415_214_538_6]));
-    assert_eq!(m.points[6723], [-7.050_115_585_327_148, -3.303_964_853_286_743, -14.999_999_046_325_684]);
+    assert_eq!(
+        tuple(&m, false, "EQPS", 2400)?,
+        as_f32(&[1.504_291_415_214_538_6])
+    );
+    assert_eq!(
+        m.points[6723],
+        [
+            -7.050_115_585_327_148,
+            -3.303_964_853_286_743,
+            -14.999_999_046_325_684
+        ]
+    );
     Ok(())
 }
 
@@ -155,11 +230,24 @@ fn dataset_notch_disp_wedge15() -> R {
     let Some(d) = datasets() else { return Ok(()) };
     let m = read(&d.join("vtk-unstructured/notch_disp.vtu"))?;
     assert_eq!(m.points.len(), 12_717);
-    assert_eq!(counts(&m), vec![(CellType::QuadraticHexahedron, 2188), (CellType::QuadraticWedge, 4)]);
-    assert_eq!(m.points[12_716], [0.047_021_794_987_879_94, 0.053_823_128_045_719_79, 0.005]);
+    assert_eq!(
+        counts(&m),
+        vec![
+            (CellType::QuadraticHexahedron, 2188),
+            (CellType::QuadraticWedge, 4)
+        ]
+    );
+    assert_eq!(
+        m.points[12_716],
+        [0.047_021_794_987_879_94, 0.053_823_128_045_719_79, 0.005]
+    );
     assert_eq!(
         tuple(&m, true, "Nodal Displacement", 6358)?,
-        as_f32(&[1.997_966_145_639_861e-6, -3.849_869_995_550_203_4e-8, 1.335_490_198_560_077e-9])
+        as_f32(&[
+            1.997_966_145_639_861e-6,
+            -3.849_869_995_550_203_4e-8,
+            1.335_490_198_560_077e-9
+        ])
     );
     assert_eq!(m.cell(2191).len(), 20);
     Ok(())
@@ -170,13 +258,20 @@ fn dataset_bunny_polydata() -> R {
     let Some(d) = datasets() else { return Ok(()) };
     let m = read(&d.join("vtk-unstructured/Bunny.vtp"))?;
     assert_eq!(m.points.len(), 872);
-    assert_eq!(counts(&m), vec![(CellType::Vertex, 502), (CellType::Triangle, 1000)]);
+    assert_eq!(
+        counts(&m),
+        vec![(CellType::Vertex, 502), (CellType::Triangle, 1000)]
+    );
     assert_eq!(m.types[0], CellType::Vertex);
     assert_eq!(m.cell(0), &[0]);
     assert_eq!(m.cell(1501), &[178, 172, 198]);
     assert_eq!(
         tuple(&m, true, "Normals", 436)?,
-        vec![0.103_489_950_299_263, -0.217_819_377_779_960_63, -0.970_486_760_139_465_3]
+        vec![
+            0.103_489_950_299_263,
+            -0.217_819_377_779_960_63,
+            -0.970_486_760_139_465_3
+        ]
     );
     Ok(())
 }
@@ -188,13 +283,20 @@ fn dataset_fire_appended_base64_zlib_v01() -> R {
     assert_eq!(m.points.len(), 12_323);
     assert_eq!(counts(&m), vec![(CellType::Hexahedron, 10_462)]);
     assert_eq!(m.cell(0), &[0, 1, 721, 720, 40, 41, 761, 760]);
-    assert_eq!(m.cell(10_461), &[11561, 11562, 12282, 12281, 11601, 11602, 12322, 12321]);
+    assert_eq!(
+        m.cell(10_461),
+        &[11561, 11562, 12282, 12281, 11601, 11602, 12322, 12321]
+    );
     let names: Vec<&str> = m.point_data.iter().map(Field::name).collect();
     assert_eq!(names, ["t", "uvw", "u", "v", "w", "mfrac"]);
     assert_eq!(tuple(&m, true, "t", 6161)?, vec![433.215_148_925_781_25]);
     assert_eq!(
         tuple(&m, true, "uvw", 12_322)?,
-        vec![2.062_507_629_394_531_2, 0.302_027_672_529_220_6, 0.062_207_102_775_573_73]
+        vec![
+            2.062_507_629_394_531_2,
+            0.302_027_672_529_220_6,
+            0.062_207_102_775_573_73
+        ]
     );
     assert_eq!(tuple(&m, true, "mfrac", 0)?, vec![2.148_349_267_372_396e-5]);
     assert_eq!(m.points[12_322], [6.0, 2.5, 2.399_999_856_948_852_5]);
@@ -249,7 +351,10 @@ fn bits(v: &[f32]) -> Vec<u32> {
 fn ascii_fixture_has_the_mesh_that_was_written() -> R {
     let m = read(&fixture("mixed_ascii.vtu"))?;
     use CellType::*;
-    assert_eq!(m.types, vec![Hexahedron, Pyramid, Tetra, Wedge, Triangle, Quad, Line, Vertex, Polygon]);
+    assert_eq!(
+        m.types,
+        vec![Hexahedron, Pyramid, Tetra, Wedge, Triangle, Quad, Line, Vertex, Polygon]
+    );
     assert_eq!(m.points.len(), 12);
     assert_eq!(m.points[11], [0.1 / 3.0, -1.0 / 7.0, 1e-300]);
     assert_eq!(m.points[8], [0.5, 0.5, 1.7]);
@@ -262,15 +367,25 @@ fn ascii_fixture_has_the_mesh_that_was_written() -> R {
     let v = field(&m, true, "velocity")?;
     assert_eq!(v.components(), 3);
     #[allow(clippy::cast_possible_truncation)]
-    let want = [(-1.0f64 / 7.0) as f32, -(0.1f64 / 3.0) as f32, (1e-300f64 * 0.5) as f32];
+    let want = [
+        (-1.0f64 / 7.0) as f32,
+        -(0.1f64 / 3.0) as f32,
+        (1e-300f64 * 0.5) as f32,
+    ];
     assert_eq!(bits(v.tuple(11)), bits(&want));
     assert_eq!(field(&m, true, "flag")?.values()[11], 57.0);
-    assert_eq!(field(&m, false, "material")?.values(), &[1.0, 2.0, 3.0, 4.0, 5.0, -6.0, 7.0, -8.0, 9.0]);
+    assert_eq!(
+        field(&m, false, "material")?.values(),
+        &[1.0, 2.0, 3.0, 4.0, 5.0, -6.0, 7.0, -8.0, 9.0]
+    );
     let s = field(&m, false, "stress & strain")?;
     assert_eq!(s.components(), 6);
     assert_eq!(s.tuple(8), &[9.0, 9.25, 9.5, 9.75, 10.0, 10.25]);
     assert_eq!(field(&m, false, "ids64")?.values()[8], 8_000_024.0);
-    assert!(m.cell_data.get("label").is_none(), "string arrays are skipped");
+    assert!(
+        m.cell_data.get("label").is_none(),
+        "string arrays are skipped"
+    );
     assert!(m.point_data.get("TIME").is_none() && m.cell_data.get("TIME").is_none());
     Ok(())
 }
@@ -287,7 +402,10 @@ fn every_encoding_gives_the_same_mesh() -> R {
         assert_eq!(got.types, want.types, "{name}");
         assert_eq!(got.offsets, want.offsets, "{name}");
         assert_eq!(got.connectivity, want.connectivity, "{name}");
-        for (g, w) in [(&got.point_data, &want.point_data), (&got.cell_data, &want.cell_data)] {
+        for (g, w) in [
+            (&got.point_data, &want.point_data),
+            (&got.cell_data, &want.cell_data),
+        ] {
             assert_eq!(g.len(), w.len(), "{name}");
             for (a, b) in g.iter().zip(w.iter()) {
                 assert_eq!(a.name(), b.name(), "{name}");
@@ -305,7 +423,10 @@ fn lzma_is_a_clean_unsupported_error() {
     let e = io::read(&p).map(|_| ()).err();
     assert!(matches!(e, Some(ImportError::Unsupported { .. })), "{e:?}");
     let msg = e.map(|e| e.to_string()).unwrap_or_default();
-    assert!(msg.contains("mixed_binary_lzma.vtu") && msg.contains("LZMA"), "{msg}");
+    assert!(
+        msg.contains("mixed_binary_lzma.vtu") && msg.contains("LZMA"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -325,7 +446,10 @@ fn two_pieces_are_concatenated() -> R {
     let t1 = field(&one, true, "temperature")?;
     assert_eq!(&t2.values()[12..], t1.values());
     let s2 = field(&two, false, "stress & strain")?;
-    assert_eq!(s2.tuple(17), field(&one, false, "stress & strain")?.tuple(8));
+    assert_eq!(
+        s2.tuple(17),
+        field(&one, false, "stress & strain")?.tuple(8)
+    );
     Ok(())
 }
 
@@ -337,9 +461,15 @@ fn meshio_single_stream_base64() -> R {
     let a = read(&fixture("meshio_ascii.vtu"))?;
     assert_eq!(b, z);
     assert_eq!(b.points[4], [1.0 / 3.0, 2.0 / 3.0, 1.0 + 1e-9]);
-    assert_eq!(b.types, vec![CellType::Tetra, CellType::Tetra, CellType::Triangle]);
+    assert_eq!(
+        b.types,
+        vec![CellType::Tetra, CellType::Tetra, CellType::Triangle]
+    );
     assert_eq!(b.cell(1), &[1, 2, 3, 4]);
-    assert_eq!(field(&b, true, "rho")?.values(), &[0.5, 1.5, 2.5, 3.5, 4.25]);
+    assert_eq!(
+        field(&b, true, "rho")?.values(),
+        &[0.5, 1.5, 2.5, 3.5, 4.25]
+    );
     assert_eq!(field(&b, false, "region")?.values(), &[7.0, 8.0, 9.0]);
     assert_eq!(tuple(&b, true, "v", 1)?, vec![2.0, 0.0, 0.0]);
     // meshio's ascii has 12 significant digits only.
@@ -354,12 +484,27 @@ fn polydata_cells_in_vtk_order() -> R {
     let z = read(&fixture("poly_appended_zlib.vtp"))?;
     assert_eq!(a, z);
     use CellType::*;
-    assert_eq!(a.types, vec![Vertex, PolyVertex, Line, PolyLine, Triangle, Quad, Polygon, TriangleStrip]);
+    assert_eq!(
+        a.types,
+        vec![
+            Vertex,
+            PolyVertex,
+            Line,
+            PolyLine,
+            Triangle,
+            Quad,
+            Polygon,
+            TriangleStrip
+        ]
+    );
     assert_eq!(a.cell(1), &[1, 2]);
     assert_eq!(a.cell(6), &[2, 3, 7, 9, 6]);
     assert_eq!(a.cell(7), &[4, 5, 8, 9, 6]);
     // VTK's cell ids: verts, lines, polys, strips (VTK gives the strip cellid 70).
-    assert_eq!(field(&a, false, "cellid")?.values(), &[0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0]);
+    assert_eq!(
+        field(&a, false, "cellid")?.values(),
+        &[0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0]
+    );
     assert_eq!(a.points[9], [1.0, 2.0, f64::from(0.9f32)]);
     Ok(())
 }
@@ -376,11 +521,22 @@ fn cube_mesh(k: u32) -> Result<TetMesh, Box<dyn std::error::Error>> {
         for j in 0..n {
             for i in 0..n {
                 let (x, y, z) = (f64::from(i), f64::from(j), f64::from(l));
-                pts.push([x / 3.0 + 1e-17 * y, y * 0.1 - 1e-300, z / 7.0 + 12345.678_9]);
+                pts.push([
+                    x / 3.0 + 1e-17 * y,
+                    y * 0.1 - 1e-300,
+                    z / 7.0 + 12_345.678_9,
+                ]);
             }
         }
     }
-    let perms = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+    let perms = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
     let mut cells = Vec::new();
     for l in 0..k {
         for j in 0..k {
@@ -428,7 +584,10 @@ fn assert_same(mesh: &TetMesh, got: &MixedMesh, what: &str) {
     assert!(got.types.iter().all(|&t| t == CellType::Tetra), "{what}");
     assert_eq!(got.num_cells(), mesh.num_cells(), "{what}");
     assert_eq!(got.connectivity, mesh.cells().as_flattened(), "{what}");
-    for (g, w) in [(&got.point_data, mesh.point_data()), (&got.cell_data, mesh.cell_data())] {
+    for (g, w) in [
+        (&got.point_data, mesh.point_data()),
+        (&got.cell_data, mesh.cell_data()),
+    ] {
         assert_eq!(g.len(), w.len(), "{what}");
         for (a, b) in g.iter().zip(w.iter()) {
             assert_eq!(a.name(), b.name(), "{what}");
@@ -452,13 +611,25 @@ fn round_trip_binary_and_ascii_is_exact() -> R {
         let head = String::from_utf8_lossy(&text).into_owned();
         assert!(head.contains("header_type=\"UInt64\""), "{name}");
         assert!(head.contains("type=\"Float64\" Name=\"Points\""), "{name}");
-        assert!(head.contains("type=\"Int64\" Name=\"connectivity\""), "{name}");
+        assert!(
+            head.contains("type=\"Int64\" Name=\"connectivity\""),
+            "{name}"
+        );
         assert!(head.contains("type=\"UInt8\" Name=\"types\""), "{name}");
-        assert!(head.contains("Name=\"scalar &lt;&amp;&quot;&apos;&gt;\""), "{name}");
+        assert!(
+            head.contains("Name=\"scalar &lt;&amp;&quot;&apos;&gt;\""),
+            "{name}"
+        );
         if ascii {
-            assert!(head.contains("format=\"ascii\"") && !head.contains("compressor"), "{name}");
+            assert!(
+                head.contains("format=\"ascii\"") && !head.contains("compressor"),
+                "{name}"
+            );
         } else {
-            assert!(head.contains("compressor=\"vtkZLibDataCompressor\""), "{name}");
+            assert!(
+                head.contains("compressor=\"vtkZLibDataCompressor\""),
+                "{name}"
+            );
             assert!(head.contains("<AppendedData encoding=\"raw\">"), "{name}");
             assert!(head.contains("type=\"Float32\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"appended\""), "{name}");
             // Compressed well below the 570 KB of raw data.
@@ -511,24 +682,89 @@ const ONE_TET: &str = r#"<?xml version="1.0"?>
 fn malformed_ascii_documents() -> R {
     assert_eq!(read_bytes("ok.vtu", ONE_TET.as_bytes())?.num_cells(), 1);
     let cases: &[(&str, &str, &str, &[&str])] = &[
-        ("NumberOfCells=\"1\"", "NumberOfCells=\"1000000000000\"", "huge.vtu", &["line 8", "1000000000000"]),
-        ("NumberOfPoints=\"4\"", "NumberOfPoints=\"1000000000000\"", "hugep.vtu", &["line 5", "1000000000000"]),
+        (
+            "NumberOfCells=\"1\"",
+            "NumberOfCells=\"1000000000000\"",
+            "huge.vtu",
+            &["line 8", "1000000000000"],
+        ),
+        (
+            "NumberOfPoints=\"4\"",
+            "NumberOfPoints=\"1000000000000\"",
+            "hugep.vtu",
+            &["line 5", "1000000000000"],
+        ),
         (">4</", ">5</", "offs.vtu", &["line 8", "last offset is 5"]),
-        ("0 1 2 3</", "0 1 2 7</", "range.vtu", &["line 7", "point 7"]),
+        (
+            "0 1 2 3</",
+            "0 1 2 7</",
+            "range.vtu",
+            &["line 7", "point 7"],
+        ),
         ("0 1 2 3</", "0 1 2 -3</", "neg.vtu", &["line 7", "\"-3\""]),
-        ("0 1 2 3</", "0 1 2 3.5</", "frac.vtu", &["line 7", "\"3.5\""]),
-        ("0 1 0 0 0 1</", "0 1 0 0 0 zz</", "num.vtu", &["line 5", "\"zz\""]),
-        (">10</", ">99</", "type.vtu", &["line 9", "cell 0 is VTK cell type 99"]),
+        (
+            "0 1 2 3</",
+            "0 1 2 3.5</",
+            "frac.vtu",
+            &["line 7", "\"3.5\""],
+        ),
+        (
+            "0 1 0 0 0 1</",
+            "0 1 0 0 0 zz</",
+            "num.vtu",
+            &["line 5", "\"zz\""],
+        ),
+        (
+            ">10</",
+            ">99</",
+            "type.vtu",
+            &["line 9", "cell 0 is VTK cell type 99"],
+        ),
         (">10</", ">42</", "poly.vtu", &["line 9", "VTK_POLYHEDRON"]),
         (">10</", ">300</", "big.vtu", &["line 9", "\"300\""]),
-        ("type=\"Int32\" Name=\"offsets\"", "type=\"Bit\" Name=\"offsets\"", "bit.vtu", &["line 8", "\"Bit\""]),
-        ("format=\"ascii\">4<", "format=\"hex\">4<", "fmt.vtu", &["line 8", "\"hex\""]),
-        ("type=\"UnstructuredGrid\"", "type=\"ImageData\"", "img.vtu", &["line 2", "ImageData"]),
+        (
+            "type=\"Int32\" Name=\"offsets\"",
+            "type=\"Bit\" Name=\"offsets\"",
+            "bit.vtu",
+            &["line 8", "\"Bit\""],
+        ),
+        (
+            "format=\"ascii\">4<",
+            "format=\"hex\">4<",
+            "fmt.vtu",
+            &["line 8", "\"hex\""],
+        ),
+        (
+            "type=\"UnstructuredGrid\"",
+            "type=\"ImageData\"",
+            "img.vtu",
+            &["line 2", "ImageData"],
+        ),
         ("</Cells>", "</Cels>", "tag.vtu", &["bad XML"]),
-        ("<VTKFile", "<VTKFail", "root.vtu", &["root element is <VTKFail>"]),
-        ("version=\"1.0\"", "version=\"1.0\" header_type=\"UInt16\"", "hdr.vtu", &["line 2", "UInt16"]),
-        ("version=\"1.0\"", "version=\"1.0\" byte_order=\"Middle\"", "bo.vtu", &["line 2", "Middle"]),
-        ("format=\"ascii\">4<", "format=\"appended\" offset=\"0\">4<", "app.vtu", &["line 8", "no <AppendedData>"]),
+        (
+            "<VTKFile",
+            "<VTKFail",
+            "root.vtu",
+            &["root element is <VTKFail>"],
+        ),
+        (
+            "version=\"1.0\"",
+            "version=\"1.0\" header_type=\"UInt16\"",
+            "hdr.vtu",
+            &["line 2", "UInt16"],
+        ),
+        (
+            "version=\"1.0\"",
+            "version=\"1.0\" byte_order=\"Middle\"",
+            "bo.vtu",
+            &["line 2", "Middle"],
+        ),
+        (
+            "format=\"ascii\">4<",
+            "format=\"appended\" offset=\"0\">4<",
+            "app.vtu",
+            &["line 8", "no <AppendedData>"],
+        ),
     ];
     for (from, to, name, needles) in cases {
         let text = ONE_TET.replace(from, to);
@@ -545,7 +781,10 @@ fn malformed_ascii_documents() -> R {
         .replace(">4</", ">4 3</")
         .replace(">10</", ">10 10</");
     let e = err_of("mono.vtu", text.as_bytes());
-    assert!(e.contains("mono.vtu, line 8") && e.contains("smaller than the one before"), "{e}");
+    assert!(
+        e.contains("mono.vtu, line 8") && e.contains("smaller than the one before"),
+        "{e}"
+    );
     // Truncated anywhere in the XML.
     for cut in (0..ONE_TET.len() - 12).step_by(7) {
         let e = err_of("cut.vtu", &ONE_TET.as_bytes()[..cut]);
@@ -594,7 +833,10 @@ fn malformed_binary_data() -> R {
     let data = pts_bytes();
     let z = zlib(&data)?;
     let header = |nb: u64, bs: u64, last: u64, cs: &[u64]| -> Vec<u8> {
-        let mut h: Vec<u8> = [nb, bs, last].iter().flat_map(|v| (*v as u32).to_le_bytes()).collect();
+        let mut h: Vec<u8> = [nb, bs, last]
+            .iter()
+            .flat_map(|v| (*v as u32).to_le_bytes())
+            .collect();
         h.extend(cs.iter().flat_map(|v| (*v as u32).to_le_bytes()));
         h
     };
@@ -602,45 +844,148 @@ fn malformed_binary_data() -> R {
     let zlen = z.len() as u64;
     let short = zlib(&data[..88])?;
     let long = zlib(&[&data[..], &[7u8; 8]].concat())?;
-    let good = binary_doc(&(b64(&header(1, 96, 0, &[zlen])) + &b64(&z)), comp, "UInt32");
+    let good = binary_doc(
+        &(b64(&header(1, 96, 0, &[zlen])) + &b64(&z)),
+        comp,
+        "UInt32",
+    );
     let m = read_bytes("good.vtu", good.as_bytes())?;
     assert_eq!(m.points[3], [0.0, 0.0, 1.0]);
     // Uncompressed, header and data as one stream and as two.
     let mut one = 96u32.to_le_bytes().to_vec();
     one.extend_from_slice(&data);
     for text in [b64(&one), b64(&96u32.to_le_bytes()) + &b64(&data)] {
-        assert_eq!(read_bytes("u.vtu", binary_doc(&text, "", "UInt32").as_bytes())?.points, m.points);
+        assert_eq!(
+            read_bytes("u.vtu", binary_doc(&text, "", "UInt32").as_bytes())?.points,
+            m.points
+        );
     }
     // With line breaks inside the base64.
-    let broken: String = b64(&one).chars().enumerate().flat_map(|(i, c)| {
-        if i % 10 == 9 { vec![c, '\n', ' '] } else { vec![c] }
-    }).collect();
-    assert_eq!(read_bytes("nl.vtu", binary_doc(&broken, "", "UInt32").as_bytes())?.points, m.points);
+    let broken: String = b64(&one)
+        .chars()
+        .enumerate()
+        .flat_map(|(i, c)| {
+            if i % 10 == 9 {
+                vec![c, '\n', ' ']
+            } else {
+                vec![c]
+            }
+        })
+        .collect();
+    assert_eq!(
+        read_bytes("nl.vtu", binary_doc(&broken, "", "UInt32").as_bytes())?.points,
+        m.points
+    );
 
     let cases: Vec<(String, &str, Vec<&str>)> = vec![
         // Bad base64.
-        (binary_doc(&(b64(&header(1, 96, 0, &[zlen])) + "!!!!" + &b64(&z)), comp, "UInt32"), "b64.vtu", vec!["byte ", "invalid base64"]),
+        (
+            binary_doc(
+                &(b64(&header(1, 96, 0, &[zlen])) + "!!!!" + &b64(&z)),
+                comp,
+                "UInt32",
+            ),
+            "b64.vtu",
+            vec!["byte ", "invalid base64"],
+        ),
         // Corrupt zlib.
-        (binary_doc(&(b64(&header(1, 96, 0, &[zlen])) + &b64(&[0x78, 0x9c, 0xff, 0xff, 0x00, 0x11, 0x22, 0x33, 0x44])), comp, "UInt32"), "zlib.vtu", vec!["byte ", "zlib"]),
+        (
+            binary_doc(
+                &(b64(&header(1, 96, 0, &[zlen]))
+                    + &b64(&[0x78, 0x9c, 0xff, 0xff, 0x00, 0x11, 0x22, 0x33, 0x44])),
+                comp,
+                "UInt32",
+            ),
+            "zlib.vtu",
+            vec!["byte ", "zlib"],
+        ),
         // A block inflates to fewer bytes than its header says, or to more.
-        (binary_doc(&(b64(&header(1, 96, 0, &[short.len() as u64])) + &b64(&short)), comp, "UInt32"), "short.vtu", vec!["inflates to 88 bytes, its header says 96"]),
-        (binary_doc(&(b64(&header(1, 96, 0, &[long.len() as u64])) + &b64(&long)), comp, "UInt32"), "long.vtu", vec!["more than the 96 bytes"]),
+        (
+            binary_doc(
+                &(b64(&header(1, 96, 0, &[short.len() as u64])) + &b64(&short)),
+                comp,
+                "UInt32",
+            ),
+            "short.vtu",
+            vec!["inflates to 88 bytes, its header says 96"],
+        ),
+        (
+            binary_doc(
+                &(b64(&header(1, 96, 0, &[long.len() as u64])) + &b64(&long)),
+                comp,
+                "UInt32",
+            ),
+            "long.vtu",
+            vec!["more than the 96 bytes"],
+        ),
         // Absurd block count.
-        (binary_doc(&b64(&header(1_000_000_000, 96, 0, &[zlen])), comp, "UInt32"), "nb.vtu", vec!["1000000000"]),
+        (
+            binary_doc(&b64(&header(1_000_000_000, 96, 0, &[zlen])), comp, "UInt32"),
+            "nb.vtu",
+            vec!["1000000000"],
+        ),
         // Absurd uncompressed size.
-        (binary_doc(&(b64(&header(1, 4_000_000_000, 0, &[zlen])) + &b64(&z)), comp, "UInt32"), "ratio.vtu", vec!["more than compression allows"]),
+        (
+            binary_doc(
+                &(b64(&header(1, 4_000_000_000, 0, &[zlen])) + &b64(&z)),
+                comp,
+                "UInt32",
+            ),
+            "ratio.vtu",
+            vec!["more than compression allows"],
+        ),
         // Compressed size past the end.
-        (binary_doc(&(b64(&header(1, 96, 0, &[zlen + 100])) + &b64(&z)), comp, "UInt32"), "past.vtu", vec!["past the end"]),
+        (
+            binary_doc(
+                &(b64(&header(1, 96, 0, &[zlen + 100])) + &b64(&z)),
+                comp,
+                "UInt32",
+            ),
+            "past.vtu",
+            vec!["past the end"],
+        ),
         // Uncompressed byte count past the end.
-        (binary_doc(&b64(&[&4000u32.to_le_bytes()[..], &data].concat()), "", "UInt32"), "count.vtu", vec!["4000"]),
+        (
+            binary_doc(
+                &b64(&[&4000u32.to_le_bytes()[..], &data].concat()),
+                "",
+                "UInt32",
+            ),
+            "count.vtu",
+            vec!["4000"],
+        ),
         // Wrong value count.
-        (binary_doc(&b64(&[&88u32.to_le_bytes()[..], &data[..88]].concat()), "", "UInt32"), "n.vtu", vec!["11 values", "4 × 3"]),
+        (
+            binary_doc(
+                &b64(&[&88u32.to_le_bytes()[..], &data[..88]].concat()),
+                "",
+                "UInt32",
+            ),
+            "n.vtu",
+            vec!["11 values", "4 × 3"],
+        ),
         // Not a whole number of values.
-        (binary_doc(&b64(&[&90u32.to_le_bytes()[..], &data[..90]].concat()), "", "UInt32"), "odd.vtu", vec!["90 data bytes"]),
+        (
+            binary_doc(
+                &b64(&[&90u32.to_le_bytes()[..], &data[..90]].concat()),
+                "",
+                "UInt32",
+            ),
+            "odd.vtu",
+            vec!["90 data bytes"],
+        ),
         // Empty.
         (binary_doc("", comp, "UInt32"), "empty.vtu", vec!["header"]),
         // Unknown compressor.
-        (binary_doc(&b64(&one), " compressor=\"vtkZstdDataCompressor\"", "UInt32"), "zstd.vtu", vec!["vtkZstdDataCompressor"]),
+        (
+            binary_doc(
+                &b64(&one),
+                " compressor=\"vtkZstdDataCompressor\"",
+                "UInt32",
+            ),
+            "zstd.vtu",
+            vec!["vtkZstdDataCompressor"],
+        ),
     ];
     for (doc, name, needles) in cases {
         let e = err_of(name, doc.as_bytes());
@@ -654,10 +999,20 @@ fn malformed_binary_data() -> R {
 
 #[test]
 fn truncated_and_corrupted_fixtures_never_panic() -> R {
-    for name in ["mixed_appended_raw.vtu", "mixed_appended_raw_zlib.vtu", "mixed_binary_zlib.vtu", "mixed_appended_base64_zlib.vtu", "mixed_appended_raw_lz4.vtu", "poly_appended_zlib.vtp"] {
+    for name in [
+        "mixed_appended_raw.vtu",
+        "mixed_appended_raw_zlib.vtu",
+        "mixed_binary_zlib.vtu",
+        "mixed_appended_base64_zlib.vtu",
+        "mixed_appended_raw_lz4.vtu",
+        "poly_appended_zlib.vtp",
+    ] {
         let bytes = std::fs::read(fixture(name))?;
         let full = read_bytes(name, &bytes)?;
-        let blob = bytes.windows(3).position(|w| w == b"  _").unwrap_or(bytes.len());
+        let blob = bytes
+            .windows(3)
+            .position(|w| w == b"  _")
+            .unwrap_or(bytes.len());
         for cut in (0..bytes.len()).step_by(13) {
             match read_bytes(name, &bytes[..cut]) {
                 Err(e) => assert!(e.to_string().starts_with(name), "{e}"),
@@ -684,9 +1039,15 @@ fn truncated_and_corrupted_fixtures_never_panic() -> R {
     }
     // A raw appended blob cut in the middle: named with a byte offset.
     let bytes = std::fs::read(fixture("mixed_appended_raw.vtu"))?;
-    let blob = bytes.windows(17).position(|w| w == b"\n  </AppendedData").unwrap_or(0);
+    let blob = bytes
+        .windows(17)
+        .position(|w| w == b"\n  </AppendedData")
+        .unwrap_or(0);
     let e = err_of("cut.vtu", &bytes[..blob.saturating_sub(100)]);
-    assert!(e.starts_with("cut.vtu, byte ") && e.contains("remain"), "{e}");
+    assert!(
+        e.starts_with("cut.vtu, byte ") && e.contains("remain"),
+        "{e}"
+    );
     Ok(())
 }
 
@@ -722,13 +1083,22 @@ fn time_reading_ball_1m() -> R {
     );
     let t = std::time::Instant::now();
     let _ = read(&p)?;
-    println!("vtu read incl. file read: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    println!(
+        "vtu read incl. file read: {:.1} ms",
+        t.elapsed().as_secs_f64() * 1e3
+    );
     let (mesh, _) = TetMesh::from_mixed(m)?;
     let dir = tempfile::tempdir()?;
     for ascii in [false, true] {
         let out = std::env::var_os("TETVIS_VTU_OUT").map_or_else(
             || dir.path().join(if ascii { "a.vtu" } else { "b.vtu" }),
-            |d| PathBuf::from(d).join(if ascii { "ball_1m_ascii.vtu" } else { "ball_1m_binary.vtu" }),
+            |d| {
+                PathBuf::from(d).join(if ascii {
+                    "ball_1m_ascii.vtu"
+                } else {
+                    "ball_1m_binary.vtu"
+                })
+            },
         );
         let t = std::time::Instant::now();
         io::write(&mesh, &out, &WriteOptions::DEFAULT.with_ascii(ascii))?;

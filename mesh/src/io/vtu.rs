@@ -16,7 +16,7 @@
 //! are refused, naming the cell.
 //!
 //! # Writing
-//! [`write`] writes one piece, appended raw binary with zlib-compressed blocks of 32 768 bytes
+//! [`write()`] writes one piece, appended raw binary with zlib-compressed blocks of 32 768 bytes
 //! (`header_type="UInt64"`): Float64 points, Int64 connectivity and offsets, UInt8 types and
 //! every point and cell field as Float32 with its `NumberOfComponents`. With
 //! [`WriteOptions::ascii`] it writes `format="ascii"` instead, with numbers that read back
@@ -50,6 +50,10 @@ const RAW_CHUNK: usize = 3 * 8 * 8192;
 
 /// The block size the writer compresses with.
 const WRITE_BLOCK: usize = 32_768;
+
+/// The writer's zlib level: on the 1M-tet ball, level 3 gives files within 1 % of level 6's
+/// size in under half the time.
+const ZLIB_LEVEL: u32 = 3;
 
 /// A lenient standard-alphabet base64 engine: padding optional, trailing bits allowed.
 const B64: GeneralPurpose = GeneralPurpose::new(
@@ -610,12 +614,11 @@ fn parse_doc<'a>(ctx: &Ctx<'a>) -> Result<Doc<'a>, ImportError> {
                         piece = Some(p);
                     }
                 }
-                3 if piece.is_some()
+                3 if !empty
+                    && piece.is_some()
                     && stack.get(2).map(Vec::as_slice) == Some(b"Piece".as_slice()) =>
                 {
-                    if !empty {
-                        section = Section::from_name(&name);
-                    }
+                    section = Section::from_name(&name);
                 }
                 4 if section.is_some() && name == b"DataArray" => {
                     let attrs = attributes(ctx, e, pos)?;
@@ -656,22 +659,14 @@ fn parse_doc<'a>(ctx: &Ctx<'a>) -> Result<Doc<'a>, ImportError> {
                     _ => {}
                 }
             }
-            Event::Text(t) => {
-                if stack.len() == 5 {
-                    if let Some(a) = array.as_mut() {
-                        if let Cow::Borrowed(b) = t.into_inner() {
-                            a.text.push((b, pos));
-                        }
-                    }
+            Event::Text(t) if stack.len() == 5 => {
+                if let (Some(a), Cow::Borrowed(b)) = (array.as_mut(), t.into_inner()) {
+                    a.text.push((b, pos));
                 }
             }
-            Event::CData(t) => {
-                if stack.len() == 5 {
-                    if let Some(a) = array.as_mut() {
-                        if let Cow::Borrowed(b) = t.into_inner() {
-                            a.text.push((b, pos + 9));
-                        }
-                    }
+            Event::CData(t) if stack.len() == 5 => {
+                if let (Some(a), Cow::Borrowed(b)) = (array.as_mut(), t.into_inner()) {
+                    a.text.push((b, pos + 9));
                 }
             }
             Event::Eof => {
@@ -1388,7 +1383,6 @@ struct Group<'a> {
 }
 
 struct PiecePlan<'a> {
-    pos: usize,
     npoints: usize,
     points: Option<Plan<'a>>,
     groups: Vec<Group<'a>>,
@@ -1418,7 +1412,7 @@ fn plan_fields<'a>(
             .clone()
             .unwrap_or_else(|| format!("{assoc}_array_{i}"));
         let plan = doc.plan(ctx, a, &format!("{assoc} array \"{name}\""))?;
-        let want = tuples.checked_mul(a.ncomp).unwrap_or(usize::MAX);
+        let want = tuples.saturating_mul(a.ncomp);
         if plan.n != want {
             return Err(ctx.at_line(
                 a.pos,
@@ -1546,7 +1540,6 @@ fn plan_piece<'a>(
     let point_fields = plan_fields(ctx, doc, &p.point_data, npoints, "point")?;
     let cell_fields = plan_fields(ctx, doc, &p.cell_data, ncells, "cell")?;
     Ok(PiecePlan {
-        pos: p.pos,
         npoints,
         points,
         groups,
@@ -1695,7 +1688,11 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
                 Types::Poly(sec) => {
                     let offs = mesh.offsets.get(cbase..=cbase + g.ncells).unwrap_or(&[]);
                     for w in offs.windows(2) {
-                        let n = w.get(1).copied().unwrap_or(0) - w.first().copied().unwrap_or(0);
+                        let n = w
+                            .get(1)
+                            .copied()
+                            .unwrap_or(0)
+                            .saturating_sub(w.first().copied().unwrap_or(0));
                         mesh.types.push(match (sec, n) {
                             (0, 1) => CellType::Vertex,
                             (0, _) => CellType::PolyVertex,
@@ -1758,7 +1755,6 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
             }
         }
     }
-    let _ = plans.first().map(|p| p.pos);
     mesh.check().map_err(|e| ctx.mesh_err(e))?;
     Ok(Dataset::Unstructured(mesh))
 }
@@ -1946,7 +1942,7 @@ fn compressed_blob(d: &Data<'_>) -> std::io::Result<Vec<u8>> {
             || {
                 (
                     Vec::with_capacity(WRITE_BLOCK),
-                    flate2::Compress::new(flate2::Compression::new(5), true),
+                    flate2::Compress::new(flate2::Compression::new(ZLIB_LEVEL), true),
                 )
             },
             |(buf, comp), i| {
