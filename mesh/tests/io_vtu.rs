@@ -607,6 +607,10 @@ fn round_trip_binary_and_ascii_is_exact() -> R {
         io::write(&mesh, &p, &WriteOptions::DEFAULT.with_ascii(ascii))?;
         let got = read(&p)?;
         assert_same(&mesh, &got, name);
+        // For checking by hand with VTK's reader.
+        if let Some(out) = std::env::var_os("TETVIS_VTU_OUT") {
+            std::fs::copy(&p, Path::new(&out).join(name))?;
+        }
         let text = std::fs::read(&p)?;
         let head = String::from_utf8_lossy(&text).into_owned();
         assert!(head.contains("header_type=\"UInt64\""), "{name}");
@@ -860,6 +864,26 @@ fn malformed_binary_data() -> R {
             m.points
         );
     }
+    // Compressed, header and blocks as one stream (16-byte header: not a multiple of 3).
+    let single = b64(&[header(1, 96, 0, &[zlen]), z.clone()].concat());
+    assert_eq!(
+        read_bytes("s.vtu", binary_doc(&single, comp, "UInt32").as_bytes())?.points,
+        m.points
+    );
+    // The same with a UInt64 header (32 bytes), separately and as one stream.
+    let h64: Vec<u8> = [1u64, 96, 0, zlen]
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    for text in [
+        b64(&h64) + &b64(&z),
+        b64(&[h64.clone(), z.clone()].concat()),
+    ] {
+        assert_eq!(
+            read_bytes("h64.vtu", binary_doc(&text, comp, "UInt64").as_bytes())?.points,
+            m.points
+        );
+    }
     // With line breaks inside the base64.
     let broken: String = b64(&one)
         .chars()
@@ -975,7 +999,16 @@ fn malformed_binary_data() -> R {
             vec!["90 data bytes"],
         ),
         // Empty.
-        (binary_doc("", comp, "UInt32"), "empty.vtu", vec!["header"]),
+        (
+            binary_doc("", comp, "UInt32"),
+            "empty.vtu",
+            vec!["line 3", "0 values"],
+        ),
+        (
+            binary_doc("AQAAAA==", comp, "UInt32"),
+            "hdr.vtu",
+            vec!["byte ", "compression header"],
+        ),
         // Unknown compressor.
         (
             binary_doc(

@@ -917,6 +917,17 @@ impl<'a> Doc<'a> {
                 }
             }
         };
+        if matches!(&stream, Stream::B64(t, 0) if t.is_empty()) {
+            // An empty inline array (no header at all): no values.
+            return Ok(Plan {
+                what,
+                dtype,
+                n: 0,
+                source: Source::Ascii(Vec::new()),
+                pos: a.pos,
+                big_endian: self.big_endian,
+            });
+        }
         let be = self.big_endian;
         let hs = self.header_size;
         let err = |reason: String| ctx.at_byte(file_pos, format!("{what}: {reason}"));
@@ -925,18 +936,18 @@ impl<'a> Doc<'a> {
             stream_bytes(&stream, 0, hs, &mut buf).map_err(|e| err(format!("header: {e}")))?,
             be,
         );
-        let codec = match (&self.compressor, a.format == Format::Ascii) {
-            (Compressor::None, _) => Codec::Stored,
-            (Compressor::Zlib, _) => Codec::Zlib,
-            (Compressor::Lz4, _) => Codec::Lz4,
-            (Compressor::Lzma, _) => {
+        let codec = match &self.compressor {
+            Compressor::None => Codec::Stored,
+            Compressor::Zlib => Codec::Zlib,
+            Compressor::Lz4 => Codec::Lz4,
+            Compressor::Lzma => {
                 return Err(ImportError::unsupported(
                     ctx.path,
                     Location::Byte(file_pos as u64),
                     format!("{what}: vtkLZMADataCompressor (LZMA-compressed data); re-save the file with zlib or no compression"),
                 ))
             }
-            (Compressor::Other(c), _) => {
+            Compressor::Other(c) => {
                 return Err(ImportError::unsupported(
                     ctx.path,
                     Location::Byte(file_pos as u64),
@@ -2107,6 +2118,21 @@ mod tests {
             m.point_data.get("s").map(|f| f.values().to_vec()),
             Some(vec![1.0, 2.0, 3.0, 4.5])
         );
+        Ok(())
+    }
+
+    #[test]
+    fn old_type_names_and_cdata() -> Result<(), ImportError> {
+        let doc = ONE_TET
+            .replace("type=\"Float32\"", "type=\"Float\"")
+            .replace(
+                "type=\"Int32\" Name=\"connectivity\" format=\"ascii\">0 1 2 3<",
+                "type=\"Int\" Name=\"connectivity\" format=\"ascii\"><![CDATA[0 1 2 3]]><",
+            );
+        assert!(doc.contains("CDATA") && doc.contains("\"Float\""));
+        let m = read_str(&doc)?;
+        assert_eq!(m.cell(0), &[0, 1, 2, 3]);
+        assert_eq!(m.point_data.get("s").map(|f| f.values()[3]), Some(4.5));
         Ok(())
     }
 
