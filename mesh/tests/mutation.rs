@@ -87,14 +87,12 @@ fn mutate(src: &[u8], rng: &mut Rng) -> Vec<u8> {
                     b.drain(lines[j] + 1..=lines[j + 1]);
                 }
             }
-            6 => {
+            6 if n > 0 => {
                 // Repeat a chunk.
-                if n > 0 {
-                    let s = rng.below(n);
-                    let e = (s + 1 + rng.below(64)).min(n);
-                    let chunk = b[s..e].to_vec();
-                    b.splice(s..s, chunk);
-                }
+                let s = rng.below(n);
+                let e = (s + 1 + rng.below(64)).min(n);
+                let chunk = b[s..e].to_vec();
+                b.splice(s..s, chunk);
             }
             _ if n > 0 => {
                 // Overwrite a 4- or 8-byte word with an extreme integer (binary headers).
