@@ -45,7 +45,9 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     let loaded = load(&args.input, &stages)?;
     stages.stage("building the face adjacency");
     let mesh = &loaded.mesh;
+    let t_adj = Instant::now();
     let boundary = mesh.adjacency().boundary_faces().len();
+    let adjacency_seconds = t_adj.elapsed().as_secs_f64();
     let seconds = t0.elapsed().as_secs_f64();
     stages.stage("validating");
     let report = mesh.validate();
@@ -59,8 +61,11 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         .collect();
     let bounds = mesh.bounds().map(|b| b.to_array());
     if args.json {
-        let by_type: serde_json::Map<String, serde_json::Value> =
-            loaded.input_cells.iter().map(|(t, n)| (t.name().to_string(), json!(n))).collect();
+        let by_type: serde_json::Map<String, serde_json::Value> = loaded
+            .input_cells
+            .iter()
+            .map(|(t, n)| (t.name().to_string(), json!(n)))
+            .collect();
         let v = json!({
             "file": args.input.file.display().to_string(),
             "format": loaded.format.name(),
@@ -78,6 +83,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
             "degenerate_cells": mesh.degenerate_cells().len(),
             "seconds": seconds,
             "read_seconds": loaded.read_seconds,
+            "adjacency_seconds": adjacency_seconds,
             "mesh_bytes": mesh.heap_bytes(),
             "peak_rss_bytes": peak_rss_bytes(),
         });
@@ -90,8 +96,19 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         println!("grid            {k}, {} x {} x {} points", d[0], d[1], d[2]);
     }
     println!("points          {}", mesh.num_points());
-    let cells: Vec<String> = loaded.input_cells.iter().map(|(t, n)| format!("{n} {t}")).collect();
-    println!("cells           {}", if cells.is_empty() { "none".into() } else { cells.join(", ") });
+    let cells: Vec<String> = loaded
+        .input_cells
+        .iter()
+        .map(|(t, n)| format!("{n} {t}"))
+        .collect();
+    println!(
+        "cells           {}",
+        if cells.is_empty() {
+            "none".into()
+        } else {
+            cells.join(", ")
+        }
+    );
     println!("tetrahedra      {}", mesh.num_cells());
     if loaded.conversion.skipped_lower_dimension > 0 {
         println!(
@@ -100,7 +117,10 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         );
     }
     match bounds {
-        Some(b) => println!("bounds          x [{}, {}]  y [{}, {}]  z [{}, {}]", b[0], b[3], b[1], b[4], b[2], b[5]),
+        Some(b) => println!(
+            "bounds          x [{}, {}]  y [{}, {}]  z [{}, {}]",
+            b[0], b[3], b[1], b[4], b[2], b[5]
+        ),
         None => println!("bounds          none"),
     }
     println!("boundary faces  {boundary}");
@@ -112,7 +132,11 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         let what = if f.is_scalar() { "" } else { "|v| " };
         println!(
             "{}{:<5} {:<24} {:<14} {what}[{lo}, {hi}]",
-            if i == 0 { "fields          " } else { "                " },
+            if i == 0 {
+                "fields          "
+            } else {
+                "                "
+            },
             a.as_str(),
             f.name(),
             kind(f)

@@ -2,9 +2,14 @@
 //!
 //! Neighbour `i` of a cell is the cell across the face opposite its vertex `i`, or `None` at
 //! the boundary. Built in expected O(n): a vertex-to-cell incidence table (CSR), then, for
-//! each face, a scan of the cells around its least-shared vertex. Each cell fills in its own
-//! four neighbours, so the build runs in parallel with no shared writes and gives the same
-//! result at any thread count.
+//! each vertex v in parallel, the faces whose smallest vertex is v are gathered from the cells
+//! around v, sorted by their other two vertices, and matched in pairs. Every face belongs to
+//! exactly one smallest vertex, so every neighbour slot is written exactly once: the result
+//! does not depend on the thread count. The cells around a vertex are few (about 23 in a
+//! typical mesh), so the sort is tiny and the memory traffic is one pass over the cells per
+//! vertex instead of one scan per face.
+
+use std::sync::atomic::{AtomicU32, Ordering};
 
 use rayon::prelude::*;
 
@@ -70,17 +75,58 @@ impl VertexCells {
     }
 }
 
+/// One slot of the per-vertex face table: the key (other two vertices), the first two slots
+/// seen with it, and how many were seen.
+type TableEntry = (u64, u32, u32, u32);
+const EMPTY_KEY: u64 = u64::MAX;
+
+/// Pairs up equal faces among `faces` (all with the same smallest vertex) through a small
+/// open-addressing table, and stores the neighbours: two faces with one key are neighbours,
+/// three or more are non-manifold.
+fn match_faces(faces: &[((u32, u32), u32)], table: &mut Vec<TableEntry>, slots: &[AtomicU32]) {
+    let size = (faces.len() * 2).next_power_of_two().max(8);
+    table.clear();
+    table.resize(size, (EMPTY_KEY, 0, 0, 0));
+    let mask = size - 1;
+    for &((a, b), slot) in faces {
+        let key = (u64::from(a) << 32) | u64::from(b);
+        // Fibonacci hashing of the key; linear probing.
+        let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) as usize & mask;
+        loop {
+            let e = &mut table[h];
+            if e.0 == EMPTY_KEY {
+                *e = (key, slot, 0, 1);
+                break;
+            }
+            if e.0 == key {
+                e.3 += 1;
+                match e.3 {
+                    2 => {
+                        e.2 = slot;
+                        slots[e.1 as usize].store(slot / 4, Ordering::Relaxed);
+                        slots[slot as usize].store(e.1 / 4, Ordering::Relaxed);
+                    }
+                    3 => {
+                        for s in [e.1, e.2, slot] {
+                            slots[s as usize].store(NON_MANIFOLD, Ordering::Relaxed);
+                        }
+                    }
+                    _ => slots[slot as usize].store(NON_MANIFOLD, Ordering::Relaxed),
+                }
+                break;
+            }
+            h = (h + 1) & mask;
+        }
+    }
+}
+
 /// The face adjacency of a tetrahedral mesh.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Adjacency {
-    neighbors: Vec<[u32; 4]>,
+    /// `neighbors[4 * c + i]`: the cell across face `i` of cell `c`, or `NONE`.
+    neighbors: Vec<u32>,
     boundary: Vec<FaceId>,
     non_manifold: Vec<FaceId>,
-}
-
-#[inline]
-fn has(c: &[u32; 4], v: u32) -> bool {
-    (c[0] == v) | (c[1] == v) | (c[2] == v) | (c[3] == v)
 }
 
 impl Adjacency {
@@ -93,53 +139,57 @@ impl Adjacency {
     /// If a vertex id is `>= num_points` (a [`crate::TetMesh`] never has one).
     #[must_use]
     pub fn build(cells: &[[u32; 4]], num_points: usize) -> Self {
-        let vc = VertexCells::build(cells, num_points);
-        let mut neighbors = vec![[NONE; 4]; cells.len()];
-        neighbors
-            .par_iter_mut()
-            .with_min_len(4096)
-            .enumerate()
-            .for_each(|(ci, out)| {
-                let c = cells[ci];
-                for (i, slot) in out.iter_mut().enumerate() {
-                    let f = [c[(i + 1) % 4], c[(i + 2) % 4], c[(i + 3) % 4]];
-                    // Scan around the least-shared vertex of the face.
-                    let (mut a, mut b, mut e) = (f[0], f[1], f[2]);
-                    if vc.degree(b) < vc.degree(a) {
-                        std::mem::swap(&mut a, &mut b);
-                    }
-                    if vc.degree(e) < vc.degree(a) {
-                        std::mem::swap(&mut a, &mut e);
-                    }
-                    let mut found = NONE;
-                    for &d in vc.around(a) {
-                        if d as usize == ci {
-                            continue;
+        let slots: Vec<AtomicU32> = (0..cells.len() * 4).map(|_| AtomicU32::new(NONE)).collect();
+        {
+            let vc = VertexCells::build(cells, num_points);
+            (0..num_points as u32)
+                .into_par_iter()
+                .with_min_len(512)
+                .for_each_init(
+                    || (Vec::new(), Vec::new(), Vec::new()),
+                    |(around, faces, table), v| {
+                        // Gather the cells around v first: a tight loop of independent loads
+                        // that the processor overlaps, since cells around a vertex are usually
+                        // far apart in memory.
+                        around.clear();
+                        around.extend(vc.around(v).iter().map(|&c| (c, cells[c as usize])));
+                        // (other two vertices, ascending; slot 4c + i) of the faces whose
+                        // smallest vertex is v.
+                        faces.clear();
+                        for &(c, cell) in around.iter() {
+                            for i in 0..4 {
+                                let f = [cell[(i + 1) % 4], cell[(i + 2) % 4], cell[(i + 3) % 4]];
+                                if cell[i] == v || f.iter().any(|&x| x < v) {
+                                    continue;
+                                }
+                                let (a, b) = match (f[0] == v, f[1] == v) {
+                                    (true, _) => (f[1], f[2]),
+                                    (_, true) => (f[0], f[2]),
+                                    _ => (f[0], f[1]),
+                                };
+                                faces.push(((a.min(b), a.max(b)), c * 4 + i as u32));
+                            }
                         }
-                        let dc = &cells[d as usize];
-                        if has(dc, b) && has(dc, e) {
-                            found = if found == NONE { d } else { NON_MANIFOLD };
-                        }
-                    }
-                    *slot = found;
-                }
-            });
+                        match_faces(faces, table, &slots);
+                    },
+                );
+        }
+        // Same size and alignment: this collects in place, without a second buffer.
+        let mut neighbors: Vec<u32> = slots.into_iter().map(AtomicU32::into_inner).collect();
         let mut boundary = Vec::new();
         let mut non_manifold = Vec::new();
-        for (ci, n) in neighbors.iter_mut().enumerate() {
-            for (i, s) in n.iter_mut().enumerate() {
-                let face = FaceId {
-                    cell: CellId(ci as u32),
-                    local: i as u8,
-                };
-                match *s {
-                    NONE => boundary.push(face),
-                    NON_MANIFOLD => {
-                        non_manifold.push(face);
-                        *s = NONE;
-                    }
-                    _ => {}
+        for (k, s) in neighbors.iter_mut().enumerate() {
+            let face = FaceId {
+                cell: CellId((k / 4) as u32),
+                local: (k % 4) as u8,
+            };
+            match *s {
+                NONE => boundary.push(face),
+                NON_MANIFOLD => {
+                    non_manifold.push(face);
+                    *s = NONE;
                 }
+                _ => {}
             }
         }
         Self {
@@ -156,7 +206,7 @@ impl Adjacency {
     #[inline]
     #[must_use]
     pub fn neighbor(&self, cell: CellId, i: usize) -> Option<CellId> {
-        match self.neighbors[cell.index()][i] {
+        match self.neighbors[4 * cell.index() + i] {
             NONE => None,
             n => Some(CellId(n)),
         }
@@ -168,7 +218,13 @@ impl Adjacency {
     /// If `cell` is out of range.
     #[must_use]
     pub fn neighbors(&self, cell: CellId) -> [Option<CellId>; 4] {
-        let n = self.neighbors[cell.index()];
+        let k = 4 * cell.index();
+        let n = [
+            self.neighbors[k],
+            self.neighbors[k + 1],
+            self.neighbors[k + 2],
+            self.neighbors[k + 3],
+        ];
         n.map(|v| if v == NONE { None } else { Some(CellId(v)) })
     }
 
@@ -187,7 +243,7 @@ impl Adjacency {
     /// Heap bytes held.
     #[must_use]
     pub fn heap_bytes(&self) -> usize {
-        self.neighbors.capacity() * 16
+        self.neighbors.capacity() * 4
             + (self.boundary.capacity() + self.non_manifold.capacity()) * 8
     }
 }
