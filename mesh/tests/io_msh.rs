@@ -249,8 +249,8 @@ fn check_means(m: &MixedMesh, cell: usize, rules: &[(usize, &[usize])]) {
     for &(k, of) in rules {
         let mut mean = [0.0; 3];
         for &j in of {
-            for d in 0..3 {
-                mean[d] += m.points[c[j] as usize][d] / of.len() as f64;
+            for (mv, pv) in mean.iter_mut().zip(m.points[c[j] as usize]) {
+                *mv += pv / of.len() as f64;
             }
         }
         let p = m.points[c[k] as usize];
@@ -588,6 +588,18 @@ fn write_edge_cases() -> R {
     io::write(&t, &p, &WriteOptions::DEFAULT)?;
     let back = read(&p)?;
     assert_eq!(back.cell(0), &t.cells()[0]);
+    // The ASCII layout, line by line (the entity's bounding box is min x, y, z then max).
+    let p = dir.path().join("one_a.msh");
+    io::write(&t, &p, &WriteOptions::DEFAULT.with_ascii(true))?;
+    let text = std::fs::read_to_string(&p)?;
+    let c = t.cells()[0].map(|v| v + 1);
+    let want = format!(
+        "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Entities\n0 0 0 1\n1 0 0 0 1 1 1 0 0\n$EndEntities\n\
+         $Nodes\n1 4 1 4\n3 1 0 4\n1\n2\n3\n4\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n$EndNodes\n\
+         $Elements\n1 1 1 1\n3 1 4 1\n1 {} {} {} {}\n$EndElements\n",
+        c[0], c[1], c[2], c[3]
+    );
+    assert_eq!(text, want);
     Ok(())
 }
 
@@ -785,7 +797,8 @@ fn medit_fixtures() -> R {
 #[test]
 fn medit_data_sets() -> R {
     use CellType::*;
-    let cases: &[(&str, usize, &[(CellType, usize)])] = &[
+    type Case = (&'static str, usize, &'static [(CellType, usize)]);
+    let cases: &[Case] = &[
         ("sfepy-meshes/elbow.mesh", 1823, &[(Tetra, 8161)]),
         ("sfepy-meshes/cube_sphere.mesh", 1337, &[(Tetra, 6797)]),
         ("sfepy-meshes/cylinder.mesh", 354, &[(Tetra, 1348)]),
@@ -928,5 +941,111 @@ fn tetgen_missing_partner_and_errors() -> R {
     std::fs::write(&ele, "1 4 0\n1 1 2 3 4\n")?;
     let m = mixed(tetgen::read_files(&node)?)?;
     assert_eq!(m.cell(0), &[0, 1, 2, 3]);
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Mutated inputs: never a panic, every error names the file.
+// ---------------------------------------------------------------------------------------------
+
+/// xorshift64*: a small deterministic generator for mutations.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+/// `rounds` random mutations of `good`: byte flips, interesting bytes and numbers written in
+/// place, deletions, duplications.
+fn mutations(good: &[u8], rounds: usize, seed: u64) -> Vec<Vec<u8>> {
+    let mut rng = Rng(seed);
+    let mut out = Vec::with_capacity(rounds);
+    for _ in 0..rounds {
+        let mut b = good.to_vec();
+        for _ in 0..1 + rng.below(4) {
+            let at = rng.below(b.len());
+            match rng.below(6) {
+                0 => b[at] ^= 1 << rng.below(8),
+                1 => b[at] = [0, 0xff, b'$', b'\n', b' ', b'-', b'9', b'"'][rng.below(8)],
+                2 => {
+                    let v: [u8; 8] = match rng.below(4) {
+                        0 => u64::MAX.to_le_bytes(),
+                        1 => (1u64 << 40).to_le_bytes(),
+                        2 => (-1i64).to_le_bytes(),
+                        _ => 0x7fff_ffffu64.to_le_bytes(),
+                    };
+                    let end = (at + 8).min(b.len());
+                    b[at..end].copy_from_slice(&v[..end - at]);
+                }
+                3 => {
+                    let s: &[u8] =
+                        [&b"1000000000000"[..], b"-1", b"nan", b"99", b"$End"][rng.below(5)];
+                    b.splice(at..(at + 1).min(b.len()), s.iter().copied());
+                }
+                4 => {
+                    let end = (at + 1 + rng.below(64)).min(b.len());
+                    b.drain(at..end);
+                }
+                _ => {
+                    let end = (at + 1 + rng.below(64)).min(b.len());
+                    let piece = b[at..end].to_vec();
+                    b.splice(at..at, piece);
+                }
+            }
+            if b.is_empty() {
+                break;
+            }
+        }
+        out.push(b);
+    }
+    out
+}
+
+/// Set `TETVIS_MUTATIONS` for a longer run (default 300 mutations per file).
+#[test]
+fn mutated_files_never_panic() -> R {
+    let rounds = std::env::var("TETVIS_MUTATIONS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300);
+    let cases: &[(&str, &str)] = &[
+        ("msh/box_41b.msh", "m.msh"),
+        ("msh/box_41a.msh", "m.msh"),
+        ("msh/box_22b.msh", "m.msh"),
+        ("msh/box_22a.msh", "m.msh"),
+        ("msh/box_partitioned_41b.msh", "m.msh"),
+        ("msh/reference_22b.msh", "m.msh"),
+        ("medit/mixed.mesh", "m.mesh"),
+        ("tetgen/box.node", "m.node"),
+    ];
+    for (k, &(rel, name)) in cases.iter().enumerate() {
+        let good = std::fs::read(fixture(rel))?;
+        let p = Path::new(name);
+        for b in mutations(&good, rounds, 0x9e37_79b9_7f4a_7c15 ^ k as u64) {
+            let r = match name {
+                "m.msh" => msh::read(p, &b),
+                "m.mesh" => medit::read(p, &b),
+                _ => tetgen::read_node_only(p, &b),
+            };
+            if let Err(e) = r {
+                assert!(e.to_string().starts_with(name), "{e}");
+            }
+        }
+    }
+    let ele = std::fs::read(fixture("tetgen/box.ele"))?;
+    for b in mutations(&ele, rounds, 7) {
+        if let Err(e) = tetgen::read_ele(Path::new("m.ele"), &b, 32, 1) {
+            assert!(e.to_string().starts_with("m.ele"), "{e}");
+        }
+    }
     Ok(())
 }

@@ -516,8 +516,6 @@ struct Entity {
 /// A view being assembled from `$NodeData`/`$ElementData` blocks.
 struct DataField {
     cell: bool,
-    base: String,
-    step: i64,
     name: String,
     components: usize,
     values: Vec<f32>,
@@ -541,6 +539,8 @@ struct Reader<'a> {
     has_geometrical: bool,
     entities: HashMap<(i64, i64), Entity>,
     data: Vec<DataField>,
+    data_index: HashMap<(bool, String, i64, usize), usize>,
+    data_names: std::collections::HashSet<(bool, String)>,
     data_bytes: usize,
 }
 
@@ -572,6 +572,8 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
         has_geometrical: false,
         entities: HashMap::new(),
         data: Vec::new(),
+        data_index: HashMap::new(),
+        data_names: std::collections::HashSet::new(),
         data_bytes: 0,
     };
     r.header()?;
@@ -1335,10 +1337,9 @@ impl Reader<'_> {
             },
         )?;
         // Find the field this block continues, or start one.
-        let idx = match self.data.iter().position(|f| {
-            f.cell == cell && f.base == base && f.step == step && f.components == components
-        }) {
-            Some(i) => i,
+        let key = (cell, base.clone(), step, components);
+        let idx = match self.data_index.get(&key) {
+            Some(&i) => i,
             None => {
                 let need = target
                     .checked_mul(components)
@@ -1356,24 +1357,21 @@ impl Reader<'_> {
                         ))
                     }
                 }
-                let k = self
-                    .data
-                    .iter()
-                    .filter(|f| f.cell == cell && f.base == base)
-                    .count();
-                let name = if k == 0 {
-                    base.clone()
-                } else {
-                    format!("{base}_{k}")
-                };
+                // The first block of a name keeps it; later time steps get _1, _2, ….
+                let mut k = 0usize;
+                let mut name = base.clone();
+                while self.data_names.contains(&(cell, name.clone())) {
+                    k += 1;
+                    name = format!("{base}_{k}");
+                }
+                self.data_names.insert((cell, name.clone()));
                 self.data.push(DataField {
                     cell,
-                    base: base.clone(),
-                    step,
                     name,
                     components,
                     values: vec![f32::NAN; target * components],
                 });
+                self.data_index.insert(key, self.data.len() - 1);
                 self.data.len() - 1
             }
         };
@@ -1629,8 +1627,8 @@ pub fn write(mesh: &TetMesh, w: &mut dyn Write, opts: &WriteOptions) -> std::io:
         o.bytes(b"\n$EndMeshFormat\n")?;
     }
     // $Entities: one volume, no physical tags, no bounding surfaces.
-    let bb = mesh.bounds().map_or([0.0; 6], |b| b.to_array());
-    let bbox = [bb[0], bb[2], bb[4], bb[1], bb[3], bb[5]];
+    // [xmin, ymin, zmin, xmax, ymax, zmax], as gmsh's entities give their bounding boxes.
+    let bbox = mesh.bounds().map_or([0.0; 6], |b| b.to_array());
     o.bytes(b"$Entities\n")?;
     if ascii {
         o.bytes(b"0 0 0 1\n1")?;
@@ -1838,6 +1836,41 @@ mod tests {
         let t = t.unwrap_or_default();
         assert!(t[0].is_nan() && t[2].is_nan());
         assert_eq!((t[1], t[4]), (2.5, -1.0));
+        Ok(())
+    }
+
+    #[test]
+    fn huge_sparse_tags() -> Result<(), ImportError> {
+        let big = V2
+            .replace("\n10 0 0 0", "\n100000000000000 0 0 0")
+            .replace(" 10 20 30", " 100000000000000 20 30")
+            .replace("\n9 2 2 1 2", "\n900000000000 2 2 1 2");
+        let m = mixed(read(p(), big.as_bytes())?);
+        assert_eq!(m.cell(0), &[0, 1, 2, 3]);
+        assert_eq!(m.cell(2), &[0, 1, 2]);
+        Ok(())
+    }
+
+    #[test]
+    fn time_steps_and_names() -> Result<(), ImportError> {
+        let step = |name: &str, k: u32, v: f32| {
+            format!("$NodeData\n1\n\"{name}\"\n1\n0\n3\n{k}\n1\n1\n10 {v}\n$EndNodeData\n")
+        };
+        let s = format!(
+            "{V2}{}{}{}{}",
+            step("T", 1, 1.0),
+            step("T_1", 0, 2.0),
+            step("T", 1, 3.0),
+            step("T", 2, 4.0)
+        );
+        let m = mixed(read(p(), s.as_bytes())?);
+        let first = |n: &str| m.point_data.get(n).map(|f| f.values()[0]);
+        // V2's own "T" is step 0; step 1 of T is T_1 (and a later block of the same step
+        // fills it again); the view called T_1 becomes T_1_1; step 2 is T_2.
+        assert_eq!(first("T_1"), Some(3.0));
+        assert_eq!(first("T_1_1"), Some(2.0));
+        assert_eq!(first("T_2"), Some(4.0));
+        assert_eq!(m.point_data.len(), 4);
         Ok(())
     }
 
