@@ -172,14 +172,25 @@ impl<'a> Cursor<'a> {
         count: u64,
         min_bytes_each: u64,
     ) -> Result<usize, ImportError> {
+        // The location costs a scan of the file for text: work it out only for the message.
         check_count(
             self.path,
-            self.loc(at),
+            Location::File,
             what,
             count,
             min_bytes_each,
             self.remaining(),
         )
+        .or_else(|_| {
+            check_count(
+                self.path,
+                self.loc(at),
+                what,
+                count,
+                min_bytes_each,
+                self.remaining(),
+            )
+        })
     }
 
     /// Skips whitespace (and comments, where enabled).
