@@ -102,8 +102,8 @@ fn canonical(m: &MixedMesh) -> MixedMesh {
 }
 
 /// Whether `a` and `b` hold the same points, cells and fields in any order: exactly when
-/// `tol` is 0, else with coordinates within `tol` and field values within `tol` relative
-/// (gmsh's ASCII files have 16 significant digits, not the 17 that doubles need).
+/// `tol` is 0, else with coordinates within `tol` and field values within one f32 epsilon
+/// (relative): gmsh's ASCII files have 16 significant digits, not the 17 doubles need.
 fn same_content(a: &MixedMesh, b: &MixedMesh, tol: f64) -> Result<(), String> {
     let (a, b) = (canonical(a), canonical(b));
     if (a.types != b.types) || (a.offsets != b.offsets) || (a.connectivity != b.connectivity) {
@@ -134,8 +134,7 @@ fn same_content(a: &MixedMesh, b: &MixedMesh, tol: f64) -> Result<(), String> {
                 let ok = if tol == 0.0 {
                     x.to_bits() == y.to_bits()
                 } else {
-                    (x.is_nan() && y.is_nan())
-                        || f64::from((x - y).abs()) <= tol * f64::from(x.abs().max(1.0))
+                    (x.is_nan() && y.is_nan()) || (x - y).abs() <= f32::EPSILON * x.abs().max(1.0)
                 };
                 if !ok {
                     return Err(format!("{what} field {} value {k}: {x} / {y}", f.name()));
@@ -170,7 +169,7 @@ fn encodings_agree(stem: &str, encs: &[&str]) -> Result<MixedMesh, Box<dyn Error
             .map_err(|e| format!("{stem}_{} / {stem}_{}: {e}", w[0].0, w[1].0))?;
     }
     for (e, m) in &meshes {
-        same_content(&meshes[0].1, m, 1e-6)
+        same_content(&meshes[0].1, m, 1e-15)
             .map_err(|err| format!("{stem}_{} / {stem}_{e}: {err}", meshes[0].0))?;
     }
     Ok(meshes.swap_remove(0).1)
