@@ -33,7 +33,7 @@
 //! types are reported as unsupported.
 //!
 //! # The writer
-//! [`write`] writes 4.1 (binary unless [`WriteOptions::ascii`]): `$MeshFormat`, one volume
+//! [`write()`] writes 4.1 (binary unless [`WriteOptions::ascii`]): `$MeshFormat`, one volume
 //! entity in `$Entities`, `$Nodes`, `$Elements` (type 4, tags from 1), and one `$NodeData` /
 //! `$ElementData` view per field (time 0, step 0). Reading such a file back gives the same
 //! points, cells and fields, plus `gmsh:geometrical` (1 everywhere) unless the mesh had a cell
