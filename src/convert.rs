@@ -42,7 +42,11 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         )));
     }
     stages.stage(format!("writing {}", out.display()));
-    io::write(&loaded.mesh, out, &WriteOptions::DEFAULT.with_ascii(args.ascii))?;
+    io::write(
+        &loaded.mesh,
+        out,
+        &WriteOptions::DEFAULT.with_ascii(args.ascii),
+    )?;
     stages.finish();
     if !quiet {
         eprintln!(

@@ -41,12 +41,16 @@ pub struct InputArgs {
 /// Reads and converts the input.
 pub fn load(args: &InputArgs, stages: &Stages) -> anyhow::Result<Loaded> {
     let path = args.file.as_path();
-    let format = io::Format::from_path(path).ok_or_else(|| tetvis::mesh::ImportError::UnknownFormat {
-        path: path.to_path_buf(),
-        known: io::KNOWN_EXTENSIONS,
-    })?;
+    let format =
+        io::Format::from_path(path).ok_or_else(|| tetvis::mesh::ImportError::UnknownFormat {
+            path: path.to_path_buf(),
+            known: io::KNOWN_EXTENSIONS,
+        })?;
     if args.q.is_some() && format != io::Format::Plot3d {
-        anyhow::bail!("--q is for PLOT3D grids only, and {} is not one", path.display());
+        anyhow::bail!(
+            "--q is for PLOT3D grids only, and {} is not one",
+            path.display()
+        );
     }
     stages.stage(format!("reading {}", display_name(path)));
     let t0 = Instant::now();
@@ -62,20 +66,37 @@ pub fn load(args: &InputArgs, stages: &Stages) -> anyhow::Result<Loaded> {
                 tetvis::mesh::GridGeometry::Rectilinear { .. } => "rectilinear",
                 tetvis::mesh::GridGeometry::Curvilinear { .. } => "curvilinear",
             };
-            let t = if g.is_solid() { CellType::Hexahedron } else { CellType::Quad };
+            let t = if g.is_solid() {
+                CellType::Hexahedron
+            } else {
+                CellType::Quad
+            };
             let n = g.num_cells();
-            (if n > 0 { vec![(t, n)] } else { vec![] }, Some((g.dims(), kind)))
+            (
+                if n > 0 { vec![(t, n)] } else { vec![] },
+                Some((g.dims(), kind)),
+            )
         }
     };
     stages.stage(format!("converting {} to tetrahedra", display_name(path)));
-    let (mesh, conversion) =
-        TetMesh::from_dataset(data).with_context(|| format!("{}: not a valid mesh", path.display()))?;
+    let (mesh, conversion) = TetMesh::from_dataset(data)
+        .with_context(|| format!("{}: not a valid mesh", path.display()))?;
     let read_seconds = t0.elapsed().as_secs_f64();
-    Ok(Loaded { format, input_cells, grid, mesh, conversion, read_seconds })
+    Ok(Loaded {
+        format,
+        input_cells,
+        grid,
+        mesh,
+        conversion,
+        read_seconds,
+    })
 }
 
 fn display_name(p: &Path) -> String {
-    p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+    p.file_name().map_or_else(
+        || p.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
 }
 
 /// The peak resident memory of this process, in bytes (Linux; `None` elsewhere).

@@ -11,7 +11,13 @@ use tetvis_mesh::{Grid, GridGeometry, TetMesh};
 
 /// A 6-tets-per-hexahedron mesh of an n³ block (6·n³ tetrahedra).
 fn block(n: usize) -> TetMesh {
-    let g = Grid::new([n + 1; 3], GridGeometry::Uniform { origin: [0.0; 3], spacing: [1.0; 3] });
+    let g = Grid::new(
+        [n + 1; 3],
+        GridGeometry::Uniform {
+            origin: [0.0; 3],
+            spacing: [1.0; 3],
+        },
+    );
     match g.and_then(|g| g.to_tet_mesh()) {
         Ok((m, _)) => m,
         Err(e) => panic!("bench input: {e}"),
@@ -26,7 +32,9 @@ mod adjacency {
         let m = block(40); // 384 000 tets
         let mut g = c.benchmark_group("adjacency");
         g.sample_size(10);
-        g.bench_function("build_384k_tets", |b| b.iter(|| Adjacency::build(m.cells(), m.num_points())));
+        g.bench_function("build_384k_tets", |b| {
+            b.iter(|| Adjacency::build(m.cells(), m.num_points()))
+        });
         g.finish();
     }
 }

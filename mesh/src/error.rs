@@ -105,7 +105,10 @@ impl ImportError {
 
     /// A [`ImportError::Mesh`] error.
     pub fn mesh(path: impl Into<PathBuf>, source: MeshError) -> Self {
-        Self::Mesh { path: path.into(), source }
+        Self::Mesh {
+            path: path.into(),
+            source,
+        }
     }
 
     /// A [`ImportError::Io`] error.

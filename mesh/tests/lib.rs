@@ -1,6 +1,7 @@
 //! Integration tests of tetvis-mesh: one binary, one module per topic.
 
 mod core;
+mod datasets;
 mod io_legacy;
 mod io_misc;
 mod io_msh;

@@ -43,7 +43,14 @@ impl Rng {
     }
 }
 
-const HUGE: [&[u8]; 6] = [b"1000000000000", b"-1", b"4294967295", b"18446744073709551615", b"nan", b"1e308"];
+const HUGE: [&[u8]; 6] = [
+    b"1000000000000",
+    b"-1",
+    b"4294967295",
+    b"18446744073709551615",
+    b"nan",
+    b"1e308",
+];
 
 fn mutate(src: &[u8], rng: &mut Rng) -> Vec<u8> {
     let mut b = src.to_vec();
@@ -99,7 +106,8 @@ fn mutate(src: &[u8], rng: &mut Rng) -> Vec<u8> {
                 let w = if rng.below(2) == 0 { 4 } else { 8 };
                 if n >= w {
                     let i = rng.below(n - w + 1);
-                    let v: u64 = [u64::MAX, 1 << 40, u64::from(u32::MAX), 0x7fff_ffff][rng.below(4)];
+                    let v: u64 =
+                        [u64::MAX, 1 << 40, u64::from(u32::MAX), 0x7fff_ffff][rng.below(4)];
                     b[i..i + w].copy_from_slice(&v.to_le_bytes()[..w]);
                 }
             }
@@ -114,7 +122,9 @@ fn fixtures() -> Vec<(PathBuf, Format)> {
     let mut out = Vec::new();
     let mut stack = vec![root];
     while let Some(d) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&d) else { continue };
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
         for e in entries.flatten() {
             let p = e.path();
             if p.is_dir() {
@@ -141,7 +151,10 @@ fn exercise(format: Format, path: &Path, bytes: &[u8]) {
 fn mutated_fixtures_never_panic_hang_or_exhaust_memory() {
     let files = fixtures();
     assert!(!files.is_empty(), "no fixtures found");
-    let per_file: u64 = std::env::var("TETVIS_MUTANTS").ok().and_then(|s| s.parse().ok()).unwrap_or(300);
+    let per_file: u64 = std::env::var("TETVIS_MUTANTS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(300);
 
     // Watchdog: abort the whole run if one mutant takes more than a minute.
     let current = Arc::new(Mutex::new(String::new()));
@@ -165,7 +178,9 @@ fn mutated_fixtures_never_panic_hang_or_exhaust_memory() {
     let mut failures = Vec::new();
     let mut total = 0u64;
     for (path, format) in &files {
-        let Ok(src) = std::fs::read(path) else { continue };
+        let Ok(src) = std::fs::read(path) else {
+            continue;
+        };
         for k in 0..per_file {
             let seed = 0x9E37_79B9_7F4A_7C15u64 ^ (k + 1).wrapping_mul(0x1000_0000_01B3);
             let mut rng = Rng(seed | 1);
@@ -188,5 +203,10 @@ fn mutated_fixtures_never_panic_hang_or_exhaust_memory() {
     }
     let _ = std::panic::take_hook();
     println!("{total} mutants of {} fixtures", files.len());
-    assert!(failures.is_empty(), "readers panicked on {} inputs:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "readers panicked on {} inputs:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
 }
