@@ -426,8 +426,12 @@ const HEXA_PRISM_FACES: &[&[usize]] = &[
 ];
 
 /// Appends the tetrahedra of one cell (global point ids `v`) to `out`.
+///
+/// Children of split cells are made positively oriented here, so that
+/// [`crate::TetMesh::num_reoriented`] counts only tetrahedra the file gave inverted.
 fn decompose(t: CellType, v: &[u32], points: &[[f64; 3]], out: &mut Vec<[u32; 4]>) {
     use CellType::*;
+    let first = out.len();
     match t {
         Tetra => out.push([v[0], v[1], v[2], v[3]]),
         QuadraticTetra => quadratic_tet(v, points, out),
@@ -448,6 +452,15 @@ fn decompose(t: CellType, v: &[u32], points: &[[f64; 3]], out: &mut Vec<[u32; 4]
         PentagonalPrism => cone(v, PENTA_PRISM_FACES, out),
         HexagonalPrism => cone(v, HEXA_PRISM_FACES, out),
         _ => {}
+    }
+    if t != Tetra {
+        for c in &mut out[first..] {
+            let [a, b, cc, d] = c.map(|i| points[i as usize]);
+            if crate::predicates::orient3d(a, b, cc, d) == crate::predicates::Orientation::Negative
+            {
+                c.swap(0, 1);
+            }
+        }
     }
 }
 

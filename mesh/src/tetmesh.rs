@@ -300,7 +300,8 @@ impl TetMesh {
         self.parent.as_deref()
     }
 
-    /// How many input cells were inverted and re-oriented on construction.
+    /// How many input tetrahedra were inverted and re-oriented on construction (children of
+    /// split hexahedra, wedges and other cells are created positive and never counted).
     #[must_use]
     pub fn num_reoriented(&self) -> usize {
         self.reoriented

@@ -72,6 +72,8 @@ proptest! {
         let (mesh, conv) = TetMesh::from_mixed(m).map_err(|e| TestCaseError::fail(e.to_string()))?;
         prop_assert_eq!(conv.tets, mesh.num_cells());
         prop_assert!(mesh.degenerate_cells().is_empty());
+        // Children are created positive: nothing is counted as re-oriented.
+        prop_assert_eq!(mesh.num_reoriented(), 0);
         let report = mesh.validate();
         prop_assert!(report.is_valid(), "{}", report.summary());
         // 6 sides × 9 quads × 2 triangles.

@@ -69,7 +69,7 @@ pub enum Format {
 
 /// The extensions [`Format::from_path`] knows, for messages.
 pub const KNOWN_EXTENSIONS: &str =
-    ".vtk .vtu .vtp .msh .node .ele .mesh .obj .gltf .glb .off .ply .xyz .pts .bin .x .q";
+    ".vtk .vtu .vtp .msh .node .ele .mesh .meshb .obj .gltf .glb .off .ply .xyz .pts .bin .x .q";
 
 impl Format {
     /// The format a file name says, from its extension.
@@ -81,7 +81,7 @@ impl Format {
             "vtu" | "vtp" => Self::Vtu,
             "msh" => Self::Msh,
             "node" | "ele" => Self::TetGen,
-            "mesh" => Self::Medit,
+            "mesh" | "meshb" => Self::Medit,
             "obj" => Self::Obj,
             "gltf" | "glb" => Self::Gltf,
             "off" => Self::Off,
@@ -263,6 +263,16 @@ pub fn write_atomic(
         w.flush().map_err(io)?;
     }
     tmp.as_file().sync_all().map_err(io)?;
+    // A temporary file is created private (0600); give the result the permissions of the
+    // file it replaces, or the usual 0644 for a new one.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let perms = std::fs::metadata(path)
+            .map(|m| m.permissions())
+            .unwrap_or_else(|_| std::fs::Permissions::from_mode(0o644));
+        tmp.as_file().set_permissions(perms).map_err(io)?;
+    }
     tmp.persist(path)
         .map_err(|e| ImportError::io(path, e.error))?;
     Ok(())
@@ -319,6 +329,15 @@ mod tests {
             .map_err(|e| ImportError::io("tmp", e))?
             .count();
         assert_eq!(leftovers, 1, "temporary file left behind");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = std::fs::metadata(&p)
+                .map_err(|e| ImportError::io(&p, e))?
+                .permissions()
+                .mode();
+            assert_eq!(mode & 0o777, 0o644);
+        }
         Ok(())
     }
 
