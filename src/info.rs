@@ -128,10 +128,11 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         println!("fields          none");
     }
     for (i, (f, a)) in fields.iter().enumerate() {
-        let [lo, hi] = f.range();
+        // The values are f32: print them at f32 precision.
+        let [lo, hi] = f.range().map(|x| x as f32);
         let what = if f.is_scalar() { "" } else { "|v| " };
         println!(
-            "{}{:<5} {:<24} {:<14} {what}[{lo}, {hi}]",
+            "{}{:<5} {:<24} {:<13} {what}[{lo}, {hi}]",
             if i == 0 {
                 "fields          "
             } else {

@@ -11,15 +11,7 @@ use tetvis_mesh::io::{self, Dataset};
 use tetvis_mesh::TetMesh;
 
 fn datasets() -> Option<PathBuf> {
-    let p = std::env::var_os("TETVIS_DATASETS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../shared/datasets"
-            ))
-        });
-    p.is_dir().then_some(p)
+    crate::common::datasets_root()
 }
 
 /// (file, points, input cells by VTK type name, tetrahedra after conversion).

@@ -15,23 +15,8 @@ fn fixture(name: &str) -> PathBuf {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures/legacy")).join(name)
 }
 
-/// The shared data sets, or `None` (with a note) when they are not there.
 fn dataset(rel: &str) -> Option<PathBuf> {
-    let root = std::env::var_os("TETVIS_DATASETS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../shared/datasets"
-            ))
-        });
-    let p = root.join(rel);
-    if p.is_file() {
-        Some(p)
-    } else {
-        println!("skipping: {} not found (set TETVIS_DATASETS)", p.display());
-        None
-    }
+    crate::common::dataset(rel)
 }
 
 fn read(path: &Path) -> Result<Dataset, ImportError> {

@@ -9,24 +9,9 @@ fn fixture(name: &str) -> PathBuf {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures/misc")).join(name)
 }
 
-/// The shared data sets folder, or `None` (with a note) when it is missing.
+/// The shared data sets folder `sub`, or `None` (with a note) when it is missing.
 fn datasets(sub: &str) -> Option<PathBuf> {
-    let root = std::env::var_os("TETVIS_DATASETS").map_or_else(
-        || {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../shared/datasets"
-            ))
-        },
-        PathBuf::from,
-    );
-    let p = root.join(sub);
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("skipped: data set folder {} not found", p.display());
-        None
-    }
+    crate::common::dataset(sub)
 }
 
 fn unstructured(d: Dataset) -> MixedMesh {

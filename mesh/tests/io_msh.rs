@@ -14,24 +14,8 @@ fn fixture(rel: &str) -> PathBuf {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures/")).join(rel)
 }
 
-/// The shared data sets, or `None` (with a note) when they are not there.
 fn dataset(rel: &str) -> Option<PathBuf> {
-    let root = std::env::var_os("TETVIS_DATASETS").map_or_else(
-        || {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../shared/datasets"
-            ))
-        },
-        PathBuf::from,
-    );
-    let p = root.join(rel);
-    if p.is_file() {
-        Some(p)
-    } else {
-        println!("note: {} is missing; test skipped", p.display());
-        None
-    }
+    crate::common::dataset(rel)
 }
 
 fn mixed(d: Dataset) -> Result<MixedMesh, Box<dyn Error>> {

@@ -13,21 +13,7 @@ fn fixture(name: &str) -> PathBuf {
 }
 
 fn datasets() -> Option<PathBuf> {
-    let p = std::env::var_os("TETVIS_DATASETS").map_or_else(
-        || {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../shared/datasets"
-            ))
-        },
-        PathBuf::from,
-    );
-    if p.is_dir() {
-        Some(p)
-    } else {
-        println!("note: data sets not found at {}; skipping", p.display());
-        None
-    }
+    crate::common::datasets_root()
 }
 
 fn mixed(d: Dataset) -> Result<MixedMesh, Box<dyn std::error::Error>> {

@@ -1,5 +1,6 @@
 //! Integration tests of tetvis-mesh: one binary, one module per topic.
 
+mod common;
 mod core;
 mod datasets;
 mod io_legacy;
