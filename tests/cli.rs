@@ -110,6 +110,9 @@ fn bad_input_and_usage_exit_with_2_and_a_clear_message() {
     let garbage = dir.join("garbage.vtk");
     std::fs::write(&garbage, "# vtk DataFile Version 4.2\nx\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 1000000000000 double\n")
         .ok();
+    let zero = dir.join("zero.vtk");
+    #[cfg(unix)]
+    let _ = std::os::unix::fs::symlink("/dev/zero", &zero);
     let cases: Vec<(Vec<String>, &str)> = vec![
         (
             vec!["info".into(), "/no/such/file.vtu".into()],
@@ -124,6 +127,10 @@ fn bad_input_and_usage_exit_with_2_and_a_clear_message() {
             "garbage.vtk",
         ),
         (vec!["info".into()], "FILE"),
+        (
+            vec!["info".into(), dir.to_string_lossy().into()],
+            "unknown mesh format",
+        ),
         (vec!["frobnicate".into()], "frobnicate"),
         (
             vec![
@@ -143,6 +150,15 @@ fn bad_input_and_usage_exit_with_2_and_a_clear_message() {
             "PLOT3D",
         ),
     ];
+    #[cfg(unix)]
+    let cases = {
+        let mut c = cases;
+        c.push((
+            vec!["info".into(), zero.to_string_lossy().into()],
+            "not a regular file",
+        ));
+        c
+    };
     for (args, msg) in cases {
         let a: Vec<&str> = args.iter().map(String::as_str).collect();
         let o = tetvis(&a);

@@ -114,7 +114,8 @@ impl Format {
 /// The largest file tetvis reads into memory (64 GiB); larger ones are refused up front.
 pub const MAX_FILE_BYTES: u64 = 64 << 30;
 
-/// Reads the whole file, refusing files above [`MAX_FILE_BYTES`].
+/// Reads the whole file, refusing directories, devices, pipes and files above
+/// [`MAX_FILE_BYTES`].
 ///
 /// # Errors
 /// [`ImportError::Io`] when the file cannot be read.
@@ -125,6 +126,14 @@ pub fn read_file_bytes(path: &Path) -> Result<Vec<u8>, ImportError> {
             path,
             Location::File,
             "is a directory, not a mesh file",
+        ));
+    }
+    if !meta.is_file() {
+        // Devices and pipes have no length to check, and /dev/zero never ends.
+        return Err(ImportError::unsupported(
+            path,
+            Location::File,
+            "not a regular file (devices and pipes are not read)",
         ));
     }
     if meta.len() > MAX_FILE_BYTES {
