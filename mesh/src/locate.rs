@@ -68,7 +68,8 @@ pub fn locate(mesh: &TetMesh, p: [f64; 3], hint: Option<CellId>) -> Result<Locat
     if n == 0 {
         return Err(MeshError::Empty);
     }
-    if !p.iter().all(|c| c.is_finite()) {
+    if !p.iter().all(|c| c.is_finite()) || !mesh.bounds().is_some_and(|b| b.contains(p)) {
+        // Outside the bounding box: no cell can contain p, so skip the walk and the scan.
         return Err(MeshError::Outside(p));
     }
     let adj = mesh.adjacency();

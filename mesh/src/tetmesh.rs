@@ -37,6 +37,12 @@ impl Bounds {
         (min[0] <= max[0]).then_some(Self { min, max })
     }
 
+    /// Whether `p` lies in the box (boundary included).
+    #[must_use]
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        (0..3).all(|a| p[a] >= self.min[a] && p[a] <= self.max[a])
+    }
+
     /// `[xmin, ymin, zmin, xmax, ymax, zmax]`.
     #[must_use]
     pub fn to_array(&self) -> [f64; 6] {
@@ -68,6 +74,7 @@ pub struct TetMesh {
     reoriented: usize,
     degenerate: Vec<CellId>,
     adjacency: OnceLock<Adjacency>,
+    bounds: OnceLock<Option<Bounds>>,
 }
 
 impl Clone for TetMesh {
@@ -85,6 +92,7 @@ impl Clone for TetMesh {
             reoriented: self.reoriented,
             degenerate: self.degenerate.clone(),
             adjacency,
+            bounds: self.bounds.clone(),
         }
     }
 }
@@ -148,6 +156,7 @@ impl TetMesh {
             reoriented,
             degenerate,
             adjacency: OnceLock::new(),
+            bounds: OnceLock::new(),
         })
     }
 
@@ -313,10 +322,11 @@ impl TetMesh {
         &self.degenerate
     }
 
-    /// The bounding box of the points, `None` for a mesh without finite points.
+    /// The bounding box of the points (computed once), `None` for a mesh without finite
+    /// points.
     #[must_use]
     pub fn bounds(&self) -> Option<Bounds> {
-        Bounds::of(&self.points)
+        *self.bounds.get_or_init(|| Bounds::of(&self.points))
     }
 
     /// The face adjacency, built on first call (expected O(n), in parallel).

@@ -230,3 +230,47 @@ fn location_in_a_non_convex_mesh_uses_the_fallback() -> Result<(), Box<dyn std::
     assert!(pts.iter().all(|p| p[1] >= 2.0 && p[0] <= 1.0));
     Ok(())
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    /// On a jittered grid (not Delaunay, so the walk can meet cycles), every located cell
+    /// really contains the query point, exactly, and the barycentric coordinates rebuild it.
+    #[test]
+    fn located_cells_contain_their_points(
+        jitter in proptest::collection::vec(-0.06f64..0.06, 3 * 216),
+        queries in proptest::collection::vec((0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0), 40),
+    ) {
+        let g = Grid::new([6, 6, 6], GridGeometry::Uniform { origin: [0.0; 3], spacing: [0.2; 3] })
+            .map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let mut pts = g.points();
+        for (i, p) in pts.iter_mut().enumerate() {
+            // Keep the boundary planar so the block stays the unit cube.
+            for a in 0..3 {
+                if p[a] > 1e-9 && p[a] < 1.0 - 1e-9 {
+                    p[a] += jitter[3 * i + a];
+                }
+            }
+        }
+        let g = Grid::new([6, 6, 6], GridGeometry::Curvilinear { points: pts })
+            .map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let (mesh, _) = g.to_tet_mesh().map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assume!(mesh.degenerate_cells().is_empty() && mesh.num_reoriented() == 0);
+        let mut hint = None;
+        for (x, y, z) in queries {
+            let q = [x, y, z];
+            let hit = locate(&mesh, q, hint).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            let t = mesh.cell_points(hit.cell);
+            for i in 0..4 {
+                let mut r = t;
+                r[i] = q;
+                prop_assert_ne!(
+                    tetvis_mesh::predicates::orient3d(r[0], r[1], r[2], r[3]),
+                    tetvis_mesh::predicates::Orientation::Negative
+                );
+            }
+            let back: Vec<f64> = (0..3).map(|a| (0..4).map(|i| hit.bary[i] * t[i][a]).sum()).collect();
+            prop_assert!((0..3).all(|a| (back[a] - q[a]).abs() < 1e-12));
+            hint = Some(hit.cell);
+        }
+    }
+}
