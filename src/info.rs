@@ -2,8 +2,8 @@
 
 use std::time::Instant;
 
+use crate::load::FieldSummary;
 use serde_json::json;
-use tetvis::mesh::{Association, Field};
 
 use crate::load::{load, peak_rss_bytes, InputArgs};
 use crate::progress::Stages;
@@ -19,19 +19,19 @@ pub struct Args {
     json: bool,
 }
 
-fn field_json(f: &Field, assoc: Association) -> serde_json::Value {
-    let [min, max] = f.range();
+fn field_json(f: &FieldSummary) -> serde_json::Value {
+    let [min, max] = f.range;
     json!({
-        "name": f.name(),
-        "association": assoc.as_str(),
-        "components": f.components(),
+        "name": f.name,
+        "association": f.association.as_str(),
+        "components": f.components,
         "min": if min.is_finite() { json!(min) } else { json!(null) },
         "max": if max.is_finite() { json!(max) } else { json!(null) },
     })
 }
 
-fn kind(f: &Field) -> String {
-    match f.components() {
+fn kind(f: &FieldSummary) -> String {
+    match f.components {
         1 => "scalar".into(),
         3 => "vector".into(),
         n => format!("{n} components"),
@@ -53,12 +53,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     let report = mesh.validate();
     stages.finish();
 
-    let fields: Vec<(&Field, Association)> = mesh
-        .point_data()
-        .iter()
-        .map(|f| (f, Association::Point))
-        .chain(mesh.cell_data().iter().map(|f| (f, Association::Cell)))
-        .collect();
+    let fields = &loaded.fields;
     let bounds = mesh.bounds().map(|b| b.to_array());
     if args.json {
         let by_type: serde_json::Map<String, serde_json::Value> = loaded
@@ -74,7 +69,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
             "input_cells": by_type,
             "grid": loaded.grid.map(|(d, k)| json!({"dims": d, "kind": k})),
             "skipped_lower_dimension_cells": loaded.conversion.skipped_lower_dimension,
-            "fields": fields.iter().map(|(f, a)| field_json(f, *a)).collect::<Vec<_>>(),
+            "fields": fields.iter().map(field_json).collect::<Vec<_>>(),
             "bounds": bounds,
             "boundary_faces": boundary,
             "valid": report.is_valid(),
@@ -127,19 +122,24 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     if fields.is_empty() {
         println!("fields          none");
     }
-    for (i, (f, a)) in fields.iter().enumerate() {
+    for (i, f) in fields.iter().enumerate() {
         // The values are f32: print them at f32 precision.
-        let [lo, hi] = f.range().map(|x| x as f32);
-        let what = if f.is_scalar() { "" } else { "|v| " };
+        let [lo, hi] = f.range.map(|x| x as f32);
+        let what = if f.components == 1 { "" } else { "|v| " };
+        let range = if lo.is_nan() {
+            "no finite values".to_string()
+        } else {
+            format!("{what}[{lo}, {hi}]")
+        };
         println!(
-            "{}{:<5} {:<24} {:<13} {what}[{lo}, {hi}]",
+            "{}{:<5} {:<24} {:<13} {range}",
             if i == 0 {
                 "fields          "
             } else {
                 "                "
             },
-            a.as_str(),
-            f.name(),
+            f.association.as_str(),
+            f.name,
             kind(f)
         );
     }

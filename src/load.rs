@@ -6,7 +6,7 @@ use std::time::Instant;
 use anyhow::Context;
 use tetvis::mesh::cells::TetConversion;
 use tetvis::mesh::io::{self, Dataset};
-use tetvis::mesh::{CellType, TetMesh};
+use tetvis::mesh::{Association, CellType, FieldSet, TetMesh};
 
 use crate::progress::Stages;
 
@@ -22,8 +22,37 @@ pub struct Loaded {
     pub mesh: TetMesh,
     /// What the conversion did.
     pub conversion: TetConversion,
+    /// The fields of the file (before conversion: cell fields cover every input cell, also
+    /// those that give no tetrahedra).
+    pub fields: Vec<FieldSummary>,
     /// Seconds spent reading the file and converting it.
     pub read_seconds: f64,
+}
+
+/// A field's name, association, component count and range.
+pub struct FieldSummary {
+    /// The name.
+    pub name: String,
+    /// Point or cell.
+    pub association: Association,
+    /// Values per tuple.
+    pub components: usize,
+    /// The range of the value (scalars) or of the norm (otherwise).
+    pub range: [f64; 2],
+}
+
+fn summaries(point: &FieldSet, cell: &FieldSet) -> Vec<FieldSummary> {
+    let one = |f: &tetvis::mesh::Field, association| FieldSummary {
+        name: f.name().to_string(),
+        association,
+        components: f.components(),
+        range: f.range(),
+    };
+    point
+        .iter()
+        .map(|f| one(f, Association::Point))
+        .chain(cell.iter().map(|f| one(f, Association::Cell)))
+        .collect()
 }
 
 /// Options shared by the subcommands that read a mesh.
@@ -58,6 +87,10 @@ pub fn load(args: &InputArgs, stages: &Stages) -> anyhow::Result<Loaded> {
         (Some(q), io::Format::Plot3d) => io::plot3d::read_files(path, Some(q.as_path()))?,
         _ => io::read(path)?,
     };
+    let fields = match &data {
+        Dataset::Unstructured(m) => summaries(&m.point_data, &m.cell_data),
+        Dataset::Grid(g) => summaries(&g.point_data, &g.cell_data),
+    };
     let (input_cells, grid) = match &data {
         Dataset::Unstructured(m) => (m.type_counts(), None),
         Dataset::Grid(g) => {
@@ -88,6 +121,7 @@ pub fn load(args: &InputArgs, stages: &Stages) -> anyhow::Result<Loaded> {
         grid,
         mesh,
         conversion,
+        fields,
         read_seconds,
     })
 }

@@ -17,6 +17,7 @@ pub mod obj;
 pub mod off;
 pub mod plot3d;
 pub mod ply;
+pub mod stl;
 pub mod tetgen;
 pub mod vtk_legacy;
 pub mod vtu;
@@ -63,13 +64,15 @@ pub enum Format {
     Xyz,
     /// Stanford `.ply` (surfaces and point sets).
     Ply,
+    /// STL `.stl`, ASCII or binary (triangle soups).
+    Stl,
     /// PLOT3D whole grid (and Q) files, `.bin` / `.x` / `.xyz.bin`.
     Plot3d,
 }
 
 /// The extensions [`Format::from_path`] knows, for messages.
 pub const KNOWN_EXTENSIONS: &str =
-    ".vtk .vtu .vtp .msh .node .ele .mesh .meshb .obj .gltf .glb .off .ply .xyz .pts .bin .x .q";
+    ".vtk .vtu .vtp .msh .node .ele .mesh .meshb .obj .gltf .glb .off .ply .stl .xyz .pts .bin .x .q";
 
 impl Format {
     /// The format a file name says, from its extension.
@@ -86,6 +89,7 @@ impl Format {
             "gltf" | "glb" => Self::Gltf,
             "off" => Self::Off,
             "ply" => Self::Ply,
+            "stl" => Self::Stl,
             "xyz" | "pts" => Self::Xyz,
             "bin" | "x" | "q" | "p3d" => Self::Plot3d,
             _ => return None,
@@ -106,6 +110,7 @@ impl Format {
             Self::Off => "off",
             Self::Xyz => "xyz",
             Self::Ply => "ply",
+            Self::Stl => "stl",
             Self::Plot3d => "plot3d",
         }
     }
@@ -191,6 +196,7 @@ pub fn read_bytes(format: Format, path: &Path, bytes: &[u8]) -> Result<Dataset, 
         Format::Off => off::read(path, bytes),
         Format::Xyz => xyz::read(path, bytes),
         Format::Ply => ply::read(path, bytes),
+        Format::Stl => stl::read(path, bytes),
         Format::Plot3d => plot3d::read_grid(path, bytes),
     }
 }
