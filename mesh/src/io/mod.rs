@@ -9,6 +9,26 @@
 //! Writers go through [`write_atomic`]: the data goes to a temporary file in the target
 //! folder, which is renamed into place only when complete, so a failed write never leaves half
 //! a file and never destroys an existing one.
+//!
+//! # Example
+//! ```
+//! use tetvis_mesh::io::{self, WriteOptions};
+//! use tetvis_mesh::TetMesh;
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures/core/two_tets.vtk");
+//! let (mesh, conversion) = TetMesh::from_dataset(io::read(path.as_ref())?)?;
+//! assert_eq!((mesh.num_cells(), conversion.tets), (2, 2));
+//! let t = mesh.point_data().get("temperature").map(|f| f.range());
+//! assert_eq!(t, Some([0.0, 4.0]));
+//!
+//! let dir = tempfile::tempdir()?;
+//! let out = dir.path().join("two_tets.vtu");
+//! io::write(&mesh, &out, &WriteOptions::DEFAULT)?; // binary appended, zlib
+//! let (back, _) = TetMesh::from_dataset(io::read(&out)?)?;
+//! assert_eq!(back.cells(), mesh.cells());
+//! # Ok(())
+//! # }
+//! ```
 
 pub mod gltf;
 pub mod medit;
