@@ -323,3 +323,22 @@ fn every_volume_mesh_in_the_data_sets_loads_with_exact_counts() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// A PLOT3D Q file given where a grid is expected says so, also when it has trailing bytes
+/// (bluntfinq.bin's 484 zero bytes once made it read as a grid with garbage coordinates).
+#[test]
+fn plot3d_q_files_are_not_taken_for_grids() {
+    for rel in [
+        "vtk-plot3d-bluntfin/bluntfinq.bin",
+        "vtk-plot3d-combustor/combq.bin",
+        "vtk-plot3d-oxygen-post/postq.bin",
+    ] {
+        let Some(path) = crate::common::dataset(rel) else {
+            continue;
+        };
+        match io::read(&path) {
+            Err(e) => assert!(e.to_string().contains("Q (solution) file"), "{rel}: {e}"),
+            Ok(_) => panic!("{rel} was read as a grid"),
+        }
+    }
+}

@@ -380,9 +380,13 @@ pub fn read_grid_struct(path: &Path, bytes: &[u8]) -> Result<Grid, ImportError> 
     // A layout that explains every byte is taken at once; one that leaves bytes over only when
     // the file is not exactly a Q file or a multi-grid file.
     if chosen.is_none_or(|l| l.end != bytes.len()) {
+        // A Q file that explains more of the bytes than any grid layout (bluntfinq.bin has
+        // 484 trailing zero bytes, and read as a grid it would leave 164 340) is a Q file.
+        let left = |end: usize| bytes.len().saturating_sub(end);
+        let grid_left = chosen.map_or(usize::MAX, |l| left(l.end));
         if candidates(bytes, Kind::Q)
-            .first()
-            .is_some_and(|q| q.end == bytes.len())
+            .iter()
+            .any(|q| q.end == bytes.len() || left(q.end) < grid_left)
         {
             return Err(ImportError::malformed(
                 path,
