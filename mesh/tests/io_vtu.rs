@@ -1151,3 +1151,42 @@ fn time_reading_ball_1m() -> R {
     }
     Ok(())
 }
+
+// ---------------------------------------------------------------------------------------------
+// Regressions found while fuzzing the readers (fuzz/): in the code the fuzz targets run, then
+// confirmed on their builds (with overflow checks, `cargo fuzz build -O -a`). Kept in
+// fixtures/vtu/regressions/ so that the mutation test covers them too.
+
+fn regression(name: &str) -> (PathBuf, ImportError) {
+    let p = fixture(&format!("regressions/{name}"));
+    match io::read(&p) {
+        Ok(_) => panic!("{name} should not read"),
+        Err(e) => (p, e),
+    }
+}
+
+/// A huge offset in the second piece overflowed (a panic with overflow checks) when it was
+/// shifted by the first piece's connectivity length, before the last offset was compared with
+/// the connectivity. The offsets are checked first now.
+#[test]
+fn regression_second_piece_offset_overflow() {
+    let (p, e) = regression("second_piece_offset_overflow.vtu");
+    assert!(
+        matches!(
+            e,
+            ImportError::Malformed {
+                at: tetvis_mesh::Location::Line(15),
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{}, line 15: Cells offsets: the last offset is 4294967295, but the connectivity \
+             has 1 entries",
+            p.display()
+        )
+    );
+}

@@ -1652,8 +1652,8 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
                 .unwrap_or(&mut []);
             g.offsets.decode(&ctx, offs, "a 32-bit offset")?;
             let mut prev = 0u32;
-            for (i, o) in offs.iter_mut().enumerate() {
-                if *o < prev {
+            for (i, &o) in offs.iter().enumerate() {
+                if o < prev {
                     return Err(ctx.at_line(
                         g.offsets.pos,
                         format!(
@@ -1662,8 +1662,7 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
                         ),
                     ));
                 }
-                prev = *o;
-                *o += u32::try_from(kbase).unwrap_or(u32::MAX);
+                prev = o;
             }
             if prev as usize != kn {
                 return Err(ctx.at_line(
@@ -1673,6 +1672,13 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
                         g.offsets.what
                     ),
                 ));
+            }
+            // Shifted by the entries of earlier groups only now that every offset is at most
+            // kn: kbase + kn <= total_conn fits a u32 (checked above), where a huge offset
+            // shifted before the check overflowed.
+            let kshift = u32::try_from(kbase).unwrap_or(u32::MAX);
+            if kshift != 0 {
+                offs.iter_mut().for_each(|o| *o += kshift);
             }
             match &g.types {
                 Types::Array(tp) => {
