@@ -750,3 +750,46 @@ mod fuzz {
         }
     }
 }
+
+// ------------------------------------------------------------------------------------ regressions
+//
+// Inputs that exhausted memory or took quadratic time, found while fuzzing the readers (fuzz/):
+// in the code the fuzz targets run, then confirmed on their builds. Kept in
+// fixtures/misc/regressions/ so that the mutation test covers them too.
+
+fn regression(name: &str) -> (PathBuf, ImportError) {
+    let p = fixture(&format!("regressions/{name}"));
+    match io::read(&p) {
+        Ok(_) => panic!("{name} should not read"),
+        Err(e) => (p, e),
+    }
+}
+
+/// A point count checked for 3-column lines, then a first line of many more columns: the
+/// reader reserved count × columns values (9.6 GB for a 120 kB file). The count is now checked
+/// against the columns too, at the count's line.
+#[test]
+fn regression_xyz_count_then_wide_row() {
+    let (p, e) = regression("count_then_wide_row.xyz");
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{}, line 1: points of 200 numbers: the header claims 59, which needs at least \
+             23600 bytes, but only 1 remain",
+            p.display()
+        )
+    );
+    // The size that exhausted memory, built here rather than committed.
+    let mut big = b"20000\n".to_vec();
+    big.extend(std::iter::repeat_n(b"0 ".as_slice(), 60_000).flatten());
+    let e = io::read_bytes(io::Format::Xyz, Path::new("big.xyz"), &big)
+        .err()
+        .map(|e| e.to_string());
+    assert_eq!(
+        e.as_deref(),
+        Some(
+            "big.xyz, line 1: points of 60000 numbers: the header claims 19999, which needs at \
+             least 2399880000 bytes, but only 1 remain"
+        )
+    );
+}

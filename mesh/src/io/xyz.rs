@@ -80,8 +80,19 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
                 ));
             }
             ncols = n;
-            if let Some((_, d)) = declared {
-                values.reserve(d.saturating_mul(n).saturating_sub(values.len()));
+            if let Some((cno, d)) = declared {
+                // The count was checked for 3-column points; the other d - 1 lines of n
+                // numbers need at least 2n bytes each (a digit and a separator per number),
+                // which must fit before d × n values are reserved.
+                let more = check_count(
+                    path,
+                    Location::Line(cno),
+                    &format!("points of {n} numbers"),
+                    d.saturating_sub(1) as u64,
+                    2 * n as u64,
+                    lines.remaining() + 1,
+                )?;
+                values.reserve(more.saturating_mul(n));
             }
         } else if n != ncols {
             return Err(bad(
