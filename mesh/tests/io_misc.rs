@@ -793,3 +793,80 @@ fn regression_xyz_count_then_wide_row() {
         )
     );
 }
+
+/// A GLB container of `json` and `bin` (both padded to 4 bytes here).
+fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
+    let mut j = json.as_bytes().to_vec();
+    j.resize(j.len().next_multiple_of(4), b' ');
+    let mut b = bin.to_vec();
+    b.resize(b.len().next_multiple_of(4), 0);
+    let total = 12 + 8 + j.len() + 8 + b.len();
+    let mut out = b"glTF".to_vec();
+    for v in [2, total, j.len()] {
+        out.extend((v as u32).to_le_bytes());
+    }
+    out.extend(b"JSON");
+    out.extend(j);
+    out.extend((b.len() as u32).to_le_bytes());
+    out.extend(b"BIN\0");
+    out.extend(b);
+    out
+}
+
+/// One mesh (3 points, an index list of `k` zeros in `mode`) used by `nodes` root nodes.
+fn instanced_glb(k: usize, mode: u32, nodes: usize) -> Vec<u8> {
+    let mut bin = Vec::new();
+    for v in [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+        bin.extend(v.to_le_bytes());
+    }
+    bin.extend(std::iter::repeat_n(0u8, k));
+    let node_list = vec![r#"{"mesh":0}"#; nodes].join(",");
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":{}}}],
+        "bufferViews":[{{"buffer":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":{k}}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+        {{"bufferView":1,"componentType":5121,"count":{k},"type":"SCALAR"}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1,"mode":{mode}}}]}}],
+        "nodes":[{node_list}]}}"#,
+        bin.len().next_multiple_of(4)
+    );
+    glb(&json, &bin)
+}
+
+/// Many nodes instancing one mesh with a long index list: points were bounded by the file's
+/// size, cells were not (a 240 kB file asked for 2·10⁸ triangles, several GB). Indices read
+/// and cells made are bounded the same way now.
+#[test]
+fn regression_gltf_instanced_cells() {
+    const MSG: &str = "unsupported: the scene instances its meshes into more cells than tetvis \
+                       reads from a file of this size";
+    // The committed input: 720 nodes × a strip of 7900 indices, just over the bound.
+    let (p, e) = regression("instanced_strip_cells.glb");
+    assert_eq!(e.to_string(), format!("{}: {MSG}", p.display()));
+    // The size that exhausted memory: 10 000 nodes × 20 000 triangles.
+    let e = io::read_bytes(
+        io::Format::Gltf,
+        Path::new("big.glb"),
+        &instanced_glb(60_000, 4, 10_000),
+    )
+    .err()
+    .map(|e| e.to_string());
+    assert_eq!(e, Some(format!("big.glb: {MSG}")));
+    // POINTS make no cells, but their index lists are read for every instance all the same.
+    let e = io::read_bytes(
+        io::Format::Gltf,
+        Path::new("big.glb"),
+        &instanced_glb(60_000, 0, 10_000),
+    )
+    .err()
+    .map(|e| e.to_string());
+    assert_eq!(e, Some(format!("big.glb: {MSG}")));
+    // A few instances still read.
+    let m = io::read_bytes(
+        io::Format::Gltf,
+        Path::new("ok.glb"),
+        &instanced_glb(300, 4, 3),
+    )
+    .map(unstructured);
+    assert_eq!(m.map(|m| m.num_cells()).ok(), Some(300));
+}

@@ -717,6 +717,10 @@ struct Builder<'d, 'b> {
     /// Points still allowed: instancing a mesh from many nodes multiplies it, so the output
     /// is bounded by the input's size.
     points_left: usize,
+    /// Indices still allowed, read or made into cells (the larger of the two per primitive):
+    /// instancing multiplies cells as it multiplies points, and index lists are read again
+    /// for every instance even where they make no cells (`POINTS`).
+    indices_left: usize,
 }
 
 impl Builder<'_, '_> {
@@ -829,8 +833,24 @@ impl Builder<'_, '_> {
             path: path.to_path_buf(),
             source,
         };
-        let m = &mut self.mesh;
         let k = indices.len();
+        // Connectivity entries the mode makes of k indices.
+        let made = match prim.mode() {
+            Mode::Points => 0,
+            Mode::Lines | Mode::LineStrip => k,
+            Mode::LineLoop => k + 1,
+            Mode::Triangles => k - k % 3,
+            Mode::TriangleStrip | Mode::TriangleFan => 3 * k.saturating_sub(2),
+        };
+        self.indices_left = self.indices_left.checked_sub(k.max(made)).ok_or_else(|| {
+            ImportError::unsupported(
+                path,
+                Location::File,
+                "the scene instances its meshes into more cells than tetvis reads from a file \
+                 of this size",
+            )
+        })?;
+        let m = &mut self.mesh;
         let mut leftover = false;
         match prim.mode() {
             Mode::Points => {}
@@ -910,6 +930,10 @@ fn read_with(path: &Path, bytes: &[u8], dir: Option<&Path>) -> Result<Dataset, I
         attrs: Attrs::default(),
         dropped_leftover: false,
         points_left: total
+            .saturating_add(json_bytes.len())
+            .saturating_mul(8)
+            .saturating_add(1 << 24),
+        indices_left: total
             .saturating_add(json_bytes.len())
             .saturating_mul(8)
             .saturating_add(1 << 24),
