@@ -230,6 +230,27 @@ impl FieldSet {
         }
     }
 
+    /// Adds fields as [`FieldSet::insert`] one after the other would, in time linear in
+    /// their number ([`FieldSet::insert`] scans the set: readers that make thousands of
+    /// fields from a header count use this).
+    pub(crate) fn insert_all(&mut self, fields: impl IntoIterator<Item = Field>) {
+        let mut index: std::collections::HashMap<String, usize> = self
+            .fields
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (f.name.clone(), i))
+            .collect();
+        for field in fields {
+            match index.get(&field.name).and_then(|&i| self.fields.get_mut(i)) {
+                Some(f) => *f = field,
+                None => {
+                    index.insert(field.name.clone(), self.fields.len());
+                    self.fields.push(field);
+                }
+            }
+        }
+    }
+
     /// The field called `name`.
     #[must_use]
     pub fn get(&self, name: &str) -> Option<&Field> {

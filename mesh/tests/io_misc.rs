@@ -870,3 +870,24 @@ fn regression_gltf_instanced_cells() {
     .map(unstructured);
     assert_eq!(m.map(|m| m.num_cells()).ok(), Some(300));
 }
+
+/// The same quadratic field insertion as in the TetGen reader: 16 000 vertex properties
+/// (340 kB) took seconds. Linear now.
+#[test]
+fn regression_ply_many_properties_read_in_linear_time() {
+    let k = 16_000;
+    let mut h = String::from(
+        "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n\
+         property float y\nproperty float z\n",
+    );
+    for i in 0..k {
+        h.push_str(&format!("property char a{i}\n"));
+    }
+    h.push_str("end_header\n");
+    let mut b = h.into_bytes();
+    b.extend(std::iter::repeat_n(0u8, 12 + k));
+    let t = std::time::Instant::now();
+    let m = io::read_bytes(io::Format::Ply, Path::new("many.ply"), &b).map(unstructured);
+    assert!(t.elapsed().as_secs() < 30, "{:?}", t.elapsed());
+    assert_eq!(m.map(|m| m.point_data.len()).ok(), Some(k));
+}

@@ -1048,3 +1048,33 @@ fn mutated_files_never_panic() -> R {
     }
     Ok(())
 }
+
+// ---------------------------------------------------------------------------------------------
+// Regressions found while fuzzing the readers (fuzz/): in the code the fuzz targets run, then
+// confirmed on their builds. Kept in fixtures/<format>/regressions/ so that the mutation test
+// covers them too.
+// ---------------------------------------------------------------------------------------------
+
+/// A `.node` header may claim one point attribute per 2 bytes of file, and each becomes a
+/// field: adding them one by one was quadratic (120 000 attributes, a 240 kB file, took
+/// minutes). They are added in linear time now.
+#[test]
+fn regression_tetgen_many_point_attributes() -> R {
+    let m = read(&fixture("tetgen/regressions/many_point_attributes.node"))?;
+    assert_eq!(m.points, vec![[0.0; 3]]);
+    assert_eq!(m.point_data.len(), 4000);
+    assert_eq!(field(&m.point_data, "attribute_3999")?.values(), &[9.0]);
+    // The size that hung, built here rather than committed: no points, 120 000 attributes.
+    let mut big = b"0 3 120000 0\n".to_vec();
+    big.resize(big.len() + 240_001, b' ');
+    let t = std::time::Instant::now();
+    let m = mixed(tetgen::read_node_only(Path::new("big.node"), &big)?)?;
+    assert_eq!(m.point_data.len(), 120_000);
+    assert!(t.elapsed().as_secs() < 30, "{:?}", t.elapsed());
+    // The same for `.ele` attributes (cell fields).
+    let mut ele = b"0 4 120000\n".to_vec();
+    ele.resize(ele.len() + 240_001, b' ');
+    let m = mixed(tetgen::read_ele(Path::new("big.ele"), &ele, 4, 1)?)?;
+    assert_eq!(m.cell_data.len(), 120_000);
+    Ok(())
+}

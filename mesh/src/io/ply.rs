@@ -550,14 +550,11 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
             body.loc()
         );
     }
+    // A header may name thousands of properties: add their fields in linear time.
     let mut pd = FieldSet::new();
-    for f in fields(path, point_cols)? {
-        pd.insert(f);
-    }
+    pd.insert_all(fields(path, point_cols)?);
     let mut cd = FieldSet::new();
-    for f in fields(path, cell_cols)? {
-        cd.insert(f);
-    }
+    cd.insert_all(fields(path, cell_cols)?);
     mesh.point_data = pd;
     mesh.cell_data = cd;
     mesh.check().map_err(merr)?;

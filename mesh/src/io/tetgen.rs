@@ -209,10 +209,13 @@ fn parse_node(path: &Path, bytes: &[u8]) -> Result<Nodes, ImportError> {
         path: path.to_path_buf(),
         source,
     };
-    for (k, a) in attrs.into_iter().enumerate() {
-        mesh.point_data
-            .insert(Field::scalar(format!("attribute_{k}"), a).map_err(wrap)?);
-    }
+    // The header may claim a field per 2 bytes of file: add them in linear time.
+    let fields = attrs
+        .into_iter()
+        .enumerate()
+        .map(|(k, a)| Field::scalar(format!("attribute_{k}"), a).map_err(wrap))
+        .collect::<Result<Vec<_>, _>>()?;
+    mesh.point_data.insert_all(fields);
     if nmark > 0 {
         mesh.point_data
             .insert(Field::scalar("marker", markers).map_err(wrap)?);
@@ -329,14 +332,19 @@ fn parse_ele(path: &Path, bytes: &[u8], nodes: &mut Nodes) -> Result<(), ImportE
         source,
     };
     let single = attrs.len() == 1;
-    for (i, a) in attrs.into_iter().enumerate() {
-        let name = if single {
-            "region".to_string()
-        } else {
-            format!("attribute_{i}")
-        };
-        mesh.cell_data.insert(Field::scalar(name, a).map_err(wrap)?);
-    }
+    let fields = attrs
+        .into_iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let name = if single {
+                "region".to_string()
+            } else {
+                format!("attribute_{i}")
+            };
+            Field::scalar(name, a).map_err(wrap)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    mesh.cell_data.insert_all(fields);
     Ok(())
 }
 
