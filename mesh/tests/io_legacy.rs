@@ -1259,3 +1259,106 @@ fn odd_but_valid_attributes_read() -> R {
     );
     Ok(())
 }
+
+// ------------------------------------------------------------------------ regressions
+//
+// Inputs that crashed, exhausted memory, hung or read wrongly, found while fuzzing the readers
+// (fuzz/): in the code the fuzz targets run, then confirmed on their builds. Kept in
+// fixtures/legacy/regressions/ so that the mutation test covers them too.
+
+fn regression(name: &str) -> (PathBuf, ImportError) {
+    let p = fixture(&format!("regressions/{name}"));
+    match read(&p) {
+        Ok(_) => panic!("{name} should not read"),
+        Err(e) => (p, e),
+    }
+}
+
+/// A grid without data whose DIMENSIONS ask for 2·10⁹ points: converting it to tetrahedra
+/// allocated 48 GB for the points alone. Refused at the DIMENSIONS line.
+#[test]
+fn regression_structured_points_huge_without_data() {
+    let (p, e) = regression("structured_points_huge_without_data.vtk");
+    assert!(
+        matches!(
+            e,
+            ImportError::Unsupported {
+                at: tetvis_mesh::Location::Line(5),
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{}, line 5: unsupported: DIMENSIONS [2000, 1000, 1000]: 2000000000 points and no \
+             point or cell data (a STRUCTURED_POINTS without data may have at most 1048576 points)",
+            p.display()
+        )
+    );
+    // With data the values bound the grid, and a data-less grid of 2^20 points still reads.
+    let ok = b"# vtk DataFile Version 3.0\nx\nASCII\nDATASET STRUCTURED_POINTS\nDIMENSIONS 1024 1024 1\n";
+    assert!(read_bytes(Format::VtkLegacy, Path::new("ok.vtk"), ok).is_ok());
+}
+
+/// The same through a RECTILINEAR_GRID: 600 coordinates, 8·10⁶ points, no data.
+#[test]
+fn regression_rectilinear_huge_without_data() {
+    let (p, e) = regression("rectilinear_huge_without_data.vtk");
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{}, line 5: unsupported: DIMENSIONS [200, 200, 200]: 8000000 points and no \
+             point or cell data (a RECTILINEAR_GRID without data may have at most 1048576 points)",
+            p.display()
+        )
+    );
+}
+
+/// A 5.x `CELLS 1 4` with the single offset 0 (no cells) and four connectivity entries read as a mesh of no cells
+/// whose connectivity the tetrahedral conversion then took for one tetrahedron.
+#[test]
+fn regression_connectivity_after_last_offset() {
+    let (p, e) = regression("connectivity_after_last_offset.vtk");
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{}, line 8: OFFSETS: the last offset is 0, but CONNECTIVITY has 4 entries",
+            p.display()
+        )
+    );
+}
+
+/// The TetGen reader's quadratic field insertion, here: 18 000 one-value `FIELD` arrays
+/// (330 kB) took seconds, since every field was added by a scan of those before it. Fields
+/// are now collected and made a set at the end, in linear time.
+#[test]
+fn regression_many_field_arrays_read_in_linear_time() -> R {
+    let k = 18_000;
+    let mut s = String::from(
+        "# vtk DataFile Version 3.0\nx\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 1 float\n0 0 0\n",
+    );
+    s.push_str(&format!("POINT_DATA 1\nFIELD f {}\n", k + 1));
+    for i in 0..k {
+        s.push_str(&format!("a{i} 1 1 float\n{i}\n"));
+    }
+    // A repeated name still replaces the earlier array, in its place.
+    s.push_str("a0 1 1 float\n-1\n");
+    let t = std::time::Instant::now();
+    let m = mixed(read_bytes(
+        Format::VtkLegacy,
+        Path::new("many.vtk"),
+        s.as_bytes(),
+    )?)?;
+    assert!(t.elapsed().as_secs() < 30, "{:?}", t.elapsed());
+    assert_eq!(m.point_data.len(), k);
+    let first = m
+        .point_data
+        .iter()
+        .next()
+        .map(|f| (f.name().to_owned(), f.values().to_vec()));
+    assert_eq!(first, Some(("a0".to_owned(), vec![-1.0])));
+    assert_eq!(field(&m.point_data, "a17999")?.values(), &[17999.0]);
+    Ok(())
+}

@@ -21,6 +21,9 @@
 //!   big-endian and starts after the line end of its keyword line. `vtkIdType` is 4 bytes,
 //!   `long` 8, as VTK writes them.
 //! - Errors name the line in ASCII files and the byte offset in binary ones.
+//! - A `STRUCTURED_POINTS` or `RECTILINEAR_GRID` without any point or cell data may have at
+//!   most 2^20 points: nothing in such a file backs a larger point count (a few bytes could
+//!   otherwise ask for billions of points and tetrahedra).
 //!
 //! # Writing
 //! Version 4.2 `UNSTRUCTURED_GRID`, BINARY unless [`WriteOptions::ascii`]: `POINTS` as

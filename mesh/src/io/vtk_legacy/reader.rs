@@ -40,6 +40,12 @@ impl CellBlock {
     }
 }
 
+/// The most points a `STRUCTURED_POINTS` or `RECTILINEAR_GRID` may have when it carries no
+/// point or cell data (2^20, a 101³ grid): with data, the values in the file bound the point
+/// count; without, nothing does, and converting the grid to tetrahedra would need about
+/// 400 bytes per point.
+const MAX_POINTS_WITHOUT_DATA: usize = 1 << 20;
+
 const POLY_KEYWORDS: [&str; 4] = ["VERTICES", "LINES", "POLYGONS", "TRIANGLE_STRIPS"];
 
 struct Reader<'a> {
@@ -56,8 +62,10 @@ struct Reader<'a> {
     coords: [Option<(Vec<f64>, usize)>; 3],
     /// The attribute section being read: association and tuple count.
     assoc: Option<(Association, usize)>,
-    point_data: FieldSet,
-    cell_data: FieldSet,
+    /// Fields in file order, made a [`FieldSet`] at the end ([`fields`]): one by one, the
+    /// inserts would be quadratic in the number of arrays, which a file may make large.
+    point_data: Vec<Field>,
+    cell_data: Vec<Field>,
     last_components: usize,
 }
 
@@ -143,12 +151,19 @@ pub(super) fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
         spacing: [1.0; 3],
         coords: [None, None, None],
         assoc: None,
-        point_data: FieldSet::new(),
-        cell_data: FieldSet::new(),
+        point_data: Vec::new(),
+        cell_data: Vec::new(),
         last_components: 1,
     };
     r.run()?;
     r.finish()
+}
+
+/// The fields read, as a set: a later array of the same name replaces the earlier one.
+fn fields(read: Vec<Field>) -> FieldSet {
+    let mut s = FieldSet::new();
+    s.insert_all(read);
+    s
 }
 
 fn mesh_err(path: &Path, source: MeshError) -> ImportError {
@@ -424,7 +439,9 @@ impl Reader<'_> {
             prev = o;
             offsets.push(self.offset(o as usize)?);
         }
-        if offs.len() > 1 && prev != b as i64 {
+        // Also with a single offset (no cells): connectivity entries after the last offset
+        // belong to no cell, and a tetrahedral mesh would read them as tetrahedra.
+        if !offs.is_empty() && prev != b as i64 {
             return Err(self.c.err(
                 oat,
                 format!("OFFSETS: the last offset is {prev}, but CONNECTIVITY has {b} entries"),
@@ -700,8 +717,8 @@ impl Reader<'_> {
         self.last_components = ncomp as usize;
         let f = Field::new(name, ncomp as usize, values).map_err(|e| mesh_err(self.path, e))?;
         match assoc {
-            Association::Point => self.point_data.insert(f),
-            Association::Cell => self.cell_data.insert(f),
+            Association::Point => self.point_data.push(f),
+            Association::Cell => self.cell_data.push(f),
         }
         Ok(())
     }
@@ -777,8 +794,8 @@ impl Reader<'_> {
                     }
                     _ => {}
                 }
-                m.point_data = std::mem::take(&mut self.point_data);
-                m.cell_data = std::mem::take(&mut self.cell_data);
+                m.point_data = fields(std::mem::take(&mut self.point_data));
+                m.cell_data = fields(std::mem::take(&mut self.cell_data));
                 m.check().map_err(me)?;
                 Ok(Dataset::Unstructured(m))
             }
@@ -816,8 +833,8 @@ impl Reader<'_> {
                         m.push_cell(t, v).map_err(me)?;
                     }
                 }
-                m.point_data = std::mem::take(&mut self.point_data);
-                m.cell_data = std::mem::take(&mut self.cell_data);
+                m.point_data = fields(std::mem::take(&mut self.point_data));
+                m.cell_data = fields(std::mem::take(&mut self.cell_data));
                 m.check().map_err(me)?;
                 Ok(Dataset::Unstructured(m))
             }
@@ -877,9 +894,27 @@ impl Reader<'_> {
                         GridGeometry::Rectilinear { x, y, z }
                     }
                 };
+                // Uniform and rectilinear grids cost the file a few numbers whatever their
+                // size; only data ties their point count to the file's bytes. Without any,
+                // a few dozen bytes could ask for billions of points and tetrahedra.
+                let implicit = matches!(self.kind, Kind::StructuredPoints | Kind::Rectilinear);
+                if implicit
+                    && self.point_data.is_empty()
+                    && self.cell_data.is_empty()
+                    && n > MAX_POINTS_WITHOUT_DATA
+                {
+                    return Err(self.c.unsupported(
+                        dat,
+                        format!(
+                            "DIMENSIONS {dims:?}: {n} points and no point or cell data (a {} \
+                             without data may have at most {MAX_POINTS_WITHOUT_DATA} points)",
+                            kind_name(self.kind)
+                        ),
+                    ));
+                }
                 let mut g = Grid::new(dims, geometry).map_err(me)?;
-                g.point_data = std::mem::take(&mut self.point_data);
-                g.cell_data = std::mem::take(&mut self.cell_data);
+                g.point_data = fields(std::mem::take(&mut self.point_data));
+                g.cell_data = fields(std::mem::take(&mut self.cell_data));
                 g.point_data.check_len(g.num_points()).map_err(me)?;
                 g.cell_data.check_len(g.num_cells()).map_err(me)?;
                 Ok(Dataset::Grid(g))
