@@ -735,3 +735,144 @@ mod fuzz {
         }
     }
 }
+
+// ------------------------------------------------------------------------------------ regressions
+//
+// Inputs that exhausted memory or took quadratic time, found while fuzzing the readers (fuzz/):
+// in the code the fuzz targets run, then confirmed on their builds. Kept in
+// fixtures/misc/regressions/ so that the mutation test covers them too.
+
+fn regression(name: &str) -> (PathBuf, ImportError) {
+    let p = fixture(&format!("regressions/{name}"));
+    match io::read(&p) {
+        Ok(_) => panic!("{name} should not read"),
+        Err(e) => (p, e),
+    }
+}
+
+/// A point count checked for 3-column lines, then a first line of many more columns: the
+/// reader reserved count × columns values (9.6 GB for a 120 kB file). The count is now checked
+/// against the columns too, at the count's line.
+#[test]
+fn regression_xyz_count_then_wide_row() {
+    let (p, e) = regression("count_then_wide_row.xyz");
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{}, line 1: points of 200 numbers: the header claims 59, which needs at least \
+             23600 bytes, but only 1 remain",
+            p.display()
+        )
+    );
+    // The size that exhausted memory, built here rather than committed.
+    let mut big = b"20000\n".to_vec();
+    big.extend(std::iter::repeat_n(b"0 ".as_slice(), 60_000).flatten());
+    let e = io::read_bytes(io::Format::Xyz, Path::new("big.xyz"), &big)
+        .err()
+        .map(|e| e.to_string());
+    assert_eq!(
+        e.as_deref(),
+        Some(
+            "big.xyz, line 1: points of 60000 numbers: the header claims 19999, which needs at \
+             least 2399880000 bytes, but only 1 remain"
+        )
+    );
+}
+
+/// A GLB container of `json` and `bin` (both padded to 4 bytes here).
+fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
+    let mut j = json.as_bytes().to_vec();
+    j.resize(j.len().next_multiple_of(4), b' ');
+    let mut b = bin.to_vec();
+    b.resize(b.len().next_multiple_of(4), 0);
+    let total = 12 + 8 + j.len() + 8 + b.len();
+    let mut out = b"glTF".to_vec();
+    for v in [2, total, j.len()] {
+        out.extend((v as u32).to_le_bytes());
+    }
+    out.extend(b"JSON");
+    out.extend(j);
+    out.extend((b.len() as u32).to_le_bytes());
+    out.extend(b"BIN\0");
+    out.extend(b);
+    out
+}
+
+/// One mesh (3 points, an index list of `k` zeros in `mode`) used by `nodes` root nodes.
+fn instanced_glb(k: usize, mode: u32, nodes: usize) -> Vec<u8> {
+    let mut bin = Vec::new();
+    for v in [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+        bin.extend(v.to_le_bytes());
+    }
+    bin.extend(std::iter::repeat_n(0u8, k));
+    let node_list = vec![r#"{"mesh":0}"#; nodes].join(",");
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":{}}}],
+        "bufferViews":[{{"buffer":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":{k}}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+        {{"bufferView":1,"componentType":5121,"count":{k},"type":"SCALAR"}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1,"mode":{mode}}}]}}],
+        "nodes":[{node_list}]}}"#,
+        bin.len().next_multiple_of(4)
+    );
+    glb(&json, &bin)
+}
+
+/// Many nodes instancing one mesh with a long index list: points were bounded by the file's
+/// size, cells were not (a 240 kB file asked for 2·10⁸ triangles, several GB). Indices read
+/// and cells made are bounded the same way now.
+#[test]
+fn regression_gltf_instanced_cells() {
+    const MSG: &str = "unsupported: the scene instances its meshes into more cells than tetvis \
+                       reads from a file of this size";
+    // The committed input: 720 nodes × a strip of 7900 indices, just over the bound.
+    let (p, e) = regression("instanced_strip_cells.glb");
+    assert_eq!(e.to_string(), format!("{}: {MSG}", p.display()));
+    // The size that exhausted memory: 10 000 nodes × 20 000 triangles.
+    let e = io::read_bytes(
+        io::Format::Gltf,
+        Path::new("big.glb"),
+        &instanced_glb(60_000, 4, 10_000),
+    )
+    .err()
+    .map(|e| e.to_string());
+    assert_eq!(e, Some(format!("big.glb: {MSG}")));
+    // POINTS make no cells, but their index lists are read for every instance all the same.
+    let e = io::read_bytes(
+        io::Format::Gltf,
+        Path::new("big.glb"),
+        &instanced_glb(60_000, 0, 10_000),
+    )
+    .err()
+    .map(|e| e.to_string());
+    assert_eq!(e, Some(format!("big.glb: {MSG}")));
+    // A few instances still read.
+    let m = io::read_bytes(
+        io::Format::Gltf,
+        Path::new("ok.glb"),
+        &instanced_glb(300, 4, 3),
+    )
+    .map(unstructured);
+    assert_eq!(m.map(|m| m.num_cells()).ok(), Some(300));
+}
+
+/// The same quadratic field insertion as in the TetGen reader: 16 000 vertex properties
+/// (340 kB) took seconds. Linear now.
+#[test]
+fn regression_ply_many_properties_read_in_linear_time() {
+    let k = 16_000;
+    let mut h = String::from(
+        "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n\
+         property float y\nproperty float z\n",
+    );
+    for i in 0..k {
+        h.push_str(&format!("property char a{i}\n"));
+    }
+    h.push_str("end_header\n");
+    let mut b = h.into_bytes();
+    b.extend(std::iter::repeat_n(0u8, 12 + k));
+    let t = std::time::Instant::now();
+    let m = io::read_bytes(io::Format::Ply, Path::new("many.ply"), &b).map(unstructured);
+    assert!(t.elapsed().as_secs() < 30, "{:?}", t.elapsed());
+    assert_eq!(m.map(|m| m.point_data.len()).ok(), Some(k));
+}
