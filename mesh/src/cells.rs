@@ -308,16 +308,23 @@ impl MixedMesh {
             });
         }
         if self.offsets.len() != self.types.len() + 1 || self.offsets.first() != Some(&0) {
-            return Err(MeshError::BadGrid(format!(
+            return Err(MeshError::BadConnectivity(format!(
                 "{} cell offsets for {} cells",
                 self.offsets.len(),
                 self.types.len()
             )));
         }
+        if self.offsets.last().map(|&e| e as usize) != Some(self.connectivity.len()) {
+            return Err(MeshError::BadConnectivity(format!(
+                "the cell offsets end at {}, but there are {} connectivity entries",
+                self.offsets.last().copied().unwrap_or(0),
+                self.connectivity.len()
+            )));
+        }
         for i in 0..self.types.len() {
             let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
             if a > b || b > self.connectivity.len() {
-                return Err(MeshError::BadGrid(format!(
+                return Err(MeshError::BadConnectivity(format!(
                     "cell {i}: offsets {a}..{b} out of order"
                 )));
             }
@@ -597,6 +604,16 @@ mod tests {
             assert!((volume(&p, k).abs() - 1.0 / 48.0).abs() < 1e-12);
         }
         Ok(())
+    }
+
+    #[test]
+    fn connectivity_past_the_last_offset_is_an_error() {
+        let mut m = MixedMesh::new();
+        m.points = unit_hex();
+        assert!(m.push_cell(CellType::Tetra, &[0, 1, 2, 4]).is_ok());
+        m.connectivity.extend_from_slice(&[1, 2, 3, 5]);
+        assert!(matches!(m.check(), Err(MeshError::BadConnectivity(_))));
+        assert!(crate::TetMesh::from_mixed(m).is_err());
     }
 
     #[test]

@@ -172,6 +172,10 @@ pub enum MeshError {
         /// The point.
         point: usize,
     },
+    /// A mixed mesh's offsets and connectivity do not agree (offsets out of order, or
+    /// entries past the last offset).
+    #[error("cells: {0}")]
+    BadConnectivity(String),
     /// A structured grid's dimensions do not match its data.
     #[error("grid: {0}")]
     BadGrid(String),
