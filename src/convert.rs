@@ -49,7 +49,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     )?;
     stages.finish();
     if !quiet {
-        eprintln!(
+        errln!(
             "wrote {} ({} points, {} tetrahedra, {} fields)",
             out.display(),
             loaded.mesh.num_points(),

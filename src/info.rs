@@ -54,6 +54,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     stages.finish();
 
     let fields = &loaded.fields;
+    let mut out = String::new();
     let bounds = mesh.bounds().map(|b| b.to_array());
     if args.json {
         let by_type: serde_json::Map<String, serde_json::Value> = loaded
@@ -82,21 +83,29 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
             "mesh_bytes": mesh.heap_bytes(),
             "peak_rss_bytes": peak_rss_bytes(),
         });
-        println!("{v}");
+        outln!(out, "{v}");
+        crate::emit(&out);
         return Ok(());
     }
     let file = args.input.file.display();
-    println!("file            {file} ({})", loaded.format.name());
+    outln!(out, "file            {file} ({})", loaded.format.name());
     if let Some((d, k)) = loaded.grid {
-        println!("grid            {k}, {} x {} x {} points", d[0], d[1], d[2]);
+        outln!(
+            out,
+            "grid            {k}, {} x {} x {} points",
+            d[0],
+            d[1],
+            d[2]
+        );
     }
-    println!("points          {}", mesh.num_points());
+    outln!(out, "points          {}", mesh.num_points());
     let cells: Vec<String> = loaded
         .input_cells
         .iter()
         .map(|(t, n)| format!("{n} {t}"))
         .collect();
-    println!(
+    outln!(
+        out,
         "cells           {}",
         if cells.is_empty() {
             "none".into()
@@ -104,23 +113,30 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
             cells.join(", ")
         }
     );
-    println!("tetrahedra      {}", mesh.num_cells());
+    outln!(out, "tetrahedra      {}", mesh.num_cells());
     if loaded.conversion.skipped_lower_dimension > 0 {
-        println!(
+        outln!(
+            out,
             "                ({} surface, line or vertex cells give no tetrahedra)",
             loaded.conversion.skipped_lower_dimension
         );
     }
     match bounds {
-        Some(b) => println!(
+        Some(b) => outln!(
+            out,
             "bounds          x [{}, {}]  y [{}, {}]  z [{}, {}]",
-            b[0], b[3], b[1], b[4], b[2], b[5]
+            b[0],
+            b[3],
+            b[1],
+            b[4],
+            b[2],
+            b[5]
         ),
-        None => println!("bounds          none"),
+        None => outln!(out, "bounds          none"),
     }
-    println!("boundary faces  {boundary}");
+    outln!(out, "boundary faces  {boundary}");
     if fields.is_empty() {
-        println!("fields          none");
+        outln!(out, "fields          none");
     }
     for (i, f) in fields.iter().enumerate() {
         // The values are f32: print them at f32 precision.
@@ -131,7 +147,8 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         } else {
             format!("{what}[{lo}, {hi}]")
         };
-        println!(
+        outln!(
+            out,
             "{}{:<5} {:<24} {:<13} {range}",
             if i == 0 {
                 "fields          "
@@ -143,11 +160,16 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
             kind(f)
         );
     }
-    println!(
+    outln!(
+        out,
         "validation      {} ({} cells re-oriented on import)",
         report.summary(),
         mesh.num_reoriented()
     );
-    println!("time            {seconds:.3} s (read, convert, adjacency)");
+    outln!(
+        out,
+        "time            {seconds:.3} s (read, convert, adjacency)"
+    );
+    crate::emit(&out);
     Ok(())
 }

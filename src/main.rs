@@ -2,6 +2,22 @@
 //!
 //! Exit codes: 0 on success, 1 when a check fails, 2 on bad input or usage.
 
+/// `outln!(out, ...)`: a line into the `String` a subcommand prints at its end with [`emit`].
+macro_rules! outln {
+    ($out:expr, $($arg:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($out, $($arg)*);
+    }};
+}
+
+/// `errln!(...)`: a line on standard error, ignoring a closed stream (never a panic).
+macro_rules! errln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
+
 mod convert;
 mod info;
 mod load;
@@ -71,10 +87,18 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::CheckFailed) => ExitCode::from(1),
         Err(Failure::BadInput(e)) => {
-            eprintln!("error: {}", error_line(&e));
+            errln!("error: {}", error_line(&e));
             ExitCode::from(2)
         }
     }
+}
+
+/// Prints a subcommand's output. A closed pipe (`tetvis info x.vtu | head -1`) is not an
+/// error: the reader has what it wanted.
+pub fn emit(text: &str) {
+    use std::io::Write as _;
+    let mut o = std::io::stdout().lock();
+    let _ = o.write_all(text.as_bytes()).and_then(|()| o.flush());
 }
 
 /// The error and its causes on one line, leaving out causes already spelled out by the

@@ -22,16 +22,27 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     let report = loaded.mesh.validate();
     stages.finish();
     let file = args.input.file.display();
+    let mut out = String::new();
     if report.is_valid() {
-        println!("{file}: valid ({} tetrahedra)", loaded.mesh.num_cells());
+        outln!(
+            out,
+            "{file}: valid ({} tetrahedra)",
+            loaded.mesh.num_cells()
+        );
+        crate::emit(&out);
         return Ok(());
     }
-    println!("{file}: {}", report.summary());
+    outln!(out, "{file}: {}", report.summary());
     for p in report.problems.iter().take(args.max_listed) {
-        println!("  {p}");
+        outln!(out, "  {p}");
     }
     if report.problems.len() > args.max_listed {
-        println!("  ... and {} more", report.problems.len() - args.max_listed);
+        outln!(
+            out,
+            "  ... and {} more",
+            report.problems.len() - args.max_listed
+        );
     }
+    crate::emit(&out);
     Err(Failure::CheckFailed)
 }

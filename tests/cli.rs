@@ -271,3 +271,27 @@ fn a_failed_convert_leaves_the_existing_output_alone() -> Result<(), Box<dyn std
     );
     Ok(())
 }
+
+#[test]
+fn a_closed_stdout_pipe_is_not_a_crash() -> Result<(), Box<dyn std::error::Error>> {
+    // `tetvis info x | head -0`: the reader goes away before tetvis prints (tetvis prints
+    // once, after reading), so the write fails with a broken pipe. It must not panic.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tetvis"))
+        .args([
+            "info",
+            "-q",
+            &fixture("core/two_tets.vtk").to_string_lossy(),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()?;
+    drop(child.stdout.take());
+    let out = child.wait_with_output()?;
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Ok(())
+}
