@@ -10,6 +10,8 @@
 //! Quadratic tetrahedra are subdivided into 8 linear ones through their edge nodes; other
 //! higher-order cells keep their corner nodes only. Every child remembers its parent cell.
 
+use rayon::prelude::*;
+
 use crate::error::MeshError;
 use crate::field::FieldSet;
 
@@ -321,35 +323,46 @@ impl MixedMesh {
                 self.connectivity.len()
             )));
         }
-        for i in 0..self.types.len() {
-            let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
-            if a > b || b > self.connectivity.len() {
-                return Err(MeshError::BadConnectivity(format!(
-                    "cell {i}: offsets {a}..{b} out of order"
-                )));
-            }
-            let t = self.types[i];
-            if !t.accepts(b - a) {
-                return Err(MeshError::BadCellSize {
-                    cell: i,
-                    kind: t.name(),
-                    got: b - a,
-                    expected: match t.vertex_count() {
-                        VertexCount::Fixed(k) => k.to_string(),
-                        VertexCount::AtLeast(k) => format!("at least {k}"),
-                    },
-                });
-            }
-            if let Some(&p) = self.connectivity[a..b].iter().find(|&&p| p as usize >= n) {
-                return Err(MeshError::PointOutOfRange {
-                    cell: i,
-                    point: u64::from(p),
-                    num_points: n,
-                });
-            }
+        // Cells are checked in parallel; `find_map_first` keeps the first error in cell
+        // order, so the message does not depend on the thread count.
+        let bad = (0..self.types.len())
+            .into_par_iter()
+            .with_min_len(8192)
+            .find_map_first(|i| self.check_cell(i, n).err());
+        if let Some(e) = bad {
+            return Err(e);
         }
         self.point_data.check_len(n)?;
         self.cell_data.check_len(self.types.len())?;
+        Ok(())
+    }
+
+    fn check_cell(&self, i: usize, n: usize) -> Result<(), MeshError> {
+        let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+        if a > b || b > self.connectivity.len() {
+            return Err(MeshError::BadConnectivity(format!(
+                "cell {i}: offsets {a}..{b} out of order"
+            )));
+        }
+        let t = self.types[i];
+        if !t.accepts(b - a) {
+            return Err(MeshError::BadCellSize {
+                cell: i,
+                kind: t.name(),
+                got: b - a,
+                expected: match t.vertex_count() {
+                    VertexCount::Fixed(k) => k.to_string(),
+                    VertexCount::AtLeast(k) => format!("at least {k}"),
+                },
+            });
+        }
+        if let Some(&p) = self.connectivity[a..b].iter().find(|&&p| p as usize >= n) {
+            return Err(MeshError::PointOutOfRange {
+                cell: i,
+                point: u64::from(p),
+                num_points: n,
+            });
+        }
         Ok(())
     }
 

@@ -171,7 +171,8 @@ impl TetMesh {
             m.check()?;
             let tets: Vec<[u32; 4]> = m
                 .connectivity
-                .chunks_exact(4)
+                .par_chunks_exact(4)
+                .with_min_len(8192)
                 .map(|c| [c[0], c[1], c[2], c[3]])
                 .collect();
             let conv = TetConversion {
