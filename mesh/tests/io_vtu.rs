@@ -1076,8 +1076,12 @@ fn truncated_and_corrupted_fixtures_never_panic() -> R {
 #[test]
 #[ignore = "timing; needs the 1M-tet mesh made by make_meshes.py"]
 fn time_reading_ball_1m() -> R {
+    // Where the README's peer setup puts it: ~/tetvis-peers/.data/meshes/.
     let p = std::env::var_os("TETVIS_BENCH_VTU").map_or_else(
-        || PathBuf::from("/root/tetvis-peers/.data/meshes/ball_1m.vtu"),
+        || {
+            PathBuf::from(std::env::var_os("HOME").unwrap_or_default())
+                .join("tetvis-peers/.data/meshes/ball_1m.vtu")
+        },
         PathBuf::from,
     );
     if !p.is_file() {
