@@ -35,3 +35,19 @@ pub fn dataset(rel: &str) -> Option<PathBuf> {
         None
     }
 }
+
+/// Reads `fixtures/<area>/regressions/<name>`, a frozen fuzzing finding, which must fail;
+/// returns its path and the error.
+///
+/// # Panics
+/// When the file reads: the regression is back.
+pub fn regression(area: &str, name: &str) -> (PathBuf, tetvis_mesh::ImportError) {
+    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures"))
+        .join(area)
+        .join("regressions")
+        .join(name);
+    match tetvis_mesh::io::read(&p) {
+        Ok(_) => panic!("{name} should not read"),
+        Err(e) => (p, e),
+    }
+}

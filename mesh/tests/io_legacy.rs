@@ -1252,11 +1252,7 @@ fn odd_but_valid_attributes_read() -> R {
 // fixtures/legacy/regressions/ so that the mutation test covers them too.
 
 fn regression(name: &str) -> (PathBuf, ImportError) {
-    let p = fixture(&format!("regressions/{name}"));
-    match read(&p) {
-        Ok(_) => panic!("{name} should not read"),
-        Err(e) => (p, e),
-    }
+    crate::common::regression("legacy", name)
 }
 
 /// A grid without data whose DIMENSIONS ask for 2·10⁹ points: converting it to tetrahedra

@@ -743,11 +743,7 @@ mod fuzz {
 // fixtures/misc/regressions/ so that the mutation test covers them too.
 
 fn regression(name: &str) -> (PathBuf, ImportError) {
-    let p = fixture(&format!("regressions/{name}"));
-    match io::read(&p) {
-        Ok(_) => panic!("{name} should not read"),
-        Err(e) => (p, e),
-    }
+    crate::common::regression("misc", name)
 }
 
 /// A point count checked for 3-column lines, then a first line of many more columns: the

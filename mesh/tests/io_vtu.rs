@@ -1148,11 +1148,7 @@ fn time_reading_ball_1m() -> R {
 // fixtures/vtu/regressions/ so that the mutation test covers them too.
 
 fn regression(name: &str) -> (PathBuf, ImportError) {
-    let p = fixture(&format!("regressions/{name}"));
-    match io::read(&p) {
-        Ok(_) => panic!("{name} should not read"),
-        Err(e) => (p, e),
-    }
+    crate::common::regression("vtu", name)
 }
 
 /// A huge offset in the second piece overflowed (a panic with overflow checks) when it was
