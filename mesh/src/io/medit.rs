@@ -15,7 +15,7 @@ use std::path::Path;
 use crate::cells::{CellType, MixedMesh};
 use crate::error::{ImportError, Location};
 use crate::field::Field;
-use crate::io::msh::{parse_f64, show, Cursor};
+use crate::io::text::{parse_f64, show, Cursor};
 use crate::io::Dataset;
 
 /// Element blocks: keyword, vertices per element, VTK type.
@@ -183,7 +183,7 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
         }
         let nat = here(&mut c);
         let n = match c.token() {
-            Some((_, t)) => crate::io::msh::parse_u64(t),
+            Some((_, t)) => crate::io::text::parse_u64(t),
             None => None,
         };
         let Some(n) = n else {
@@ -232,7 +232,7 @@ fn here(c: &mut Cursor<'_>) -> usize {
 /// A reference number: an integer, though some writers give it as a real.
 fn reference(c: &mut Cursor<'_>) -> Result<f32, ImportError> {
     let (at, t) = c.next("a reference number")?;
-    match crate::io::msh::parse_i64(t) {
+    match crate::io::text::parse_i64(t) {
         Some(v) => Ok(v as f32),
         None => parse_f64(t).map(|v| v as f32).ok_or_else(|| {
             c.err(

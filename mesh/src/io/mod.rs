@@ -39,6 +39,7 @@ pub mod plot3d;
 pub mod ply;
 pub mod stl;
 pub mod tetgen;
+mod text;
 pub mod vtk_legacy;
 pub mod vtu;
 pub mod xyz;

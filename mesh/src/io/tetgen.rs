@@ -19,7 +19,7 @@ use std::path::Path;
 use crate::cells::{CellType, MixedMesh};
 use crate::error::{ImportError, Location};
 use crate::field::Field;
-use crate::io::msh::{parse_i64, parse_u64, show, Cursor};
+use crate::io::text::{parse_i64, parse_u64, show, Cursor};
 use crate::io::{read_file_bytes, Dataset};
 
 /// For each VTK edge node 4..9, the TetGen node it is.
@@ -116,7 +116,7 @@ fn header(c: &mut Cursor<'_>, max: usize) -> Result<(usize, Vec<u64>), ImportErr
     let line = rest.get(..len).unwrap_or(&[]);
     let mut out = Vec::new();
     for t in line
-        .split(|&b| crate::io::msh::is_space(b))
+        .split(|&b| crate::io::text::is_space(b))
         .filter(|t| !t.is_empty())
         .take(max)
     {
