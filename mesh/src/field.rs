@@ -47,7 +47,7 @@ impl Field {
         values: Vec<f32>,
     ) -> Result<Self, MeshError> {
         let name = name.into();
-        if components == 0 || values.len() % components != 0 {
+        if components == 0 || !values.len().is_multiple_of(components) {
             return Err(MeshError::FieldSize {
                 expected: values.len().next_multiple_of(components.max(1)),
                 got: values.len(),

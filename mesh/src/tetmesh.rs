@@ -67,7 +67,9 @@ impl Bounds {
 #[derive(Debug)]
 pub struct TetMesh {
     points: Vec<[f64; 3]>,
-    cells: Vec<[u32; 4]>,
+    /// Four point ids per cell, flat (so a file's connectivity becomes the cells without a
+    /// copy); [`TetMesh::cells`] views it as `[u32; 4]`s.
+    cells: Vec<u32>,
     point_data: FieldSet,
     cell_data: FieldSet,
     parent: Option<Vec<u32>>,
@@ -103,7 +105,14 @@ impl TetMesh {
     /// # Errors
     /// [`MeshError::PointOutOfRange`] when a cell names a missing point, and
     /// [`MeshError::TooLarge`] past 2³² − 2 points or cells.
-    pub fn new(points: Vec<[f64; 3]>, mut cells: Vec<[u32; 4]>) -> Result<Self, MeshError> {
+    pub fn new(points: Vec<[f64; 3]>, cells: Vec<[u32; 4]>) -> Result<Self, MeshError> {
+        Self::from_flat(points, cells.into_flattened())
+    }
+
+    /// [`TetMesh::new`] on cells given as four point ids each, one after the other.
+    /// `cells.len()` must be a multiple of 4 (the callers guarantee it).
+    fn from_flat(points: Vec<[f64; 3]>, mut flat: Vec<u32>) -> Result<Self, MeshError> {
+        let (cells, _) = flat.as_chunks_mut::<4>();
         for (what, n) in [("points", points.len()), ("cells", cells.len())] {
             if n as u64 >= u64::from(u32::MAX - 1) {
                 return Err(MeshError::TooLarge {
@@ -149,7 +158,7 @@ impl TetMesh {
             .collect();
         Ok(Self {
             points,
-            cells,
+            cells: flat,
             point_data: FieldSet::new(),
             cell_data: FieldSet::new(),
             parent: None,
@@ -167,30 +176,40 @@ impl TetMesh {
     /// What [`MixedMesh::check`] and [`TetMesh::new`] find.
     pub fn from_mixed(m: MixedMesh) -> Result<(Self, TetConversion), MeshError> {
         let all_tets = m.types.iter().all(|&t| t == crate::cells::CellType::Tetra);
-        let (tets, parent, conv) = if all_tets {
+        let (flat, parent, conv, points, point_data, cell_data) = if all_tets {
+            // Every cell is a tetrahedron and `check` guarantees the connectivity is exactly
+            // 4 ids per cell: it becomes the cells as it is, without a copy.
             m.check()?;
-            let tets: Vec<[u32; 4]> = m
-                .connectivity
-                .par_chunks_exact(4)
-                .with_min_len(8192)
-                .map(|c| [c[0], c[1], c[2], c[3]])
-                .collect();
             let conv = TetConversion {
-                tets: tets.len(),
+                tets: m.types.len(),
                 skipped_lower_dimension: 0,
             };
-            (tets, None, conv)
+            let MixedMesh {
+                points,
+                connectivity,
+                point_data,
+                cell_data,
+                ..
+            } = m;
+            (connectivity, None, conv, points, point_data, cell_data)
         } else {
             let (t, p, c) = m.to_tets()?;
-            (t, Some(p), c)
+            let MixedMesh {
+                points,
+                point_data,
+                cell_data,
+                ..
+            } = m;
+            (
+                t.into_flattened(),
+                Some(p),
+                c,
+                points,
+                point_data,
+                cell_data,
+            )
         };
-        let MixedMesh {
-            points,
-            point_data,
-            cell_data,
-            ..
-        } = m;
-        let mut mesh = Self::new(points, tets)?;
+        let mut mesh = Self::from_flat(points, flat)?;
         mesh.point_data = point_data;
         mesh.cell_data = match &parent {
             Some(p) => cell_data.map(|f| f.gather(p)),
@@ -221,7 +240,7 @@ impl TetMesh {
     /// The number of tetrahedra.
     #[must_use]
     pub fn num_cells(&self) -> usize {
-        self.cells.len()
+        self.cells.len() / 4
     }
 
     /// All points.
@@ -242,7 +261,7 @@ impl TetMesh {
     /// All cells, as point indices.
     #[must_use]
     pub fn cells(&self) -> &[[u32; 4]] {
-        &self.cells
+        self.cells.as_chunks::<4>().0
     }
 
     /// The vertices of cell `c`.
@@ -251,7 +270,7 @@ impl TetMesh {
     /// If `c` is out of range.
     #[must_use]
     pub fn cell(&self, c: CellId) -> [VertexId; 4] {
-        self.cells[c.index()].map(VertexId)
+        self.cells()[c.index()].map(VertexId)
     }
 
     /// The corner coordinates of cell `c`.
@@ -260,7 +279,7 @@ impl TetMesh {
     /// If `c` is out of range.
     #[must_use]
     pub fn cell_points(&self, c: CellId) -> [[f64; 3]; 4] {
-        self.cells[c.index()].map(|v| self.points[v as usize])
+        self.cells()[c.index()].map(|v| self.points[v as usize])
     }
 
     /// Point fields.
@@ -333,7 +352,7 @@ impl TetMesh {
     /// The face adjacency, built on first call (expected O(n), in parallel).
     pub fn adjacency(&self) -> &Adjacency {
         self.adjacency
-            .get_or_init(|| Adjacency::build(&self.cells, self.points.len()))
+            .get_or_init(|| Adjacency::build(self.cells(), self.points.len()))
     }
 
     /// The neighbour across the face of `c` opposite its vertex `i`.
@@ -349,7 +368,7 @@ impl TetMesh {
     #[must_use]
     pub fn heap_bytes(&self) -> usize {
         self.points.capacity() * 24
-            + self.cells.capacity() * 16
+            + self.cells.capacity() * 4
             + self.point_data.heap_bytes()
             + self.cell_data.heap_bytes()
             + self.parent.as_ref().map_or(0, |p| p.capacity() * 4)

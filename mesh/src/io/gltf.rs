@@ -855,7 +855,7 @@ impl Builder<'_, '_> {
         match prim.mode() {
             Mode::Points => {}
             Mode::Lines => {
-                leftover = k % 2 != 0;
+                leftover = !k.is_multiple_of(2);
                 for c in indices.chunks_exact(2) {
                     m.push_cell(CellType::Line, c).map_err(merr)?;
                 }
@@ -873,7 +873,7 @@ impl Builder<'_, '_> {
                 }
             }
             Mode::Triangles => {
-                leftover = k % 3 != 0;
+                leftover = !k.is_multiple_of(3);
                 for c in indices.chunks_exact(3) {
                     m.push_cell(CellType::Triangle, c).map_err(merr)?;
                 }
