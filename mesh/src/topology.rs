@@ -32,27 +32,55 @@ impl VertexCells {
     /// If a vertex id is out of range, or there are 2³² or more incidences.
     #[must_use]
     pub fn build(cells: &[[u32; 4]], num_points: usize) -> Self {
+        // The cells are cut into a few contiguous runs, counted and filled in parallel; run k
+        // writes after runs 0..k in every vertex's list, so the lists come out in increasing
+        // cell order, whatever the thread count. The per-run counters cost 4 bytes per point
+        // each, so there are never more runs than the incidence table is large.
+        let by_size = (cells.len() * 4 / num_points.max(1)).max(1);
+        let runs = rayon::current_num_threads().min(by_size).clamp(1, 8);
+        let run_len = cells.len().div_ceil(runs).max(1);
+        let mut counts: Vec<Vec<u32>> = cells
+            .par_chunks(run_len)
+            .map(|run| {
+                let mut c = vec![0u32; num_points];
+                for cell in run {
+                    for &v in cell {
+                        c[v as usize] += 1;
+                    }
+                }
+                c
+            })
+            .collect();
+        // Offsets, and each run's first slot for every vertex.
         let mut offsets = vec![0u32; num_points + 1];
-        for c in cells {
-            for &v in c {
-                offsets[v as usize + 1] += 1;
+        for v in 0..num_points {
+            let mut at = offsets[v];
+            for c in &mut counts {
+                let n = c[v];
+                c[v] = at;
+                at += n;
             }
+            offsets[v + 1] = at;
         }
-        for i in 0..num_points {
-            offsets[i + 1] += offsets[i];
-        }
-        let mut fill: Vec<u32> = offsets[..num_points].to_vec();
-        let mut inc = vec![0u32; cells.len() * 4];
-        for (ci, c) in cells.iter().enumerate() {
-            for &v in c {
-                let slot = &mut fill[v as usize];
-                inc[*slot as usize] = ci as u32;
-                *slot += 1;
-            }
-        }
+        let inc: Vec<AtomicU32> = (0..cells.len() * 4).map(|_| AtomicU32::new(0)).collect();
+        cells
+            .par_chunks(run_len)
+            .zip(counts.par_iter_mut())
+            .enumerate()
+            .for_each(|(k, (run, cursor))| {
+                let first = k * run_len;
+                for (i, cell) in run.iter().enumerate() {
+                    for &v in cell {
+                        let slot = &mut cursor[v as usize];
+                        inc[*slot as usize].store((first + i) as u32, Ordering::Relaxed);
+                        *slot += 1;
+                    }
+                }
+            });
         Self {
             offsets,
-            cells: inc,
+            // Same size and alignment: collected in place.
+            cells: inc.into_iter().map(AtomicU32::into_inner).collect(),
         }
     }
 
@@ -262,6 +290,67 @@ mod tests {
         assert_eq!(a.neighbor(CellId(0), 1), None);
         assert_eq!(a.boundary_faces().len(), 6);
         assert!(a.non_manifold_faces().is_empty());
+    }
+
+    /// A block of 6·n³ tets whose cells are listed in a scrambled order.
+    fn scrambled_block(n: u32) -> (Vec<[u32; 4]>, usize) {
+        let id = |i: u32, j: u32, k: u32| i + (n + 1) * (j + (n + 1) * k);
+        let mut cells = Vec::new();
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    let h = [
+                        id(i, j, k),
+                        id(i + 1, j, k),
+                        id(i + 1, j + 1, k),
+                        id(i, j + 1, k),
+                        id(i, j, k + 1),
+                        id(i + 1, j, k + 1),
+                        id(i + 1, j + 1, k + 1),
+                        id(i, j + 1, k + 1),
+                    ];
+                    // The 6 tets around the diagonal h0-h6 (conforming on a regular block).
+                    for f in [[1, 2], [2, 3], [3, 7], [7, 4], [4, 5], [5, 1]] {
+                        cells.push([h[0], h[6], h[f[0]], h[f[1]]]);
+                    }
+                }
+            }
+        }
+        let m = cells.len();
+        let scrambled = (0..m).map(|i| cells[(i * 7919) % m]).collect();
+        (scrambled, ((n + 1) * (n + 1) * (n + 1)) as usize)
+    }
+
+    #[test]
+    fn the_same_at_any_thread_count() -> Result<(), rayon::ThreadPoolBuildError> {
+        let (cells, np) = scrambled_block(7); // 2058 tets: 7919 is prime, so a permutation
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .map(|p| {
+                    p.install(|| (VertexCells::build(&cells, np), Adjacency::build(&cells, np)))
+                })
+        };
+        let (vc1, a1) = run(1)?;
+        for t in [2, 3, 8] {
+            let (vc, a) = run(t)?;
+            assert_eq!(vc, vc1, "{t} threads");
+            assert_eq!(a, a1, "{t} threads");
+        }
+        // The lists are in increasing cell order, and complete.
+        for v in 0..np as u32 {
+            let around = vc1.around(v);
+            assert!(around.windows(2).all(|w| w[0] < w[1]));
+            let want: Vec<u32> = (0..cells.len() as u32)
+                .filter(|&c| cells[c as usize].contains(&v))
+                .collect();
+            assert_eq!(around, want.as_slice());
+        }
+        // 6 sides × 49 quads × 2 triangles on the boundary, every other face matched.
+        assert_eq!(a1.boundary_faces().len(), 6 * 49 * 2);
+        assert!(a1.non_manifold_faces().is_empty());
+        Ok(())
     }
 
     #[test]
