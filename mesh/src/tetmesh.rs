@@ -106,12 +106,17 @@ impl TetMesh {
     /// [`MeshError::PointOutOfRange`] when a cell names a missing point, and
     /// [`MeshError::TooLarge`] past 2³² − 2 points or cells.
     pub fn new(points: Vec<[f64; 3]>, cells: Vec<[u32; 4]>) -> Result<Self, MeshError> {
-        Self::from_flat(points, cells.into_flattened())
+        Self::from_flat(points, cells.into_flattened(), false)
     }
 
     /// [`TetMesh::new`] on cells given as four point ids each, one after the other.
-    /// `cells.len()` must be a multiple of 4 (the callers guarantee it).
-    fn from_flat(points: Vec<[f64; 3]>, mut flat: Vec<u32>) -> Result<Self, MeshError> {
+    /// `cells.len()` must be a multiple of 4 (the callers guarantee it); `ids_checked` says
+    /// that every id is already known to be in range ([`MixedMesh::check`] ran).
+    fn from_flat(
+        points: Vec<[f64; 3]>,
+        mut flat: Vec<u32>,
+        ids_checked: bool,
+    ) -> Result<Self, MeshError> {
         let (cells, _) = flat.as_chunks_mut::<4>();
         for (what, n) in [("points", points.len()), ("cells", cells.len())] {
             if n as u64 >= u64::from(u32::MAX - 1) {
@@ -123,11 +128,15 @@ impl TetMesh {
             }
         }
         let np = points.len();
-        if let Some((ci, &p)) = cells
-            .iter()
-            .enumerate()
-            .find_map(|(ci, c)| c.iter().find(|&&v| v as usize >= np).map(|p| (ci, p)))
-        {
+        let bad = if ids_checked {
+            None
+        } else {
+            cells
+                .iter()
+                .enumerate()
+                .find_map(|(ci, c)| c.iter().find(|&&v| v as usize >= np).map(|&p| (ci, p)))
+        };
+        if let Some((ci, p)) = bad {
             return Err(MeshError::PointOutOfRange {
                 cell: ci,
                 point: u64::from(p),
@@ -209,7 +218,7 @@ impl TetMesh {
                 cell_data,
             )
         };
-        let mut mesh = Self::from_flat(points, flat)?;
+        let mut mesh = Self::from_flat(points, flat, true)?;
         mesh.point_data = point_data;
         mesh.cell_data = match &parent {
             Some(p) => cell_data.map(|f| f.gather(p)),
