@@ -332,6 +332,29 @@ mod tests {
         Ok(())
     }
 
+    /// `insert_all` (linear) gives exactly what repeated `insert` (quadratic) gives: later
+    /// fields of the same name replace earlier ones in their place.
+    #[test]
+    fn insert_all_matches_repeated_insert() -> Result<(), MeshError> {
+        let fields: Vec<Field> = ["a", "b", "a", "c", "b"]
+            .iter()
+            .enumerate()
+            .map(|(i, n)| Field::scalar(*n, vec![i as f32]))
+            .collect::<Result<_, _>>()?;
+        let mut one_by_one = FieldSet::new();
+        one_by_one.insert(Field::scalar("c", vec![9.0])?);
+        let mut all = one_by_one.clone();
+        for f in fields.clone() {
+            one_by_one.insert(f);
+        }
+        all.insert_all(fields);
+        assert_eq!(all, one_by_one);
+        let names: Vec<&str> = all.iter().map(Field::name).collect();
+        assert_eq!(names, ["c", "a", "b"]);
+        assert_eq!(all.get("a").map(|f| f.values().to_vec()), Some(vec![2.0]));
+        Ok(())
+    }
+
     #[test]
     fn interpolation_reproduces_linear_function() -> Result<(), MeshError> {
         // f = 1 + 2x at vertices 0..4 of the unit tet; at bary (0.1,0.2,0.3,0.4) x = 0.2.

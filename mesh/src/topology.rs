@@ -292,33 +292,21 @@ mod tests {
         assert!(a.non_manifold_faces().is_empty());
     }
 
-    /// A block of 6·n³ tets whose cells are listed in a scrambled order.
-    fn scrambled_block(n: u32) -> (Vec<[u32; 4]>, usize) {
-        let id = |i: u32, j: u32, k: u32| i + (n + 1) * (j + (n + 1) * k);
-        let mut cells = Vec::new();
-        for k in 0..n {
-            for j in 0..n {
-                for i in 0..n {
-                    let h = [
-                        id(i, j, k),
-                        id(i + 1, j, k),
-                        id(i + 1, j + 1, k),
-                        id(i, j + 1, k),
-                        id(i, j, k + 1),
-                        id(i + 1, j, k + 1),
-                        id(i + 1, j + 1, k + 1),
-                        id(i, j + 1, k + 1),
-                    ];
-                    // The 6 tets around the diagonal h0-h6 (conforming on a regular block).
-                    for f in [[1, 2], [2, 3], [3, 7], [7, 4], [4, 5], [5, 1]] {
-                        cells.push([h[0], h[6], h[f[0]], h[f[1]]]);
-                    }
-                }
-            }
-        }
+    /// A block of 6·n³ tets (the grid conversion's) whose cells are listed in a scrambled
+    /// order.
+    fn scrambled_block(n: usize) -> (Vec<[u32; 4]>, usize) {
+        let geometry = crate::GridGeometry::Uniform {
+            origin: [0.0; 3],
+            spacing: [1.0; 3],
+        };
+        let (mesh, _) = match crate::Grid::new([n + 1; 3], geometry).and_then(|g| g.to_tet_mesh()) {
+            Ok(m) => m,
+            Err(e) => panic!("test block: {e}"),
+        };
+        let cells = mesh.cells();
         let m = cells.len();
         let scrambled = (0..m).map(|i| cells[(i * 7919) % m]).collect();
-        (scrambled, ((n + 1) * (n + 1) * (n + 1)) as usize)
+        (scrambled, mesh.num_points())
     }
 
     #[test]

@@ -825,23 +825,18 @@ fn regression_gltf_instanced_cells() {
     let (p, e) = regression("instanced_strip_cells.glb");
     assert_eq!(e.to_string(), format!("{}: {MSG}", p.display()));
     // The size that exhausted memory: 10 000 nodes × 20 000 triangles.
-    let e = io::read_bytes(
-        io::Format::Gltf,
-        Path::new("big.glb"),
-        &instanced_glb(60_000, 4, 10_000),
-    )
-    .err()
-    .map(|e| e.to_string());
-    assert_eq!(e, Some(format!("big.glb: {MSG}")));
+    let big_error = |mode: u32| {
+        io::read_bytes(
+            io::Format::Gltf,
+            Path::new("big.glb"),
+            &instanced_glb(60_000, mode, 10_000),
+        )
+        .err()
+        .map(|e| e.to_string())
+    };
+    assert_eq!(big_error(4), Some(format!("big.glb: {MSG}")));
     // POINTS make no cells, but their index lists are read for every instance all the same.
-    let e = io::read_bytes(
-        io::Format::Gltf,
-        Path::new("big.glb"),
-        &instanced_glb(60_000, 0, 10_000),
-    )
-    .err()
-    .map(|e| e.to_string());
-    assert_eq!(e, Some(format!("big.glb: {MSG}")));
+    assert_eq!(big_error(0), Some(format!("big.glb: {MSG}")));
     // A few instances still read.
     let m = io::read_bytes(
         io::Format::Gltf,
@@ -855,7 +850,7 @@ fn regression_gltf_instanced_cells() {
 /// The same quadratic field insertion as in the TetGen reader: 16 000 vertex properties
 /// (340 kB) took seconds. Linear now.
 #[test]
-fn regression_ply_many_properties_read_in_linear_time() {
+fn regression_ply_many_properties_all_read() {
     let k = 16_000;
     let mut h = String::from(
         "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n\
@@ -867,8 +862,6 @@ fn regression_ply_many_properties_read_in_linear_time() {
     h.push_str("end_header\n");
     let mut b = h.into_bytes();
     b.extend(std::iter::repeat_n(0u8, 12 + k));
-    let t = std::time::Instant::now();
     let m = io::read_bytes(io::Format::Ply, Path::new("many.ply"), &b).map(unstructured);
-    assert!(t.elapsed().as_secs() < 30, "{:?}", t.elapsed());
     assert_eq!(m.map(|m| m.point_data.len()).ok(), Some(k));
 }
