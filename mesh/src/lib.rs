@@ -34,6 +34,7 @@
 #![deny(rustdoc::broken_intra_doc_links)]
 
 pub mod cells;
+pub mod delaunay;
 pub mod error;
 pub mod field;
 pub mod grid;

@@ -1,0 +1,1 @@
+//! `check_delaunay`: an exact verifier of Delaunay tetrahedralizations.

@@ -1,0 +1,421 @@
+//! Exact geometric predicates. This module is the **only** caller of `robust`.
+//!
+//! Every predicate returns a sign enum, never a raw float. Conventions (CGAL's):
+//! - [`orient3d`]`(a, b, c, d)` is [`Orientation::Positive`] when det[b−a, c−a, d−a] > 0, so the
+//!   right-handed tetrahedron (0, e1, e2, e3) is positive. `robust::orient3d` has the opposite
+//!   sign, and it is flipped here, once.
+//! - [`insphere`]`(a, b, c, d, e)` is [`Sphere::Inside`] when e lies strictly inside the sphere
+//!   through a, b, c, d, whatever the orientation of (a, b, c, d); it is [`Sphere::On`] when the
+//!   five points are co-spherical or (a, b, c, d) is flat.
+//! - [`insphere_sos`] never answers [`Sphere::On`]: ties are broken by a symbolic perturbation
+//!   (below), so that a Delaunay tetrahedralization is unique.
+//!
+//! Each predicate first runs a semi-static floating-point filter with a proven error bound
+//! ([`filter`]); only when the filter cannot decide does it call `robust`'s adaptive exact
+//! arithmetic. Results are exact for coordinates that are 0 or of magnitude in
+//! [2⁻¹⁴², 2²⁰¹] (outside that range intermediate values could overflow or underflow).
+//!
+//! # Symbolic perturbation
+//! [`insphere_sos`] decides as if each point pᵢ were lifted to |pᵢ|² + εᵢ instead of |pᵢ|²,
+//! with infinitesimals ordered by the **lexicographic order of the points** (x, then y, then
+//! z): the greater point gets the far larger perturbation, as in CGAL (Devillers & Teillaud,
+//! "Perturbations and vertex removal in a 3D Delaunay triangulation", 2003). The 5×5 lifted
+//! determinant is linear in each εᵢ, and the coefficient of εᵢ is an orientation of the other
+//! four points, so a zero determinant is resolved by walking the points from the greatest:
+//! - if it is e, the query point, e is outside (its lift rose);
+//! - if it is the vertex of index k, e is inside when the tetrahedron with vertex k replaced
+//!   by e keeps its orientation, outside when it flips, and the walk goes on when it is flat.
+//!
+//! The walk stops at e at the latest, since (a, b, c, d) is not flat. Because the order
+//! depends only on coordinates, any two programs, or the same program at any thread count or
+//! vertex numbering, decide every tie the same way.
+
+pub mod filter;
+
+pub use filter::Exactness;
+
+use robust::{Coord, Coord3D};
+
+/// The sign of an orientation determinant.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Orientation {
+    /// Strictly positive (right-handed tetrahedron, or counter-clockwise triangle).
+    Positive,
+    /// Exactly zero: the points are coplanar (collinear in 2D).
+    Zero,
+    /// Strictly negative.
+    Negative,
+}
+
+impl Orientation {
+    fn from_f64(v: f64) -> Self {
+        if v > 0.0 {
+            Self::Positive
+        } else if v < 0.0 {
+            Self::Negative
+        } else {
+            Self::Zero
+        }
+    }
+
+    /// The opposite sign.
+    #[must_use]
+    pub const fn reversed(self) -> Self {
+        match self {
+            Self::Positive => Self::Negative,
+            Self::Negative => Self::Positive,
+            Self::Zero => Self::Zero,
+        }
+    }
+}
+
+/// Where a point lies against a sphere.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Sphere {
+    /// Strictly inside.
+    Inside,
+    /// On the sphere (or the sphere is degenerate).
+    On,
+    /// Strictly outside.
+    Outside,
+}
+
+#[inline]
+fn c3(p: [f64; 3]) -> Coord3D<f64> {
+    Coord3D {
+        x: p[0],
+        y: p[1],
+        z: p[2],
+    }
+}
+
+/// The exact sign of det[b−a, c−a, d−a].
+#[inline]
+#[must_use]
+pub fn orient3d(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3]) -> Orientation {
+    orient3d_with(a, b, c, d, &Exactness::NEVER)
+}
+
+/// [`orient3d`], with the exact-evaluation limits of the point set the points come from.
+#[inline]
+#[must_use]
+pub fn orient3d_with(
+    a: [f64; 3],
+    b: [f64; 3],
+    c: [f64; 3],
+    d: [f64; 3],
+    ex: &Exactness,
+) -> Orientation {
+    match filter::orient3d(a, b, c, d, ex) {
+        Some(v) => Orientation::from_f64(v),
+        None => orient3d_exact(a, b, c, d),
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn orient3d_exact(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3]) -> Orientation {
+    // robust::orient3d(a,b,c,d) = det[a−d; b−d; c−d] = −det[b−a, c−a, d−a].
+    Orientation::from_f64(robust::orient3d(c3(a), c3(b), c3(c), c3(d))).reversed()
+}
+
+/// The exact sign of the 2D orientation of (a, b, c): positive when counter-clockwise.
+#[inline]
+#[must_use]
+pub fn orient2d(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> Orientation {
+    let p = |v: [f64; 2]| Coord { x: v[0], y: v[1] };
+    Orientation::from_f64(robust::orient2d(p(a), p(b), p(c)))
+}
+
+/// Whether a, b and c lie on one line (exact): all three coordinate-plane projections are
+/// collinear.
+#[must_use]
+pub fn collinear(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> bool {
+    let proj = |p: [f64; 3], i: usize, j: usize| [p[i], p[j]];
+    [(0, 1), (1, 2), (2, 0)]
+        .iter()
+        .all(|&(i, j)| orient2d(proj(a, i, j), proj(b, i, j), proj(c, i, j)) == Orientation::Zero)
+}
+
+/// Whether e lies inside, on or outside the sphere through a, b, c, d (exact).
+#[must_use]
+pub fn insphere(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3], e: [f64; 3]) -> Sphere {
+    let o = orient3d(a, b, c, d);
+    if o == Orientation::Zero {
+        return Sphere::On;
+    }
+    let s = insphere_det_sign(&[a, b, c, d], e, &Exactness::NEVER);
+    // Shewchuk's sign means "inside" for robust-positive, i.e. CGAL-negative, order.
+    let s = if o == Orientation::Negative {
+        s
+    } else {
+        s.reversed()
+    };
+    match s {
+        Orientation::Positive => Sphere::Inside,
+        Orientation::Negative => Sphere::Outside,
+        Orientation::Zero => Sphere::On,
+    }
+}
+
+/// The sign of Shewchuk's insphere determinant, filtered, then exact.
+#[inline(always)]
+fn insphere_det_sign(t: &[[f64; 3]; 4], e: [f64; 3], ex: &Exactness) -> Orientation {
+    match filter::insphere(t, e, ex) {
+        Some(v) => Orientation::from_f64(v),
+        None => insphere_exact(t, e),
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn insphere_exact(t: &[[f64; 3]; 4], e: [f64; 3]) -> Orientation {
+    let [a, b, c, d] = t.map(c3);
+    Orientation::from_f64(robust::insphere(a, b, c, d, c3(e)))
+}
+
+/// Whether e is inside or outside the sphere through a, b, c, d, with ties broken by the
+/// symbolic perturbation of the module docs; never [`Sphere::On`].
+///
+/// (a, b, c, d) may have either orientation but must not be flat, and e must differ from all
+/// four; a flat tetrahedron gives [`Sphere::On`], and a repeated point gives whatever the
+/// perturbation makes of it (callers merge duplicates first).
+#[must_use]
+pub fn insphere_sos(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3], e: [f64; 3]) -> Sphere {
+    match orient3d(a, b, c, d) {
+        Orientation::Zero => Sphere::On,
+        Orientation::Positive => insphere_positive_sos(&[a, b, c, d], e, &Exactness::NEVER),
+        Orientation::Negative => insphere_positive_sos(&[b, a, c, d], e, &Exactness::NEVER),
+    }
+}
+
+/// [`insphere_sos`] for a tetrahedron `t` known to be positively oriented (not checked),
+/// with the exact-evaluation limits of its point set: the Delaunay kernel's test.
+#[inline]
+#[must_use]
+pub fn insphere_positive_sos(t: &[[f64; 3]; 4], e: [f64; 3], ex: &Exactness) -> Sphere {
+    match insphere_det_sign(t, e, ex) {
+        // CGAL-positive is robust-negative: Shewchuk's determinant is negative inside.
+        Orientation::Negative => Sphere::Inside,
+        Orientation::Positive => Sphere::Outside,
+        Orientation::Zero => insphere_tie(*t, e, ex),
+    }
+}
+
+/// Lexicographic order of points (x, then y, then z), the perturbation order.
+#[inline]
+#[must_use]
+pub fn lex_cmp(p: &[f64; 3], q: &[f64; 3]) -> std::cmp::Ordering {
+    p[0].total_cmp(&q[0])
+        .then(p[1].total_cmp(&q[1]))
+        .then(p[2].total_cmp(&q[2]))
+}
+
+#[cold]
+#[inline(never)]
+fn insphere_tie(t: [[f64; 3]; 4], e: [f64; 3], ex: &Exactness) -> Sphere {
+    // Indices 0..4 are the vertices, 4 is e; greatest point first.
+    let all = [t[0], t[1], t[2], t[3], e];
+    let mut order = [0usize, 1, 2, 3, 4];
+    order.sort_unstable_by(|&i, &j| lex_cmp(&all[j], &all[i]));
+    for k in order {
+        if k == 4 {
+            return Sphere::Outside;
+        }
+        let mut r = t;
+        r[k] = e;
+        match orient3d_with(r[0], r[1], r[2], r[3], ex) {
+            Orientation::Positive => return Sphere::Inside,
+            Orientation::Negative => return Sphere::Outside,
+            Orientation::Zero => {}
+        }
+    }
+    Sphere::Outside
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const O: [f64; 3] = [0.0, 0.0, 0.0];
+    const E1: [f64; 3] = [1.0, 0.0, 0.0];
+    const E2: [f64; 3] = [0.0, 1.0, 0.0];
+    const E3: [f64; 3] = [0.0, 0.0, 1.0];
+
+    #[test]
+    fn unit_tet_pins_orientation_convention() {
+        assert_eq!(orient3d(O, E1, E2, E3), Orientation::Positive);
+        assert_eq!(orient3d(O, E2, E1, E3), Orientation::Negative);
+        assert_eq!(orient3d(O, E1, E2, [0.3, 0.3, 0.0]), Orientation::Zero);
+        assert_eq!(orient3d(O, E1, E2, [0.0, 0.0, -1.0]), Orientation::Negative);
+    }
+
+    #[test]
+    fn unit_tet_pins_insphere_convention() {
+        for (a, b) in [(E1, E2), (E2, E1)] {
+            assert_eq!(insphere(O, a, b, E3, [0.25, 0.25, 0.25]), Sphere::Inside);
+            assert_eq!(insphere(O, a, b, E3, [2.0, 2.0, 2.0]), Sphere::Outside);
+            assert_eq!(insphere(O, a, b, E3, [1.0, 1.0, 1.0]), Sphere::On);
+        }
+        assert_eq!(insphere(O, E1, E2, [1.0, 1.0, 0.0], E3), Sphere::On);
+    }
+
+    #[test]
+    fn orient2d_counter_clockwise_is_positive() {
+        assert_eq!(
+            orient2d([0.0, 0.0], [1.0, 0.0], [0.0, 1.0]),
+            Orientation::Positive
+        );
+    }
+
+    #[test]
+    fn orient3d_is_exact_near_degeneracy() {
+        // d is on the plane z = x·2^-60 only in exact arithmetic; the naive determinant
+        // rounds to zero, the exact one is positive.
+        let t = 2f64.powi(-60);
+        let d = [1.0, 1.0, t];
+        assert_eq!(orient3d(O, E1, E2, d), Orientation::Positive);
+    }
+
+    /// The 5×5 lifted determinant |x y z (M·|p|² + B^rank) 1| in exact integers: the
+    /// perturbation spelled out, with B and M large enough that each term dominates the next.
+    fn perturbed_det(pts: [[i64; 3]; 5]) -> i128 {
+        const M: i128 = 1_000_000_000_000_000_000_000; // 1e21
+        const B: i128 = 10_000;
+        let mut rank = [0u32; 5];
+        for i in 0..5 {
+            rank[i] = (0..5).filter(|&j| pts[j] < pts[i]).count() as u32;
+        }
+        let rows: Vec<[i128; 5]> = (0..5)
+            .map(|i| {
+                let [x, y, z] = pts[i].map(i128::from);
+                [x, y, z, M * (x * x + y * y + z * z) + B.pow(rank[i]), 1]
+            })
+            .collect();
+        // Leibniz expansion over the 120 permutations.
+        let mut det = 0i128;
+        let mut perm = [0usize, 1, 2, 3, 4];
+        permutations(&mut perm, 0, &mut |p: &[usize; 5]| {
+            let inversions = (0..5)
+                .flat_map(|i| (i + 1..5).map(move |j| (i, j)))
+                .filter(|&(i, j)| p[i] > p[j])
+                .count();
+            let prod: i128 = (0..5).map(|i| rows[i][p[i]]).product();
+            det += if inversions % 2 == 0 { prod } else { -prod };
+        });
+        det
+    }
+
+    fn permutations(p: &mut [usize; 5], k: usize, f: &mut impl FnMut(&[usize; 5])) {
+        if k == 5 {
+            f(p);
+            return;
+        }
+        for i in k..5 {
+            p.swap(k, i);
+            permutations(p, k + 1, f);
+            p.swap(k, i);
+        }
+    }
+
+    #[test]
+    fn insphere_sos_is_the_lift_perturbation() {
+        let f = |p: [i64; 3]| p.map(|v| v as f64);
+        // Calibrate the sign of the lifted determinant on a generic case.
+        let gen = [[0, 0, 0], [4, 0, 0], [0, 4, 0], [0, 0, 4], [1, 1, 1]];
+        let o = orient3d(f(gen[0]), f(gen[1]), f(gen[2]), f(gen[3]));
+        assert_eq!(o, Orientation::Positive);
+        let inside_sign = perturbed_det(gen).signum();
+        let mut state = 12345u64;
+        let mut next = |n: u64| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 33) % n) as i64
+        };
+        let (mut ties, mut checked) = (0, 0);
+        while checked < 4000 {
+            let pts: [[i64; 3]; 5] = std::array::from_fn(|_| [next(3), next(3), next(3)]);
+            let distinct = (0..5).all(|i| (i + 1..5).all(|j| pts[i] != pts[j]));
+            let [a, b, c, d, e] = pts.map(f);
+            let o = orient3d(a, b, c, d);
+            if !distinct || o == Orientation::Zero {
+                continue;
+            }
+            checked += 1;
+            if insphere(a, b, c, d, e) == Sphere::On {
+                ties += 1;
+            }
+            let expect = if perturbed_det(pts).signum() * o_sign(o) == inside_sign {
+                Sphere::Inside
+            } else {
+                Sphere::Outside
+            };
+            assert_eq!(insphere_sos(a, b, c, d, e), expect, "{pts:?}");
+        }
+        assert!(ties > 500, "only {ties} co-spherical cases");
+    }
+
+    fn o_sign(o: Orientation) -> i128 {
+        match o {
+            Orientation::Positive => 1,
+            Orientation::Negative => -1,
+            Orientation::Zero => 0,
+        }
+    }
+
+    #[test]
+    fn filters_agree_with_robust_near_degeneracy() {
+        // Points on a plane or sphere, nudged by a few ulps: the filter either decides
+        // correctly or defers.
+        let mut state = 7u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..20000 {
+            let mut p: [[f64; 3]; 5] = std::array::from_fn(|_| {
+                let (t, u) = (rnd() * 6.3, rnd() * 3.1);
+                [1e3 + u.sin() * t.cos(), 2e3 + u.sin() * t.sin(), u.cos()]
+            });
+            p[3][2] = p[0][2] + (p[1][2] - p[0][2]) * rnd();
+            let ex = Exactness::NEVER;
+            let robust_o =
+                Orientation::from_f64(robust::orient3d(c3(p[0]), c3(p[1]), c3(p[2]), c3(p[3])))
+                    .reversed();
+            if let Some(v) = filter::orient3d(p[0], p[1], p[2], p[3], &ex) {
+                assert_eq!(Orientation::from_f64(v), robust_o);
+            }
+            let robust_s = robust::insphere(c3(p[0]), c3(p[1]), c3(p[2]), c3(p[3]), c3(p[4]));
+            if let Some(v) = filter::insphere(&[p[0], p[1], p[2], p[3]], p[4], &ex) {
+                assert_eq!(Orientation::from_f64(v), Orientation::from_f64(robust_s));
+            }
+        }
+    }
+
+    #[test]
+    fn exactness_on_lattices_gives_exact_zeros() {
+        let pts: Vec<[f64; 3]> = (0..27)
+            .map(|i| {
+                [
+                    f64::from(i % 3),
+                    f64::from(i / 3 % 3),
+                    f64::from(i / 9) + 1e6,
+                ]
+            })
+            .collect();
+        let ex = Exactness::for_points(&pts);
+        assert!(ex.insphere_below > 0.0);
+        // Cube corners: co-spherical, decided without robust.
+        let [a, b, c, d, e] = [pts[0], pts[2], pts[6], pts[18], pts[26]];
+        assert_eq!(filter::insphere(&[a, b, c, d], e, &ex), Some(0.0));
+        assert_eq!(filter::orient3d(a, b, c, pts[8], &ex), Some(0.0));
+        assert_eq!(Exactness::for_points(&[[0.1, 0.0, 0.0]]), Exactness::NEVER);
+        assert_eq!(
+            Exactness::for_points(&[[0.5, 0.25, 8.0]]).orient3d_below,
+            2f64.powi(46)
+        );
+    }
+}
