@@ -178,6 +178,30 @@ impl TetMesh {
         })
     }
 
+    /// A mesh whose cells are known to be positively oriented and whose adjacency is known
+    /// (the Delaunay kernel's output): nothing is recomputed. `cells` holds four point ids
+    /// per cell, `neighbors` four neighbours per cell (`u32::MAX` at the boundary).
+    pub(crate) fn from_trusted_parts(
+        points: Vec<[f64; 3]>,
+        cells: Vec<u32>,
+        neighbors: Vec<u32>,
+    ) -> Self {
+        debug_assert_eq!(cells.len(), neighbors.len());
+        let adjacency = OnceLock::new();
+        let _ = adjacency.set(Adjacency::from_neighbors(neighbors));
+        Self {
+            points,
+            cells,
+            point_data: FieldSet::new(),
+            cell_data: FieldSet::new(),
+            parent: None,
+            reoriented: 0,
+            degenerate: Vec::new(),
+            adjacency,
+            bounds: OnceLock::new(),
+        }
+    }
+
     /// Converts a mixed mesh: solid cells become tetrahedra (see [`crate::cells`]), fields
     /// are kept, and each child keeps its parent's id and cell data.
     ///

@@ -227,6 +227,25 @@ impl Adjacency {
         }
     }
 
+    /// An adjacency already known (the Delaunay kernel's): `neighbors[4c + i]` is the cell
+    /// across face i of c, or `u32::MAX` at the boundary. Non-manifold faces cannot occur.
+    pub(crate) fn from_neighbors(neighbors: Vec<u32>) -> Self {
+        let boundary = neighbors
+            .iter()
+            .enumerate()
+            .filter(|(_, &n)| n == NONE)
+            .map(|(k, _)| FaceId {
+                cell: CellId((k / 4) as u32),
+                local: (k % 4) as u8,
+            })
+            .collect();
+        Self {
+            neighbors,
+            boundary,
+            non_manifold: Vec::new(),
+        }
+    }
+
     /// The cell across the face of `cell` opposite its vertex `i`, or `None` at the boundary.
     ///
     /// # Panics

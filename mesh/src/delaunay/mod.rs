@@ -1,3 +1,405 @@
-//! Delaunay tetrahedralization of point sets (Bowyer–Watson, BRIO/Hilbert order, SoS).
+//! Delaunay tetrahedralization of point sets: incremental Bowyer–Watson in a biased
+//! randomized insertion order, exact predicates with symbolic perturbation.
+//!
+//! The types you will meet first:
+//! - [`triangulate`]: points in, a [`Triangulation`] out: a [`TetMesh`] with its adjacency,
+//!   and the map from each input point to its vertex (exact duplicates are merged).
+//! - [`Options`]: the seed of the insertion order, and the thread count.
+//! - [`DelaunayError`]: what is wrong with an input that has no tetrahedralization.
+//! - [`check::check_delaunay`]: the exact verifier.
+//!
+//! # Uniqueness
+//! Ties (co-spherical points) are broken by [`crate::predicates::insphere_sos`], whose
+//! perturbation follows the lexicographic order of the points. The result is therefore *the*
+//! Delaunay tetrahedralization of the perturbed points: the same set of cells for any seed,
+//! thread count or input order, and never a flat or inverted cell.
+//!
+//! # Example
+//! ```
+//! use tetvis_mesh::delaunay::{triangulate, Options};
+//! # fn main() -> Result<(), tetvis_mesh::delaunay::DelaunayError> {
+//! // The corners of a cube (co-spherical) and its centre, and one corner twice.
+//! let mut points: Vec<[f64; 3]> = (0..8)
+//!     .map(|i| [f64::from(i & 1), f64::from(i >> 1 & 1), f64::from(i >> 2)])
+//!     .collect();
+//! points.push([0.5, 0.5, 0.5]);
+//! points.push([1.0, 1.0, 1.0]);
+//! let t = triangulate(&points, &Options::DEFAULT)?;
+//! assert_eq!(t.mesh.num_points(), 9);
+//! assert_eq!(t.duplicates, 1);
+//! assert_eq!(t.vertex_of_input[9], t.vertex_of_input[7]);
+//! assert_eq!(t.mesh.num_cells(), 12); // two per face, each with the centre
+//! assert_eq!(t.mesh.adjacency().boundary_faces().len(), 12);
+//! # Ok(())
+//! # }
+//! ```
 
 pub mod check;
+mod kernel;
+pub mod order;
+
+use rayon::prelude::*;
+
+use crate::predicates::{collinear, orient3d, Exactness, Orientation};
+use crate::TetMesh;
+
+pub use kernel::KernelStats;
+use kernel::{Kernel, INF};
+
+/// Why a point set has no tetrahedralization, or cannot be handled exactly.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum DelaunayError {
+    /// Fewer than four distinct points.
+    #[error("only {distinct} distinct point(s): a tetrahedralization needs at least 4")]
+    TooFewPoints {
+        /// Distinct points in the input.
+        distinct: usize,
+    },
+    /// Every point lies on one line.
+    #[error("all {distinct} distinct points are collinear: there is no tetrahedralization")]
+    Collinear {
+        /// Distinct points in the input.
+        distinct: usize,
+    },
+    /// Every point lies in one plane.
+    #[error("all {distinct} distinct points are coplanar: there is no tetrahedralization")]
+    Coplanar {
+        /// Distinct points in the input.
+        distinct: usize,
+    },
+    /// A coordinate is NaN or infinite.
+    #[error("point {point} has a non-finite coordinate ({value})")]
+    NotFinite {
+        /// Index of the point in the input.
+        point: usize,
+        /// The coordinate.
+        value: f64,
+    },
+    /// A coordinate is so large (or so small, without being 0) that exact predicates could
+    /// overflow (or underflow).
+    #[error(
+        "point {point} has coordinate {value:e}, outside the range of exact predicates \
+         (0, or a magnitude from 2^-142 ≈ 1.8e-43 to 2^201 ≈ 3.2e60); rescale the points"
+    )]
+    OutOfRange {
+        /// Index of the point in the input.
+        point: usize,
+        /// The coordinate.
+        value: f64,
+    },
+    /// More points than vertex ids can number.
+    #[error("{count} points: at most 2^31 - 1 are supported")]
+    TooMany {
+        /// Points in the input.
+        count: usize,
+    },
+}
+
+/// Options of [`triangulate`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct Options {
+    /// Seed of the randomized insertion order. It changes the running time a little, never
+    /// the cells.
+    pub seed: u64,
+    /// Worker threads; 0 uses the current rayon pool.
+    pub threads: usize,
+}
+
+impl Options {
+    /// Seed 0, the current rayon pool.
+    pub const DEFAULT: Self = Self {
+        seed: 0,
+        threads: 0,
+    };
+
+    /// With another seed.
+    #[must_use]
+    pub const fn with_seed(self, seed: u64) -> Self {
+        Self { seed, ..self }
+    }
+
+    /// With a thread count (0: the current rayon pool).
+    #[must_use]
+    pub const fn with_threads(self, threads: usize) -> Self {
+        Self { threads, ..self }
+    }
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// A Delaunay tetrahedralization.
+#[derive(Debug)]
+pub struct Triangulation {
+    /// The cells, positively oriented, with their adjacency; the vertices are the distinct
+    /// input points in the order of their first occurrence.
+    pub mesh: TetMesh,
+    /// For each input point, its vertex in [`Triangulation::mesh`].
+    pub vertex_of_input: Vec<u32>,
+    /// Input points that repeated an earlier one exactly.
+    pub duplicates: usize,
+    /// Counters of the run.
+    pub stats: KernelStats,
+}
+
+/// Checks that every coordinate is finite and in the range of exact predicates.
+///
+/// # Errors
+/// [`DelaunayError::NotFinite`] or [`DelaunayError::OutOfRange`] for the first bad point.
+pub fn validate_points(points: &[[f64; 3]]) -> Result<(), DelaunayError> {
+    let lo = 2f64.powi(-142);
+    let hi = 2f64.powi(201);
+    let bad = |p: &[f64; 3]| {
+        p.iter()
+            .any(|&x| !x.is_finite() || (x != 0.0 && !(lo..=hi).contains(&x.abs())))
+    };
+    match points.par_iter().with_min_len(4096).position_first(bad) {
+        None => Ok(()),
+        Some(i) => {
+            let value = points[i]
+                .into_iter()
+                .find(|&x| !x.is_finite() || (x != 0.0 && !(lo..=hi).contains(&x.abs())))
+                .unwrap_or(f64::NAN);
+            Err(if value.is_finite() {
+                DelaunayError::OutOfRange { point: i, value }
+            } else {
+                DelaunayError::NotFinite { point: i, value }
+            })
+        }
+    }
+}
+
+/// The Delaunay tetrahedralization of `points`.
+///
+/// # Errors
+/// A [`DelaunayError`] when the points are too few, collinear or coplanar, or have a
+/// coordinate that is not finite or out of range.
+pub fn triangulate(points: &[[f64; 3]], opts: &Options) -> Result<Triangulation, DelaunayError> {
+    if opts.threads == 0 {
+        return triangulate_here(points, opts);
+    }
+    match rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads)
+        .build()
+    {
+        Ok(pool) => pool.install(|| triangulate_here(points, opts)),
+        Err(_) => triangulate_here(points, opts),
+    }
+}
+
+fn triangulate_here(points: &[[f64; 3]], opts: &Options) -> Result<Triangulation, DelaunayError> {
+    let n = points.len();
+    if n >= (1 << 31) - 1 {
+        return Err(DelaunayError::TooMany { count: n });
+    }
+    validate_points(points)?;
+    let order = order::brio_order(points, opts.seed);
+    let pts: Vec<[f64; 3]> = order.par_iter().map(|&i| points[i as usize]).collect();
+    let first = first_tetrahedron(&pts)?;
+    let ex = Exactness::for_points(&pts);
+    let mut kernel = Kernel::new(&pts, ex, first, 7 * n + 64);
+    // rep[i]: the vertex that internal point i is (itself unless it is a duplicate).
+    let mut rep: Vec<u32> = (0..n as u32).collect();
+    let mut duplicates = 0;
+    for i in 0..n as u32 {
+        if first.contains(&i) {
+            continue;
+        }
+        if let Some(v) = kernel.insert(i) {
+            rep[i as usize] = v;
+            duplicates += 1;
+        }
+    }
+    let stats = kernel.stats;
+    let (verts, nbrs) = (kernel.verts, kernel.nbrs);
+    Ok(assemble(&pts, &order, &rep, verts, nbrs, duplicates, stats))
+}
+
+/// Four points of `pts` that are not coplanar, searched in order; the error says why there
+/// are none.
+fn first_tetrahedron(pts: &[[f64; 3]]) -> Result<[u32; 4], DelaunayError> {
+    let fail = |pts: &[[f64; 3]], dim: usize| {
+        let mut sorted = pts.to_vec();
+        sorted.par_sort_unstable_by(crate::predicates::lex_cmp);
+        sorted.dedup();
+        let distinct = sorted.len();
+        if distinct < 4 {
+            DelaunayError::TooFewPoints { distinct }
+        } else if dim == 1 {
+            DelaunayError::Collinear { distinct }
+        } else {
+            DelaunayError::Coplanar { distinct }
+        }
+    };
+    let Some(&a) = pts.first() else {
+        return Err(DelaunayError::TooFewPoints { distinct: 0 });
+    };
+    let i1 = pts
+        .iter()
+        .position(|p| *p != a)
+        .ok_or_else(|| fail(pts, 1))?;
+    let b = pts[i1];
+    let i2 = (i1 + 1..pts.len())
+        .find(|&j| !collinear(a, b, pts[j]))
+        .ok_or_else(|| fail(pts, 1))?;
+    let c = pts[i2];
+    let i3 = (i2 + 1..pts.len())
+        .find(|&j| orient3d(a, b, c, pts[j]) != Orientation::Zero)
+        .ok_or_else(|| fail(pts, 2))?;
+    Ok([0, i1 as u32, i2 as u32, i3 as u32])
+}
+
+/// Turns the kernel's arrays into the output mesh: finite cells only, vertices renumbered in
+/// the order of first occurrence in the input.
+fn assemble(
+    pts: &[[f64; 3]],
+    order: &[u32],
+    rep: &[u32],
+    mut verts: Vec<u32>,
+    mut nbrs: Vec<u32>,
+    duplicates: usize,
+    stats: KernelStats,
+) -> Triangulation {
+    let n = pts.len();
+    // The smallest input index of each vertex's class of equal points.
+    let mut min_input = vec![u32::MAX; n];
+    for i in 0..n {
+        let r = rep[i] as usize;
+        min_input[r] = min_input[r].min(order[i]);
+    }
+    let mut vertex_at_input = vec![u32::MAX; n];
+    for r in 0..n {
+        if rep[r] as usize == r {
+            vertex_at_input[min_input[r] as usize] = r as u32;
+        }
+    }
+    drop(min_input);
+    let mut out_id = vec![u32::MAX; n];
+    let mut points = Vec::with_capacity(n - duplicates);
+    for &r in vertex_at_input.iter().filter(|&&r| r != u32::MAX) {
+        out_id[r as usize] = points.len() as u32;
+        points.push(pts[r as usize]);
+    }
+    drop(vertex_at_input);
+    let vertex_of_input = {
+        let mut v = vec![0u32; n];
+        for i in 0..n {
+            v[order[i] as usize] = out_id[rep[i] as usize];
+        }
+        v
+    };
+    // Compact the finite cells in place: a cell's new index is never above its old one.
+    let num_tets = verts.len() / 4;
+    let mut new_id = vec![u32::MAX; num_tets];
+    let mut count = 0u32;
+    for (t, id) in new_id.iter_mut().enumerate() {
+        if verts[4 * t + 3] != INF {
+            *id = count;
+            count += 1;
+        }
+    }
+    for t in 0..num_tets {
+        let c = new_id[t];
+        if c == u32::MAX {
+            continue;
+        }
+        let (src, dst) = (4 * t, 4 * c as usize);
+        for i in 0..4 {
+            let v = verts[src + i];
+            verts[dst + i] = out_id[v as usize];
+            let u = new_id[(nbrs[src + i] >> 2) as usize];
+            nbrs[dst + i] = u;
+        }
+    }
+    let cells = 4 * count as usize;
+    verts.truncate(cells);
+    verts.shrink_to_fit();
+    nbrs.truncate(cells);
+    nbrs.shrink_to_fit();
+    Triangulation {
+        mesh: TetMesh::from_trusted_parts(points, verts, nbrs),
+        vertex_of_input,
+        duplicates,
+        stats,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::predicates::{insphere_sos, Sphere};
+    use crate::CellId;
+
+    /// Orientation, symmetric adjacency and the local Delaunay property of every face.
+    fn assert_delaunay(t: &Triangulation) {
+        let m = &t.mesh;
+        let adj = m.adjacency();
+        for (c, cell) in m.cells().iter().enumerate() {
+            let [a, b, cc, d] = cell.map(|v| m.points()[v as usize]);
+            assert_eq!(orient3d(a, b, cc, d), Orientation::Positive, "cell {c}");
+            for i in 0..4 {
+                let Some(n) = adj.neighbor(CellId(c as u32), i) else {
+                    continue;
+                };
+                let other = m.cells()[n.index()];
+                let back = (0..4).find(|&j| adj.neighbor(n, j) == Some(CellId(c as u32)));
+                let j = back.expect("adjacency is symmetric");
+                let e = m.points()[other[j] as usize];
+                assert_eq!(
+                    insphere_sos(a, b, cc, d, e),
+                    Sphere::Outside,
+                    "face {c}.{i}"
+                );
+            }
+        }
+    }
+
+    fn random_points(n: usize, seed: u64) -> Vec<[f64; 3]> {
+        let mut r = order::SplitMix(seed);
+        (0..n)
+            .map(|_| std::array::from_fn(|_| (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64))
+            .collect()
+    }
+
+    #[test]
+    fn random_points_give_a_delaunay_mesh() {
+        for (n, seed) in [(5, 1), (20, 2), (300, 3), (5000, 4)] {
+            let pts = random_points(n, seed);
+            let t = triangulate(&pts, &Options::DEFAULT).expect("triangulates");
+            assert_delaunay(&t);
+            assert_eq!(t.mesh.num_points(), n);
+            assert_eq!(t.stats.walk_fallbacks, 0);
+        }
+    }
+
+    #[test]
+    fn kernel_stays_consistent() {
+        let pts = random_points(300, 9);
+        let first = first_tetrahedron(&pts).expect("not flat");
+        let mut k = Kernel::new(&pts, Exactness::NEVER, first, 16);
+        k.audit().expect("consistent");
+        for i in 0..300u32 {
+            if !first.contains(&i) {
+                k.insert(i);
+                if let Err(e) = k.audit() {
+                    panic!("after inserting {i}: {e}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lattice_gives_a_delaunay_mesh() {
+        let pts: Vec<[f64; 3]> = (0..6 * 6 * 6)
+            .map(|i| [f64::from(i % 6), f64::from(i / 6 % 6), f64::from(i / 36)])
+            .collect();
+        let t = triangulate(&pts, &Options::DEFAULT).expect("triangulates");
+        assert_delaunay(&t);
+        assert_eq!(t.mesh.num_cells(), 6 * 125);
+    }
+}

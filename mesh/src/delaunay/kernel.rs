@@ -1,0 +1,494 @@
+//! The Bowyer–Watson kernel: flat u32 arrays, an infinite vertex, a remembering stochastic
+//! walk and a cavity search, with every decision made by [`crate::predicates`].
+//!
+//! # Storage
+//! Tetrahedron `t` has vertices `verts[4t..4t + 4]` and neighbours `nbrs[4t..4t + 4]`;
+//! neighbour `i` is across the face opposite vertex `i` and is stored as `4·u + j`, the
+//! neighbour `u` together with the local index `j` of the same face in `u`. The infinite
+//! vertex [`INF`] closes the hull: every hull face (a, b, c) is also a face of an infinite
+//! tetrahedron (a, b, c, ∞), whose ∞ is always at local index 3 and which counts as
+//! positively oriented when p beyond the hull face makes (a, b, c, p) positive. Cavity
+//! members carry [`MARK`] in their vertex 0 while an insertion runs.
+//!
+//! # Conflicts
+//! A finite tetrahedron conflicts with p when p is inside its circumsphere by
+//! [`insphere_positive_sos`]. An infinite one conflicts when p is strictly beyond its hull
+//! face, or, when p is in the plane of that face, when p conflicts with the finite
+//! tetrahedron on the other side of it: its circumsphere meets the plane in the face's
+//! circumcircle, so the test is the in-circle test in that plane, with the same perturbation
+//! (the orientation term of the finite neighbour's opposite vertex is then zero and is
+//! skipped). With exact, perturbed decisions the conflict region is the cavity of a true
+//! (perturbed) Delaunay tetrahedralization: connected, star-shaped from p, and the new cells
+//! are never flat.
+
+use crate::predicates::{insphere_positive_sos, orient3d_with, Exactness, Orientation, Sphere};
+
+use super::order::SplitMix;
+
+/// The infinite vertex.
+pub(crate) const INF: u32 = u32::MAX;
+/// Vertex 0 of a free slot (whose vertex 3 is [`INF`], so that it is never taken for finite).
+pub(crate) const DEAD: u32 = MARK - 1;
+/// Marks a cavity member in its vertex 0 (vertex ids stay below 2³¹).
+const MARK: u32 = 1 << 31;
+
+/// Where a point landed.
+enum Located {
+    /// A tetrahedron in conflict with the point.
+    Cell(u32),
+    /// The point equals this vertex.
+    Vertex(u32),
+}
+
+/// A face of the cavity's boundary, and the new tetrahedron it makes with p.
+#[derive(Copy, Clone)]
+struct Boundary {
+    /// The new tetrahedron: the cavity cell's vertices with p at `face`.
+    verts: [u32; 4],
+    /// The local index of p, so also of the face towards `outer`.
+    face: u32,
+    /// The neighbour outside, as `4·u + j`.
+    outer: u32,
+}
+
+/// A small hash table from an edge to the new face slot waiting for its twin, cleared by
+/// generation stamps.
+struct EdgeTable {
+    keys: Vec<u64>,
+    slots: Vec<u32>,
+    stamps: Vec<u32>,
+    stamp: u32,
+    bits: u32,
+}
+
+impl EdgeTable {
+    fn new() -> Self {
+        Self {
+            keys: vec![0; 256],
+            slots: vec![0; 256],
+            stamps: vec![0; 256],
+            stamp: 0,
+            bits: 8,
+        }
+    }
+
+    /// Starts an insertion that will put at most `n` edges.
+    fn reset(&mut self, n: usize) {
+        let want = (4 * n).next_power_of_two().max(256);
+        if want > self.keys.len() {
+            self.keys = vec![0; want];
+            self.slots = vec![0; want];
+            self.stamps = vec![0; want];
+            self.stamp = 0;
+            self.bits = want.trailing_zeros();
+        }
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.stamps.fill(0);
+            self.stamp = 1;
+        }
+    }
+
+    /// Takes the slot stored under `key`, or stores `slot` there.
+    #[inline]
+    fn match_or_put(&mut self, key: u64, slot: u32) -> Option<u32> {
+        let mask = (1usize << self.bits) - 1;
+        let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - self.bits)) as usize;
+        loop {
+            if self.stamps[h] != self.stamp {
+                self.stamps[h] = self.stamp;
+                self.keys[h] = key;
+                self.slots[h] = slot;
+                return None;
+            }
+            if self.keys[h] == key {
+                // Each edge of the cavity boundary is in exactly two faces: free the entry
+                // by moving the key out of the way (no other twin will ask for it).
+                self.keys[h] = u64::MAX;
+                return Some(self.slots[h]);
+            }
+            h = (h + 1) & mask;
+        }
+    }
+}
+
+/// Counters of one run.
+#[derive(Copy, Clone, Debug, Default)]
+pub struct KernelStats {
+    /// Walk steps over all insertions.
+    pub walk_steps: u64,
+    /// Walks that ran past their step budget and fell back to a scan (never expected).
+    pub walk_fallbacks: u64,
+    /// Tetrahedra deleted (cavity sizes summed).
+    pub deleted: u64,
+}
+
+/// The triangulation under construction.
+pub(crate) struct Kernel<'p> {
+    pts: &'p [[f64; 3]],
+    ex: Exactness,
+    pub(crate) verts: Vec<u32>,
+    pub(crate) nbrs: Vec<u32>,
+    stack: Vec<u32>,
+    cavity: Vec<u32>,
+    bnd: Vec<Boundary>,
+    free: Vec<u32>,
+    edges: EdgeTable,
+    last: u32,
+    rng: SplitMix,
+    pub(crate) stats: KernelStats,
+}
+
+impl<'p> Kernel<'p> {
+    /// Starts from the tetrahedron `first` (four point ids that are not coplanar) and its four
+    /// infinite neighbours. `capacity` is the expected number of tetrahedra.
+    pub(crate) fn new(
+        pts: &'p [[f64; 3]],
+        ex: Exactness,
+        first: [u32; 4],
+        capacity: usize,
+    ) -> Self {
+        let mut k = Self {
+            pts,
+            ex,
+            verts: Vec::with_capacity(4 * capacity),
+            nbrs: Vec::with_capacity(4 * capacity),
+            stack: Vec::new(),
+            cavity: Vec::new(),
+            bnd: Vec::new(),
+            free: Vec::new(),
+            edges: EdgeTable::new(),
+            last: 0,
+            rng: SplitMix(0x2545_F491_4F6C_DD1D),
+            stats: KernelStats::default(),
+        };
+        let [a, b, c, d] = first;
+        let t = if orient3d_with(
+            pts[a as usize],
+            pts[b as usize],
+            pts[c as usize],
+            pts[d as usize],
+            &ex,
+        ) == Orientation::Negative
+        {
+            [b, a, c, d]
+        } else {
+            [a, b, c, d]
+        };
+        k.verts.extend_from_slice(&t);
+        // Infinite tetrahedron i is across face i of tetrahedron 0. With ∞ in place of vertex
+        // i the orientation would flip (∞ is beyond the face, vertex i is not); an odd
+        // permutation that moves ∞ to slot 3 restores it.
+        for i in 0..4 {
+            let [a, b, c, d] = t;
+            let v = match i {
+                0 => [d, b, c, INF],
+                1 => [c, a, d, INF],
+                2 => [d, a, b, INF],
+                _ => [b, a, c, INF],
+            };
+            k.verts.extend_from_slice(&v);
+        }
+        k.nbrs.resize(20, u32::MAX);
+        for i in 0..4u32 {
+            let u = i + 1;
+            k.nbrs[i as usize] = 4 * u + 3;
+            k.nbrs[4 * u as usize + 3] = i;
+        }
+        // Infinite tetrahedra are glued to each other along the edges (x, ∞) of the hull.
+        for u in 1..5u32 {
+            for f in 0..3u32 {
+                if k.nbrs[(4 * u + f) as usize] != u32::MAX {
+                    continue;
+                }
+                let e = k.face_edge(u, f);
+                let twin = (1..5u32)
+                    .filter(|&w| w != u)
+                    .flat_map(|w| (0..3u32).map(move |g| (w, g)))
+                    .find(|&(w, g)| k.face_edge(w, g) == e);
+                if let Some((w, g)) = twin {
+                    k.nbrs[(4 * u + f) as usize] = 4 * w + g;
+                    k.nbrs[(4 * w + g) as usize] = 4 * u + f;
+                }
+            }
+        }
+        k
+    }
+
+    /// The finite edge of face `f` (< 3) of infinite tetrahedron `u`, sorted.
+    fn face_edge(&self, u: u32, f: u32) -> (u32, u32) {
+        let v: Vec<u32> = (0..3)
+            .filter(|&j| j != f)
+            .map(|j| self.verts[(4 * u + j) as usize])
+            .collect();
+        (v[0].min(v[1]), v[0].max(v[1]))
+    }
+
+    #[inline(always)]
+    fn p(&self, v: u32) -> [f64; 3] {
+        self.pts[v as usize]
+    }
+
+    #[inline(always)]
+    fn tet(&self, t: u32) -> [u32; 4] {
+        let b = 4 * t as usize;
+        [
+            self.verts[b] & !MARK,
+            self.verts[b + 1],
+            self.verts[b + 2],
+            self.verts[b + 3],
+        ]
+    }
+
+    #[inline(always)]
+    fn marked(&self, t: u32) -> bool {
+        self.verts[4 * t as usize] & MARK != 0
+    }
+
+    /// Number of tetrahedra, infinite ones included.
+    pub(crate) fn num_tets(&self) -> usize {
+        self.verts.len() / 4
+    }
+
+    /// Whether tetrahedron `t` conflicts with p (see the module docs).
+    #[inline]
+    fn conflicts(&self, t: u32, p: [f64; 3]) -> bool {
+        let v = self.tet(t);
+        if v[3] == INF {
+            match orient3d_with(self.p(v[0]), self.p(v[1]), self.p(v[2]), p, &self.ex) {
+                Orientation::Positive => true,
+                Orientation::Negative => false,
+                Orientation::Zero => {
+                    let m = self.nbrs[4 * t as usize + 3] >> 2;
+                    self.marked(m) || self.finite_conflicts(m, p)
+                }
+            }
+        } else {
+            self.finite_conflicts(t, p)
+        }
+    }
+
+    #[inline(always)]
+    fn finite_conflicts(&self, t: u32, p: [f64; 3]) -> bool {
+        let v = self.tet(t);
+        let q = [self.p(v[0]), self.p(v[1]), self.p(v[2]), self.p(v[3])];
+        insphere_positive_sos(&q, p, &self.ex) == Sphere::Inside
+    }
+
+    /// Finds a tetrahedron in conflict with p, or the vertex equal to p.
+    fn locate(&mut self, p: [f64; 3]) -> Located {
+        let mut t = self.last;
+        if self.verts[4 * t as usize + 3] == INF {
+            t = self.nbrs[4 * t as usize + 3] >> 2;
+        }
+        let mut prev = u32::MAX;
+        let budget = 64 + 4 * self.num_tets() as u64;
+        let mut steps = 0u64;
+        'walk: loop {
+            steps += 1;
+            if steps > budget {
+                self.stats.walk_steps += steps;
+                self.stats.walk_fallbacks += 1;
+                return self.locate_by_scan(p);
+            }
+            let v = self.tet(t);
+            if v[3] == INF {
+                // Entered across a hull face that p is strictly beyond.
+                self.stats.walk_steps += steps;
+                return Located::Cell(t);
+            }
+            let q = [self.p(v[0]), self.p(v[1]), self.p(v[2]), self.p(v[3])];
+            let r = self.rng.next_u64() as usize;
+            for j in 0..4 {
+                let i = (r + j) & 3;
+                let n = self.nbrs[4 * t as usize + i] >> 2;
+                if n == prev {
+                    continue;
+                }
+                let mut f = q;
+                f[i] = p;
+                if orient3d_with(f[0], f[1], f[2], f[3], &self.ex) == Orientation::Negative {
+                    prev = t;
+                    t = n;
+                    continue 'walk;
+                }
+            }
+            self.stats.walk_steps += steps;
+            return match (0..4).find(|&k| q[k] == p) {
+                Some(k) => Located::Vertex(v[k]),
+                None => Located::Cell(t),
+            };
+        }
+    }
+
+    /// The walk's safety net: a scan of every tetrahedron, O(n) but certain.
+    #[cold]
+    fn locate_by_scan(&self, p: [f64; 3]) -> Located {
+        for t in 0..self.num_tets() as u32 {
+            let v = self.tet(t);
+            if v[0] == DEAD {
+                continue;
+            }
+            if v[3] == INF {
+                if orient3d_with(self.p(v[0]), self.p(v[1]), self.p(v[2]), p, &self.ex)
+                    == Orientation::Positive
+                {
+                    return Located::Cell(t);
+                }
+                continue;
+            }
+            let q = [self.p(v[0]), self.p(v[1]), self.p(v[2]), self.p(v[3])];
+            let inside = (0..4).all(|i| {
+                let mut f = q;
+                f[i] = p;
+                orient3d_with(f[0], f[1], f[2], f[3], &self.ex) != Orientation::Negative
+            });
+            if inside {
+                return match (0..4).find(|&k| q[k] == p) {
+                    Some(k) => Located::Vertex(v[k]),
+                    None => Located::Cell(t),
+                };
+            }
+        }
+        // Every point is inside the hull or strictly beyond one of its faces.
+        unreachable!("no tetrahedron contains or sees the point")
+    }
+
+    /// Inserts point `pi`; returns the vertex it duplicates, if it does.
+    pub(crate) fn insert(&mut self, pi: u32) -> Option<u32> {
+        let p = self.p(pi);
+        let t0 = match self.locate(p) {
+            Located::Vertex(v) => return Some(v),
+            Located::Cell(t) => t,
+        };
+        self.stack.clear();
+        self.cavity.clear();
+        self.bnd.clear();
+        self.verts[4 * t0 as usize] |= MARK;
+        self.stack.push(t0);
+        while let Some(t) = self.stack.pop() {
+            self.cavity.push(t);
+            for i in 0..4 {
+                let s = self.nbrs[4 * t as usize + i];
+                let n = s >> 2;
+                if self.marked(n) {
+                    continue;
+                }
+                if self.conflicts(n, p) {
+                    self.verts[4 * n as usize] |= MARK;
+                    self.stack.push(n);
+                } else {
+                    let mut v = self.tet(t);
+                    v[i] = pi;
+                    self.bnd.push(Boundary {
+                        verts: v,
+                        face: i as u32,
+                        outer: s,
+                    });
+                }
+            }
+        }
+        self.stats.deleted += self.cavity.len() as u64;
+        self.edges.reset(self.bnd.len() * 3 / 2 + 1);
+        // New cells take the cavity's slots, then free ones, then new ones; cavity slots
+        // left over (a cavity can have more cells than boundary faces) become free.
+        let bnd = std::mem::take(&mut self.bnd);
+        let mut u = 0;
+        for (k, b) in bnd.iter().enumerate() {
+            u = if k < self.cavity.len() {
+                self.cavity[k]
+            } else if let Some(f) = self.free.pop() {
+                f
+            } else {
+                let u = self.num_tets() as u32;
+                self.verts.extend_from_slice(&[0; 4]);
+                self.nbrs.extend_from_slice(&[0; 4]);
+                u
+            };
+            let base = 4 * u as usize;
+            self.verts[base..base + 4].copy_from_slice(&b.verts);
+            self.nbrs[base + b.face as usize] = b.outer;
+            self.nbrs[b.outer as usize] = 4 * u + b.face;
+            for f in 0..4u32 {
+                if f == b.face {
+                    continue;
+                }
+                // Face f of the new cell holds p and the edge of the boundary face that is
+                // opposite vertex f.
+                let (x, y) = match (f, b.face) {
+                    (0, 1) | (1, 0) => (2, 3),
+                    (0, 2) | (2, 0) => (1, 3),
+                    (0, 3) | (3, 0) => (1, 2),
+                    (1, 2) | (2, 1) => (0, 3),
+                    (1, 3) | (3, 1) => (0, 2),
+                    _ => (0, 1),
+                };
+                let (a, c) = (b.verts[x], b.verts[y]);
+                let key = (u64::from(a.min(c)) << 32) | u64::from(a.max(c));
+                let slot = 4 * u + f;
+                if let Some(twin) = self.edges.match_or_put(key, slot) {
+                    self.nbrs[base + f as usize] = twin;
+                    self.nbrs[twin as usize] = slot;
+                }
+            }
+        }
+        for &t in self.cavity.iter().skip(bnd.len()) {
+            let base = 4 * t as usize;
+            self.verts[base] = DEAD;
+            self.verts[base + 3] = INF;
+            self.free.push(t);
+        }
+        self.bnd = bnd;
+        self.last = u;
+        None
+    }
+
+    /// Checks the data structure (tests): symmetric links across equal faces, positive finite
+    /// cells. Returns the first problem.
+    #[cfg(test)]
+    pub(crate) fn audit(&self) -> Result<(), String> {
+        for t in 0..self.num_tets() as u32 {
+            let v = self.tet(t);
+            if v[0] == DEAD {
+                continue;
+            }
+            if v[3] != INF {
+                let q = v.map(|x| self.p(x));
+                if orient3d_with(q[0], q[1], q[2], q[3], &self.ex) != Orientation::Positive {
+                    return Err(format!("cell {t} {v:?} not positive"));
+                }
+                for i in 0..4 {
+                    let s = self.nbrs[4 * t as usize + i];
+                    let w = self.tet(s / 4);
+                    let e = w[(s % 4) as usize];
+                    if e != INF && self.finite_conflicts(t, self.p(e)) {
+                        return Err(format!("face {t}.{i}: vertex {e} inside"));
+                    }
+                }
+            } else {
+                let s = self.nbrs[4 * t as usize + 3];
+                let d = self.tet(s / 4)[(s % 4) as usize];
+                let q = v.map(|x| if x == INF { [0.0; 3] } else { self.p(x) });
+                if orient3d_with(q[0], q[1], q[2], self.p(d), &self.ex) != Orientation::Negative {
+                    return Err(format!("hull cell {t} {v:?} faces inward"));
+                }
+            }
+            for i in 0..4 {
+                let s = self.nbrs[4 * t as usize + i];
+                if self.nbrs[s as usize] != 4 * t + i as u32 {
+                    return Err(format!("link {t}.{i} -> {s} not symmetric"));
+                }
+                let (u, j) = (s / 4, s % 4);
+                let w = self.tet(u);
+                let mut f1: Vec<u32> = (0..4).filter(|&k| k != i).map(|k| v[k]).collect();
+                let mut f2: Vec<u32> = (0..4).filter(|&k| k != j as usize).map(|k| w[k]).collect();
+                f1.sort_unstable();
+                f2.sort_unstable();
+                if f1 != f2 {
+                    return Err(format!("face {t}.{i} {f1:?} vs {u}.{j} {f2:?}"));
+                }
+            }
+        }
+        Ok(())
+    }
+}
