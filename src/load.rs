@@ -67,8 +67,11 @@ pub struct InputArgs {
     pub q: Option<PathBuf>,
 }
 
-/// Reads and converts the input.
-pub fn load(args: &InputArgs, stages: &Stages) -> anyhow::Result<Loaded> {
+/// Reads the input file as it is (no conversion); returns its format and the seconds taken.
+pub fn read_dataset(
+    args: &InputArgs,
+    stages: &Stages,
+) -> anyhow::Result<(io::Format, Dataset, f64)> {
     let path = args.file.as_path();
     let format =
         io::Format::from_path(path).ok_or_else(|| tetvis::mesh::ImportError::UnknownFormat {
@@ -87,6 +90,14 @@ pub fn load(args: &InputArgs, stages: &Stages) -> anyhow::Result<Loaded> {
         (Some(q), io::Format::Plot3d) => io::plot3d::read_files(path, Some(q.as_path()))?,
         _ => io::read(path)?,
     };
+    Ok((format, data, t0.elapsed().as_secs_f64()))
+}
+
+/// Reads and converts the input.
+pub fn load(args: &InputArgs, stages: &Stages) -> anyhow::Result<Loaded> {
+    let path = args.file.as_path();
+    let t0 = Instant::now();
+    let (format, data, _) = read_dataset(args, stages)?;
     let fields = match &data {
         Dataset::Unstructured(m) => summaries(&m.point_data, &m.cell_data),
         Dataset::Grid(g) => summaries(&g.point_data, &g.cell_data),
@@ -126,7 +137,8 @@ pub fn load(args: &InputArgs, stages: &Stages) -> anyhow::Result<Loaded> {
     })
 }
 
-fn display_name(p: &Path) -> String {
+/// The file name of a path, for messages.
+pub fn display_name(p: &Path) -> String {
     p.file_name().map_or_else(
         || p.display().to_string(),
         |n| n.to_string_lossy().into_owned(),

@@ -19,6 +19,7 @@ macro_rules! errln {
 }
 
 mod convert;
+mod delaunay;
 mod info;
 mod load;
 mod progress;
@@ -48,6 +49,8 @@ enum Command {
     Convert(convert::Args),
     /// Check a mesh and list every problem found; exits 1 when there is one.
     Validate(validate::Args),
+    /// Tetrahedralize a point set, or a surface's vertices and interior points (Delaunay).
+    Delaunay(delaunay::Args),
 }
 
 /// How a subcommand failed.
@@ -82,6 +85,7 @@ fn main() -> ExitCode {
         Command::Info(a) => info::run(a, cli.quiet),
         Command::Convert(a) => convert::run(a, cli.quiet),
         Command::Validate(a) => validate::run(a, cli.quiet),
+        Command::Delaunay(a) => delaunay::run(a, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -34,14 +34,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let tri = triangulate(&points, &Options::DEFAULT.with_threads(threads))?;
     let s = t.elapsed().as_secs_f64();
     println!(
-        "{} points, {} vertices, {} cells, {:.3} s, {:.0} pts/s, walk {:.2} steps/pt, {} fallbacks",
+        "{} points, {} vertices, {} cells, {:.3} s, {:.0} pts/s, walk {:.2} steps/pt, {} fallbacks, {:.2} deleted/pt",
         points.len(),
         tri.mesh.num_points(),
         tri.mesh.num_cells(),
         s,
         points.len() as f64 / s,
         tri.stats.walk_steps as f64 / points.len() as f64,
-        tri.stats.walk_fallbacks
+        tri.stats.walk_fallbacks,
+        tri.stats.deleted as f64 / points.len() as f64
     );
     Ok(())
 }

@@ -409,6 +409,12 @@ impl TetMesh {
             + self.adjacency.get().map_or(0, Adjacency::heap_bytes)
     }
 
+    /// Takes the adjacency out of the mesh (freeing its memory there, for example before a
+    /// large write); the next use builds it again.
+    pub fn take_adjacency(&mut self) -> Option<Adjacency> {
+        self.adjacency.take()
+    }
+
     /// Checks the mesh and returns every problem found (see [`crate::validate`]).
     pub fn validate(&self) -> crate::validate::Report {
         crate::validate::validate_mesh(self)

@@ -180,6 +180,18 @@ pub fn validate_points(points: &[[f64; 3]]) -> Result<(), DelaunayError> {
 /// A [`DelaunayError`] when the points are too few, collinear or coplanar, or have a
 /// coordinate that is not finite or out of range.
 pub fn triangulate(points: &[[f64; 3]], opts: &Options) -> Result<Triangulation, DelaunayError> {
+    triangulate_owned(points.to_vec(), opts)
+}
+
+/// [`triangulate`], reusing the memory of `points` for the mesh's points (no copy is made:
+/// the peak memory is about 32 bytes per cell plus 40 per point).
+///
+/// # Errors
+/// As [`triangulate`].
+pub fn triangulate_owned(
+    points: Vec<[f64; 3]>,
+    opts: &Options,
+) -> Result<Triangulation, DelaunayError> {
     if opts.threads == 0 {
         return triangulate_here(points, opts);
     }
@@ -192,14 +204,18 @@ pub fn triangulate(points: &[[f64; 3]], opts: &Options) -> Result<Triangulation,
     }
 }
 
-fn triangulate_here(points: &[[f64; 3]], opts: &Options) -> Result<Triangulation, DelaunayError> {
-    let n = points.len();
+fn triangulate_here(
+    mut pts: Vec<[f64; 3]>,
+    opts: &Options,
+) -> Result<Triangulation, DelaunayError> {
+    let n = pts.len();
     if n >= (1 << 31) - 1 {
         return Err(DelaunayError::TooMany { count: n });
     }
-    validate_points(points)?;
-    let order = order::brio_order(points, opts.seed);
-    let pts: Vec<[f64; 3]> = order.par_iter().map(|&i| points[i as usize]).collect();
+    validate_points(&pts)?;
+    let order = order::brio_order(&pts, opts.seed);
+    // Internal point i is input point order[i].
+    permute_in_place(&mut pts, |i| order[i] as usize, Direction::Gather);
     let first = first_tetrahedron(&pts)?;
     let ex = Exactness::for_points(&pts);
     let mut kernel = Kernel::new(&pts, ex, first, 7 * n + 64);
@@ -217,7 +233,86 @@ fn triangulate_here(points: &[[f64; 3]], opts: &Options) -> Result<Triangulation
     }
     let stats = kernel.stats;
     let (verts, nbrs) = (kernel.verts, kernel.nbrs);
-    Ok(assemble(&pts, &order, &rep, verts, nbrs, duplicates, stats))
+    Ok(assemble(pts, order, rep, verts, nbrs, duplicates, stats))
+}
+
+/// A bit set with a rank query: the number of set bits before a position, from a count per
+/// 64-bit word (1.5 bits of memory per element).
+struct BitRank {
+    bits: Vec<u64>,
+    before: Vec<u32>,
+}
+
+impl BitRank {
+    /// The set of `n` bits that `fill` sets through the callback it is given.
+    fn new(n: usize, fill: impl FnOnce(&mut dyn FnMut(usize))) -> Self {
+        let mut bits = vec![0u64; n.div_ceil(64)];
+        fill(&mut |k: usize| bits[k / 64] |= 1 << (k % 64));
+        let mut before = Vec::with_capacity(bits.len());
+        let mut count = 0u32;
+        for w in &bits {
+            before.push(count);
+            count += w.count_ones();
+        }
+        before.push(count);
+        Self { bits, before }
+    }
+
+    fn get(&self, k: usize) -> bool {
+        self.bits[k / 64] >> (k % 64) & 1 != 0
+    }
+
+    /// Set bits before `k`.
+    fn rank(&self, k: usize) -> u32 {
+        self.before[k / 64] + (self.bits[k / 64] & ((1u64 << (k % 64)) - 1)).count_ones()
+    }
+
+    fn count(&self) -> u32 {
+        self.before.last().copied().unwrap_or(0)
+    }
+}
+
+/// How [`permute_in_place`] moves values.
+#[derive(Copy, Clone, PartialEq, Eq)]
+enum Direction {
+    /// new[i] = old[map(i)].
+    Gather,
+    /// new[map(i)] = old[i].
+    Scatter,
+}
+
+/// Applies the permutation `map` of `0..v.len()` to `v` by following its cycles, with one
+/// bit of extra memory per element.
+fn permute_in_place<T: Copy>(v: &mut [T], map: impl Fn(usize) -> usize, dir: Direction) {
+    let mut done = vec![0u64; v.len().div_ceil(64)];
+    for start in 0..v.len() {
+        if done[start / 64] >> (start % 64) & 1 != 0 {
+            continue;
+        }
+        let mut i = start;
+        let mut carried = v[start];
+        loop {
+            done[i / 64] |= 1 << (i % 64);
+            let j = map(i);
+            if dir == Direction::Gather {
+                // Position i takes the value at j; the cycle closes back at start.
+                if j == start {
+                    v[i] = carried;
+                    break;
+                }
+                v[i] = v[j];
+            } else {
+                // The value carried from i goes to j.
+                let next = v[j];
+                v[j] = carried;
+                if j == start {
+                    break;
+                }
+                carried = next;
+            }
+            i = j;
+        }
+    }
 }
 
 /// Four points of `pts` that are not coplanar, searched in order; the error says why there
@@ -254,66 +349,73 @@ fn first_tetrahedron(pts: &[[f64; 3]]) -> Result<[u32; 4], DelaunayError> {
     Ok([0, i1 as u32, i2 as u32, i3 as u32])
 }
 
-/// Turns the kernel's arrays into the output mesh: finite cells only, vertices renumbered in
-/// the order of first occurrence in the input.
+/// Turns the kernel's arrays into the output mesh in place: finite cells only, vertices
+/// renumbered in the order of first occurrence in the input.
 fn assemble(
-    pts: &[[f64; 3]],
-    order: &[u32],
-    rep: &[u32],
+    mut pts: Vec<[f64; 3]>,
+    order: Vec<u32>,
+    mut rep: Vec<u32>,
     mut verts: Vec<u32>,
     mut nbrs: Vec<u32>,
     duplicates: usize,
     stats: KernelStats,
 ) -> Triangulation {
     let n = pts.len();
-    // The smallest input index of each vertex's class of equal points.
-    let mut min_input = vec![u32::MAX; n];
+    let kept = n - duplicates;
+    // out_id[r]: the output number of vertex r, by the smallest input index of its class of
+    // equal points; then duplicates, which are dropped.
+    let mut out_id = vec![u32::MAX; n];
     for i in 0..n {
         let r = rep[i] as usize;
-        min_input[r] = min_input[r].min(order[i]);
+        out_id[r] = out_id[r].min(order[i]);
     }
-    let mut vertex_at_input = vec![u32::MAX; n];
-    for r in 0..n {
-        if rep[r] as usize == r {
-            vertex_at_input[min_input[r] as usize] = r as u32;
+    {
+        // Rank the kept vertices by that smallest input index, through a bit per input
+        // point (no second n-sized array).
+        let first = BitRank::new(n, |set| {
+            (0..n)
+                .filter(|&r| rep[r] as usize == r)
+                .for_each(|r| set(out_id[r] as usize));
+        });
+        let mut next = first.count();
+        for r in 0..n {
+            if rep[r] as usize == r {
+                out_id[r] = first.rank(out_id[r] as usize);
+            } else {
+                out_id[r] = next;
+                next += 1;
+            }
         }
     }
-    drop(min_input);
-    let mut out_id = vec![u32::MAX; n];
-    let mut points = Vec::with_capacity(n - duplicates);
-    for &r in vertex_at_input.iter().filter(|&&r| r != u32::MAX) {
-        out_id[r as usize] = points.len() as u32;
-        points.push(pts[r as usize]);
+    // vertex_of_input[order[i]] = out_id[rep[i]], built in the memory of `rep`.
+    for r in rep.iter_mut() {
+        *r = out_id[*r as usize];
     }
-    drop(vertex_at_input);
-    let vertex_of_input = {
-        let mut v = vec![0u32; n];
-        for i in 0..n {
-            v[order[i] as usize] = out_id[rep[i] as usize];
-        }
-        v
-    };
-    // Compact the finite cells in place: a cell's new index is never above its old one.
+    permute_in_place(&mut rep, |i| order[i] as usize, Direction::Scatter);
+    let vertex_of_input = rep;
+    drop(order);
+    permute_in_place(&mut pts, |r| out_id[r] as usize, Direction::Scatter);
+    pts.truncate(kept);
+    pts.shrink_to_fit();
+    // Live (finite) cells: a cell's new index is the number of live cells before it.
     let num_tets = verts.len() / 4;
-    let mut new_id = vec![u32::MAX; num_tets];
-    let mut count = 0u32;
-    for (t, id) in new_id.iter_mut().enumerate() {
-        if verts[4 * t + 3] != INF {
-            *id = count;
-            count += 1;
-        }
-    }
+    let live = BitRank::new(num_tets, |set| {
+        (0..num_tets)
+            .filter(|&t| verts[4 * t + 3] != INF)
+            .for_each(set);
+    });
+    let count = live.count();
+    let rank = |t: usize| if live.get(t) { live.rank(t) } else { u32::MAX };
+    // Compact in place: a cell's new index is never above its old one.
     for t in 0..num_tets {
-        let c = new_id[t];
+        let c = rank(t);
         if c == u32::MAX {
             continue;
         }
         let (src, dst) = (4 * t, 4 * c as usize);
         for i in 0..4 {
-            let v = verts[src + i];
-            verts[dst + i] = out_id[v as usize];
-            let u = new_id[(nbrs[src + i] >> 2) as usize];
-            nbrs[dst + i] = u;
+            verts[dst + i] = out_id[verts[src + i] as usize];
+            nbrs[dst + i] = rank((nbrs[src + i] >> 2) as usize);
         }
     }
     let cells = 4 * count as usize;
@@ -322,7 +424,7 @@ fn assemble(
     nbrs.truncate(cells);
     nbrs.shrink_to_fit();
     Triangulation {
-        mesh: TetMesh::from_trusted_parts(points, verts, nbrs),
+        mesh: TetMesh::from_trusted_parts(pts, verts, nbrs),
         vertex_of_input,
         duplicates,
         stats,
@@ -391,6 +493,37 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn duplicates_map_to_first_occurrences() {
+        let base = random_points(200, 5);
+        let mut r = order::SplitMix(6);
+        let pts: Vec<[f64; 3]> = (0..500).map(|_| base[r.below(200)]).collect();
+        let t = triangulate(&pts, &Options::DEFAULT).expect("triangulates");
+        assert_delaunay(&t);
+        let mut seen = 0;
+        for (k, p) in pts.iter().enumerate() {
+            let v = t.vertex_of_input[k] as usize;
+            assert_eq!(t.mesh.points()[v], *p);
+            // Vertices are numbered in order of first occurrence.
+            if pts[..k].iter().all(|q| q != p) {
+                assert_eq!(v, seen);
+                seen += 1;
+            }
+        }
+        assert_eq!(seen, t.mesh.num_points());
+        assert_eq!(t.duplicates, 500 - seen);
+    }
+
+    #[test]
+    fn permutations_in_place() {
+        let map = [3usize, 0, 4, 1, 2, 5];
+        let mut v = [10, 11, 12, 13, 14, 15];
+        permute_in_place(&mut v, |i| map[i], Direction::Gather);
+        assert_eq!(v, [13, 10, 14, 11, 12, 15]);
+        permute_in_place(&mut v, |i| map[i], Direction::Scatter);
+        assert_eq!(v, [10, 11, 12, 13, 14, 15]);
     }
 
     #[test]

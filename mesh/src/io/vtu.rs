@@ -1945,9 +1945,26 @@ fn deflate_block(c: &mut flate2::Compress, input: &[u8], out: &mut Vec<u8>) -> s
     }
 }
 
-/// The appended blob of one array: UInt64 header [nblocks, blocksize, last, sizes…], then
-/// the zlib blocks, compressed in parallel.
-fn compressed_blob(d: &Data<'_>) -> std::io::Result<Vec<u8>> {
+/// A compressed array, as appended: the UInt64 header [nblocks, blocksize, last, sizes…],
+/// then the zlib blocks (compressed in parallel, and kept apart so that they are never
+/// copied into one buffer).
+struct Blob {
+    header: Vec<u8>,
+    blocks: Vec<Vec<u8>>,
+}
+
+impl Blob {
+    fn len(&self) -> usize {
+        self.header.len() + self.blocks.iter().map(Vec::len).sum::<usize>()
+    }
+
+    fn write(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        w.write_all(&self.header)?;
+        self.blocks.iter().try_for_each(|b| w.write_all(b))
+    }
+}
+
+fn compressed_blob(d: &Data<'_>) -> std::io::Result<Blob> {
     let es = d.elem_size();
     let total = d.len() * es;
     let nb = total.div_ceil(WRITE_BLOCK);
@@ -1966,23 +1983,23 @@ fn compressed_blob(d: &Data<'_>) -> std::io::Result<Vec<u8>> {
                 buf.clear();
                 d.put(i * per..((i + 1) * per).min(n), buf);
                 let mut out = Vec::new();
-                deflate_block(comp, buf, &mut out).map(|()| out)
+                deflate_block(comp, buf, &mut out).map(|()| {
+                    // The output was reserved for the worst case: keep only what it holds.
+                    out.shrink_to_fit();
+                    out
+                })
             },
         )
         .collect::<std::io::Result<Vec<_>>>()?;
     let last = total % WRITE_BLOCK;
-    let clen: usize = blocks.iter().map(Vec::len).sum();
-    let mut blob = Vec::with_capacity(8 * (3 + nb) + clen);
+    let mut header = Vec::with_capacity(8 * (3 + nb));
     for v in [nb, WRITE_BLOCK, last] {
-        blob.extend_from_slice(&(v as u64).to_le_bytes());
+        header.extend_from_slice(&(v as u64).to_le_bytes());
     }
     for b in &blocks {
-        blob.extend_from_slice(&(b.len() as u64).to_le_bytes());
+        header.extend_from_slice(&(b.len() as u64).to_le_bytes());
     }
-    for b in &blocks {
-        blob.extend_from_slice(b);
-    }
-    Ok(blob)
+    Ok(Blob { header, blocks })
 }
 
 fn out_fields(fs: &FieldSet) -> Vec<OutArray<'_>> {
@@ -2034,7 +2051,7 @@ pub fn write(mesh: &TetMesh, w: &mut dyn Write, opts: &WriteOptions) -> std::io:
         ("Cells", &cells),
     ];
 
-    let blobs: Vec<Vec<u8>> = if opts.ascii {
+    let blobs: Vec<Blob> = if opts.ascii {
         Vec::new()
     } else {
         sections
@@ -2076,7 +2093,7 @@ pub fn write(mesh: &TetMesh, w: &mut dyn Write, opts: &WriteOptions) -> std::io:
             } else {
                 tag.push_str(&format!(" format=\"appended\" offset=\"{offset}\"/>\n"));
                 w.write_all(tag.as_bytes())?;
-                offset += blobs.get(k).map_or(0, Vec::len);
+                offset += blobs.get(k).map_or(0, Blob::len);
                 k += 1;
             }
         }
@@ -2086,7 +2103,7 @@ pub fn write(mesh: &TetMesh, w: &mut dyn Write, opts: &WriteOptions) -> std::io:
     if !opts.ascii {
         w.write_all(b"  <AppendedData encoding=\"raw\">\n   _")?;
         for b in &blobs {
-            w.write_all(b)?;
+            b.write(w)?;
         }
         w.write_all(b"\n  </AppendedData>\n")?;
     }

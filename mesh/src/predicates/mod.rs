@@ -97,7 +97,7 @@ pub fn orient3d(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3]) -> Orientati
 }
 
 /// [`orient3d`], with the exact-evaluation limits of the point set the points come from.
-#[inline]
+#[inline(always)]
 #[must_use]
 pub fn orient3d_with(
     a: [f64; 3],
@@ -191,7 +191,7 @@ pub fn insphere_sos(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3], e: [f64;
 
 /// [`insphere_sos`] for a tetrahedron `t` known to be positively oriented (not checked),
 /// with the exact-evaluation limits of its point set: the Delaunay kernel's test.
-#[inline]
+#[inline(always)]
 #[must_use]
 pub fn insphere_positive_sos(t: &[[f64; 3]; 4], e: [f64; 3], ex: &Exactness) -> Sphere {
     match insphere_det_sign(t, e, ex) {
