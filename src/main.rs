@@ -18,6 +18,7 @@ macro_rules! errln {
     }};
 }
 
+mod check_delaunay;
 mod convert;
 mod info;
 mod load;
@@ -48,6 +49,8 @@ enum Command {
     Convert(convert::Args),
     /// Check a mesh and list every problem found; exits 1 when there is one.
     Validate(validate::Args),
+    /// Check exactly that a mesh is the Delaunay tetrahedralization of its points; exits 1 when not.
+    CheckDelaunay(check_delaunay::Args),
 }
 
 /// How a subcommand failed.
@@ -82,6 +85,7 @@ fn main() -> ExitCode {
         Command::Info(a) => info::run(a, cli.quiet),
         Command::Convert(a) => convert::run(a, cli.quiet),
         Command::Validate(a) => validate::run(a, cli.quiet),
+        Command::CheckDelaunay(a) => check_delaunay::run(a, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,1 +1,1506 @@
 //! `check_delaunay`: an exact verifier of Delaunay tetrahedralizations.
+//!
+//! [`check_delaunay`] decides, with the exact predicates of [`crate::predicates`] only, whether
+//! a mesh is *the* Delaunay tetrahedralization of its points under the symbolic perturbation
+//! the triangulator uses ([`predicates::insphere_sos`]):
+//!
+//! 1. **Orientation**: every cell is positively oriented (`orient3d` Positive). A [`TetMesh`]
+//!    re-orients inverted cells when it is built and keeps flat ones, so the report counts
+//!    flat cells, cells still negative, and the cells that were inverted in the file
+//!    ([`TetMesh::num_reoriented`]); all three are violations.
+//! 2. **Adjacency**: symmetric (the neighbour of a neighbour across the same three vertices
+//!    is the cell itself) and manifold (no face shared by three or more cells).
+//! 3. **Local Delaunay**: for every interior face shared by t₁ and t₂, the vertex of t₂
+//!    opposite the face is not inside the circumsphere of t₁ by `insphere_sos`, and vice
+//!    versa. Faces whose five points are exactly co-spherical (plain `insphere` is On) and
+//!    that the perturbation resolves the right way are counted, not flagged: on lattices
+//!    most faces are.
+//! 4. **Hull**: the boundary faces form a closed, consistently oriented surface (every
+//!    boundary edge in exactly two boundary faces, once in each direction) that is locally
+//!    convex at every edge: the far vertex of the other face is not strictly outside this
+//!    face's plane, and when it is on the plane it lies across the edge (not folded back).
+//! 5. **Connected**: the cells form one component through their faces. With 4, a closed,
+//!    connected, locally convex surface bounds a convex body: the hull.
+//! 6. **Points**: every point is a vertex of some cell. A point that exactly repeats the
+//!    coordinates of a vertex is a duplicate (counted, not a violation, since a Delaunay
+//!    tetrahedralization merges it); two *vertices* at the same coordinates are a violation.
+//!    Non-finite points are violations.
+//! 7. **Euler characteristic**: V − E + F − T = 1, that of a ball (V counts the vertices used
+//!    by cells).
+//!
+//! Locally Delaunay faces, positive cells and a convex hull make a tetrahedralization
+//! Delaunay (Delaunay's lemma) when the cells tile the hull; the report also gives the sum of
+//! the cell volumes and the hull volume (divergence theorem over the boundary faces), whose
+//! agreement confirms the tiling (floating-point statistics, never a decision).
+//!
+//! The checks run in parallel over fixed chunks of cells and are merged in cell order: the
+//! report, examples and volumes included, is the same at any thread count.
+//!
+//! [`brute_force`] computes the Delaunay tetrahedralization by its definition, for small
+//! point sets: an oracle for tests.
+
+use std::fmt;
+
+use rayon::prelude::*;
+
+use crate::ids::{CellId, FaceId, FACE_VERTICES};
+use crate::predicates::{
+    self, insphere_positive_sos, orient2d, orient3d_with, Exactness, Orientation, Sphere,
+};
+use crate::tetmesh::TetMesh;
+
+/// At most this many examples are kept for each kind of finding.
+pub const MAX_EXAMPLES: usize = 10;
+
+/// Cells per parallel work item. Fixed, so that the merge order (and the rounding of the
+/// volume sum) does not depend on the thread count.
+const CHUNK: usize = 4096;
+
+/// How many findings of one kind there are, and the first [`MAX_EXAMPLES`] of them (in cell,
+/// edge or point order).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Findings<T> {
+    /// How many there are.
+    pub count: usize,
+    /// The first few.
+    pub examples: Vec<T>,
+}
+
+impl<T> Default for Findings<T> {
+    fn default() -> Self {
+        Self {
+            count: 0,
+            examples: Vec::new(),
+        }
+    }
+}
+
+impl<T> Findings<T> {
+    /// Whether there are none.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    fn push(&mut self, x: T) {
+        self.count += 1;
+        if self.examples.len() < MAX_EXAMPLES {
+            self.examples.push(x);
+        }
+    }
+
+    /// Appends `other`, found after `self`.
+    fn append(&mut self, other: Self) {
+        self.count += other.count;
+        let room = MAX_EXAMPLES.saturating_sub(self.examples.len());
+        self.examples.extend(other.examples.into_iter().take(room));
+    }
+}
+
+/// A cell and its vertices.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct CellExample {
+    /// The cell.
+    pub cell: u32,
+    /// Its vertices, as stored in the mesh.
+    pub vertices: [u32; 4],
+}
+
+/// A face whose neighbour does not see the cell back across the same three vertices.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct AsymmetricFace {
+    /// The cell.
+    pub cell: u32,
+    /// The face: the local index of the vertex opposite it.
+    pub local: u8,
+    /// The neighbour named across that face.
+    pub neighbor: u32,
+}
+
+/// A face shared by more than two cells.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct NonManifoldFace {
+    /// Its vertices, ascending.
+    pub face: [u32; 3],
+    /// How many cells share it.
+    pub cells: usize,
+}
+
+/// An interior face that is not locally Delaunay.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct NonDelaunayFace {
+    /// The two cells sharing the face (the smaller id first).
+    pub cells: [u32; 2],
+    /// The face's vertices, ascending.
+    pub face: [u32; 3],
+    /// The vertex of each cell opposite the face: `opposite[1]` is inside the circumsphere
+    /// of `cells[0]`, and `opposite[0]` inside that of `cells[1]`.
+    pub opposite: [u32; 2],
+    /// The five points are exactly co-spherical: the face is a tie that the perturbation
+    /// resolves the other way (the other diagonal configuration is the Delaunay one).
+    pub cospherical: bool,
+}
+
+/// A hull edge that is not in exactly two boundary faces of opposite orientation.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct OpenEdge {
+    /// The edge's vertices, ascending.
+    pub edge: [u32; 2],
+    /// How many boundary faces contain it.
+    pub faces: usize,
+    /// It is in two boundary faces that run along it the same way (their cells lie on one
+    /// side, overlapping).
+    pub same_orientation: bool,
+}
+
+/// A hull edge where the hull is not convex.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct ReflexEdge {
+    /// The edge's vertices, ascending.
+    pub edge: [u32; 2],
+    /// One boundary face on the edge, with its outward orientation.
+    pub face: [u32; 3],
+    /// The vertex of the other boundary face on the edge that is not on the edge: it lies
+    /// strictly outside `face`'s plane, or on it but folded back over `face`.
+    pub far: u32,
+    /// `far` is on the plane of `face` (a fold), not strictly outside it.
+    pub coplanar: bool,
+}
+
+/// A point with the same coordinates as another.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct DuplicatePoint {
+    /// The point.
+    pub point: u32,
+    /// The point it repeats: the lowest-numbered vertex at those coordinates (or the
+    /// lowest-numbered point when none is a vertex).
+    pub same_as: u32,
+}
+
+/// The counts of the Euler characteristic V − E + F − T.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct Euler {
+    /// Points used by at least one cell.
+    pub vertices: usize,
+    /// Distinct edges of the cells.
+    pub edges: usize,
+    /// Distinct faces of the cells.
+    pub faces: usize,
+    /// Cells.
+    pub cells: usize,
+}
+
+impl Euler {
+    /// V − E + F − T: 1 for a tetrahedralized ball.
+    #[must_use]
+    pub fn characteristic(&self) -> i64 {
+        let i = |n: usize| i64::try_from(n).unwrap_or(i64::MAX);
+        i(self.vertices) - i(self.edges) + i(self.faces) - i(self.cells)
+    }
+}
+
+/// What [`check_delaunay`] found.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DelaunayReport {
+    /// Points in the mesh.
+    pub num_points: usize,
+    /// Cells in the mesh.
+    pub num_cells: usize,
+    /// Points with a NaN or infinite coordinate (violation).
+    pub non_finite_points: Findings<u32>,
+    /// Cells that were negatively oriented in the input and re-oriented when the mesh was
+    /// built ([`TetMesh::num_reoriented`]; violation, without examples: the mesh does not
+    /// keep which).
+    pub inverted_in_file: usize,
+    /// Cells whose four points are coplanar (violation).
+    pub flat_cells: Findings<CellExample>,
+    /// Cells that are negatively oriented in the mesh (violation; never in a [`TetMesh`]).
+    pub inverted_cells: Findings<CellExample>,
+    /// Faces whose adjacency is not symmetric (violation).
+    pub asymmetric_faces: Findings<AsymmetricFace>,
+    /// Faces shared by more than two cells (violation).
+    pub non_manifold_faces: Findings<NonManifoldFace>,
+    /// Faces shared by two cells.
+    pub interior_faces: usize,
+    /// Interior faces that are not locally Delaunay by `insphere_sos` (violation).
+    pub non_delaunay_faces: Findings<NonDelaunayFace>,
+    /// Interior faces whose five points are exactly co-spherical, resolved (correctly) by the
+    /// symbolic perturbation.
+    pub cospherical_faces: usize,
+    /// Faces on the boundary (no neighbour).
+    pub boundary_faces: usize,
+    /// Boundary edges not in exactly two boundary faces of opposite orientation (violation).
+    pub open_hull_edges: Findings<OpenEdge>,
+    /// Boundary edges where the hull is not convex (violation).
+    pub reflex_hull_edges: Findings<ReflexEdge>,
+    /// Connected components of cells through shared faces (anything but 1 is a violation).
+    pub components: usize,
+    /// Points that are no cell's vertex, not counting duplicates (violation).
+    pub unused_points: Findings<u32>,
+    /// Vertices at the same coordinates as a lower-numbered vertex (violation).
+    pub coincident_vertices: Findings<DuplicatePoint>,
+    /// Unused points at the same coordinates as a vertex or another point (not a violation).
+    pub duplicate_points: Findings<DuplicatePoint>,
+    /// The Euler characteristic's counts (anything but 1 is a violation).
+    pub euler: Euler,
+    /// The sum of the cells' signed volumes.
+    pub volume: f64,
+    /// The volume enclosed by the boundary faces (divergence theorem).
+    pub hull_volume: f64,
+}
+
+impl DelaunayReport {
+    /// Every kind of violation found, with its count, in the order of the checks; empty for a
+    /// Delaunay tetrahedralization.
+    #[must_use]
+    pub fn violations(&self) -> Vec<(&'static str, usize)> {
+        let chi = self.euler.characteristic();
+        let components = match self.components {
+            0 => 1,
+            n => n - 1,
+        };
+        [
+            ("non-finite points", self.non_finite_points.count),
+            ("cells inverted in the file", self.inverted_in_file),
+            ("flat cells", self.flat_cells.count),
+            ("inverted cells", self.inverted_cells.count),
+            ("asymmetric adjacencies", self.asymmetric_faces.count),
+            ("non-manifold faces", self.non_manifold_faces.count),
+            ("non-Delaunay faces", self.non_delaunay_faces.count),
+            ("open hull edges", self.open_hull_edges.count),
+            ("reflex hull edges", self.reflex_hull_edges.count),
+            (
+                if self.components == 0 {
+                    "no cells"
+                } else {
+                    "extra components"
+                },
+                if self.components == 1 { 0 } else { components },
+            ),
+            ("unused points", self.unused_points.count),
+            ("coincident vertices", self.coincident_vertices.count),
+            (
+                "Euler characteristic not 1",
+                usize::from(chi != 1 && self.components != 0),
+            ),
+        ]
+        .into_iter()
+        .filter(|&(_, n)| n > 0)
+        .collect()
+    }
+
+    /// Whether the mesh is the Delaunay tetrahedralization of its points: no violation.
+    #[must_use]
+    pub fn is_delaunay(&self) -> bool {
+        self.violations().is_empty()
+    }
+
+    /// |Σ cell volumes − hull volume| / |hull volume| (0 when both are 0; infinite when only
+    /// the hull volume is).
+    #[must_use]
+    pub fn volume_relative_difference(&self) -> f64 {
+        let d = (self.volume - self.hull_volume).abs();
+        if d == 0.0 {
+            0.0
+        } else {
+            d / self.hull_volume.abs()
+        }
+    }
+}
+
+fn mark(ok: bool) -> char {
+    if ok {
+        '✓'
+    } else {
+        '✗'
+    }
+}
+
+fn ids<const N: usize>(v: [u32; N]) -> String {
+    v.map(|x| x.to_string()).join(" ")
+}
+
+/// Writes the examples of a finding, indented, and "…" when there are more.
+fn examples<T>(
+    f: &mut fmt::Formatter<'_>,
+    findings: &Findings<T>,
+    show: impl Fn(&T) -> String,
+) -> fmt::Result {
+    for e in &findings.examples {
+        writeln!(f, "      {}", show(e))?;
+    }
+    if findings.count > findings.examples.len() {
+        writeln!(
+            f,
+            "      ... and {} more",
+            findings.count - findings.examples.len()
+        )?;
+    }
+    Ok(())
+}
+
+impl fmt::Display for DelaunayReport {
+    /// A multi-line summary: one line per check with ✓ or ✗, counts and a few examples, then
+    /// the volumes and the verdict.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{} points, {} cells, {} interior and {} boundary faces",
+            self.num_points, self.num_cells, self.interior_faces, self.boundary_faces
+        )?;
+        let nf = &self.non_finite_points;
+        if !nf.is_empty() {
+            writeln!(f, "  ✗ points finite     {} non-finite", nf.count)?;
+            examples(f, nf, |p| format!("point {p}"))?;
+        }
+        let orient_ok = self.inverted_in_file == 0
+            && self.flat_cells.is_empty()
+            && self.inverted_cells.is_empty();
+        if orient_ok {
+            writeln!(f, "  ✓ orientation       every cell positive")?;
+        } else {
+            writeln!(
+                f,
+                "  ✗ orientation       {} flat, {} inverted, {} inverted in the file (re-oriented on load)",
+                self.flat_cells.count, self.inverted_cells.count, self.inverted_in_file
+            )?;
+            let cell = |what: &'static str| {
+                move |c: &CellExample| format!("cell {} ({}) {what}", c.cell, ids(c.vertices))
+            };
+            examples(f, &self.flat_cells, cell("is flat"))?;
+            examples(f, &self.inverted_cells, cell("is inverted"))?;
+        }
+        let (asym, nm) = (&self.asymmetric_faces, &self.non_manifold_faces);
+        writeln!(
+            f,
+            "  {} adjacency         {} asymmetric, {} non-manifold faces",
+            mark(asym.is_empty() && nm.is_empty()),
+            asym.count,
+            nm.count
+        )?;
+        examples(f, asym, |a| {
+            format!(
+                "cell {} sees cell {} across face {}, but not back",
+                a.cell, a.neighbor, a.local
+            )
+        })?;
+        examples(f, nm, |n| {
+            format!("face ({}) is shared by {} cells", ids(n.face), n.cells)
+        })?;
+        let nd = &self.non_delaunay_faces;
+        writeln!(
+            f,
+            "  {} locally Delaunay  {} of {} interior faces violate; {} co-spherical faces resolved by the perturbation",
+            mark(nd.is_empty()),
+            nd.count,
+            self.interior_faces,
+            self.cospherical_faces
+        )?;
+        examples(f, nd, |d| {
+            format!(
+                "face ({}) of cells {} and {}: vertex {} is inside the sphere of cell {}{}",
+                ids(d.face),
+                d.cells[0],
+                d.cells[1],
+                d.opposite[1],
+                d.cells[0],
+                if d.cospherical {
+                    " (co-spherical, perturbed inside)"
+                } else {
+                    ""
+                }
+            )
+        })?;
+        let (open, reflex) = (&self.open_hull_edges, &self.reflex_hull_edges);
+        writeln!(
+            f,
+            "  {} hull closed       {} open or non-manifold edges",
+            mark(open.is_empty()),
+            open.count
+        )?;
+        examples(f, open, |e| {
+            format!(
+                "edge ({}) is in {} boundary face{}{}",
+                ids(e.edge),
+                e.faces,
+                if e.faces == 1 { "" } else { "s" },
+                if e.same_orientation {
+                    " running the same way"
+                } else {
+                    ""
+                }
+            )
+        })?;
+        writeln!(
+            f,
+            "  {} hull convex       {} reflex edges",
+            mark(reflex.is_empty()),
+            reflex.count
+        )?;
+        examples(f, reflex, |r| {
+            format!(
+                "edge ({}): vertex {} is {} boundary face ({})",
+                ids(r.edge),
+                r.far,
+                if r.coplanar {
+                    "folded back onto"
+                } else {
+                    "outside"
+                },
+                ids(r.face)
+            )
+        })?;
+        writeln!(
+            f,
+            "  {} connected         {} component{}",
+            mark(self.components == 1),
+            self.components,
+            if self.components == 1 { "" } else { "s" }
+        )?;
+        let (unused, coincident) = (&self.unused_points, &self.coincident_vertices);
+        writeln!(
+            f,
+            "  {} points used       {} unused, {} coincident vertices, {} exact duplicates (allowed)",
+            mark(unused.is_empty() && coincident.is_empty()),
+            unused.count,
+            coincident.count,
+            self.duplicate_points.count
+        )?;
+        examples(f, unused, |p| format!("point {p} is no cell's vertex"))?;
+        examples(f, coincident, |d| {
+            format!(
+                "vertex {} is at the coordinates of vertex {}",
+                d.point, d.same_as
+            )
+        })?;
+        let e = &self.euler;
+        writeln!(
+            f,
+            "  {} Euler             V - E + F - T = {} - {} + {} - {} = {}",
+            mark(e.characteristic() == 1),
+            e.vertices,
+            e.edges,
+            e.faces,
+            e.cells,
+            e.characteristic()
+        )?;
+        writeln!(
+            f,
+            "    volume            cells {}, hull {}, relative difference {:.3e}",
+            self.volume,
+            self.hull_volume,
+            self.volume_relative_difference()
+        )?;
+        let v = self.violations();
+        if v.is_empty() {
+            writeln!(f, "Delaunay: yes")
+        } else {
+            let list: Vec<String> = v.iter().map(|(s, n)| format!("{n} {s}")).collect();
+            writeln!(f, "Delaunay: no ({})", list.join(", "))
+        }
+    }
+}
+
+/// The topology the checks read: neighbours, boundary and non-manifold faces. A mesh's own
+/// adjacency in [`check_delaunay`]; a hand-made one in the tests.
+struct Topology<'a> {
+    /// The cell across face `i` of cell `c`.
+    neighbor: &'a (dyn Fn(usize, usize) -> Option<u32> + Sync),
+    boundary: &'a [FaceId],
+    non_manifold: &'a [FaceId],
+}
+
+/// The vertices of face `i` of `cell`, ascending.
+fn face_key(cell: [u32; 4], i: usize) -> [u32; 3] {
+    let mut f = FACE_VERTICES[i].map(|k| cell[k]);
+    f.sort_unstable();
+    f
+}
+
+fn signed_volume(p: [[f64; 3]; 4]) -> f64 {
+    let [a, b, c, d] = p;
+    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+    let w = [d[0] - a[0], d[1] - a[1], d[2] - a[2]];
+    (u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0])
+        + u[2] * (v[0] * w[1] - v[1] * w[0]))
+        / 6.0
+}
+
+/// Neumaier's compensated sum, in order.
+fn compensated_sum(values: impl IntoIterator<Item = f64>) -> f64 {
+    let (mut s, mut c) = (0.0f64, 0.0f64);
+    for x in values {
+        let t = s + x;
+        c += if s.abs() >= x.abs() {
+            (s - t) + x
+        } else {
+            (x - t) + s
+        };
+        s = t;
+    }
+    s + c
+}
+
+/// What one chunk of cells found about its faces.
+#[derive(Default)]
+struct FacePartial {
+    volume: f64,
+    interior: usize,
+    cospherical: usize,
+    asymmetric: Findings<AsymmetricFace>,
+    non_delaunay: Findings<NonDelaunayFace>,
+}
+
+/// The local index `j` of the face of `n` that names `c` back across the same vertices as
+/// face `i` of `c`.
+fn back_face(
+    cells: &[[u32; 4]],
+    topo: &Topology<'_>,
+    c: usize,
+    i: usize,
+    n: usize,
+) -> Option<usize> {
+    if n >= cells.len() || n == c {
+        return None;
+    }
+    let key = face_key(cells[c], i);
+    (0..4).find(|&j| (topo.neighbor)(n, j) == Some(c as u32) && face_key(cells[n], j) == key)
+}
+
+/// Whether `e` is inside the sphere of the positive tetrahedron `t` by the perturbed test.
+fn inside_sos(t: &[[f64; 3]; 4], e: [f64; 3], ex: &Exactness) -> bool {
+    insphere_positive_sos(t, e, ex) == Sphere::Inside
+}
+
+fn scan_faces(
+    points: &[[f64; 3]],
+    cells: &[[u32; 4]],
+    signs: &[Orientation],
+    topo: &Topology<'_>,
+    ex: &Exactness,
+    range: std::ops::Range<usize>,
+) -> FacePartial {
+    let mut out = FacePartial::default();
+    let mut volumes = Vec::with_capacity(range.len());
+    let pts = |c: [u32; 4]| c.map(|v| points[v as usize]);
+    for c in range {
+        let cell = cells[c];
+        let t1 = pts(cell);
+        volumes.push(signed_volume(t1));
+        for i in 0..4 {
+            let Some(n) = (topo.neighbor)(c, i) else {
+                continue;
+            };
+            let n = n as usize;
+            let Some(j) = back_face(cells, topo, c, i, n) else {
+                out.interior += 1;
+                out.asymmetric.push(AsymmetricFace {
+                    cell: c as u32,
+                    local: i as u8,
+                    neighbor: n as u32,
+                });
+                continue;
+            };
+            if n < c {
+                continue;
+            }
+            out.interior += 1;
+            if signs[c] != Orientation::Positive || signs[n] != Orientation::Positive {
+                continue; // a flat cell has no sphere; it is a violation of its own
+            }
+            let other = cells[n];
+            let (v1, v2) = (cell[i], other[j]);
+            let t2 = pts(other);
+            let (e1, e2) = (points[v1 as usize], points[v2 as usize]);
+            let cospherical = predicates::insphere(t1[0], t1[1], t1[2], t1[3], e2) == Sphere::On;
+            let bad = v1 == v2 || inside_sos(&t1, e2, ex) || inside_sos(&t2, e1, ex);
+            if bad {
+                out.non_delaunay.push(NonDelaunayFace {
+                    cells: [c as u32, n as u32],
+                    face: face_key(cell, i),
+                    opposite: [v1, v2],
+                    cospherical,
+                });
+            } else if cospherical {
+                out.cospherical += 1;
+            }
+        }
+    }
+    out.volume = compensated_sum(volumes);
+    out
+}
+
+/// The distinct faces among the sides of non-manifold faces, with how many cells share each.
+fn non_manifold(cells: &[[u32; 4]], sides: &[FaceId]) -> Findings<NonManifoldFace> {
+    let mut keys: Vec<[u32; 3]> = sides
+        .iter()
+        .map(|f| face_key(cells[f.cell.index()], usize::from(f.local)))
+        .collect();
+    keys.sort_unstable();
+    let mut out = Findings::default();
+    for run in keys.chunk_by(|a, b| a == b) {
+        out.push(NonManifoldFace {
+            face: run[0],
+            cells: run.len(),
+        });
+    }
+    out
+}
+
+/// Whether `c` and `w`, both on the plane of the non-degenerate triangle (a, b, c), lie
+/// strictly on opposite sides of the line ab (exact: in a coordinate projection where the
+/// triangle is not degenerate). `None` when the triangle is degenerate in every projection.
+fn across_edge(a: [f64; 3], b: [f64; 3], c: [f64; 3], w: [f64; 3]) -> Option<bool> {
+    let proj = |p: [f64; 3], i: usize, j: usize| [p[i], p[j]];
+    [(0, 1), (1, 2), (2, 0)].iter().find_map(|&(i, j)| {
+        let (pa, pb) = (proj(a, i, j), proj(b, i, j));
+        match orient2d(pa, pb, proj(c, i, j)) {
+            Orientation::Zero => None,
+            s => Some(orient2d(pa, pb, proj(w, i, j)) == s.reversed()),
+        }
+    })
+}
+
+/// The hull checks: closed, consistently oriented, locally convex; and its volume.
+struct Hull {
+    open: Findings<OpenEdge>,
+    reflex: Findings<ReflexEdge>,
+    volume: f64,
+}
+
+fn check_hull(
+    points: &[[f64; 3]],
+    cells: &[[u32; 4]],
+    boundary: &[FaceId],
+    ex: &Exactness,
+) -> Hull {
+    // Outward faces (FACE_VERTICES order of a positive cell).
+    let tris: Vec<[u32; 3]> = boundary
+        .iter()
+        .map(|f| FACE_VERTICES[usize::from(f.local)].map(|k| cells[f.cell.index()][k]))
+        .collect();
+    let p = |v: u32| points[v as usize];
+    let origin = tris.first().map_or([0.0; 3], |t| p(t[0]));
+    let volume = compensated_sum(tris.iter().map(|t| {
+        let [a, b, c] = t.map(|v| {
+            let q = p(v);
+            [q[0] - origin[0], q[1] - origin[1], q[2] - origin[2]]
+        });
+        (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+            + a[2] * (b[0] * c[1] - b[1] * c[0]))
+            / 6.0
+    }));
+    // Directed edges: (undirected key, face, edge index within the face).
+    let mut edges: Vec<(u64, u32, u8)> = tris
+        .iter()
+        .enumerate()
+        .flat_map(|(k, t)| {
+            (0..3u8).map(move |e| {
+                let (a, b) = (t[usize::from(e)], t[(usize::from(e) + 1) % 3]);
+                let key = (u64::from(a.min(b)) << 32) | u64::from(a.max(b));
+                (key, k as u32, e)
+            })
+        })
+        .collect();
+    edges.par_sort_unstable();
+    let mut open = Findings::default();
+    let mut reflex = Findings::default();
+    let directed = |&(_, k, e): &(u64, u32, u8)| {
+        let t = tris[k as usize];
+        let e = usize::from(e);
+        (t[e], t[(e + 1) % 3], t[(e + 2) % 3])
+    };
+    for run in edges.chunk_by(|x, y| x.0 == y.0) {
+        let key = run[0].0;
+        let edge = [(key >> 32) as u32, key as u32];
+        let pair = match run {
+            [f, g] => {
+                let (fa, fb, fc) = directed(f);
+                let (ga, gb, gw) = directed(g);
+                Some((fa == gb && fb == ga, (fa, fb, fc, gw, f.1)))
+            }
+            _ => None,
+        };
+        let Some((true, (a, b, c, w, k))) = pair else {
+            open.push(OpenEdge {
+                edge,
+                faces: run.len(),
+                same_orientation: pair.is_some(),
+            });
+            continue;
+        };
+        let face = tris[k as usize];
+        let outside = match orient3d_with(p(a), p(b), p(c), p(w), ex) {
+            Orientation::Positive => Some(false),
+            Orientation::Negative => None,
+            Orientation::Zero => match across_edge(p(a), p(b), p(c), p(w)) {
+                Some(false) => Some(true),
+                _ => None,
+            },
+        };
+        if let Some(coplanar) = outside {
+            reflex.push(ReflexEdge {
+                edge,
+                face,
+                far: w,
+                coplanar,
+            });
+        }
+    }
+    Hull {
+        open,
+        reflex,
+        volume,
+    }
+}
+
+/// Connected components of cells through their neighbours.
+fn components(num_cells: usize, topo: &Topology<'_>) -> usize {
+    let mut seen = vec![false; num_cells];
+    let mut stack = Vec::new();
+    let mut count = 0;
+    for start in 0..num_cells {
+        if seen[start] {
+            continue;
+        }
+        count += 1;
+        seen[start] = true;
+        stack.push(start);
+        while let Some(c) = stack.pop() {
+            for i in 0..4 {
+                if let Some(n) = (topo.neighbor)(c, i) {
+                    let n = n as usize;
+                    if n < num_cells && !seen[n] {
+                        seen[n] = true;
+                        stack.push(n);
+                    }
+                }
+            }
+        }
+    }
+    count
+}
+
+/// The point checks: unused points, coincident vertices, duplicates; and the vertex count.
+struct PointUse {
+    unused: Findings<u32>,
+    coincident: Findings<DuplicatePoint>,
+    duplicates: Findings<DuplicatePoint>,
+    vertices: usize,
+}
+
+fn check_points(points: &[[f64; 3]], cells: &[[u32; 4]]) -> PointUse {
+    let mut used = vec![false; points.len()];
+    for c in cells {
+        for &v in c {
+            used[v as usize] = true;
+        }
+    }
+    let finite = |p: &[f64; 3]| p.iter().all(|x| x.is_finite());
+    // Points sorted by coordinates (−0 and +0 alike), then by id: equal runs are duplicates.
+    let key = |i: u32| points[i as usize].map(|x| x + 0.0);
+    let mut order: Vec<u32> = (0..points.len() as u32)
+        .filter(|&i| finite(&points[i as usize]))
+        .collect();
+    order.par_sort_unstable_by(|&i, &j| predicates::lex_cmp(&key(i), &key(j)).then(i.cmp(&j)));
+    let mut unused = Vec::new();
+    let mut coincident = Vec::new();
+    let mut duplicates = Vec::new();
+    for run in order.chunk_by(|&i, &j| key(i) == key(j)) {
+        let first_used = run.iter().copied().find(|&i| used[i as usize]);
+        let rep = first_used.unwrap_or(run[0]);
+        if first_used.is_none() {
+            unused.push(rep);
+        }
+        for &i in run.iter().filter(|&&i| i != rep) {
+            let d = DuplicatePoint {
+                point: i,
+                same_as: rep,
+            };
+            if used[i as usize] {
+                coincident.push(d);
+            } else {
+                duplicates.push(d);
+            }
+        }
+    }
+    unused.sort_unstable();
+    coincident.sort_unstable_by_key(|d| d.point);
+    duplicates.sort_unstable_by_key(|d| d.point);
+    let collect = |v: Vec<DuplicatePoint>| {
+        let mut f = Findings::default();
+        v.into_iter().for_each(|d| f.push(d));
+        f
+    };
+    let mut unused_f = Findings::default();
+    unused.into_iter().for_each(|p| unused_f.push(p));
+    PointUse {
+        unused: unused_f,
+        coincident: collect(coincident),
+        duplicates: collect(duplicates),
+        vertices: used.iter().filter(|&&u| u).count(),
+    }
+}
+
+/// Distinct edges of the cells.
+fn count_edges(cells: &[[u32; 4]]) -> usize {
+    const PAIRS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+    let mut keys: Vec<u64> = cells
+        .par_iter()
+        .with_min_len(CHUNK)
+        .flat_map_iter(|c| {
+            PAIRS.iter().map(move |&(i, j)| {
+                let (a, b) = (c[i].min(c[j]), c[i].max(c[j]));
+                (u64::from(a) << 32) | u64::from(b)
+            })
+        })
+        .collect();
+    keys.par_sort_unstable();
+    keys.chunk_by(|a, b| a == b).count()
+}
+
+fn check_parts(
+    points: &[[f64; 3]],
+    cells: &[[u32; 4]],
+    inverted_in_file: usize,
+    topo: &Topology<'_>,
+) -> DelaunayReport {
+    let ex = Exactness::for_points(points);
+    let mut report = DelaunayReport {
+        num_points: points.len(),
+        num_cells: cells.len(),
+        inverted_in_file,
+        boundary_faces: topo.boundary.len(),
+        ..DelaunayReport::default()
+    };
+    for (i, p) in points.iter().enumerate() {
+        if !p.iter().all(|x| x.is_finite()) {
+            report.non_finite_points.push(i as u32);
+        }
+    }
+    let signs: Vec<Orientation> = cells
+        .par_iter()
+        .with_min_len(CHUNK)
+        .map(|c| {
+            let [a, b, cc, d] = c.map(|v| points[v as usize]);
+            orient3d_with(a, b, cc, d, &ex)
+        })
+        .collect();
+    for (i, (&s, &c)) in signs.iter().zip(cells).enumerate() {
+        let e = CellExample {
+            cell: i as u32,
+            vertices: c,
+        };
+        match s {
+            Orientation::Zero => report.flat_cells.push(e),
+            Orientation::Negative => report.inverted_cells.push(e),
+            Orientation::Positive => {}
+        }
+    }
+    let chunks = cells.len().div_ceil(CHUNK);
+    let partials: Vec<FacePartial> = (0..chunks)
+        .into_par_iter()
+        .map(|k| {
+            let range = k * CHUNK..((k + 1) * CHUNK).min(cells.len());
+            scan_faces(points, cells, &signs, topo, &ex, range)
+        })
+        .collect();
+    let mut volumes = Vec::with_capacity(partials.len());
+    for p in partials {
+        volumes.push(p.volume);
+        report.interior_faces += p.interior;
+        report.cospherical_faces += p.cospherical;
+        report.asymmetric_faces.append(p.asymmetric);
+        report.non_delaunay_faces.append(p.non_delaunay);
+    }
+    report.volume = compensated_sum(volumes);
+    report.non_manifold_faces = non_manifold(cells, topo.non_manifold);
+    let hull = check_hull(points, cells, topo.boundary, &ex);
+    report.open_hull_edges = hull.open;
+    report.reflex_hull_edges = hull.reflex;
+    report.hull_volume = hull.volume;
+    report.components = components(cells.len(), topo);
+    let used = check_points(points, cells);
+    report.unused_points = used.unused;
+    report.coincident_vertices = used.coincident;
+    report.duplicate_points = used.duplicates;
+    report.euler = Euler {
+        vertices: used.vertices,
+        edges: count_edges(cells),
+        faces: report.interior_faces + report.boundary_faces + report.non_manifold_faces.count,
+        cells: cells.len(),
+    };
+    report
+}
+
+/// Checks, exactly, that `mesh` is the Delaunay tetrahedralization of its points under the
+/// lexicographic symbolic perturbation (see the [module docs](self) for every check).
+///
+/// Builds the mesh's adjacency if it is not built yet. O(n log n) time, in parallel; the
+/// report is the same at any thread count.
+///
+/// # Example
+/// ```
+/// use tetvis_mesh::delaunay::check::{brute_force, check_delaunay};
+/// use tetvis_mesh::TetMesh;
+/// # fn main() -> Result<(), tetvis_mesh::MeshError> {
+/// // The 8 corners of a cube: co-spherical, a tie in every test.
+/// let points: Vec<[f64; 3]> =
+///     (0..8).map(|i| [f64::from(i & 1), f64::from(i >> 1 & 1), f64::from(i >> 2)]).collect();
+/// let cells = brute_force(&points);
+/// let report = check_delaunay(&TetMesh::new(points, cells)?);
+/// assert!(report.is_delaunay(), "{report}");
+/// assert!(report.cospherical_faces > 0);
+/// assert!((report.volume - 1.0).abs() < 1e-12);
+/// # Ok(())
+/// # }
+/// ```
+#[must_use]
+pub fn check_delaunay(mesh: &TetMesh) -> DelaunayReport {
+    let adj = mesh.adjacency();
+    let neighbor = |c: usize, i: usize| adj.neighbor(CellId(c as u32), i).map(|n| n.0);
+    let topo = Topology {
+        neighbor: &neighbor,
+        boundary: adj.boundary_faces(),
+        non_manifold: adj.non_manifold_faces(),
+    };
+    check_parts(mesh.points(), mesh.cells(), mesh.num_reoriented(), &topo)
+}
+
+/// The Delaunay tetrahedralization of `points` by its definition: every 4-subset
+/// i < j < k < l that is not flat and whose circumsphere contains no other point by
+/// [`predicates::insphere_sos`].
+///
+/// With the lexicographic perturbation this is *the* unique Delaunay tetrahedralization of the
+/// points, the one a correct SoS triangulator must return, when the points are not all
+/// coplanar. A point that repeats an earlier point's coordinates is ignored (as a
+/// triangulator merges it), and so are non-finite points. Cells come positively oriented
+/// (the first two vertices swapped when needed) and sorted.
+///
+/// O(n⁵) time: for small inputs only (n ≤ ~40 takes well under a second in a release build).
+#[must_use]
+pub fn brute_force(points: &[[f64; 3]]) -> Vec<[u32; 4]> {
+    let keep: Vec<u32> = (0..points.len())
+        .filter(|&i| {
+            let p = points[i];
+            p.iter().all(|x| x.is_finite())
+                && points[..i]
+                    .iter()
+                    .all(|q| q.map(|x| x + 0.0) != p.map(|x| x + 0.0))
+        })
+        .map(|i| i as u32)
+        .collect();
+    let m = keep.len();
+    let p = |i: usize| points[keep[i] as usize];
+    let mut out: Vec<[u32; 4]> = (0..m)
+        .into_par_iter()
+        .flat_map_iter(|a| {
+            let mut found = Vec::new();
+            for b in a + 1..m {
+                for c in b + 1..m {
+                    for d in c + 1..m {
+                        let t = [p(a), p(b), p(c), p(d)];
+                        let o = predicates::orient3d(t[0], t[1], t[2], t[3]);
+                        if o == Orientation::Zero {
+                            continue;
+                        }
+                        let empty = (0..m)
+                            .filter(|&e| e != a && e != b && e != c && e != d)
+                            .all(|e| {
+                                predicates::insphere_sos(t[0], t[1], t[2], t[3], p(e))
+                                    != Sphere::Inside
+                            });
+                        if empty {
+                            let [a, b, c, d] = [a, b, c, d].map(|i| keep[i]);
+                            found.push(if o == Orientation::Positive {
+                                [a, b, c, d]
+                            } else {
+                                [b, a, c, d]
+                            });
+                        }
+                    }
+                }
+            }
+            found
+        })
+        .collect();
+    out.sort_unstable();
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (an LCG; the high bits).
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    fn random_points(n: usize, seed: u64) -> Vec<[f64; 3]> {
+        let mut r = Rng(seed);
+        (0..n).map(|_| [r.next(), r.next(), r.next()]).collect()
+    }
+
+    fn lattice(k: u32) -> Vec<[f64; 3]> {
+        (0..k.pow(3))
+            .map(|i| [i % k, i / k % k, i / k / k].map(f64::from))
+            .collect()
+    }
+
+    /// The corner tetrahedron (0, e1, e2, e3), then `more` points.
+    fn unit_tet_and(more: &[[f64; 3]]) -> Vec<[f64; 3]> {
+        let mut p = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        p.extend_from_slice(more);
+        p
+    }
+
+    fn cube_corners() -> Vec<[f64; 3]> {
+        lattice(2)
+    }
+
+    /// Points on the unit sphere (a Fibonacci spiral), all co-spherical.
+    fn sphere_points(n: usize) -> Vec<[f64; 3]> {
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        (0..n)
+            .map(|i| {
+                let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+                let r = (1.0 - z * z).sqrt();
+                let t = golden * i as f64;
+                [r * t.cos(), r * t.sin(), z]
+            })
+            .collect()
+    }
+
+    fn mesh(points: Vec<[f64; 3]>, cells: Vec<[u32; 4]>) -> TetMesh {
+        match TetMesh::new(points, cells) {
+            Ok(m) => m,
+            Err(e) => panic!("bad test mesh: {e}"),
+        }
+    }
+
+    /// The cells, each positively oriented.
+    fn positive(points: &[[f64; 3]], cells: Vec<[u32; 4]>) -> Vec<[u32; 4]> {
+        mesh(points.to_vec(), cells).cells().to_vec()
+    }
+
+    fn sorted(mut cells: Vec<[u32; 4]>) -> Vec<[u32; 4]> {
+        cells.sort_unstable();
+        cells
+    }
+
+    fn check_points_set(points: Vec<[f64; 3]>) -> DelaunayReport {
+        let cells = brute_force(&points);
+        assert!(!cells.is_empty());
+        check_delaunay(&mesh(points, cells))
+    }
+
+    fn assert_delaunay(r: &DelaunayReport) {
+        assert!(r.is_delaunay(), "{r}");
+        assert_eq!(r.euler.characteristic(), 1);
+        assert_eq!(r.components, 1);
+        assert!(r.volume > 0.0);
+        assert!(r.volume_relative_difference() < 1e-12, "{r}");
+    }
+
+    #[test]
+    fn cube_corners_are_delaunay_with_ties_resolved() {
+        let r = check_points_set(cube_corners());
+        assert_delaunay(&r);
+        assert!((r.volume - 1.0).abs() < 1e-15);
+        assert_eq!(r.hull_volume, 1.0);
+        // Every interior face of a triangulated cube has all 8 corners on one sphere.
+        assert_eq!(r.cospherical_faces, r.interior_faces);
+        assert!(r.interior_faces > 0);
+        // 6 square sides, two triangles each.
+        assert_eq!(r.boundary_faces, 12);
+    }
+
+    #[test]
+    fn lattice_3x3x3_is_delaunay() {
+        let r = check_points_set(lattice(3));
+        assert_delaunay(&r);
+        assert_eq!(r.hull_volume, 8.0);
+        assert!((r.volume - 8.0).abs() < 1e-13);
+        assert_eq!(r.euler.vertices, 27);
+        assert_eq!(r.boundary_faces, 6 * 4 * 2);
+        assert!(r.cospherical_faces > 0);
+    }
+
+    #[test]
+    fn random_points_are_delaunay() {
+        for seed in 1..4 {
+            let r = check_points_set(random_points(30, seed));
+            assert_delaunay(&r);
+            assert_eq!(r.cospherical_faces, 0);
+            assert_eq!(r.euler.vertices, 30);
+        }
+    }
+
+    #[test]
+    fn points_on_a_sphere_are_delaunay() {
+        let r = check_points_set(sphere_points(24));
+        assert_delaunay(&r);
+        assert_eq!(r.euler.vertices, 24);
+        // Every point is on the hull: no interior vertex.
+        assert_eq!(r.euler.vertices, r.boundary_faces / 2 + 2);
+    }
+
+    #[test]
+    fn report_is_the_same_at_any_thread_count() {
+        let points = random_points(35, 9);
+        let cells = brute_force(&points);
+        let run = |threads: usize| {
+            let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+                Ok(p) => p,
+                Err(e) => panic!("{e}"),
+            };
+            pool.install(|| {
+                let m = mesh(points.clone(), cells.clone());
+                (brute_force(&points), check_delaunay(&m))
+            })
+        };
+        let one = run(1);
+        for t in [2, 3, 8] {
+            assert_eq!(run(t), one);
+        }
+    }
+
+    /// 5 points in convex position: a triangle (a, b, c) pierced by the segment de.
+    fn five_points() -> Vec<[f64; 3]> {
+        vec![
+            [0.0, 0.0, 0.0],
+            [2.0, 0.1, 0.0],
+            [0.2, 1.9, 0.1],
+            [0.5, 0.6, 1.0],
+            [0.6, 0.5, -1.1],
+        ]
+    }
+
+    #[test]
+    fn the_other_flip_configuration_is_not_delaunay() {
+        let points = five_points();
+        let good = brute_force(&points);
+        let two = vec![[0, 1, 2, 3], [0, 1, 2, 4]];
+        let three = vec![[3, 4, 0, 1], [3, 4, 1, 2], [3, 4, 2, 0]];
+        let bad = positive(
+            &points,
+            match good.len() {
+                2 => three,
+                3 => two,
+                n => panic!("{n} cells for 5 points in convex position"),
+            },
+        );
+        assert_delaunay(&check_delaunay(&mesh(points.clone(), good)));
+        let r = check_delaunay(&mesh(points, bad));
+        assert!(!r.is_delaunay());
+        assert!(r.non_delaunay_faces.count > 0, "{r}");
+        assert!(!r.non_delaunay_faces.examples[0].cospherical);
+        // Only that: the other configuration tiles the same hull.
+        assert_eq!(
+            r.violations(),
+            vec![("non-Delaunay faces", r.non_delaunay_faces.count)]
+        );
+        assert!(r.volume_relative_difference() < 1e-12);
+        assert!(r.to_string().contains("✗ locally Delaunay"));
+    }
+
+    #[test]
+    fn the_wrong_tie_break_on_a_cube_is_a_violation() {
+        // Any triangulation of the cube has only co-spherical faces; all but the SoS one
+        // break a tie the wrong way. The 5-cell one (a central tet) is never the SoS one here,
+        // or the 6-cell one is not: at least one of them fails, flagged co-spherical.
+        let points = cube_corners();
+        let five = vec![
+            [0, 3, 5, 6],
+            [0, 1, 3, 5],
+            [0, 2, 6, 3],
+            [0, 4, 5, 6],
+            [3, 5, 6, 7],
+        ];
+        let six = vec![
+            [0, 1, 3, 7],
+            [0, 1, 5, 7],
+            [0, 2, 3, 7],
+            [0, 2, 6, 7],
+            [0, 4, 5, 7],
+            [0, 4, 6, 7],
+        ];
+        let good = brute_force(&points);
+        for cells in [five, six] {
+            let cells = positive(&points, cells);
+            let r = check_delaunay(&mesh(points.clone(), cells.clone()));
+            if sorted(cells) == good {
+                assert_delaunay(&r);
+                continue;
+            }
+            // Not the perturbation's choice: some face breaks its tie the wrong way.
+            assert!(r.non_delaunay_faces.count > 0, "{r}");
+            assert!(r.non_delaunay_faces.examples.iter().all(|f| f.cospherical));
+            assert_eq!(
+                r.violations(),
+                vec![("non-Delaunay faces", r.non_delaunay_faces.count)]
+            );
+            assert!(r.to_string().contains("(co-spherical, perturbed inside)"));
+        }
+    }
+
+    #[test]
+    fn an_inverted_cell_in_the_file_is_a_violation() {
+        let points = random_points(20, 4);
+        let mut cells = brute_force(&points);
+        cells[3].swap(2, 3);
+        let r = check_delaunay(&mesh(points, cells));
+        assert_eq!(r.inverted_in_file, 1);
+        assert_eq!(r.violations(), vec![("cells inverted in the file", 1)]);
+        assert!(r.to_string().contains("1 inverted in the file"));
+    }
+
+    #[test]
+    fn a_flat_cell_is_a_violation() {
+        let points = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, 0.0],
+        ];
+        let r = check_delaunay(&mesh(points, vec![[0, 1, 2, 3]]));
+        assert_eq!(r.flat_cells.count, 1);
+        assert_eq!(r.flat_cells.examples[0].vertices, [0, 1, 2, 3]);
+        assert!(!r.is_delaunay());
+    }
+
+    /// A cell all of whose neighbours exist.
+    fn interior_cell(m: &TetMesh) -> Option<usize> {
+        (0..m.num_cells()).find(|&c| (0..4).all(|i| m.neighbor(CellId(c as u32), i).is_some()))
+    }
+
+    #[test]
+    fn a_missing_interior_cell_leaves_a_cavity() {
+        let points = random_points(40, 5);
+        let cells = brute_force(&points);
+        let full = mesh(points.clone(), cells.clone());
+        let Some(hole) = interior_cell(&full) else {
+            panic!("no interior cell")
+        };
+        let mut cells = cells;
+        cells.remove(hole);
+        let r = check_delaunay(&mesh(points, cells));
+        assert!(!r.is_delaunay());
+        // A ball with a cavity: χ = 2, and the cavity's walls are reflex.
+        assert_eq!(r.euler.characteristic(), 2);
+        assert!(r.reflex_hull_edges.count > 0);
+        assert_eq!(r.open_hull_edges.count, 0);
+        assert_eq!(r.non_delaunay_faces.count, 0);
+        // The divergence theorem sees the cavity too.
+        assert!(r.volume_relative_difference() < 1e-12);
+    }
+
+    #[test]
+    fn a_missing_cell_at_the_hull_opens_or_dents_it() {
+        // Remove a cell with exactly one boundary face whose opposite vertex is interior:
+        // a dent, so the hull is closed but not convex.
+        let points = random_points(40, 6);
+        let cells = brute_force(&points);
+        let full = mesh(points.clone(), cells.clone());
+        let boundary_vertex: Vec<bool> = {
+            let mut b = vec![false; points.len()];
+            for f in full.adjacency().boundary_faces() {
+                let c = cells[f.cell.index()];
+                for k in FACE_VERTICES[usize::from(f.local)] {
+                    b[c[k] as usize] = true;
+                }
+            }
+            b
+        };
+        let dent = (0..cells.len()).find(|&c| {
+            let open: Vec<usize> = (0..4)
+                .filter(|&i| full.neighbor(CellId(c as u32), i).is_none())
+                .collect();
+            open.len() == 1 && !boundary_vertex[cells[c][open[0]] as usize]
+        });
+        let Some(dent) = dent else {
+            panic!("no cap cell")
+        };
+        let mut cells = cells;
+        cells.remove(dent);
+        let r = check_delaunay(&mesh(points, cells));
+        assert!(r.reflex_hull_edges.count > 0, "{r}");
+        assert_eq!(r.open_hull_edges.count, 0);
+        assert_eq!(r.unused_points.count, 0);
+        assert_eq!(r.euler.characteristic(), 1);
+        assert_eq!(r.components, 1);
+        assert_eq!(
+            r.violations(),
+            vec![("reflex hull edges", r.reflex_hull_edges.count)]
+        );
+    }
+
+    #[test]
+    fn tets_sharing_only_an_edge_or_overlapping_leave_the_hull_open() {
+        let points = unit_tet_and(&[[1.0, -1.0, -1.0], [0.0, -1.0, -1.0], [0.5, 0.5, 0.0]]);
+        // Edge (0 1) is in four boundary faces.
+        let r = check_delaunay(&mesh(points.clone(), vec![[0, 1, 2, 3], [0, 1, 4, 5]]));
+        assert!(r.open_hull_edges.examples.contains(&OpenEdge {
+            edge: [0, 1],
+            faces: 4,
+            same_orientation: false
+        }));
+        assert_eq!(r.components, 2);
+        // A flat cell on face (0 1 2) of a good one: the two faces on each of its edges run
+        // the same way.
+        let r = check_delaunay(&mesh(points, vec![[0, 1, 2, 3], [0, 1, 2, 6]]));
+        assert_eq!(r.flat_cells.count, 1);
+        assert!(r
+            .open_hull_edges
+            .examples
+            .iter()
+            .any(|e| e.same_orientation));
+        assert!(r.to_string().contains("running the same way"));
+    }
+
+    #[test]
+    fn two_separate_tets_are_two_components() {
+        let points = unit_tet_and(
+            &unit_tet_and(&[])
+                .iter()
+                .map(|p| [p[0] + 5.0, p[1], p[2]])
+                .collect::<Vec<_>>(),
+        );
+        let r = check_delaunay(&mesh(points, vec![[0, 1, 2, 3], [4, 5, 6, 7]]));
+        assert_eq!(r.components, 2);
+        assert_eq!(r.euler.characteristic(), 2);
+        assert!(r.violations().contains(&("extra components", 1)));
+    }
+
+    #[test]
+    fn an_unused_point_is_a_violation_and_a_duplicate_is_not() {
+        let mut points = random_points(25, 7);
+        let cells = brute_force(&points);
+        assert_delaunay(&check_delaunay(&mesh(points.clone(), cells.clone())));
+        // An exact duplicate of vertex 3.
+        points.push(points[3]);
+        let r = check_delaunay(&mesh(points.clone(), cells.clone()));
+        assert_delaunay(&r);
+        assert_eq!(r.duplicate_points.count, 1);
+        assert_eq!(
+            r.duplicate_points.examples[0],
+            DuplicatePoint {
+                point: 25,
+                same_as: 3
+            }
+        );
+        assert!(r.to_string().contains("1 exact duplicates"));
+        // A new point inside the hull that no cell uses.
+        points.push([0.5, 0.5, 0.5]);
+        let r = check_delaunay(&mesh(points, cells));
+        assert_eq!(r.unused_points.examples, vec![26]);
+        assert_eq!(r.violations(), vec![("unused points", 1)]);
+    }
+
+    #[test]
+    fn coincident_vertices_are_a_violation() {
+        let points = unit_tet_and(&[[1.0, -0.0, 0.0], [1.0, 1.0, 1.0]]);
+        // Two tets glued along (1 2 3) except that one names 4 (1's coordinates, with a
+        // negative zero) instead.
+        let r = check_delaunay(&mesh(points, vec![[0, 1, 2, 3], [5, 4, 3, 2]]));
+        assert_eq!(
+            r.coincident_vertices.examples,
+            vec![DuplicatePoint {
+                point: 4,
+                same_as: 1
+            }]
+        );
+        assert!(!r.is_delaunay());
+    }
+
+    #[test]
+    fn brute_force_ignores_duplicates_and_non_finite_points() {
+        let mut points = random_points(12, 8);
+        let base = brute_force(&points);
+        points.push(points[5]);
+        points.push([f64::NAN, 0.0, 0.0]);
+        assert_eq!(brute_force(&points), base);
+        assert!(brute_force(&points[..3]).is_empty());
+        assert!(brute_force(&[]).is_empty());
+    }
+
+    #[test]
+    fn non_manifold_and_asymmetric_adjacency_are_found() {
+        // Three tets on the face (0 1 2).
+        let points = unit_tet_and(&[[0.2, 0.2, -1.0], [0.3, 0.3, 2.0]]);
+        let m = mesh(points, vec![[0, 1, 2, 3], [0, 1, 2, 4], [0, 1, 2, 5]]);
+        let r = check_delaunay(&m);
+        assert_eq!(
+            r.non_manifold_faces.examples,
+            vec![NonManifoldFace {
+                face: [0, 1, 2],
+                cells: 3
+            }]
+        );
+        assert!(!r.is_delaunay());
+
+        // A corrupted neighbour table: one side forgets its neighbour.
+        let points = random_points(15, 10);
+        let cells = brute_force(&points);
+        let m = mesh(points, cells);
+        let mut table: Vec<Option<u32>> = (0..m.num_cells() * 4)
+            .map(|k| m.neighbor(CellId((k / 4) as u32), k % 4).map(|c| c.0))
+            .collect();
+        let Some(k) = table.iter().position(Option::is_some) else {
+            panic!("no interior face")
+        };
+        let victim = table[k];
+        table[k] = None;
+        let neighbor = |c: usize, i: usize| table[4 * c + i];
+        let adj = m.adjacency();
+        let topo = Topology {
+            neighbor: &neighbor,
+            boundary: adj.boundary_faces(),
+            non_manifold: adj.non_manifold_faces(),
+        };
+        let r = check_parts(m.points(), m.cells(), 0, &topo);
+        assert_eq!(r.asymmetric_faces.count, 1);
+        let a = r.asymmetric_faces.examples[0];
+        assert_eq!(Some(a.cell), victim);
+        assert_eq!(
+            table[4 * a.cell as usize + usize::from(a.local)],
+            Some((k / 4) as u32)
+        );
+    }
+
+    #[test]
+    fn an_empty_mesh_is_not_delaunay() {
+        let r = check_delaunay(&mesh(vec![[0.0; 3]], vec![]));
+        assert_eq!(r.components, 0);
+        assert!(r.violations().contains(&("no cells", 1)));
+        assert!(!r.is_delaunay());
+    }
+
+    #[test]
+    fn a_fold_on_a_flat_hull_side_is_reflex() {
+        let (a, b, c, w) = (
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.5, 0.5, 0.0],
+        );
+        assert_eq!(across_edge(a, b, c, w), Some(false));
+        assert_eq!(across_edge(a, b, c, [0.5, -0.5, 0.0]), Some(true));
+        assert_eq!(across_edge(a, b, [2.0, 0.0, 0.0], w), None);
+    }
+}
