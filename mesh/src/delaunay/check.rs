@@ -48,6 +48,7 @@ use crate::predicates::{
     self, insphere_positive_sos, orient2d, orient3d_with, Exactness, Orientation, Sphere,
 };
 use crate::tetmesh::TetMesh;
+use crate::topology::VertexCells;
 
 /// At most this many examples are kept for each kind of finding.
 pub const MAX_EXAMPLES: usize = 10;
@@ -503,12 +504,16 @@ impl fmt::Display for DelaunayReport {
 
 /// The topology the checks read: neighbours, boundary and non-manifold faces. A mesh's own
 /// adjacency in [`check_delaunay`]; a hand-made one in the tests.
-struct Topology<'a> {
+struct Topology<'a, N> {
     /// The cell across face `i` of cell `c`.
-    neighbor: &'a (dyn Fn(usize, usize) -> Option<u32> + Sync),
+    neighbor: N,
     boundary: &'a [FaceId],
     non_manifold: &'a [FaceId],
 }
+
+/// The neighbour function of a [`Topology`]: the cell across face `i` of cell `c`.
+trait Neighbors: Fn(usize, usize) -> Option<u32> + Sync {}
+impl<F: Fn(usize, usize) -> Option<u32> + Sync> Neighbors for F {}
 
 /// The vertices of face `i` of `cell`, ascending.
 fn face_key(cell: [u32; 4], i: usize) -> [u32; 3] {
@@ -554,9 +559,9 @@ struct FacePartial {
 
 /// The local index `j` of the face of `n` that names `c` back across the same vertices as
 /// face `i` of `c`.
-fn back_face(
+fn back_face<N: Neighbors>(
     cells: &[[u32; 4]],
-    topo: &Topology<'_>,
+    topo: &Topology<'_, N>,
     c: usize,
     i: usize,
     n: usize,
@@ -565,7 +570,10 @@ fn back_face(
         return None;
     }
     let key = face_key(cells[c], i);
-    (0..4).find(|&j| (topo.neighbor)(n, j) == Some(c as u32) && face_key(cells[n], j) == key)
+    let other = cells[n];
+    // The face of n with the same vertices is opposite a vertex of n that is not on it.
+    let j = (0..4).find(|&j| !key.contains(&other[j]) && face_key(other, j) == key)?;
+    ((topo.neighbor)(n, j) == Some(c as u32)).then_some(j)
 }
 
 /// Whether `e` is inside the sphere of the positive tetrahedron `t` by the perturbed test.
@@ -573,11 +581,11 @@ fn inside_sos(t: &[[f64; 3]; 4], e: [f64; 3], ex: &Exactness) -> bool {
     insphere_positive_sos(t, e, ex) == Sphere::Inside
 }
 
-fn scan_faces(
+fn scan_faces<N: Neighbors>(
     points: &[[f64; 3]],
     cells: &[[u32; 4]],
     signs: &[Orientation],
-    topo: &Topology<'_>,
+    topo: &Topology<'_, N>,
     ex: &Exactness,
     range: std::ops::Range<usize>,
 ) -> FacePartial {
@@ -756,7 +764,7 @@ fn check_hull(
 }
 
 /// Connected components of cells through their neighbours.
-fn components(num_cells: usize, topo: &Topology<'_>) -> usize {
+fn components<N: Neighbors>(num_cells: usize, topo: &Topology<'_, N>) -> usize {
     let mut seen = vec![false; num_cells];
     let mut stack = Vec::new();
     let mut count = 0;
@@ -843,28 +851,30 @@ fn check_points(points: &[[f64; 3]], cells: &[[u32; 4]]) -> PointUse {
     }
 }
 
-/// Distinct edges of the cells.
-fn count_edges(cells: &[[u32; 4]]) -> usize {
-    const PAIRS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
-    let mut keys: Vec<u64> = cells
-        .par_iter()
-        .with_min_len(CHUNK)
-        .flat_map_iter(|c| {
-            PAIRS.iter().map(move |&(i, j)| {
-                let (a, b) = (c[i].min(c[j]), c[i].max(c[j]));
-                (u64::from(a) << 32) | u64::from(b)
-            })
+/// Distinct edges of the cells: for each vertex, the distinct higher-numbered vertices of
+/// the cells around it (a small sort per vertex instead of one big sort of every edge).
+fn count_edges(cells: &[[u32; 4]], num_points: usize) -> usize {
+    let around = VertexCells::build(cells, num_points);
+    (0..num_points as u32)
+        .into_par_iter()
+        .with_min_len(512)
+        .map_init(Vec::new, |higher: &mut Vec<u32>, v| {
+            higher.clear();
+            for &c in around.around(v) {
+                higher.extend(cells[c as usize].iter().filter(|&&w| w > v));
+            }
+            higher.sort_unstable();
+            higher.dedup();
+            higher.len()
         })
-        .collect();
-    keys.par_sort_unstable();
-    keys.chunk_by(|a, b| a == b).count()
+        .sum()
 }
 
-fn check_parts(
+fn check_parts<N: Neighbors>(
     points: &[[f64; 3]],
     cells: &[[u32; 4]],
     inverted_in_file: usize,
-    topo: &Topology<'_>,
+    topo: &Topology<'_, N>,
 ) -> DelaunayReport {
     let ex = Exactness::for_points(points);
     let mut report = DelaunayReport {
@@ -927,7 +937,7 @@ fn check_parts(
     report.duplicate_points = used.duplicates;
     report.euler = Euler {
         vertices: used.vertices,
-        edges: count_edges(cells),
+        edges: count_edges(cells, points.len()),
         faces: report.interior_faces + report.boundary_faces + report.non_manifold_faces.count,
         cells: cells.len(),
     };
@@ -961,7 +971,7 @@ pub fn check_delaunay(mesh: &TetMesh) -> DelaunayReport {
     let adj = mesh.adjacency();
     let neighbor = |c: usize, i: usize| adj.neighbor(CellId(c as u32), i).map(|n| n.0);
     let topo = Topology {
-        neighbor: &neighbor,
+        neighbor,
         boundary: adj.boundary_faces(),
         non_manifold: adj.non_manifold_faces(),
     };
@@ -1481,6 +1491,18 @@ mod tests {
             table[4 * a.cell as usize + usize::from(a.local)],
             Some((k / 4) as u32)
         );
+    }
+
+    #[test]
+    fn non_finite_points_are_violations_not_panics() {
+        let mut points = random_points(12, 11);
+        let cells = brute_force(&points);
+        points[0] = [f64::NAN, 0.5, 0.5];
+        points[1] = [f64::INFINITY, 0.5, f64::NEG_INFINITY];
+        let r = check_delaunay(&mesh(points, cells));
+        assert_eq!(r.non_finite_points.examples, vec![0, 1]);
+        assert!(!r.is_delaunay());
+        assert!(r.to_string().contains("2 non-finite"));
     }
 
     #[test]
