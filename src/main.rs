@@ -18,6 +18,7 @@ macro_rules! errln {
     }};
 }
 
+mod check_delaunay;
 mod convert;
 mod delaunay;
 mod info;
@@ -51,6 +52,8 @@ enum Command {
     Validate(validate::Args),
     /// Tetrahedralize a point set, or a surface's vertices and interior points (Delaunay).
     Delaunay(delaunay::Args),
+    /// Check exactly that a mesh is the Delaunay tetrahedralization of its points; exits 1 when not.
+    CheckDelaunay(check_delaunay::Args),
 }
 
 /// How a subcommand failed.
@@ -86,6 +89,7 @@ fn main() -> ExitCode {
         Command::Convert(a) => convert::run(a, cli.quiet),
         Command::Validate(a) => validate::run(a, cli.quiet),
         Command::Delaunay(a) => delaunay::run(a, cli.quiet),
+        Command::CheckDelaunay(a) => check_delaunay::run(a, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
