@@ -3,6 +3,7 @@
 mod common;
 mod core;
 mod datasets;
+mod delaunay;
 mod io_legacy;
 mod io_misc;
 mod io_msh;
