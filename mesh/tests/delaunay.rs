@@ -352,11 +352,13 @@ fn adversarial_inputs_terminate() {
     verified(&ball, &Options::DEFAULT);
 }
 
-/// The thread count never changes the result.
+/// The thread count never changes the result (the input is large enough for the parallel
+/// phases), and that result is Delaunay.
 #[test]
 fn same_cells_at_any_thread_count() {
-    let pts = Rng(77).points(30_000);
-    let one = triangulate(&pts, &Options::DEFAULT.with_threads(1)).expect("triangulates");
+    let pts = Rng(77).points(60_000);
+    let one = verified(&pts, &Options::DEFAULT.with_threads(1));
+    assert!(one.stats.deferred > 0, "the phases ran");
     for threads in [2, 3] {
         let many =
             triangulate(&pts, &Options::DEFAULT.with_threads(threads)).expect("triangulates");

@@ -21,6 +21,8 @@
 //! (perturbed) Delaunay tetrahedralization: connected, star-shaped from p, and the new cells
 //! are never flat.
 
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+
 use crate::predicates::{insphere_positive_sos, orient3d_with, Exactness, Orientation, Sphere};
 
 use super::order::SplitMix;
@@ -36,8 +38,10 @@ const MARK: u32 = 1 << 31;
 enum Located {
     /// A tetrahedron in conflict with the point.
     Cell(u32),
-    /// The point equals this vertex.
-    Vertex(u32),
+    /// The point equals vertex `.0`, a vertex of tetrahedron `.1`.
+    Vertex(u32, u32),
+    /// The walk left the region.
+    Outside,
 }
 
 /// A face of the cavity's boundary, and the new tetrahedron it makes with p.
@@ -112,6 +116,192 @@ impl EdgeTable {
     }
 }
 
+/// Where the kernel keeps its tetrahedra: four vertex words and four neighbour words each.
+pub(crate) trait Store {
+    /// Word `i` of the vertex array.
+    fn v(&self, i: usize) -> u32;
+    /// Sets word `i` of the vertex array.
+    fn set_v(&mut self, i: usize, x: u32);
+    /// Word `i` of the neighbour array.
+    fn n(&self, i: usize) -> u32;
+    /// Sets word `i` of the neighbour array.
+    fn set_n(&mut self, i: usize, x: u32);
+    /// Number of tetrahedron slots.
+    fn num_tets(&self) -> usize;
+    /// Slots that [`Store::fresh`] can still give.
+    fn room(&self) -> usize;
+    /// A new slot (its words are then overwritten); `None` past [`Store::room`].
+    fn fresh(&mut self) -> Option<u32>;
+}
+
+/// The sequential store: two zero-filled vectors (untouched pages cost no memory), of which
+/// the first `len` tetrahedra are in use, and ranges of spare slots (left by parallel
+/// phases) that are handed out first. A slot that was never written is all zeros, so it has
+/// a repeated vertex, which no real tetrahedron has ([`is_live`]).
+pub(crate) struct Plain {
+    pub(crate) verts: Vec<u32>,
+    pub(crate) nbrs: Vec<u32>,
+    pub(crate) len: usize,
+    pub(crate) spare: Vec<std::ops::Range<u32>>,
+}
+
+impl Plain {
+    /// Room for `tets` tetrahedra before any reallocation.
+    pub(crate) fn with_capacity(tets: usize) -> Self {
+        Self {
+            verts: vec![0; 4 * tets],
+            nbrs: vec![0; 4 * tets],
+            len: 0,
+            spare: Vec::new(),
+        }
+    }
+
+    /// Makes room for `tets` slots in all.
+    pub(crate) fn reserve_slots(&mut self, tets: usize) {
+        if self.verts.len() < 4 * tets {
+            self.verts.resize(4 * tets, 0);
+            self.nbrs.resize(4 * tets, 0);
+        }
+    }
+
+    /// The vertex and neighbour words of the first `len` slots.
+    pub(crate) fn into_parts(mut self) -> (Vec<u32>, Vec<u32>) {
+        self.verts.truncate(4 * self.len);
+        self.nbrs.truncate(4 * self.len);
+        (self.verts, self.nbrs)
+    }
+}
+
+/// Whether the vertex words `v` of a slot hold a finite tetrahedron (not an infinite one, a
+/// freed slot or a slot never used).
+#[inline]
+pub(crate) fn is_live(v: [u32; 4]) -> bool {
+    v[3] != INF && v[0] != v[1]
+}
+
+impl Store for Plain {
+    #[inline(always)]
+    fn v(&self, i: usize) -> u32 {
+        self.verts[i]
+    }
+    #[inline(always)]
+    fn set_v(&mut self, i: usize, x: u32) {
+        self.verts[i] = x;
+    }
+    #[inline(always)]
+    fn n(&self, i: usize) -> u32 {
+        self.nbrs[i]
+    }
+    #[inline(always)]
+    fn set_n(&mut self, i: usize, x: u32) {
+        self.nbrs[i] = x;
+    }
+    #[inline(always)]
+    fn num_tets(&self) -> usize {
+        self.len
+    }
+    fn room(&self) -> usize {
+        usize::MAX
+    }
+    #[inline]
+    fn fresh(&mut self) -> Option<u32> {
+        while let Some(r) = self.spare.last_mut() {
+            if let Some(t) = r.next() {
+                return Some(t);
+            }
+            self.spare.pop();
+        }
+        if 4 * self.len == self.verts.len() {
+            let n = (2 * self.verts.len()).max(64);
+            self.verts.resize(n, 0);
+            self.nbrs.resize(n, 0);
+        }
+        self.len += 1;
+        Some(self.len as u32 - 1)
+    }
+}
+
+/// A region's view of the shared store during a parallel phase: every word is an atomic
+/// (relaxed: the region rules make the words a region reads stable, see `parallel`), and
+/// new slots come from the region's own ranges, taken from the back.
+pub(crate) struct Shared<'a> {
+    pub(crate) verts: &'a [AtomicU32],
+    pub(crate) nbrs: &'a [AtomicU32],
+    pub(crate) ranges: Vec<std::ops::Range<u32>>,
+}
+
+impl Store for Shared<'_> {
+    #[inline(always)]
+    fn v(&self, i: usize) -> u32 {
+        self.verts[i].load(Relaxed)
+    }
+    #[inline(always)]
+    fn set_v(&mut self, i: usize, x: u32) {
+        self.verts[i].store(x, Relaxed);
+    }
+    #[inline(always)]
+    fn n(&self, i: usize) -> u32 {
+        self.nbrs[i].load(Relaxed)
+    }
+    #[inline(always)]
+    fn set_n(&mut self, i: usize, x: u32) {
+        self.nbrs[i].store(x, Relaxed);
+    }
+    #[inline(always)]
+    fn num_tets(&self) -> usize {
+        self.verts.len() / 4
+    }
+    fn room(&self) -> usize {
+        self.ranges.iter().map(|r| r.len()).sum()
+    }
+    #[inline]
+    fn fresh(&mut self) -> Option<u32> {
+        while let Some(r) = self.ranges.last_mut() {
+            if let Some(t) = r.next() {
+                return Some(t);
+            }
+            self.ranges.pop();
+        }
+        None
+    }
+}
+
+/// The vertices a region may touch: a tetrahedron is the region's when all four of its
+/// vertices are (the infinite vertex is nobody's).
+#[derive(Copy, Clone)]
+pub(crate) struct Owner<'a> {
+    /// Region numbers per vertex, four bits per phase.
+    pub(crate) of: &'a [u8],
+    /// 0 or 4: which four bits.
+    pub(crate) shift: u8,
+    pub(crate) me: u8,
+}
+
+impl Owner<'_> {
+    /// The region of vertex `x` (none for the infinite vertex).
+    #[inline(always)]
+    pub(crate) fn region(&self, x: u32) -> Option<u8> {
+        self.of.get(x as usize).map(|&o| (o >> self.shift) & 15)
+    }
+
+    #[inline(always)]
+    fn owns(&self, v: [u32; 4]) -> bool {
+        v.iter().all(|&x| self.region(x) == Some(self.me))
+    }
+}
+
+/// What became of a point.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub(crate) enum Outcome {
+    /// It is a vertex now.
+    Inserted,
+    /// It equals this vertex.
+    Duplicate(u32),
+    /// Its insertion would touch tetrahedra outside the region (or the region is out of
+    /// slots): nothing was changed; insert it later.
+    Deferred,
+}
+
 /// Counters of one run.
 #[derive(Copy, Clone, Debug, Default)]
 pub struct KernelStats {
@@ -121,25 +311,37 @@ pub struct KernelStats {
     pub walk_fallbacks: u64,
     /// Tetrahedra deleted (cavity sizes summed).
     pub deleted: u64,
+    /// Insertions deferred by a parallel region to a later phase.
+    pub deferred: u64,
+}
+
+impl KernelStats {
+    /// Adds another run's counters.
+    pub(crate) fn add(&mut self, o: &Self) {
+        self.walk_steps += o.walk_steps;
+        self.walk_fallbacks += o.walk_fallbacks;
+        self.deleted += o.deleted;
+        self.deferred += o.deferred;
+    }
 }
 
 /// The triangulation under construction.
-pub(crate) struct Kernel<'p> {
+pub(crate) struct Kernel<'p, S> {
     pts: &'p [[f64; 3]],
     ex: Exactness,
-    pub(crate) verts: Vec<u32>,
-    pub(crate) nbrs: Vec<u32>,
+    pub(crate) store: S,
+    owner: Option<Owner<'p>>,
     stack: Vec<u32>,
     cavity: Vec<u32>,
     bnd: Vec<Boundary>,
-    free: Vec<u32>,
+    pub(crate) free: Vec<u32>,
     edges: EdgeTable,
-    last: u32,
+    pub(crate) last: u32,
     rng: SplitMix,
     pub(crate) stats: KernelStats,
 }
 
-impl<'p> Kernel<'p> {
+impl<'p> Kernel<'p, Plain> {
     /// Starts from the tetrahedron `first` (four point ids that are not coplanar) and its four
     /// infinite neighbours. `capacity` is the expected number of tetrahedra.
     pub(crate) fn new(
@@ -151,8 +353,8 @@ impl<'p> Kernel<'p> {
         let mut k = Self {
             pts,
             ex,
-            verts: Vec::with_capacity(4 * capacity),
-            nbrs: Vec::with_capacity(4 * capacity),
+            store: Plain::with_capacity(capacity.max(8)),
+            owner: None,
             stack: Vec::new(),
             cavity: Vec::new(),
             bnd: Vec::new(),
@@ -175,30 +377,33 @@ impl<'p> Kernel<'p> {
         } else {
             [a, b, c, d]
         };
-        k.verts.extend_from_slice(&t);
+        let mut cells = vec![t];
         // Infinite tetrahedron i is across face i of tetrahedron 0. With ∞ in place of vertex
         // i the orientation would flip (∞ is beyond the face, vertex i is not); an odd
         // permutation that moves ∞ to slot 3 restores it.
         for i in 0..4 {
             let [a, b, c, d] = t;
-            let v = match i {
+            cells.push(match i {
                 0 => [d, b, c, INF],
                 1 => [c, a, d, INF],
                 2 => [d, a, b, INF],
                 _ => [b, a, c, INF],
-            };
-            k.verts.extend_from_slice(&v);
+            });
         }
-        k.nbrs.resize(20, u32::MAX);
+        for cell in cells {
+            let u = k.store.fresh().unwrap_or(0) as usize;
+            k.store.verts[4 * u..4 * u + 4].copy_from_slice(&cell);
+            k.store.nbrs[4 * u..4 * u + 4].fill(u32::MAX);
+        }
         for i in 0..4u32 {
             let u = i + 1;
-            k.nbrs[i as usize] = 4 * u + 3;
-            k.nbrs[4 * u as usize + 3] = i;
+            k.store.nbrs[i as usize] = 4 * u + 3;
+            k.store.nbrs[4 * u as usize + 3] = i;
         }
         // Infinite tetrahedra are glued to each other along the edges (x, ∞) of the hull.
         for u in 1..5u32 {
             for f in 0..3u32 {
-                if k.nbrs[(4 * u + f) as usize] != u32::MAX {
+                if k.store.nbrs[(4 * u + f) as usize] != u32::MAX {
                     continue;
                 }
                 let e = k.face_edge(u, f);
@@ -207,21 +412,79 @@ impl<'p> Kernel<'p> {
                     .flat_map(|w| (0..3u32).map(move |g| (w, g)))
                     .find(|&(w, g)| k.face_edge(w, g) == e);
                 if let Some((w, g)) = twin {
-                    k.nbrs[(4 * u + f) as usize] = 4 * w + g;
-                    k.nbrs[(4 * w + g) as usize] = 4 * u + f;
+                    k.store.nbrs[(4 * u + f) as usize] = 4 * w + g;
+                    k.store.nbrs[(4 * w + g) as usize] = 4 * u + f;
                 }
             }
         }
         k
     }
 
+    /// A tetrahedron of `owner` near p, for a region's first walk: the walk's end, or the
+    /// first such tetrahedron in a bounded search around it. Deterministic.
+    pub(crate) fn seek(&mut self, p: [f64; 3], owner: Owner<'_>) -> Option<u32> {
+        let t = match self.locate(p) {
+            Located::Cell(t) | Located::Vertex(_, t) => t,
+            Located::Outside => return None,
+        };
+        let mut seen = vec![t];
+        let mut k = 0;
+        while k < seen.len() && seen.len() < 512 {
+            let u = seen[k];
+            k += 1;
+            if owner.owns(self.tet(u)) {
+                return Some(u);
+            }
+            for i in 0..4 {
+                let n = self.store.nbrs[4 * u as usize + i] >> 2;
+                if !seen.contains(&n) {
+                    seen.push(n);
+                }
+            }
+        }
+        None
+    }
+
     /// The finite edge of face `f` (< 3) of infinite tetrahedron `u`, sorted.
     fn face_edge(&self, u: u32, f: u32) -> (u32, u32) {
         let v: Vec<u32> = (0..3)
             .filter(|&j| j != f)
-            .map(|j| self.verts[(4 * u + j) as usize])
+            .map(|j| self.store.verts[(4 * u + j) as usize])
             .collect();
         (v[0].min(v[1]), v[0].max(v[1]))
+    }
+}
+
+impl<'p, S: Store> Kernel<'p, S> {
+    /// A kernel over `store` that only touches the tetrahedra of `owner`, starting its walks
+    /// at `last`.
+    pub(crate) fn region(
+        pts: &'p [[f64; 3]],
+        ex: Exactness,
+        store: S,
+        owner: Owner<'p>,
+        last: u32,
+    ) -> Self {
+        Self {
+            pts,
+            ex,
+            store,
+            owner: Some(owner),
+            stack: Vec::new(),
+            cavity: Vec::new(),
+            bnd: Vec::new(),
+            free: Vec::new(),
+            edges: EdgeTable::new(),
+            last,
+            rng: SplitMix(0x2545_F491_4F6C_DD1D ^ u64::from(owner.me)),
+            stats: KernelStats::default(),
+        }
+    }
+
+    /// Whether this kernel may touch a tetrahedron with vertices `v`.
+    #[inline(always)]
+    fn may_touch(&self, v: [u32; 4]) -> bool {
+        self.owner.is_none_or(|o| o.owns(v))
     }
 
     #[inline(always)]
@@ -233,21 +496,21 @@ impl<'p> Kernel<'p> {
     fn tet(&self, t: u32) -> [u32; 4] {
         let b = 4 * t as usize;
         [
-            self.verts[b] & !MARK,
-            self.verts[b + 1],
-            self.verts[b + 2],
-            self.verts[b + 3],
+            self.store.v(b) & !MARK,
+            self.store.v(b + 1),
+            self.store.v(b + 2),
+            self.store.v(b + 3),
         ]
     }
 
     #[inline(always)]
     fn marked(&self, t: u32) -> bool {
-        self.verts[4 * t as usize] & MARK != 0
+        self.store.v(4 * t as usize) & MARK != 0
     }
 
     /// Number of tetrahedra, infinite ones included.
     pub(crate) fn num_tets(&self) -> usize {
-        self.verts.len() / 4
+        self.store.num_tets()
     }
 
     /// Whether tetrahedron `t` conflicts with p (see the module docs).
@@ -259,7 +522,7 @@ impl<'p> Kernel<'p> {
                 Orientation::Positive => true,
                 Orientation::Negative => false,
                 Orientation::Zero => {
-                    let m = self.nbrs[4 * t as usize + 3] >> 2;
+                    let m = self.store.n(4 * t as usize + 3) >> 2;
                     self.marked(m) || self.finite_conflicts(m, p)
                 }
             }
@@ -278,20 +541,31 @@ impl<'p> Kernel<'p> {
     /// Finds a tetrahedron in conflict with p, or the vertex equal to p.
     fn locate(&mut self, p: [f64; 3]) -> Located {
         let mut t = self.last;
-        if self.verts[4 * t as usize + 3] == INF {
-            t = self.nbrs[4 * t as usize + 3] >> 2;
+        if self.store.v(4 * t as usize + 3) == INF {
+            t = self.store.n(4 * t as usize + 3) >> 2;
         }
         let mut prev = u32::MAX;
         let budget = 64 + 4 * self.num_tets() as u64;
         let mut steps = 0u64;
         'walk: loop {
             steps += 1;
+            let v = self.tet(t);
+            if !self.may_touch(v) {
+                self.stats.walk_steps += steps;
+                // Start the next walk from the region's tetrahedron closest to p.
+                if prev != u32::MAX {
+                    self.last = prev;
+                }
+                return Located::Outside;
+            }
             if steps > budget {
                 self.stats.walk_steps += steps;
                 self.stats.walk_fallbacks += 1;
+                if self.owner.is_some() {
+                    return Located::Outside;
+                }
                 return self.locate_by_scan(p);
             }
-            let v = self.tet(t);
             if v[3] == INF {
                 // Entered across a hull face that p is strictly beyond.
                 self.stats.walk_steps += steps;
@@ -301,7 +575,7 @@ impl<'p> Kernel<'p> {
             let r = self.rng.next_u64() as usize;
             for j in 0..4 {
                 let i = (r + j) & 3;
-                let n = self.nbrs[4 * t as usize + i] >> 2;
+                let n = self.store.n(4 * t as usize + i) >> 2;
                 if n == prev {
                     continue;
                 }
@@ -315,7 +589,7 @@ impl<'p> Kernel<'p> {
             }
             self.stats.walk_steps += steps;
             return match (0..4).find(|&k| q[k] == p) {
-                Some(k) => Located::Vertex(v[k]),
+                Some(k) => Located::Vertex(v[k], t),
                 None => Located::Cell(t),
             };
         }
@@ -326,7 +600,7 @@ impl<'p> Kernel<'p> {
     fn locate_by_scan(&self, p: [f64; 3]) -> Located {
         for t in 0..self.num_tets() as u32 {
             let v = self.tet(t);
-            if v[0] == DEAD {
+            if v[0] == DEAD || v[0] == v[1] {
                 continue;
             }
             if v[3] == INF {
@@ -345,7 +619,7 @@ impl<'p> Kernel<'p> {
             });
             if inside {
                 return match (0..4).find(|&k| q[k] == p) {
-                    Some(k) => Located::Vertex(v[k]),
+                    Some(k) => Located::Vertex(v[k], t),
                     None => Located::Cell(t),
                 };
             }
@@ -354,39 +628,30 @@ impl<'p> Kernel<'p> {
         unreachable!("no tetrahedron contains or sees the point")
     }
 
-    /// Inserts point `pi`; returns the vertex it duplicates, if it does.
-    pub(crate) fn insert(&mut self, pi: u32) -> Option<u32> {
+    /// Inserts point `pi`.
+    pub(crate) fn insert(&mut self, pi: u32) -> Outcome {
         let p = self.p(pi);
         let t0 = match self.locate(p) {
-            Located::Vertex(v) => return Some(v),
+            Located::Vertex(v, _) => return Outcome::Duplicate(v),
+            Located::Outside => {
+                self.stats.deferred += 1;
+                return Outcome::Deferred;
+            }
             Located::Cell(t) => t,
         };
-        self.stack.clear();
-        self.cavity.clear();
-        self.bnd.clear();
-        self.verts[4 * t0 as usize] |= MARK;
-        self.stack.push(t0);
-        while let Some(t) = self.stack.pop() {
-            self.cavity.push(t);
-            for i in 0..4 {
-                let s = self.nbrs[4 * t as usize + i];
-                let n = s >> 2;
-                if self.marked(n) {
-                    continue;
-                }
-                if self.conflicts(n, p) {
-                    self.verts[4 * n as usize] |= MARK;
-                    self.stack.push(n);
-                } else {
-                    let mut v = self.tet(t);
-                    v[i] = pi;
-                    self.bnd.push(Boundary {
-                        verts: v,
-                        face: i as u32,
-                        outer: s,
-                    });
-                }
+        if !self.find_cavity(t0, pi, p) {
+            for k in 0..self.cavity.len() + self.stack.len() {
+                let t = self
+                    .cavity
+                    .get(k)
+                    .copied()
+                    .unwrap_or_else(|| self.stack[k - self.cavity.len()]);
+                let b = 4 * t as usize;
+                let v = self.store.v(b);
+                self.store.set_v(b, v & !MARK);
             }
+            self.stats.deferred += 1;
+            return Outcome::Deferred;
         }
         self.stats.deleted += self.cavity.len() as u64;
         self.edges.reset(self.bnd.len() * 3 / 2 + 1);
@@ -395,20 +660,19 @@ impl<'p> Kernel<'p> {
         let bnd = std::mem::take(&mut self.bnd);
         let mut u = 0;
         for (k, b) in bnd.iter().enumerate() {
-            u = if k < self.cavity.len() {
-                self.cavity[k]
-            } else if let Some(f) = self.free.pop() {
-                f
-            } else {
-                let u = self.num_tets() as u32;
-                self.verts.extend_from_slice(&[0; 4]);
-                self.nbrs.extend_from_slice(&[0; 4]);
-                u
+            u = match self.cavity.get(k) {
+                Some(&c) => c,
+                None => match self.free.pop() {
+                    Some(f) => f,
+                    None => self.store.fresh().unwrap_or(0),
+                },
             };
             let base = 4 * u as usize;
-            self.verts[base..base + 4].copy_from_slice(&b.verts);
-            self.nbrs[base + b.face as usize] = b.outer;
-            self.nbrs[b.outer as usize] = 4 * u + b.face;
+            for i in 0..4 {
+                self.store.set_v(base + i, b.verts[i]);
+            }
+            self.store.set_n(base + b.face as usize, b.outer);
+            self.store.set_n(b.outer as usize, 4 * u + b.face);
             for f in 0..4u32 {
                 if f == b.face {
                     continue;
@@ -427,20 +691,82 @@ impl<'p> Kernel<'p> {
                 let key = (u64::from(a.min(c)) << 32) | u64::from(a.max(c));
                 let slot = 4 * u + f;
                 if let Some(twin) = self.edges.match_or_put(key, slot) {
-                    self.nbrs[base + f as usize] = twin;
-                    self.nbrs[twin as usize] = slot;
+                    self.store.set_n(base + f as usize, twin);
+                    self.store.set_n(twin as usize, slot);
                 }
             }
         }
-        for &t in self.cavity.iter().skip(bnd.len()) {
+        for k in bnd.len()..self.cavity.len() {
+            let t = self.cavity[k];
             let base = 4 * t as usize;
-            self.verts[base] = DEAD;
-            self.verts[base + 3] = INF;
+            self.store.set_v(base, DEAD);
+            self.store.set_v(base + 3, INF);
             self.free.push(t);
         }
         self.bnd = bnd;
         self.last = u;
-        None
+        Outcome::Inserted
+    }
+
+    /// Grows the cavity of p from `t0`, recording its boundary; `false` (with the cavity
+    /// still marked) when it reaches outside the region or the region lacks slots.
+    fn find_cavity(&mut self, t0: u32, pi: u32, p: [f64; 3]) -> bool {
+        self.stack.clear();
+        self.cavity.clear();
+        self.bnd.clear();
+        if !self.may_touch(self.tet(t0)) {
+            return false;
+        }
+        let b0 = 4 * t0 as usize;
+        let v0 = self.store.v(b0);
+        self.store.set_v(b0, v0 | MARK);
+        self.stack.push(t0);
+        while let Some(t) = self.stack.pop() {
+            self.cavity.push(t);
+            for i in 0..4 {
+                let s = self.store.n(4 * t as usize + i);
+                let n = s >> 2;
+                if self.marked(n) {
+                    continue;
+                }
+                let nv = self.tet(n);
+                let inside = if self.owner.is_some() && !self.may_touch(nv) {
+                    // Not the region's: it must stay. A shared hull cell that p sees, or
+                    // whose plane p is in, would need its neighbour's test: defer.
+                    if nv[3] == INF {
+                        let o =
+                            orient3d_with(self.p(nv[0]), self.p(nv[1]), self.p(nv[2]), p, &self.ex);
+                        if o != Orientation::Negative {
+                            return false;
+                        }
+                        false
+                    } else if self.finite_conflicts(n, p) {
+                        return false;
+                    } else {
+                        false
+                    }
+                } else {
+                    self.conflicts(n, p)
+                };
+                if inside {
+                    let bn = 4 * n as usize;
+                    let vn = self.store.v(bn);
+                    self.store.set_v(bn, vn | MARK);
+                    self.stack.push(n);
+                } else {
+                    let mut v = self.tet(t);
+                    v[i] = pi;
+                    self.bnd.push(Boundary {
+                        verts: v,
+                        face: i as u32,
+                        outer: s,
+                    });
+                }
+            }
+        }
+        // Every boundary face makes a cell: enough slots?
+        let extra = self.bnd.len().saturating_sub(self.cavity.len());
+        extra <= self.free.len() || extra - self.free.len() <= self.store.room()
     }
 
     /// Checks the data structure (tests): symmetric links across equal faces, positive finite
@@ -449,7 +775,7 @@ impl<'p> Kernel<'p> {
     pub(crate) fn audit(&self) -> Result<(), String> {
         for t in 0..self.num_tets() as u32 {
             let v = self.tet(t);
-            if v[0] == DEAD {
+            if v[0] == DEAD || v[0] == v[1] {
                 continue;
             }
             if v[3] != INF {
@@ -458,7 +784,7 @@ impl<'p> Kernel<'p> {
                     return Err(format!("cell {t} {v:?} not positive"));
                 }
                 for i in 0..4 {
-                    let s = self.nbrs[4 * t as usize + i];
+                    let s = self.store.n(4 * t as usize + i);
                     let w = self.tet(s / 4);
                     let e = w[(s % 4) as usize];
                     if e != INF && self.finite_conflicts(t, self.p(e)) {
@@ -466,7 +792,7 @@ impl<'p> Kernel<'p> {
                     }
                 }
             } else {
-                let s = self.nbrs[4 * t as usize + 3];
+                let s = self.store.n(4 * t as usize + 3);
                 let d = self.tet(s / 4)[(s % 4) as usize];
                 let q = v.map(|x| if x == INF { [0.0; 3] } else { self.p(x) });
                 if orient3d_with(q[0], q[1], q[2], self.p(d), &self.ex) != Orientation::Negative {
@@ -474,8 +800,8 @@ impl<'p> Kernel<'p> {
                 }
             }
             for i in 0..4 {
-                let s = self.nbrs[4 * t as usize + i];
-                if self.nbrs[s as usize] != 4 * t + i as u32 {
+                let s = self.store.n(4 * t as usize + i);
+                if self.store.n(s as usize) != 4 * t + i as u32 {
                     return Err(format!("link {t}.{i} -> {s} not symmetric"));
                 }
                 let (u, j) = (s / 4, s % 4);

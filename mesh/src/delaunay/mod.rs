@@ -37,6 +37,7 @@
 pub mod check;
 mod kernel;
 pub mod order;
+mod parallel;
 
 use rayon::prelude::*;
 
@@ -44,7 +45,7 @@ use crate::predicates::{collinear, orient3d, Exactness, Orientation};
 use crate::TetMesh;
 
 pub use kernel::KernelStats;
-use kernel::{Kernel, INF};
+use kernel::{is_live, Kernel, Outcome};
 
 /// Why a point set has no tetrahedralization, or cannot be handled exactly.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -213,27 +214,45 @@ fn triangulate_here(
         return Err(DelaunayError::TooMany { count: n });
     }
     validate_points(&pts)?;
-    let order = order::brio_order(&pts, opts.seed);
+    let phased = n >= parallel::MIN_POINTS;
+    let (order, owners) = if phased {
+        order::brio_order_with_regions(&pts, opts.seed, parallel::REGIONS)
+    } else {
+        (order::brio_order(&pts, opts.seed), Vec::new())
+    };
     // Internal point i is input point order[i].
     permute_in_place(&mut pts, |i| order[i] as usize, Direction::Gather);
     let first = first_tetrahedron(&pts)?;
     let ex = Exactness::for_points(&pts);
     let mut kernel = Kernel::new(&pts, ex, first, 7 * n + 64);
-    // rep[i]: the vertex that internal point i is (itself unless it is a duplicate).
-    let mut rep: Vec<u32> = (0..n as u32).collect();
-    let mut duplicates = 0;
-    for i in 0..n as u32 {
-        if first.contains(&i) {
-            continue;
-        }
-        if let Some(v) = kernel.insert(i) {
-            rep[i as usize] = v;
-            duplicates += 1;
+    // (internal point, the vertex it repeats) for every duplicate.
+    let mut dups: Vec<(u32, u32)> = Vec::new();
+    // The first BRIO rounds sequentially, then the rest by regions.
+    let prefix = if phased { n / 64 } else { n };
+    for i in (0..prefix as u32).filter(|i| !first.contains(i)) {
+        if let Outcome::Duplicate(v) = kernel.insert(i) {
+            dups.push((i, v));
         }
     }
+    if phased {
+        // Each BRIO round in phases, its leftovers sequentially, before the next round.
+        for (lo, hi) in [(prefix, n / 8), (n / 8, n)] {
+            let pending: Vec<u32> = (lo as u32..hi as u32)
+                .filter(|i| !first.contains(i))
+                .collect();
+            let rest =
+                parallel::insert_in_phases(&mut kernel, &pts, ex, &owners, pending, &mut dups);
+            for i in rest {
+                if let Outcome::Duplicate(v) = kernel.insert(i) {
+                    dups.push((i, v));
+                }
+            }
+        }
+        drop(owners);
+    }
     let stats = kernel.stats;
-    let (verts, nbrs) = (kernel.verts, kernel.nbrs);
-    Ok(assemble(pts, order, rep, verts, nbrs, duplicates, stats))
+    let (verts, nbrs) = kernel.store.into_parts();
+    Ok(assemble(pts, order, dups, verts, nbrs, stats))
 }
 
 /// A bit set with a rank query: the number of set bits before a position, from a count per
@@ -353,47 +372,77 @@ fn first_tetrahedron(pts: &[[f64; 3]]) -> Result<[u32; 4], DelaunayError> {
 /// renumbered in the order of first occurrence in the input.
 fn assemble(
     mut pts: Vec<[f64; 3]>,
-    order: Vec<u32>,
-    mut rep: Vec<u32>,
+    mut order: Vec<u32>,
+    mut dups: Vec<(u32, u32)>,
     mut verts: Vec<u32>,
     mut nbrs: Vec<u32>,
-    duplicates: usize,
     stats: KernelStats,
 ) -> Triangulation {
     let n = pts.len();
+    let duplicates = dups.len();
     let kept = n - duplicates;
+    dups.sort_unstable();
+    // The vertex that internal point i is: itself, unless it is a duplicate.
+    let rep = |i: usize| -> usize {
+        if dups.is_empty() {
+            return i;
+        }
+        match dups.binary_search_by_key(&(i as u32), |d| d.0) {
+            Ok(k) => dups[k].1 as usize,
+            Err(_) => i,
+        }
+    };
     // out_id[r]: the output number of vertex r, by the smallest input index of its class of
     // equal points; then duplicates, which are dropped.
     let mut out_id = vec![u32::MAX; n];
-    for i in 0..n {
-        let r = rep[i] as usize;
-        out_id[r] = out_id[r].min(order[i]);
+    for (i, &input) in order.iter().enumerate() {
+        let r = rep(i);
+        out_id[r] = out_id[r].min(input);
     }
     {
         // Rank the kept vertices by that smallest input index, through a bit per input
         // point (no second n-sized array).
         let first = BitRank::new(n, |set| {
             (0..n)
-                .filter(|&r| rep[r] as usize == r)
+                .filter(|&r| rep(r) == r)
                 .for_each(|r| set(out_id[r] as usize));
         });
         let mut next = first.count();
-        for r in 0..n {
-            if rep[r] as usize == r {
-                out_id[r] = first.rank(out_id[r] as usize);
+        for (r, id) in out_id.iter_mut().enumerate() {
+            if rep(r) == r {
+                *id = first.rank(*id as usize);
             } else {
-                out_id[r] = next;
+                *id = next;
                 next += 1;
             }
         }
     }
-    // vertex_of_input[order[i]] = out_id[rep[i]], built in the memory of `rep`.
-    for r in rep.iter_mut() {
-        *r = out_id[*r as usize];
+    // vertex_of_input[order[i]] = out_id[rep(i)], built in the memory of `order`: a scatter
+    // along the cycles of `order` that reads each map entry before overwriting it.
+    {
+        let mut done = vec![0u64; n.div_ceil(64)];
+        for start in 0..n {
+            if done[start / 64] >> (start % 64) & 1 != 0 {
+                continue;
+            }
+            let mut val = out_id[rep(start)];
+            let mut j = order[start] as usize;
+            done[start / 64] |= 1 << (start % 64);
+            loop {
+                // Position j is the next of the cycle: read its map entry and value first.
+                let next_j = order[j] as usize;
+                let next_val = out_id[rep(j)];
+                order[j] = val;
+                if j == start {
+                    break;
+                }
+                done[j / 64] |= 1 << (j % 64);
+                val = next_val;
+                j = next_j;
+            }
+        }
     }
-    permute_in_place(&mut rep, |i| order[i] as usize, Direction::Scatter);
-    let vertex_of_input = rep;
-    drop(order);
+    let vertex_of_input = order;
     permute_in_place(&mut pts, |r| out_id[r] as usize, Direction::Scatter);
     pts.truncate(kept);
     pts.shrink_to_fit();
@@ -401,7 +450,14 @@ fn assemble(
     let num_tets = verts.len() / 4;
     let live = BitRank::new(num_tets, |set| {
         (0..num_tets)
-            .filter(|&t| verts[4 * t + 3] != INF)
+            .filter(|&t| {
+                is_live([
+                    verts[4 * t],
+                    verts[4 * t + 1],
+                    verts[4 * t + 2],
+                    verts[4 * t + 3],
+                ])
+            })
             .for_each(set);
     });
     let count = live.count();

@@ -114,8 +114,59 @@ fn keys(points: &[[f64; 3]]) -> Vec<u64> {
 /// The BRIO order of `points` for `seed`: a permutation of `0..points.len()`.
 #[must_use]
 pub fn brio_order(points: &[[f64; 3]], seed: u64) -> Vec<u32> {
-    let n = points.len();
     let keys = keys(points);
+    order_by(&keys, seed)
+}
+
+/// [`brio_order`], and for each point of that order two region numbers packed in a byte.
+///
+/// The low four bits split the Hilbert curve into `regions` (≤ 15) runs of about equal
+/// numbers of points: each is compact in space (for four regions of uniform points, the four
+/// columns x ≶ ½, y ≶ ½). The high four bits split the points at the median z, a plane
+/// across those columns, so that the points near the first split's boundaries are, but for
+/// those near where the boundaries cross it, well inside a region of the second.
+#[must_use]
+pub fn brio_order_with_regions(
+    points: &[[f64; 3]],
+    seed: u64,
+    regions: usize,
+) -> (Vec<u32>, Vec<u8>) {
+    let keys = keys(points);
+    let order = order_by(&keys, seed);
+    let regions = regions.clamp(1, 15);
+    // The last round is sorted along the curve and holds 7/8 of the points: its keys at
+    // fractions j/regions are the splits.
+    let n = order.len();
+    let start = if n <= THRESHOLD { 0 } else { n / 8 };
+    let round = &order[start..];
+    let splits: Vec<u64> = (1..regions)
+        .map(|j| {
+            let i = (round.len() * j / regions).min(round.len().saturating_sub(1));
+            round.get(i).map_or(u64::MAX, |&p| keys[p as usize])
+        })
+        .collect();
+    let mut z: Vec<f64> = points.iter().map(|p| p[2]).collect();
+    let zmid = if z.is_empty() {
+        0.0
+    } else {
+        let m = z.len() / 2;
+        *z.select_nth_unstable_by(m, f64::total_cmp).1
+    };
+    drop(z);
+    let owners = order
+        .par_iter()
+        .with_min_len(4096)
+        .map(|&p| {
+            let a = splits.partition_point(|&s| s <= keys[p as usize]) as u8;
+            let b = u8::from(points[p as usize][2] >= zmid);
+            a | (b << 4)
+        })
+        .collect();
+    (order, owners)
+}
+
+fn order_by(keys: &[u64], seed: u64) -> Vec<u32> {
+    let n = keys.len();
     let mut order: Vec<u32> = (0..n as u32).collect();
     let mut rng = SplitMix(seed ^ 0x5DEE_CE66_D1CE_4E5B);
     for i in (1..n).rev() {
