@@ -1,0 +1,182 @@
+//! Fill points: random points strictly inside a surface, kept away from it.
+//!
+//! # The rule
+//! Candidate k (k = 0, 1, 2, …) is the point min + u ⊙ (max − min) of the surface's bounding
+//! box, u = (u₀, u₁, u₂) the values 3k, 3k + 1, 3k + 2 of the SplitMix64 stream of the seed,
+//! each as its top 53 bits / 2⁵³ ∈ [0, 1). It is **accepted** when
+//! - its distance to the surface is **greater than** `clearance · h`, h the surface's mean
+//!   edge length ([`Surface::mean_edge_length`]) and `clearance` [`DEFAULT_CLEARANCE`] = ¼
+//!   unless set ([`FillOptions`]), so that no fill point comes close enough to a surface
+//!   triangle to make a sliver with it; and
+//! - it is inside: |w| ≥ ½ ([`WindingNumber::is_inside`]).
+//!
+//! The first n accepted candidates, in candidate order, are the result. Candidates are
+//! tested in parallel in fixed batches, so the result depends only on the surface, n, the
+//! seed and the options, never on the thread count.
+//!
+//! Sampling stops with [`SurfaceError::FillFailed`] after `max_attempts` candidates
+//! (default 64·n + 2²⁰), or as soon as, after at least 2¹⁶ of them, the acceptance rate so
+//! far could not reach n within that budget (an open surface, or one too thin for the
+//! clearance, has next to no inside).
+
+use rayon::prelude::*;
+
+use super::{Surface, SurfaceError, WindingNumber};
+
+/// The default clearance: fill points stay farther than a quarter of the mean edge length
+/// from the surface.
+pub const DEFAULT_CLEARANCE: f64 = 0.25;
+
+/// Candidates tested per parallel batch (fixed, so the result does not depend on threads).
+const BATCH: u64 = 1 << 13;
+
+/// Candidates tried before the acceptance rate is used to give up early.
+const EARLY: u64 = 1 << 16;
+
+/// Options of [`fill_points_with`].
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct FillOptions {
+    /// The least distance of a fill point from the surface, as a multiple of the mean edge
+    /// length (finite, ≥ 0; a point at distance exactly that is refused).
+    pub clearance: f64,
+    /// The most candidates to try; `None` for 64·n + 2²⁰.
+    pub max_attempts: Option<u64>,
+}
+
+impl Default for FillOptions {
+    fn default() -> Self {
+        Self {
+            clearance: DEFAULT_CLEARANCE,
+            max_attempts: None,
+        }
+    }
+}
+
+/// `n` points strictly inside `surface`, by the rule in the module docs, with the default
+/// options. `wn` must be the winding number of `surface`.
+///
+/// # Errors
+/// [`SurfaceError::FillFailed`] when the surface encloses too little volume;
+/// [`SurfaceError::Mismatch`] when `wn` was built from another surface.
+pub fn fill_points(
+    surface: &Surface,
+    wn: &WindingNumber,
+    n: usize,
+    seed: u64,
+) -> Result<Vec<[f64; 3]>, SurfaceError> {
+    fill_points_with(surface, wn, n, seed, &FillOptions::default())
+}
+
+/// [`fill_points`] with options.
+///
+/// # Errors
+/// As [`fill_points`], and [`SurfaceError::BadOption`] for a negative or non-finite
+/// clearance.
+pub fn fill_points_with(
+    surface: &Surface,
+    wn: &WindingNumber,
+    n: usize,
+    seed: u64,
+    options: &FillOptions,
+) -> Result<Vec<[f64; 3]>, SurfaceError> {
+    if !(options.clearance.is_finite() && options.clearance >= 0.0) {
+        return Err(SurfaceError::BadOption(format!(
+            "the fill clearance must be finite and ≥ 0, not {}",
+            options.clearance
+        )));
+    }
+    if wn.num_triangles() != surface.triangles().len() {
+        return Err(SurfaceError::Mismatch {
+            built: wn.num_triangles(),
+            given: surface.triangles().len(),
+        });
+    }
+    let mut out = Vec::new();
+    if n == 0 {
+        return Ok(out);
+    }
+    let clearance = options.clearance * surface.mean_edge_length();
+    let budget = options
+        .max_attempts
+        .unwrap_or_else(|| (n as u64).saturating_mul(64).saturating_add(1 << 20));
+    let b = surface.bounds();
+    let (min, ext) = (b.min, [0, 1, 2].map(|a| b.max[a] - b.min[a]));
+    let fail = |found: usize, attempts: u64| SurfaceError::FillFailed {
+        wanted: n,
+        found,
+        attempts,
+        clearance,
+    };
+    if ext.iter().any(|&e| !(e > 0.0 && e.is_finite())) {
+        // A flat surface encloses nothing.
+        return Err(fail(0, 0));
+    }
+    out.reserve(n.min(1 << 20));
+    let mut attempts = 0u64;
+    while out.len() < n {
+        if attempts >= budget {
+            return Err(fail(out.len(), attempts));
+        }
+        let batch = BATCH.min(budget - attempts);
+        // `batch` ≤ 2¹³ fits a u32; candidate numbers stay u64.
+        let found: Vec<Option<[f64; 3]>> = (0..batch as u32)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|j| {
+                let k = attempts + u64::from(j);
+                let u = [0, 1, 2].map(|j| unit(splitmix64(seed, 3 * k + j)));
+                let q = [0, 1, 2].map(|a| min[a] + u[a] * ext[a]);
+                (!wn.within(q, clearance) && wn.is_inside(q)).then_some(q)
+            })
+            .collect();
+        attempts += batch;
+        out.extend(found.into_iter().flatten().take(n - out.len()));
+        let short = (out.len() as u128) * u128::from(budget) < (n as u128) * u128::from(attempts);
+        if out.len() < n && attempts >= EARLY && short {
+            return Err(fail(out.len(), attempts));
+        }
+    }
+    Ok(out)
+}
+
+/// Value `i` (from 0) of the SplitMix64 stream of `seed` (Steele, Lea, Flood 2014): the
+/// state advances by the golden-ratio increment and each output is the state, mixed.
+fn splitmix64(seed: u64, i: u64) -> u64 {
+    let mut z = seed.wrapping_add(i.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The top 53 bits of `x` as a number in [0, 1).
+fn unit(x: u64) -> f64 {
+    (x >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splitmix_matches_the_reference_stream() {
+        // The first outputs of SplitMix64 seeded with 1234567 (the reference implementation's
+        // test values).
+        let want = [
+            6_457_827_717_110_365_317u64,
+            3_203_168_211_198_807_973,
+            9_817_491_932_198_370_423,
+            4_593_380_528_125_082_431,
+            16_408_922_859_458_223_821,
+        ];
+        for (i, &w) in want.iter().enumerate() {
+            assert_eq!(splitmix64(1_234_567, i as u64), w);
+        }
+    }
+
+    #[test]
+    fn unit_values_are_in_the_half_open_interval() {
+        assert_eq!(unit(0), 0.0);
+        assert!(unit(u64::MAX) < 1.0);
+        assert!(unit(u64::MAX) > 1.0 - 1e-15);
+    }
+}
