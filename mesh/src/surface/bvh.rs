@@ -42,12 +42,8 @@ impl Node {
     /// The squared distance from `q` to the box (0 inside).
     #[inline]
     pub fn box_dist2(&self, q: [f64; 3]) -> f64 {
-        let mut d2 = 0.0;
-        for a in 0..3 {
-            let d = (self.min[a] - q[a]).max(q[a] - self.max[a]).max(0.0);
-            d2 += d * d;
-        }
-        d2
+        let d = [0, 1, 2].map(|a| (self.min[a] - q[a]).max(q[a] - self.max[a]).max(0.0));
+        d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
     }
 }
 

@@ -4,10 +4,13 @@
 //! Candidate k (k = 0, 1, 2, …) is the point min + u ⊙ (max − min) of the surface's bounding
 //! box, u = (u₀, u₁, u₂) the values 3k, 3k + 1, 3k + 2 of the SplitMix64 stream of the seed,
 //! each as its top 53 bits / 2⁵³ ∈ [0, 1). It is **accepted** when
-//! - its distance to the surface is **greater than** `clearance · h`, h the surface's mean
-//!   edge length ([`Surface::mean_edge_length`]) and `clearance` [`DEFAULT_CLEARANCE`] = ¼
-//!   unless set ([`FillOptions`]), so that no fill point comes close enough to a surface
-//!   triangle to make a sliver with it; and
+//! - its distance to the surface is **greater than** the clearance length
+//!   c · min(h, |V|^⅓) ([`fill_clearance`]), h the surface's mean edge length
+//!   ([`Surface::mean_edge_length`]), V its enclosed volume ([`Surface::signed_volume`]) and
+//!   c [`DEFAULT_CLEARANCE`] = ¼ unless set ([`FillOptions`]), so that no fill point comes
+//!   close enough to a surface triangle to make a sliver with it (|V|^⅓ caps the length on
+//!   coarse surfaces, whose edges are as long as the solid is wide: a unit cube of 12
+//!   triangles has h ≈ 1.14); and
 //! - it is inside: |w| ≥ ½ ([`WindingNumber::is_inside`]).
 //!
 //! The first n accepted candidates, in candidate order, are the result. Candidates are
@@ -23,8 +26,8 @@ use rayon::prelude::*;
 
 use super::{Surface, SurfaceError, WindingNumber};
 
-/// The default clearance: fill points stay farther than a quarter of the mean edge length
-/// from the surface.
+/// The default clearance factor c: fill points stay farther than a quarter of the mean edge
+/// length from the surface (see [`fill_clearance`]).
 pub const DEFAULT_CLEARANCE: f64 = 0.25;
 
 /// Candidates tested per parallel batch (fixed, so the result does not depend on threads).
@@ -36,8 +39,8 @@ const EARLY: u64 = 1 << 16;
 /// Options of [`fill_points_with`].
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct FillOptions {
-    /// The least distance of a fill point from the surface, as a multiple of the mean edge
-    /// length (finite, ≥ 0; a point at distance exactly that is refused).
+    /// The factor c of the clearance length c · min(h, |V|^⅓) ([`fill_clearance`]; finite,
+    /// ≥ 0). A point at exactly that distance from the surface is refused.
     pub clearance: f64,
     /// The most candidates to try; `None` for 64·n + 2²⁰.
     pub max_attempts: Option<u64>,
@@ -95,7 +98,7 @@ pub fn fill_points_with(
     if n == 0 {
         return Ok(out);
     }
-    let clearance = options.clearance * surface.mean_edge_length();
+    let clearance = fill_clearance(surface, options.clearance);
     let budget = options
         .max_attempts
         .unwrap_or_else(|| (n as u64).saturating_mul(64).saturating_add(1 << 20));
@@ -137,6 +140,15 @@ pub fn fill_points_with(
         }
     }
     Ok(out)
+}
+
+/// The clearance length for factor `c`: c · min(h, |V|^⅓), h the mean edge length and V the
+/// enclosed volume. Fill points are farther than this from the surface.
+#[must_use]
+pub fn fill_clearance(surface: &Surface, c: f64) -> f64 {
+    c * surface
+        .mean_edge_length()
+        .min(surface.signed_volume().abs().cbrt())
 }
 
 /// Value `i` (from 0) of the SplitMix64 stream of `seed` (Steele, Lea, Flood 2014): the

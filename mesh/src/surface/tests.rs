@@ -322,7 +322,8 @@ fn batch_queries_do_not_depend_on_the_thread_count() -> R {
     let wn = WindingNumber::new(&s);
     let mut g = Lcg(7);
     let qs: Vec<[f64; 3]> = (0..4000).map(|_| g.point(-1.5, 1.5)).collect();
-    let run = |threads: usize| -> Result<(Vec<f64>, Vec<f64>, Vec<[f64; 3]>), String> {
+    type Outputs = (Vec<f64>, Vec<f64>, Vec<[f64; 3]>);
+    let run = |threads: usize| -> Result<Outputs, String> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
@@ -350,7 +351,8 @@ fn fill_points_are_inside_clear_of_the_surface_and_seeded() -> R {
     let wn = WindingNumber::new(&s);
     let a = fill_points(&s, &wn, 500, 1)?;
     assert_eq!(a.len(), 500);
-    let clearance = DEFAULT_CLEARANCE * s.mean_edge_length();
+    let clearance = fill_clearance(&s, DEFAULT_CLEARANCE);
+    assert_eq!(clearance, DEFAULT_CLEARANCE * s.mean_edge_length());
     for &p in &a {
         assert!(wn.at_exact(p) >= 0.5);
         assert!(wn.distance(p) > clearance);
@@ -375,9 +377,9 @@ fn fill_points_are_inside_clear_of_the_surface_and_seeded() -> R {
 
 #[test]
 fn fill_fails_cleanly_without_an_inside() -> R {
-    // One open square: w is far from 1 everywhere.
+    // An open planar square, tilted so that its box is not flat: |w| < ½ off its plane.
     let sq = Surface::new(
-        &[[0., 0., 0.], [1., 0., 0.], [1., 1., 0.5], [0., 1., 0.]],
+        &[[0., 0., 0.], [1., 0., 0.5], [1., 1., 0.5], [0., 1., 0.]],
         &[[0, 1, 2], [0, 2, 3]],
     )?;
     let wn = WindingNumber::new(&sq);
@@ -400,8 +402,10 @@ fn fill_fails_cleanly_without_an_inside() -> R {
     // A clearance larger than the cube's half width leaves no room.
     let c = cube()?;
     let wc = WindingNumber::new(&c);
+    // Its edges are longer than the cube is wide: |V|^⅓ = 1 caps the length.
+    assert_eq!(fill_clearance(&c, 0.5), 0.5);
     let big = FillOptions {
-        clearance: 1.0,
+        clearance: 0.6,
         max_attempts: Some(10_000),
     };
     assert!(matches!(
@@ -644,42 +648,5 @@ fn own_fixtures_closed_and_holed_cubes() -> R {
     assert!(fill
         .iter()
         .all(|&p| (0..3).all(|a| p[a] > 0.0 && p[a] < 1.0)));
-    Ok(())
-}
-
-#[test]
-#[ignore = "a measurement, run by hand in release"]
-fn bench_by_hand() -> R {
-    use std::time::Instant;
-    let t0 = Instant::now();
-    let s = icosphere(5)?;
-    println!(
-        "icosphere: {} triangles, {:?}",
-        s.triangles().len(),
-        t0.elapsed()
-    );
-    let mut g = Lcg(11);
-    let qs: Vec<[f64; 3]> = (0..1_000_000).map(|_| g.point(-1.5, 1.5)).collect();
-    for beta in [2.0, 2.5, 3.0] {
-        let t0 = Instant::now();
-        let wn = WindingNumber::with_beta(&s, beta)?;
-        println!("beta {beta}: build {:?}", t0.elapsed());
-        for threads in [1, 2] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()?;
-            let t0 = Instant::now();
-            let w = pool.install(|| wn.at_many(&qs));
-            let tw = t0.elapsed();
-            let t0 = Instant::now();
-            let d = pool.install(|| wn.distances(&qs));
-            let td = t0.elapsed();
-            let t0 = Instant::now();
-            let f = pool.install(|| fill_points(&s, &wn, 100_000, 1))?;
-            let tf = t0.elapsed();
-            let inside = w.iter().filter(|x| x.abs() >= 0.5).count();
-            println!("  {threads} thr: 1M winding {tw:?} ({inside} inside), 1M distance {td:?} (sum {:.3}), 100k fill {tf:?} ({})", d.iter().sum::<f64>(), f.len());
-        }
-    }
     Ok(())
 }

@@ -9,17 +9,25 @@
 //!
 //! which is finite everywhere (0 at a corner, ±2π on the triangle's interior).
 //!
-//! Far from a cluster of triangles their sum is replaced by a Taylor expansion of the dipole
-//! kernel x/|x|³ about the cluster's area-weighted centroid p̃, with r = p̃ − q:
+//! Far from a cluster of triangles their sum is replaced by the Taylor expansion, to second
+//! order, of the dipole kernel f(x) = x/|x|³ about the cluster's area-weighted centroid p̃
+//! (Barill et al.'s expansion), integrated against n dA over the cluster:
 //!
-//! Σ_t Ω_t ≈ N·r/|r|³ + tr(M)/|r|³ − 3·rᵀMr/|r|⁵,
+//! Σ_t Ω_t ≈ N·f(r) + Σ ∂ⱼfₖ(r)·Mⱼₖ + ½ Σ ∂ⱼ∂ₗfₖ(r)·Cⱼₗₖ,  r = p̃ − q,
 //!
-//! N = Σ_t a_t n_t (the area-weighted normal: the dipole term) and M = Σ_t (c_t − p̃)(a_t n_t)ᵀ
-//! (the first-order correction; exact for flat triangles, c_t their centroids). A node is
-//! expanded when |q − p̃| > β·R, R the radius of a ball about p̃ holding its triangles; else
-//! its children are visited, and a leaf's triangles are summed exactly. The error of the
-//! expansion falls like (R/|r|)², so β = 2 ([`DEFAULT_BETA`]) keeps |w − w_exact| near 10⁻⁴
-//! on typical surfaces; β = ∞ sums every triangle exactly.
+//! with the moments N = ∫ n dA (the area-weighted normal: the dipole term),
+//! Mⱼₖ = ∫ δⱼ nₖ dA and Cⱼₗₖ = ∫ δⱼ δₗ nₖ dA, δ = x − p̃, all exact for flat triangles
+//! (the second moment of a triangle is (a/12)(Σ uᵢuᵢᵀ + (Σuᵢ)(Σuᵢ)ᵀ), uᵢ its corners − p̃);
+//! a parent's moments are its children's, shifted to its own centre exactly. A node is
+//! expanded when |q − p̃| > β·R, R the largest distance from p̃ to a corner of its triangles;
+//! else its children are visited, and a leaf's triangles are summed exactly.
+//!
+//! The expansion's error falls like (R/|r|)³. Measured on a 5 120-triangle icosphere
+//! (queries in a box three times its size, half of them within 0.02 of the surface), the
+//! largest |w − w_exact| is 4.5·10⁻³ at β = 2 ([`DEFAULT_BETA`]; mean 6.7·10⁻⁴), 1.6·10⁻³ at
+//! β = 2.5, 7.4·10⁻⁴ at β = 3 and 2·10⁻⁴ at β = 4; β = ∞ sums every triangle exactly. So at
+//! β = 2 the inside test |w| ≥ ½ can only be wrong where w is within a few thousandths of ½,
+//! that is, on the surface or across a hole.
 
 use rayon::prelude::*;
 
@@ -56,10 +64,8 @@ impl Expansion {
     fn add_shifted(&mut self, e: &Expansion, p: [f64; 3]) {
         let s = sub(e.center, p);
         self.n = add(self.n, e.n);
-        for j in 0..3 {
-            for k in 0..3 {
-                self.m[j][k] += e.m[j][k] + s[j] * e.n[k];
-            }
+        for (row, (e_row, &sj)) in self.m.iter_mut().zip(e.m.iter().zip(&s)) {
+            *row = add(*row, add(*e_row, scale(e.n, sj)));
         }
         // δ' = δ + s: ∫δ'_j δ'_l n_k = C_jlk + s_j M_lk + s_l M_jk + s_j s_l N_k.
         for k in 0..3 {
@@ -111,6 +117,8 @@ impl WindingNumber {
             .collect();
         let bvh = Bvh::build(&corners);
         let mut exp = vec![Expansion::default(); bvh.nodes.len()];
+        // The triangles of a subtree are a range in tree order.
+        let mut ranges = vec![(0u32, 0u32); bvh.nodes.len()];
         // Preorder: children come after their parent, so a reverse sweep is bottom-up.
         for i in (0..bvh.nodes.len()).rev() {
             let node = bvh.nodes[i];
@@ -144,14 +152,12 @@ impl WindingNumber {
                             + u[2][j] * u[2][l]
                             + sum[j] * sum[l])
                             / 12.0;
-                        for k in 0..3 {
-                            e.c[k][q] += second * an[k];
+                        for (ck, &ank) in e.c.iter_mut().zip(&an) {
+                            ck[q] += second * ank;
                         }
                     }
-                    for p in t {
-                        e.radius = e.radius.max(norm(sub(*p, e.center)));
-                    }
                 }
+                ranges[i] = (node.index, node.index + node.count);
             } else {
                 let (l, r) = (exp[i + 1], exp[node.index as usize]);
                 e.area = l.area + r.area;
@@ -166,14 +172,24 @@ impl WindingNumber {
                 let p = e.center;
                 e.add_shifted(&l, p);
                 e.add_shifted(&r, p);
-                let by_children = (norm(sub(l.center, e.center)) + l.radius)
-                    .max(norm(sub(r.center, e.center)) + r.radius);
-                e.radius = by_children.min(farthest_corner(&node.min, &node.max, e.center));
+                ranges[i] = (ranges[i + 1].0, ranges[node.index as usize].1);
             }
-            let br = beta * e.radius;
-            e.far2 = br * br;
             exp[i] = e;
         }
+        // R: the largest distance from p̃ to a corner of the node's triangles (each level
+        // scans every triangle once; the maximum does not depend on the order).
+        exp.par_iter_mut()
+            .zip(&ranges)
+            .with_min_len(16)
+            .for_each(|(e, &(lo, hi))| {
+                for t in &bvh.tris[lo as usize..hi as usize] {
+                    for p in t {
+                        e.radius = e.radius.max(norm(sub(*p, e.center)));
+                    }
+                }
+                let br = beta * e.radius;
+                e.far2 = br * br;
+            });
         Self { bvh, exp, beta }
     }
 
@@ -334,10 +350,4 @@ fn add_outer(m: &mut [[f64; 3]; 3], d: [f64; 3], n: [f64; 3]) {
             m[j][k] += d[j] * n[k];
         }
     }
-}
-
-/// The distance from `c` to the farthest corner of the box.
-fn farthest_corner(min: &[f64; 3], max: &[f64; 3], c: [f64; 3]) -> f64 {
-    let d = [0, 1, 2].map(|a| (c[a] - min[a]).abs().max((max[a] - c[a]).abs()));
-    norm(d)
 }
