@@ -22,16 +22,13 @@ impl Lcg {
     }
 }
 
-const CUBE_POINTS: [[f64; 3]; 8] = [
-    [0., 0., 0.],
-    [1., 0., 0.],
-    [1., 1., 0.],
-    [0., 1., 0.],
-    [0., 0., 1.],
-    [1., 0., 1.],
-    [1., 1., 1.],
-    [0., 1., 1.],
-];
+/// The unit cube's corners: the square (0, 0), (1, 0), (1, 1), (0, 1) at z = 0, then at z = 1.
+fn cube_points() -> [[f64; 3]; 8] {
+    std::array::from_fn(|i| {
+        let [x, y] = [[0., 0.], [1., 0.], [1., 1.], [0., 1.]][i % 4];
+        [x, y, (i / 4) as f64]
+    })
+}
 
 /// The unit cube's 12 triangles, oriented outward.
 const CUBE_TRIS: [[u32; 3]; 12] = [
@@ -50,7 +47,7 @@ const CUBE_TRIS: [[u32; 3]; 12] = [
 ];
 
 fn cube() -> Result<Surface, SurfaceError> {
-    Surface::new(&CUBE_POINTS, &CUBE_TRIS)
+    Surface::new(&cube_points(), &CUBE_TRIS)
 }
 
 /// The signed distance to the box [0, 1]³ in closed form.
@@ -170,7 +167,7 @@ fn cube_signed_distance_is_the_box_sdf() -> R {
         assert_eq!(*d, wn.signed_distance(*q));
     }
     // Corners, edges and faces: on the surface the distance is exactly +0.
-    for p in CUBE_POINTS {
+    for p in cube_points() {
         assert_eq!(wn.signed_distance(p), 0.0);
     }
     assert_eq!(wn.signed_distance([0.5, 0.5, 1.0]), 0.0);
@@ -178,13 +175,13 @@ fn cube_signed_distance_is_the_box_sdf() -> R {
     assert_eq!(c.point, [0.5, 0.5, 1.0]);
     assert_eq!(c.distance, 2.0);
     let t = CUBE_TRIS[c.triangle as usize];
-    assert!(t.iter().all(|&v| CUBE_POINTS[v as usize][2] == 1.0));
+    assert!(t.iter().all(|&v| cube_points()[v as usize][2] == 1.0));
     Ok(())
 }
 
 #[test]
 fn cube_with_a_missing_triangle_still_has_its_inside() -> R {
-    let s = Surface::new(&CUBE_POINTS, &CUBE_TRIS[1..])?;
+    let s = Surface::new(&cube_points(), &CUBE_TRIS[1..])?;
     assert_eq!(s.boundary_edges(), 3);
     let wn = WindingNumber::new(&s);
     // The missing triangle subtended 1/12 of the sphere from the centre.
@@ -201,7 +198,7 @@ fn cube_with_a_missing_triangle_still_has_its_inside() -> R {
 #[test]
 fn inward_cube_is_minus_one_inside_and_orient_outward_fixes_it() -> R {
     let flipped: Vec<[u32; 3]> = CUBE_TRIS.iter().map(|&[a, b, c]| [a, c, b]).collect();
-    let mut s = Surface::new(&CUBE_POINTS, &flipped)?;
+    let mut s = Surface::new(&cube_points(), &flipped)?;
     assert!((s.signed_volume() + 1.0).abs() < 1e-15);
     let wn = WindingNumber::new(&s);
     let mut g = Lcg(4);
@@ -434,18 +431,18 @@ fn fill_fails_cleanly_without_an_inside() -> R {
 #[test]
 fn bad_inputs_are_typed_errors_or_skipped() -> R {
     assert!(matches!(
-        Surface::new(&CUBE_POINTS, &[]),
+        Surface::new(&cube_points(), &[]),
         Err(SurfaceError::NoSurface(_))
     ));
     assert!(matches!(
-        Surface::new(&CUBE_POINTS, &[[0, 1, 8]]),
+        Surface::new(&cube_points(), &[[0, 1, 8]]),
         Err(SurfaceError::PointOutOfRange {
             triangle: 0,
             point: 8,
             ..
         })
     ));
-    let mut nan = CUBE_POINTS.to_vec();
+    let mut nan = cube_points().to_vec();
     nan[5][1] = f64::NAN;
     assert!(matches!(
         Surface::new(&nan, &CUBE_TRIS),
@@ -460,7 +457,7 @@ fn bad_inputs_are_typed_errors_or_skipped() -> R {
     // Degenerate and repeated triangles are skipped and counted.
     let mut tris = CUBE_TRIS.to_vec();
     tris.extend([[0, 0, 1], [0, 1, 2], [1, 2, 0], [0, 4, 0]]);
-    let mut pts = CUBE_POINTS.to_vec();
+    let mut pts = cube_points().to_vec();
     pts.push([0.5, 0., 0.]);
     tris.push([0, 8, 1]); // collinear corners
     let s = Surface::new(&pts, &tris)?;
@@ -532,7 +529,7 @@ fn a_sliver_triangle_gives_finite_distances() -> R {
 fn carving_keeps_the_cells_inside() -> R {
     let s = cube()?;
     let wn = WindingNumber::new(&s);
-    let mut pts = CUBE_POINTS.to_vec();
+    let mut pts = cube_points().to_vec();
     pts.push([2., 2., 2.]);
     let cells = [[0, 1, 3, 4], [6, 7, 5, 8], [0, 1, 2, 99], [1, 2, 3, 6]];
     assert_eq!(
