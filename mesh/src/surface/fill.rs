@@ -30,6 +30,10 @@ use super::{Surface, SurfaceError, WindingNumber};
 /// length from the surface (see [`fill_clearance`]).
 pub const DEFAULT_CLEARANCE: f64 = 0.25;
 
+/// The most fill points one call makes (2³¹: with the surface points they must fit 32-bit
+/// point ids).
+pub const MAX_FILL_POINTS: usize = 1 << 31;
+
 /// Candidates tested per parallel batch (fixed, so the result does not depend on threads).
 const BATCH: u64 = 1 << 13;
 
@@ -74,7 +78,7 @@ pub fn fill_points(
 ///
 /// # Errors
 /// As [`fill_points`], and [`SurfaceError::BadOption`] for a negative or non-finite
-/// clearance.
+/// clearance or more than [`MAX_FILL_POINTS`] points.
 pub fn fill_points_with(
     surface: &Surface,
     wn: &WindingNumber,
@@ -86,6 +90,11 @@ pub fn fill_points_with(
         return Err(SurfaceError::BadOption(format!(
             "the fill clearance must be finite and ≥ 0, not {}",
             options.clearance
+        )));
+    }
+    if n > MAX_FILL_POINTS {
+        return Err(SurfaceError::BadOption(format!(
+            "{n} fill points asked for, at most {MAX_FILL_POINTS}"
         )));
     }
     if wn.num_triangles() != surface.triangles().len() {

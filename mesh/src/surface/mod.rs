@@ -71,7 +71,9 @@ use crate::topology::Adjacency;
 
 pub use carve::{carve_mask, carve_tet_mesh};
 pub use distance::Closest;
-pub use fill::{fill_clearance, fill_points, fill_points_with, FillOptions, DEFAULT_CLEARANCE};
+pub use fill::{
+    fill_clearance, fill_points, fill_points_with, FillOptions, DEFAULT_CLEARANCE, MAX_FILL_POINTS,
+};
 pub use winding::{WindingNumber, DEFAULT_BETA};
 
 /// An error in building a [`Surface`] or in using one.
