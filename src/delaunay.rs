@@ -8,7 +8,8 @@ use anyhow::Context;
 use serde_json::json;
 use tetvis::mesh::delaunay::{self, Options, Triangulation};
 use tetvis::mesh::io::{self, Dataset, WriteOptions};
-use tetvis::mesh::FieldSet;
+use tetvis::mesh::surface::{carve_tet_mesh, fill_points, Surface, WindingNumber};
+use tetvis::mesh::{Field, FieldSet, TetMesh};
 
 use crate::load::{display_name, peak_rss_bytes, read_dataset, InputArgs};
 use crate::progress::Stages;
@@ -16,6 +17,13 @@ use crate::Failure;
 
 /// Arguments of `tetvis delaunay`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = "Examples:
+  tetvis delaunay points.xyz -o points.vtu --stats-json stats.json
+  tetvis delaunay bunny.obj -o bunny.vtu --fill 100000 --carve
+
+The cells are the Delaunay tetrahedralization, exactly: ties between co-spherical points are
+broken by a symbolic perturbation, so they never depend on --seed or --threads, and the file
+written is the same at any thread count. Check it with `tetvis check-delaunay OUT`.")]
 pub struct Args {
     /// Points (.xyz/.pts: x y z per line; .off; .ply), or any mesh or surface, whose points
     /// are used.
@@ -34,7 +42,8 @@ pub struct Args {
     /// Worker threads (0: all cores).
     #[arg(long, value_name = "N", default_value_t = 0)]
     threads: usize,
-    /// Seed of the insertion order and of the fill points; the cells never depend on it.
+    /// Seed of the fill points and of the insertion order (the order never changes the
+    /// cells).
     #[arg(long, value_name = "S", default_value_t = 0)]
     seed: u64,
     /// Also write the run's figures as JSON to this file.
@@ -58,13 +67,41 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     }
     let (_, data, read_seconds) = read_dataset(&args.input, &stages)?;
     let name = display_name(&args.input.file);
-    let (points, point_data) = match data {
-        Dataset::Unstructured(m) => (m.points, m.point_data),
-        Dataset::Grid(g) => (g.points(), g.point_data),
+    // A surface to fill and carve, when asked for.
+    let mut surface_json = serde_json::Value::Null;
+    let surface = if args.fill > 0 || args.carve {
+        stages.stage(format!("reading the surface of {name}"));
+        let s = Surface::from_dataset(&data).with_context(|| {
+            format!(
+                "{}: --fill and --carve need a surface",
+                args.input.file.display()
+            )
+        })?;
+        let wn = WindingNumber::new(&s);
+        Some((s, wn))
+    } else {
+        None
     };
-    if args.fill > 0 || args.carve {
-        return Err(anyhow::anyhow!("--fill and --carve need a surface input").into());
-    }
+    let (points, point_data) = match (&surface, data) {
+        (Some(_), _) => (Vec::new(), FieldSet::new()),
+        (None, Dataset::Unstructured(m)) => (m.points, m.point_data),
+        (None, Dataset::Grid(g)) => (g.points(), g.point_data),
+    };
+    let mut fill_seconds = 0.0;
+    let points = match &surface {
+        None => points,
+        Some((s, wn)) => {
+            stages.stage(format!("placing {} points inside the surface", args.fill));
+            let t = Instant::now();
+            let fill = fill_points(s, wn, args.fill, args.seed).with_context(|| {
+                format!("{}: cannot fill the surface", args.input.file.display())
+            })?;
+            fill_seconds = t.elapsed().as_secs_f64();
+            let mut p = s.points().to_vec();
+            p.extend_from_slice(&fill);
+            p
+        }
+    };
     let input_points = points.len();
     stages.stage(format!("tetrahedralizing {input_points} points of {name}"));
     let opts = Options::DEFAULT
@@ -90,6 +127,26 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         for f in fields.iter() {
             mesh.insert_point_field(f.clone())?;
         }
+    }
+    if let Some((s, wn)) = &surface {
+        let t = Instant::now();
+        let cells_before = mesh.num_cells();
+        mesh = if args.carve {
+            stages.stage("carving the cells outside the surface");
+            carve_tet_mesh(wn, &mesh)?
+        } else {
+            stages.stage("computing the distance to the surface");
+            with_distance(wn, mesh)?
+        };
+        surface_json = json!({
+            "triangles": s.triangles().len(),
+            "surface_points": s.points().len(),
+            "fill_points": args.fill,
+            "fill_seconds": fill_seconds,
+            "carved": args.carve,
+            "cells_removed": cells_before - mesh.num_cells(),
+            "carve_and_distance_seconds": t.elapsed().as_secs_f64(),
+        });
     }
     stages.stage(format!("writing {}", display_name(&args.output)));
     let t2 = Instant::now();
@@ -124,6 +181,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         "total_seconds": total_seconds,
         "walk_steps_per_point": stats.walk_steps as f64 / input_points.max(1) as f64,
         "peak_bytes": peak,
+        "surface": surface_json,
         "peak_bytes_before_write": peak_triangulation,
     });
     if let Some(f) = &args.stats_json {
@@ -142,9 +200,31 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         seconds,
         input_points as f64 / seconds.max(1e-12)
     );
+    if let Some(s) = surface_json.as_object() {
+        outln!(
+            out,
+            "surface: {} triangles, {} vertices, {} fill points; {} cells carved away; point field \"distance\" (signed, negative inside)",
+            s["triangles"],
+            s["surface_points"],
+            s["fill_points"],
+            s["cells_removed"]
+        );
+    }
     outln!(out, "wrote {}", args.output.display());
     crate::emit(&out);
     Ok(())
+}
+
+/// `mesh` with the point field `distance`: each vertex's signed distance to the surface
+/// (negative inside).
+fn with_distance(wn: &WindingNumber, mut mesh: TetMesh) -> anyhow::Result<TetMesh> {
+    let d: Vec<f32> = wn
+        .signed_distances(mesh.points())
+        .iter()
+        .map(|&x| x as f32)
+        .collect();
+    mesh.insert_point_field(Field::scalar("distance", d)?)?;
+    Ok(mesh)
 }
 
 /// For each vertex, its first input point (vertices are numbered in that order).
