@@ -8,8 +8,8 @@ use anyhow::Context;
 use serde_json::json;
 use tetvis::mesh::delaunay::{self, Options, Triangulation};
 use tetvis::mesh::io::{self, Dataset, WriteOptions};
-use tetvis::mesh::surface::{carve_tet_mesh, fill_points, Surface, WindingNumber};
-use tetvis::mesh::{Field, FieldSet, TetMesh};
+use tetvis::mesh::surface::{carve_tet_mesh, distance_field, fill_points, Surface, WindingNumber};
+use tetvis::mesh::{FieldSet, TetMesh};
 
 use crate::load::{display_name, peak_rss_bytes, read_dataset, InputArgs};
 use crate::progress::Stages;
@@ -218,12 +218,8 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
 /// `mesh` with the point field `distance`: each vertex's signed distance to the surface
 /// (negative inside).
 fn with_distance(wn: &WindingNumber, mut mesh: TetMesh) -> anyhow::Result<TetMesh> {
-    let d: Vec<f32> = wn
-        .signed_distances(mesh.points())
-        .iter()
-        .map(|&x| x as f32)
-        .collect();
-    mesh.insert_point_field(Field::scalar("distance", d)?)?;
+    let d = distance_field(wn, mesh.points())?;
+    mesh.insert_point_field(d)?;
     Ok(mesh)
 }
 

@@ -1,31 +1,11 @@
 //! Golden tests of the `tetvis` command line on the committed fixtures.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Command;
 
-fn fixture(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures")
-        .join(rel)
-}
+mod common;
 
-fn tetvis(args: &[&str]) -> Output {
-    match Command::new(env!("CARGO_BIN_EXE_tetvis"))
-        .args(args)
-        .output()
-    {
-        Ok(o) => o,
-        Err(e) => panic!("cannot run tetvis: {e}"),
-    }
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use common::{fixture, stderr, stdout, tetvis};
 
 fn info_json(path: &Path) -> serde_json::Value {
     let o = tetvis(&["info", "--json", "-q", &path.to_string_lossy()]);

@@ -48,11 +48,20 @@ pub fn carve_tet_mesh(wn: &WindingNumber, mesh: &TetMesh) -> Result<TetMesh, Sur
     for f in mesh.cell_data().iter() {
         out.insert_cell_field(f.gather(&kept))?;
     }
+    out.insert_point_field(distance_field(wn, mesh.points())?)?;
+    Ok(out)
+}
+
+/// The point field `distance`: the signed distance of each point to the surface
+/// ([`WindingNumber::signed_distances`], negative inside), as f32.
+///
+/// # Errors
+/// [`SurfaceError::Mesh`] if the field cannot be made (it always can).
+pub fn distance_field(wn: &WindingNumber, points: &[[f64; 3]]) -> Result<Field, SurfaceError> {
     let d: Vec<f32> = wn
-        .signed_distances(mesh.points())
+        .signed_distances(points)
         .iter()
         .map(|&x| x as f32)
         .collect();
-    out.insert_point_field(Field::scalar("distance", d)?)?;
-    Ok(out)
+    Ok(Field::scalar("distance", d)?)
 }

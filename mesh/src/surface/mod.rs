@@ -69,7 +69,7 @@ use crate::predicates::{collinear, orient3d, Orientation};
 use crate::tetmesh::{Bounds, TetMesh};
 use crate::topology::Adjacency;
 
-pub use carve::{carve_mask, carve_tet_mesh};
+pub use carve::{carve_mask, carve_tet_mesh, distance_field};
 pub use distance::Closest;
 pub use fill::{
     fill_clearance, fill_points, fill_points_with, FillOptions, DEFAULT_CLEARANCE, MAX_FILL_POINTS,
