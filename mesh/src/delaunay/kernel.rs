@@ -31,6 +31,8 @@ use super::order::SplitMix;
 pub(crate) const INF: u32 = u32::MAX;
 /// Vertex 0 of a free slot (whose vertex 3 is [`INF`], so that it is never taken for finite).
 pub(crate) const DEAD: u32 = MARK - 1;
+/// Slots a store can number: a neighbour word holds 4·slot + face.
+pub(crate) const MAX_SLOTS: u32 = 1 << 30;
 /// Marks a cavity member in its vertex 0 (vertex ids stay below 2³¹).
 const MARK: u32 = 1 << 31;
 
@@ -201,7 +203,8 @@ impl Store for Plain {
         self.len
     }
     fn room(&self) -> usize {
-        usize::MAX
+        // Neighbour words hold 4·slot + face in a u32.
+        (MAX_SLOTS as usize).saturating_sub(self.len)
     }
     #[inline]
     fn fresh(&mut self) -> Option<u32> {
@@ -210,6 +213,9 @@ impl Store for Plain {
                 return Some(t);
             }
             self.spare.pop();
+        }
+        if self.len >= MAX_SLOTS as usize {
+            return None;
         }
         if 4 * self.len == self.verts.len() {
             let n = (2 * self.verts.len()).max(64);
@@ -624,8 +630,9 @@ impl<'p, S: Store> Kernel<'p, S> {
                 };
             }
         }
-        // Every point is inside the hull or strictly beyond one of its faces.
-        unreachable!("no tetrahedron contains or sees the point")
+        // Every point is inside the hull or strictly beyond one of its faces, so this is not
+        // reached; if it were, the caller reports an internal error.
+        Located::Outside
     }
 
     /// Inserts point `pi`.

@@ -90,10 +90,20 @@ pub enum DelaunayError {
         value: f64,
     },
     /// More points than vertex ids can number.
-    #[error("{count} points: at most 2^31 - 1 are supported")]
+    #[error("{count} points: at most 2^31 - 2 are supported")]
     TooMany {
         /// Points in the input.
         count: usize,
+    },
+    /// The tetrahedralization needs more than 2^30 cell slots (neighbours are numbered
+    /// 4·cell + face in 32 bits), or, which exact predicates rule out, a point was found
+    /// in no cell.
+    #[error("cannot insert point {point}: {cells} cell slots in use (at most 2^30)")]
+    Internal {
+        /// Index of the point in the input.
+        point: usize,
+        /// Cell slots in use.
+        cells: usize,
     },
 }
 
@@ -205,10 +215,7 @@ pub fn triangulate_owned(
     }
 }
 
-fn triangulate_here(
-    mut pts: Vec<[f64; 3]>,
-    opts: &Options,
-) -> Result<Triangulation, DelaunayError> {
+fn triangulate_here(pts: Vec<[f64; 3]>, opts: &Options) -> Result<Triangulation, DelaunayError> {
     let n = pts.len();
     if n >= (1 << 31) - 1 {
         return Err(DelaunayError::TooMany { count: n });
@@ -220,19 +227,41 @@ fn triangulate_here(
     } else {
         (order::brio_order(&pts, opts.seed), Vec::new())
     };
-    // Internal point i is input point order[i].
-    permute_in_place(&mut pts, |i| order[i] as usize, Direction::Gather);
+    // Internal point i is input point order[i]: a parallel gather into a new vector (the
+    // peak memory comes later, with the cells), rather than chasing cycles in place.
+    let pts: Vec<[f64; 3]> = {
+        let input = pts;
+        order
+            .par_iter()
+            .with_min_len(4096)
+            .map(|&i| input[i as usize])
+            .collect()
+    };
     let first = first_tetrahedron(&pts)?;
     let ex = Exactness::for_points(&pts);
     let mut kernel = Kernel::new(&pts, ex, first, 7 * n + 64);
     // (internal point, the vertex it repeats) for every duplicate.
     let mut dups: Vec<(u32, u32)> = Vec::new();
+    // A sequential insertion defers only when it cannot go on: out of cell numbers, or (in
+    // theory never) a point that no cell contains or sees.
+    let sequential =
+        |kernel: &mut Kernel<'_, kernel::Plain>, i: u32, dups: &mut Vec<(u32, u32)>| match kernel
+            .insert(i)
+        {
+            Outcome::Inserted => Ok(()),
+            Outcome::Duplicate(v) => {
+                dups.push((i, v));
+                Ok(())
+            }
+            Outcome::Deferred => Err(DelaunayError::Internal {
+                point: order[i as usize] as usize,
+                cells: kernel.num_tets(),
+            }),
+        };
     // The first BRIO rounds sequentially, then the rest by regions.
     let prefix = if phased { n / 64 } else { n };
     for i in (0..prefix as u32).filter(|i| !first.contains(i)) {
-        if let Outcome::Duplicate(v) = kernel.insert(i) {
-            dups.push((i, v));
-        }
+        sequential(&mut kernel, i, &mut dups)?;
     }
     if phased {
         // Each BRIO round in phases, its leftovers sequentially, before the next round.
@@ -243,9 +272,7 @@ fn triangulate_here(
             let rest =
                 parallel::insert_in_phases(&mut kernel, &pts, ex, &owners, pending, &mut dups);
             for i in rest {
-                if let Outcome::Duplicate(v) = kernel.insert(i) {
-                    dups.push((i, v));
-                }
+                sequential(&mut kernel, i, &mut dups)?;
             }
         }
         drop(owners);
