@@ -244,20 +244,19 @@ fn triangulate_here(pts: Vec<[f64; 3]>, opts: &Options) -> Result<Triangulation,
     let mut dups: Vec<(u32, u32)> = Vec::new();
     // A sequential insertion defers only when it cannot go on: out of cell numbers, or (in
     // theory never) a point that no cell contains or sees.
-    let sequential =
-        |kernel: &mut Kernel<'_, kernel::Plain>, i: u32, dups: &mut Vec<(u32, u32)>| match kernel
-            .insert(i)
-        {
-            Outcome::Inserted => Ok(()),
-            Outcome::Duplicate(v) => {
-                dups.push((i, v));
-                Ok(())
-            }
-            Outcome::Deferred => Err(DelaunayError::Internal {
-                point: order[i as usize] as usize,
-                cells: kernel.num_tets(),
-            }),
-        };
+    let sequential = |kernel: &mut Kernel<'_, kernel::Plain>,
+                      i: u32,
+                      dups: &mut Vec<(u32, u32)>| match kernel.insert(i) {
+        Outcome::Inserted => Ok(()),
+        Outcome::Duplicate(v) => {
+            dups.push((i, v));
+            Ok(())
+        }
+        Outcome::Deferred => Err(DelaunayError::Internal {
+            point: order[i as usize] as usize,
+            cells: kernel.num_tets(),
+        }),
+    };
     // The first BRIO rounds sequentially, then the rest by regions.
     let prefix = if phased { n / 64 } else { n };
     for i in (0..prefix as u32).filter(|i| !first.contains(i)) {

@@ -37,6 +37,12 @@
 //! determinant *is* the exact one, zero included, and `robust` is not needed. (When an axis
 //! maximum is zero, every monomial has a zero factor and the evaluation gives exactly 0.)
 //! [`Exactness`] holds those limits for a point set.
+//!
+//! # Static bounds
+//! [`Exactness::for_points`] also takes the bounding box's extents as the maxima, which bound
+//! every difference of two points of the set: the same bounds, computed once, are then valid
+//! for every call on that set, and each filter tries that cheap comparison first (most
+//! determinants of a triangulation's cells are far above it).
 
 /// 6·γ₈ rounded up (see the module docs).
 const ORIENT3D_BOUND: f64 = 5.4e-15;
@@ -50,6 +56,11 @@ pub struct Exactness {
     pub orient3d_below: f64,
     /// Σ|mⱼ| bound below which insphere in f64 is exact (0: never).
     pub insphere_below: f64,
+    /// A static error bound of orient3d for any four points of the set (∞: none), checked
+    /// before the semi-static one: the bound with the bounding box's extents as the maxima.
+    pub orient3d_static: f64,
+    /// The same for insphere.
+    pub insphere_static: f64,
 }
 
 impl Exactness {
@@ -57,6 +68,8 @@ impl Exactness {
     pub const NEVER: Self = Self {
         orient3d_below: 0.0,
         insphere_below: 0.0,
+        orient3d_static: f64::INFINITY,
+        insphere_static: f64::INFINITY,
     };
 
     /// The limits for points whose coordinates are all integer multiples of a common power of
@@ -64,6 +77,12 @@ impl Exactness {
     /// [`Exactness::NEVER`] otherwise. Non-finite coordinates give `NEVER`.
     #[must_use]
     pub fn for_points(points: &[[f64; 3]]) -> Self {
+        let (orient3d_static, insphere_static) = static_bounds(points);
+        let never = Self {
+            orient3d_static,
+            insphere_static,
+            ..Self::NEVER
+        };
         // The largest e ≤ 0 such that every coordinate is a multiple of 2^e.
         let mut e = 0i32;
         for p in points {
@@ -75,15 +94,39 @@ impl Exactness {
                     e -= 1;
                 }
                 if e < -40 {
-                    return Self::NEVER;
+                    return never;
                 }
             }
         }
         Self {
             orient3d_below: 2f64.powi(52 + 3 * e),
             insphere_below: 2f64.powi(52 + 5 * e),
+            orient3d_static,
+            insphere_static,
         }
     }
+}
+
+/// The error bounds of [`orient3d`] and [`insphere`] with the bounding box's extents in
+/// place of the maxima of the differences: every difference of two of the points is at most
+/// the extent (computed with one rounding, covered by the constants' margin), so the bounds
+/// hold for any points of the set. Infinite for an empty or non-finite set.
+fn static_bounds(points: &[[f64; 3]]) -> (f64, f64) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in points {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let [wx, wy, wz] = std::array::from_fn(|k| hi[k] - lo[k]);
+    if !(wx.is_finite() && wy.is_finite() && wz.is_finite()) {
+        return (f64::INFINITY, f64::INFINITY);
+    }
+    let o = ORIENT3D_BOUND * (wx * wy * wz);
+    let s = INSPHERE_BOUND * (wx * wy * wz * (wx * wx + wy * wy + wz * wz));
+    (o, s)
 }
 
 /// The sign of det[b−a, c−a, d−a] (CGAL's orientation sign), or `None` when the filter
@@ -94,6 +137,9 @@ pub fn orient3d(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3], ex: &Exactne
     let (vx, vy, vz) = (c[0] - a[0], c[1] - a[1], c[2] - a[2]);
     let (wx, wy, wz) = (d[0] - a[0], d[1] - a[1], d[2] - a[2]);
     let det = ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx) + uz * (vx * wy - vy * wx);
+    if det.abs() > ex.orient3d_static {
+        return Some(det);
+    }
     let mx = ux.abs().max(vx.abs()).max(wx.abs());
     let my = uy.abs().max(vy.abs()).max(wy.abs());
     let mz = uz.abs().max(vz.abs()).max(wz.abs());
@@ -131,6 +177,9 @@ pub fn insphere(t: &[[f64; 3]; 4], e: [f64; 3], ex: &Exactness) -> Option<f64> {
     let clift = cex * cex + cey * cey + cez * cez;
     let dlift = dex * dex + dey * dey + dez * dez;
     let det = (dlift * abc - clift * dab) + (blift * cda - alift * bcd);
+    if det.abs() > ex.insphere_static {
+        return Some(det);
+    }
     let mx = aex.abs().max(bex.abs()).max(cex.abs()).max(dex.abs());
     let my = aey.abs().max(bey.abs()).max(cey.abs()).max(dey.abs());
     let mz = aez.abs().max(bez.abs()).max(cez.abs()).max(dez.abs());

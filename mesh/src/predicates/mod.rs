@@ -381,7 +381,12 @@ mod tests {
                 [1e3 + u.sin() * t.cos(), 2e3 + u.sin() * t.sin(), u.cos()]
             });
             p[3][2] = p[0][2] + (p[1][2] - p[0][2]) * rnd();
-            let ex = Exactness::NEVER;
+            // Alternately the semi-static filter alone, and with the static bounds of the set.
+            let ex = if rnd() < 0.5 {
+                Exactness::NEVER
+            } else {
+                Exactness::for_points(&p)
+            };
             let robust_o =
                 Orientation::from_f64(robust::orient3d(c3(p[0]), c3(p[1]), c3(p[2]), c3(p[3])))
                     .reversed();
@@ -412,7 +417,9 @@ mod tests {
         let [a, b, c, d, e] = [pts[0], pts[2], pts[6], pts[18], pts[26]];
         assert_eq!(filter::insphere(&[a, b, c, d], e, &ex), Some(0.0));
         assert_eq!(filter::orient3d(a, b, c, pts[8], &ex), Some(0.0));
-        assert_eq!(Exactness::for_points(&[[0.1, 0.0, 0.0]]), Exactness::NEVER);
+        let random = Exactness::for_points(&[[0.1, 0.0, 0.0], [1.0, 2.0, 3.0]]);
+        assert_eq!((random.orient3d_below, random.insphere_below), (0.0, 0.0));
+        assert_eq!(random.orient3d_static, 5.4e-15 * (0.9 * 2.0 * 3.0));
         assert_eq!(
             Exactness::for_points(&[[0.5, 0.25, 8.0]]).orient3d_below,
             2f64.powi(46)
