@@ -202,26 +202,42 @@ pub fn insphere_positive_sos(t: &[[f64; 3]; 4], e: [f64; 3], ex: &Exactness) -> 
     }
 }
 
-/// Lexicographic order of points (x, then y, then z), the perturbation order.
+/// Lexicographic order of points (x, then y, then z), the perturbation order. Coordinates
+/// compare as numbers (−0 equals +0, as for duplicate detection); NaN compares equal to
+/// everything, so callers reject it first.
 #[inline]
 #[must_use]
 pub fn lex_cmp(p: &[f64; 3], q: &[f64; 3]) -> std::cmp::Ordering {
-    p[0].total_cmp(&q[0])
-        .then(p[1].total_cmp(&q[1]))
-        .then(p[2].total_cmp(&q[2]))
+    use std::cmp::Ordering;
+    for k in 0..3 {
+        if p[k] < q[k] {
+            return Ordering::Less;
+        }
+        if p[k] > q[k] {
+            return Ordering::Greater;
+        }
+    }
+    Ordering::Equal
 }
 
 #[cold]
 #[inline(never)]
 fn insphere_tie(t: [[f64; 3]; 4], e: [f64; 3], ex: &Exactness) -> Sphere {
-    // Indices 0..4 are the vertices, 4 is e; greatest point first.
+    // Indices 0..4 are the vertices, 4 is e; visit them greatest point first. Usually the
+    // first or second decides, so select the maximum each time instead of sorting.
     let all = [t[0], t[1], t[2], t[3], e];
-    let mut order = [0usize, 1, 2, 3, 4];
-    order.sort_unstable_by(|&i, &j| lex_cmp(&all[j], &all[i]));
-    for k in order {
+    let mut left = [true; 5];
+    for _ in 0..5 {
+        let mut k = usize::MAX;
+        for i in 0..5 {
+            if left[i] && (k == usize::MAX || lex_cmp(&all[i], &all[k]).is_gt()) {
+                k = i;
+            }
+        }
         if k == 4 {
             return Sphere::Outside;
         }
+        left[k] = false;
         let mut r = t;
         r[k] = e;
         match orient3d_with(r[0], r[1], r[2], r[3], ex) {
