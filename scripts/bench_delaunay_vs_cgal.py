@@ -47,7 +47,8 @@ def main():
         xyz = os.path.join(tmp, name + ".xyz")
         run([py, "-c", "import numpy as np, sys; np.savetxt(sys.argv[2], np.load(sys.argv[1]), fmt='%.17g')", npy, xyz])
         cgal, tv = [], {t: [] for t in threads}
-        cgal_cells = tv_cells = n = peak = None
+        cgal_cells = tv_cells = n = None
+        peak = {t: 0 for t in threads}
         for _ in range(a.repeat):
             out = run([py, bench, "cgal", npy])
             kv = dict(f.split("=", 1) for f in out.split("RESULT", 1)[1].split())
@@ -60,22 +61,22 @@ def main():
                 s = json.load(open(stats))
                 tv[t].append(s["seconds"])
                 tv_cells = s["cells"]
-                if t == threads[0]:
-                    peak = s["peak_bytes"]
+                peak[t] = max(peak[t], s["peak_bytes"] or 0)
         c = statistics.median(cgal)
         row = {"set": name, "points": n, "cgal_s": c, "cgal_pts_per_s": n / c, "cgal_cells": cgal_cells,
-               "tetvis_cells": tv_cells, "tetvis_peak_mib": peak / 2**20 if peak else None}
+               "tetvis_cells": tv_cells}
         for t in threads:
             m = statistics.median(tv[t])
             row[f"tetvis_{t}t_s"] = m
             row[f"ratio_{t}t"] = c / m
             row[f"speedup_{t}t"] = statistics.median(tv[threads[0]]) / m
+            row[f"tetvis_{t}t_peak_mib"] = peak[t] / 2**20
         rows.append(row)
         print(json.dumps(row), flush=True)
     print()
     head = ["set", "points", "CGAL s"] + [f"tetvis {t}t s" for t in threads] + \
            [f"tetvis {t}t / CGAL" for t in threads] + [f"{t}t / {threads[0]}t" for t in threads[1:]] + \
-           ["cells (tetvis = CGAL?)", "tetvis peak MiB"]
+           ["cells (tetvis = CGAL?)"] + [f"tetvis {t}t peak MiB" for t in threads]
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     for r in rows:
@@ -84,7 +85,7 @@ def main():
                [f"{r[f'tetvis_{t}t_s']:.3f}" for t in threads] + \
                [f"**{r[f'ratio_{t}t']:.2f}×**" for t in threads] + \
                [f"{r[f'speedup_{t}t']:.2f}×" for t in threads[1:]] + \
-               [cells, f"{r['tetvis_peak_mib']:.0f}" if r["tetvis_peak_mib"] else "?"]
+               [cells] + [f"{r[f'tetvis_{t}t_peak_mib']:.0f}" for t in threads]
         print("| " + " | ".join(vals) + " |")
 
 
