@@ -367,3 +367,47 @@ fn same_cells_at_any_thread_count() {
         assert_eq!(one.vertex_of_input, many.vertex_of_input);
     }
 }
+
+/// The peers' point sets (`../shared/peers/delaunay/gen_points.py`, numpy's seeded
+/// generator, as `.bin`: u64 N then N×3 f64): the cell counts of CGAL, TetGen and geogram
+/// in REFERENCES §9.9, and an exact check. Heavy: `cargo test --release -- --ignored`, with
+/// `TETVIS_PEERS` pointing at a copy of the peers folder where `gen_points.py` ran
+/// (default `~/tetvis-peers`).
+#[test]
+#[ignore = "needs the peers' generated point sets; 1M points"]
+fn peer_point_sets_match_the_exact_codes() {
+    let root = std::env::var_os("TETVIS_PEERS")
+        .map(std::path::PathBuf::from)
+        .or_else(|| {
+            std::env::var_os("HOME").map(|h| std::path::Path::new(&h).join("tetvis-peers"))
+        });
+    let Some(dir) = root.map(|r| r.join(".data/points")) else {
+        return;
+    };
+    for (name, vertices, cells) in [
+        ("uniform_100k", 100_000, 672_270),
+        ("grid50", 125_000, 705_894),
+        ("grid50_dup", 125_000, 705_894),
+        ("uniform_1m", 1_000_000, 6_748_390),
+    ] {
+        let Ok(bytes) = std::fs::read(dir.join(format!("{name}.bin"))) else {
+            println!("note: {} not found; skipped", dir.join(name).display());
+            continue;
+        };
+        let f = |i: usize| {
+            let b: [u8; 8] = bytes[8 + 8 * i..16 + 8 * i].try_into().expect("8 bytes");
+            f64::from_le_bytes(b)
+        };
+        let n = u64::from_le_bytes(bytes[..8].try_into().expect("header")) as usize;
+        let pts: Vec<[f64; 3]> = (0..n)
+            .map(|i| [f(3 * i), f(3 * i + 1), f(3 * i + 2)])
+            .collect();
+        let t = verified(&pts, &Options::DEFAULT);
+        assert_eq!(t.mesh.num_points(), vertices, "{name}");
+        assert_eq!(t.mesh.num_cells(), cells, "{name}");
+        println!(
+            "{name}: {} cells, as CGAL, TetGen and geogram",
+            t.mesh.num_cells()
+        );
+    }
+}

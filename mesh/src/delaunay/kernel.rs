@@ -776,6 +776,22 @@ impl<'p, S: Store> Kernel<'p, S> {
         extra <= self.free.len() || extra - self.free.len() <= self.store.room()
     }
 
+    /// Tests: the vertex p equals (`Some(Ok(v))`), or whether the located cell conflicts
+    /// with p (`Some(Err(()))` when it does), by the walk or by the scan.
+    #[cfg(test)]
+    pub(crate) fn locate_for_test(&mut self, p: [f64; 3], scan: bool) -> Option<Result<u32, ()>> {
+        let l = if scan {
+            self.locate_by_scan(p)
+        } else {
+            self.locate(p)
+        };
+        match l {
+            Located::Vertex(v, _) => Some(Ok(v)),
+            Located::Cell(t) => self.conflicts(t, p).then_some(Err(())),
+            Located::Outside => None,
+        }
+    }
+
     /// Checks the data structure (tests): symmetric links across equal faces, positive finite
     /// cells. Returns the first problem.
     #[cfg(test)]

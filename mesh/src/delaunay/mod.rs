@@ -577,6 +577,30 @@ mod tests {
         }
     }
 
+    /// The walk and its safety net (the scan) find the same thing: the vertex p repeats, or
+    /// a cell in conflict with p.
+    #[test]
+    fn the_walk_and_the_scan_agree() {
+        let pts = random_points(400, 11);
+        let first = first_tetrahedron(&pts).expect("not flat");
+        let mut k = Kernel::new(&pts, Exactness::NEVER, first, 16);
+        for i in (0..300u32).filter(|i| !first.contains(i)) {
+            k.insert(i);
+        }
+        for (j, &p) in pts.iter().enumerate().skip(250) {
+            let walked = k.locate_for_test(p, false);
+            let scanned = k.locate_for_test(p, true);
+            if j < 300 {
+                assert_eq!(walked, scanned, "point {j} is a vertex");
+            } else {
+                assert!(
+                    walked.is_some() && scanned.is_some(),
+                    "point {j} in a conflict cell"
+                );
+            }
+        }
+    }
+
     #[test]
     fn duplicates_map_to_first_occurrences() {
         let base = random_points(200, 5);
