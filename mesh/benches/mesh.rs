@@ -56,34 +56,15 @@ mod orient {
 
 mod delaunay {
     use criterion::{BenchmarkId, Criterion};
+    use tetvis_mesh::delaunay::samples::{lattice, uniform};
     use tetvis_mesh::delaunay::{triangulate, Options};
-
-    /// Seeded uniform points in the unit cube (SplitMix64).
-    fn uniform(n: usize) -> Vec<[f64; 3]> {
-        let mut s = 12345u64;
-        let mut next = move || {
-            s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = s;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        };
-        (0..n).map(|_| [next(), next(), next()]).collect()
-    }
-
-    /// An a³ integer lattice: every cube has eight co-spherical corners.
-    fn lattice(a: usize) -> Vec<[f64; 3]> {
-        (0..a * a * a)
-            .map(|i| [(i % a) as f64, (i / a % a) as f64, (i / (a * a)) as f64])
-            .collect()
-    }
 
     pub fn bench(c: &mut Criterion) {
         let mut g = c.benchmark_group("delaunay");
         g.sample_size(10);
         for (name, pts) in [
-            ("uniform_100k", uniform(100_000)),
-            ("lattice_30", lattice(30)),
+            ("uniform_100k", uniform(100_000, 12345)),
+            ("lattice_30", lattice(30, 30, 30)),
         ] {
             for threads in [1, 2] {
                 let opts = Options::DEFAULT.with_threads(threads);

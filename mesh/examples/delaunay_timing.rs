@@ -11,18 +11,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let arg = std::env::args().nth(1).unwrap_or_else(|| "1000000".into());
     let threads: usize = std::env::args().nth(2).map_or(Ok(1), |s| s.parse())?;
     let points: Vec<[f64; 3]> = if let Ok(n) = arg.parse::<usize>() {
-        let mut s = 12345u64;
-        let mut next = move || {
-            s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = s;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        };
-        (0..n).map(|_| [next(), next(), next()]).collect()
+        tetvis_mesh::delaunay::samples::uniform(n, 12345)
     } else {
         let bytes = std::fs::read(&arg)?;
-        let n = u64::from_le_bytes(bytes[..8].try_into()?) as usize;
+        let head = bytes
+            .get(..8)
+            .ok_or("not a .bin point file: shorter than 8 bytes")?;
+        let n = u64::from_le_bytes(head.try_into()?) as usize;
+        if bytes.len() as u64 != 8 + 24 * n as u64 {
+            return Err(
+                format!("not a .bin point file of {n} points: {} bytes", bytes.len()).into(),
+            );
+        }
         let f = |i: usize| {
             f64::from_le_bytes(bytes[8 + 8 * i..16 + 8 * i].try_into().unwrap_or([0; 8]))
         };

@@ -38,6 +38,7 @@ pub mod check;
 mod kernel;
 pub mod order;
 mod parallel;
+pub mod samples;
 
 use rayon::prelude::*;
 

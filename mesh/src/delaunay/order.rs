@@ -82,14 +82,7 @@ pub fn hilbert_key(mut x: [u32; 3]) -> u64 {
 
 /// Hilbert keys of all points, quantized in their bounding box.
 fn keys(points: &[[f64; 3]]) -> Vec<u64> {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in points {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
+    let (lo, hi) = crate::Bounds::of(points).map_or(([0.0; 3], [0.0; 3]), |b| (b.min, b.max));
     let cells = f64::from(1u32 << BITS);
     let scale: [f64; 3] = std::array::from_fn(|k| {
         let w = hi[k] - lo[k];

@@ -112,15 +112,13 @@ impl Exactness {
 /// the extent (computed with one rounding, covered by the constants' margin), so the bounds
 /// hold for any points of the set. Infinite for an empty or non-finite set.
 fn static_bounds(points: &[[f64; 3]]) -> (f64, f64) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in points {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
+    if points.iter().any(|p| p.iter().any(|x| !x.is_finite())) {
+        return (f64::INFINITY, f64::INFINITY);
     }
-    let [wx, wy, wz] = std::array::from_fn(|k| hi[k] - lo[k]);
+    let Some(b) = crate::Bounds::of(points) else {
+        return (f64::INFINITY, f64::INFINITY);
+    };
+    let [wx, wy, wz] = std::array::from_fn(|k| b.max[k] - b.min[k]);
     if !(wx.is_finite() && wy.is_finite() && wz.is_finite()) {
         return (f64::INFINITY, f64::INFINITY);
     }
