@@ -58,6 +58,13 @@ pub struct Args {
 pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     let stages = Stages::new(quiet);
     let t0 = Instant::now();
+    if args.threads > 0 {
+        // Every parallel step (fill, tetrahedralization, carving, distances, the write)
+        // then runs on that many threads. A pool built before this one is kept.
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(args.threads)
+            .build_global();
+    }
     if io::Format::from_path(&args.output).is_none() {
         return Err(anyhow::anyhow!(
             "{}: unknown output format (tetvis writes .vtu, .msh and .vtk)",
