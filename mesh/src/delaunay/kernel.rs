@@ -31,6 +31,14 @@ use super::order::SplitMix;
 pub(crate) const INF: u32 = u32::MAX;
 /// Vertex 0 of a free slot (whose vertex 3 is [`INF`], so that it is never taken for finite).
 pub(crate) const DEAD: u32 = MARK - 1;
+/// `OTHER_TWO[f][g]`: the two local indices other than f and g (f ≠ g).
+const OTHER_TWO: [[[usize; 2]; 4]; 4] = [
+    [[0, 0], [2, 3], [1, 3], [1, 2]],
+    [[2, 3], [0, 0], [0, 3], [0, 2]],
+    [[1, 3], [0, 3], [0, 0], [0, 1]],
+    [[1, 2], [0, 2], [0, 1], [0, 0]],
+];
+
 /// Slots a store can number: a neighbour word holds 4·slot + face.
 pub(crate) const MAX_SLOTS: u32 = 1 << 30;
 /// Marks a cavity member in its vertex 0 (vertex ids stay below 2³¹).
@@ -130,6 +138,8 @@ pub(crate) trait Store {
     fn set_n(&mut self, i: usize, x: u32);
     /// Number of tetrahedron slots.
     fn num_tets(&self) -> usize;
+    /// The four vertex words of slot `t`.
+    fn cell(&self, t: usize) -> [u32; 4];
     /// Slots that [`Store::fresh`] can still give.
     fn room(&self) -> usize;
     /// A new slot (its words are then overwritten); `None` past [`Store::room`].
@@ -187,6 +197,14 @@ impl Store for Plain {
         self.verts[i]
     }
     #[inline(always)]
+    fn cell(&self, t: usize) -> [u32; 4] {
+        // One bounds check for the four words.
+        match self.verts.get(4 * t..4 * t + 4) {
+            Some(&[a, b, c, d]) => [a, b, c, d],
+            _ => [0; 4],
+        }
+    }
+    #[inline(always)]
     fn set_v(&mut self, i: usize, x: u32) {
         self.verts[i] = x;
     }
@@ -242,6 +260,13 @@ impl Store for Shared<'_> {
         self.verts[i].load(Relaxed)
     }
     #[inline(always)]
+    fn cell(&self, t: usize) -> [u32; 4] {
+        match self.verts.get(4 * t..4 * t + 4) {
+            Some([a, b, c, d]) => [a, b, c, d].map(|w| w.load(Relaxed)),
+            _ => [0; 4],
+        }
+    }
+    #[inline(always)]
     fn set_v(&mut self, i: usize, x: u32) {
         self.verts[i].store(x, Relaxed);
     }
@@ -292,7 +317,9 @@ impl Owner<'_> {
 
     #[inline(always)]
     fn owns(&self, v: [u32; 4]) -> bool {
-        v.iter().all(|&x| self.region(x) == Some(self.me))
+        let (mask, me) = (15u8 << self.shift, self.me << self.shift);
+        v.iter()
+            .all(|&x| self.of.get(x as usize).is_some_and(|&o| o & mask == me))
     }
 }
 
@@ -500,13 +527,8 @@ impl<'p, S: Store> Kernel<'p, S> {
 
     #[inline(always)]
     fn tet(&self, t: u32) -> [u32; 4] {
-        let b = 4 * t as usize;
-        [
-            self.store.v(b) & !MARK,
-            self.store.v(b + 1),
-            self.store.v(b + 2),
-            self.store.v(b + 3),
-        ]
+        let [a, b, c, d] = self.store.cell(t as usize);
+        [a & !MARK, b, c, d]
     }
 
     #[inline(always)]
@@ -686,15 +708,8 @@ impl<'p, S: Store> Kernel<'p, S> {
                 }
                 // Face f of the new cell holds p and the edge of the boundary face that is
                 // opposite vertex f.
-                let (x, y) = match (f, b.face) {
-                    (0, 1) | (1, 0) => (2, 3),
-                    (0, 2) | (2, 0) => (1, 3),
-                    (0, 3) | (3, 0) => (1, 2),
-                    (1, 2) | (2, 1) => (0, 3),
-                    (1, 3) | (3, 1) => (0, 2),
-                    _ => (0, 1),
-                };
-                let (a, c) = (b.verts[x], b.verts[y]);
+                let [x, y] = OTHER_TWO[f as usize & 3][b.face as usize & 3];
+                let (a, c) = (b.verts[x & 3], b.verts[y & 3]);
                 let key = (u64::from(a.min(c)) << 32) | u64::from(a.max(c));
                 let slot = 4 * u + f;
                 if let Some(twin) = self.edges.match_or_put(key, slot) {
