@@ -26,7 +26,7 @@ use std::sync::atomic::AtomicU32;
 
 use rayon::prelude::*;
 
-use super::kernel::{Kernel, KernelStats, Outcome, Owner, Plain, Shared};
+use super::kernel::{Kernel, KernelStats, Outcome, Owner, Plain, Shared, MAX_SLOTS};
 use crate::predicates::Exactness;
 
 /// Regions of the first phase (fixed, so that the output does not depend on the thread
@@ -67,6 +67,13 @@ pub(crate) fn insert_in_phases(
             me: me as u8,
         };
         let regions = if phase == 0 { REGIONS } else { 2 };
+        // Past the 2^30 slots a neighbour word can number, the phases stop and the sequential
+        // insertion reports the limit.
+        let bound =
+            kernel.num_tets() as u64 + (68 * pending.len() as u64) / 10 + 1024 * regions as u64;
+        if bound > u64::from(MAX_SLOTS) {
+            break;
+        }
         // The pending points by region, each region's in BRIO order, in one array.
         let region_of = |i: u32| owner(0).region(i).unwrap_or(0);
         pending.sort_unstable_by_key(|&i| (region_of(i), i));
@@ -88,8 +95,8 @@ pub(crate) fn insert_in_phases(
             .collect();
         // Slots: about 6.75 new cells per point in the bulk, with a small margin (a region
         // that runs out defers the rest of its points). Free slots are shared out first, in
-        // proportion, then fresh ranges make up the rest; unused fresh slots are touched
-        // memory, so the margin stays small.
+        // proportion, then spare ranges, then new ones at the end (never written unless used,
+        // so never resident).
         let total: usize = lists.iter().map(|l| l.len()).sum::<usize>().max(1);
         let mut free = std::mem::take(&mut kernel.free);
         let mut given: Vec<Vec<u32>> = Vec::with_capacity(regions);
