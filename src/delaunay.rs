@@ -187,6 +187,8 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         "write_seconds": write_seconds,
         "total_seconds": total_seconds,
         "walk_steps_per_point": stats.walk_steps as f64 / input_points.max(1) as f64,
+        "deleted_cells_per_point": stats.deleted as f64 / input_points.max(1) as f64,
+        "deferred_insertions": stats.deferred,
         "peak_bytes": peak,
         "surface": surface_json,
         "peak_bytes_before_write": peak_triangulation,
