@@ -70,14 +70,19 @@ pub fn hilbert_key(mut x: [u32; 3]) -> u64 {
     for v in &mut x {
         *v ^= t;
     }
-    // Interleave the transposed bits, most significant first.
-    let mut key = 0u64;
-    for b in (0..BITS).rev() {
-        for v in &x {
-            key = (key << 1) | u64::from((v >> b) & 1);
-        }
-    }
-    key
+    // Interleave the transposed bits, most significant first: bit b of x[k] goes to bit
+    // 3b + 2 − k.
+    spread(x[0]) << 2 | spread(x[1]) << 1 | spread(x[2])
+}
+
+/// The low 21 bits of `v`, moved to bits 0, 3, 6, … (magic-number bit spreading).
+fn spread(v: u32) -> u64 {
+    let mut x = u64::from(v) & 0x1f_ffff;
+    x = (x | x << 32) & 0x001f_0000_0000_ffff;
+    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    (x | x << 2) & 0x1249_2492_4924_9249
 }
 
 /// Hilbert keys of all points, quantized in their bounding box.
@@ -208,6 +213,14 @@ mod tests {
         let mut keys: Vec<u64> = cells.iter().map(|c| c.0).collect();
         keys.dedup();
         assert_eq!(keys.len(), 512);
+    }
+
+    #[test]
+    fn spread_puts_bit_b_at_3b() {
+        for b in 0..BITS {
+            assert_eq!(spread(1 << b), 1u64 << (3 * b));
+        }
+        assert_eq!(spread((1 << BITS) - 1), 0x1249_2492_4924_9249);
     }
 
     #[test]
