@@ -541,13 +541,7 @@ mod tests {
     use crate::predicates::{orient3d, Orientation};
 
     fn volume(p: &[[f64; 3]], t: [u32; 4]) -> f64 {
-        let [a, b, c, d] = t.map(|i| p[i as usize]);
-        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let w = [d[0] - a[0], d[1] - a[1], d[2] - a[2]];
-        (u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0])
-            + u[2] * (v[0] * w[1] - v[1] * w[0]))
-            / 6.0
+        crate::tet_volume(t.map(|i| p[i as usize]))
     }
 
     fn unit_hex() -> Vec<[f64; 3]> {

@@ -57,6 +57,18 @@ impl Bounds {
     }
 }
 
+/// The signed volume of the tetrahedron (a, b, c, d): det[b−a, c−a, d−a] / 6, in floating
+/// point (a measurement, never a decision: use [`crate::predicates::orient3d`] for signs).
+#[must_use]
+pub fn tet_volume([a, b, c, d]: [[f64; 3]; 4]) -> f64 {
+    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+    let w = [d[0] - a[0], d[1] - a[1], d[2] - a[2]];
+    (u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0])
+        + u[2] * (v[0] * w[1] - v[1] * w[0]))
+        / 6.0
+}
+
 /// A tetrahedral mesh.
 ///
 /// Every cell is stored positively oriented: det[b−a, c−a, d−a] > 0 for cell (a, b, c, d),
@@ -380,6 +392,15 @@ impl TetMesh {
     #[must_use]
     pub fn bounds(&self) -> Option<Bounds> {
         *self.bounds.get_or_init(|| Bounds::of(&self.points))
+    }
+
+    /// The signed volume of cell `c` ([`tet_volume`]; positive for every cell).
+    ///
+    /// # Panics
+    /// If `c` is out of range.
+    #[must_use]
+    pub fn cell_volume(&self, c: CellId) -> f64 {
+        tet_volume(self.cell_points(c))
     }
 
     /// The face adjacency, built on first call (expected O(n), in parallel).

@@ -6,13 +6,7 @@ use tetvis_mesh::locate::locate;
 use tetvis_mesh::{CellId, CellType, Field, Grid, GridGeometry, MixedMesh, TetMesh};
 
 fn tet_volume(m: &TetMesh, c: usize) -> f64 {
-    let [a, b, cc, d] = m.cell_points(CellId(c as u32));
-    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-    let v = [cc[0] - a[0], cc[1] - a[1], cc[2] - a[2]];
-    let w = [d[0] - a[0], d[1] - a[1], d[2] - a[2]];
-    (u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0])
-        + u[2] * (v[0] * w[1] - v[1] * w[0]))
-        / 6.0
+    m.cell_volume(CellId(c as u32))
 }
 
 /// An n³ block of unit hexahedra whose point ids are permuted by `perm`; where `split[column]`,

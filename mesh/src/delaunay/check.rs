@@ -522,16 +522,6 @@ fn face_key(cell: [u32; 4], i: usize) -> [u32; 3] {
     f
 }
 
-fn signed_volume(p: [[f64; 3]; 4]) -> f64 {
-    let [a, b, c, d] = p;
-    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-    let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-    let w = [d[0] - a[0], d[1] - a[1], d[2] - a[2]];
-    (u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0])
-        + u[2] * (v[0] * w[1] - v[1] * w[0]))
-        / 6.0
-}
-
 /// Neumaier's compensated sum, in order.
 fn compensated_sum(values: impl IntoIterator<Item = f64>) -> f64 {
     let (mut s, mut c) = (0.0f64, 0.0f64);
@@ -595,7 +585,7 @@ fn scan_faces<N: Neighbors>(
     for c in range {
         let cell = cells[c];
         let t1 = pts(cell);
-        volumes.push(signed_volume(t1));
+        volumes.push(crate::tet_volume(t1));
         for i in 0..4 {
             let Some(n) = (topo.neighbor)(c, i) else {
                 continue;
