@@ -150,6 +150,26 @@ pub fn orient3d(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3], ex: &Exactne
     }
 }
 
+/// The sign of det[b−a, c−a, v] for a direction v, or `None` when the filter cannot tell.
+/// Its rounding paths are one difference shorter than [`orient3d`]'s on the v row, so the
+/// same bound holds (k = 8 covers k = 7).
+#[inline(always)]
+pub fn orient_direction(a: [f64; 3], b: [f64; 3], c: [f64; 3], v: [f64; 3]) -> Option<f64> {
+    let (ux, uy, uz) = (b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+    let (wx, wy, wz) = (c[0] - a[0], c[1] - a[1], c[2] - a[2]);
+    let [vx, vy, vz] = v;
+    let det = ux * (wy * vz - wz * vy) - uy * (wx * vz - wz * vx) + uz * (wx * vy - wy * vx);
+    let mx = ux.abs().max(wx.abs()).max(vx.abs());
+    let my = uy.abs().max(wy.abs()).max(vy.abs());
+    let mz = uz.abs().max(wz.abs()).max(vz.abs());
+    let bound = ORIENT3D_BOUND * (mx * my * mz);
+    if det > bound || det < -bound {
+        Some(det)
+    } else {
+        None
+    }
+}
+
 /// Shewchuk's insphere determinant of t = (a, b, c, d) and e (positive when e is inside the
 /// sphere and `robust::orient3d(a, b, c, d) > 0`, i.e. when (a, b, c, d) is *negatively* oriented in
 /// CGAL's sign), or `None` when the filter cannot tell.

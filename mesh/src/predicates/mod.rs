@@ -30,6 +30,7 @@
 //! depends only on coordinates, any two programs, or the same program at any thread count or
 //! vertex numbering, decide every tie the same way.
 
+mod expansion;
 pub mod filter;
 
 pub use filter::Exactness;
@@ -117,6 +118,41 @@ pub fn orient3d_with(
 fn orient3d_exact(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3]) -> Orientation {
     // robust::orient3d(a,b,c,d) = det[a−d; b−d; c−d] = −det[b−a, c−a, d−a].
     Orientation::from_f64(robust::orient3d(c3(a), c3(b), c3(c), c3(d))).reversed()
+}
+
+/// The exact sign of det[b−a, c−a, v]: which side of the plane through a, b and c the
+/// *direction* v points to, with the sign convention of [`orient3d`] (it is the sign of
+/// `orient3d(a, b, c, a + t·v)` for every t > 0, without forming a + t·v, which would round).
+///
+/// An orthographic viewer looking along v sits at a − t·v for t → ∞, so it sees the side of
+/// the plane where [`orient3d`] has the sign **opposite** to this one. A zero means v is
+/// parallel to the plane (or a, b, c are collinear).
+#[inline]
+#[must_use]
+pub fn orient_direction(a: [f64; 3], b: [f64; 3], c: [f64; 3], v: [f64; 3]) -> Orientation {
+    match filter::orient_direction(a, b, c, v) {
+        Some(x) => Orientation::from_f64(x),
+        None => orient_direction_exact(a, b, c, v),
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn orient_direction_exact(a: [f64; 3], b: [f64; 3], c: [f64; 3], v: [f64; 3]) -> Orientation {
+    use expansion::Expansion as E;
+    let u: [E; 3] = std::array::from_fn(|k| E::diff(b[k], a[k]));
+    let w: [E; 3] = std::array::from_fn(|k| E::diff(c[k], a[k]));
+    // det[u; w; v] expanded along u.
+    let minor = |i: usize, j: usize| w[i].scale(v[j]).add(&w[j].scale(v[i]).neg());
+    let det = u[0]
+        .mul(&minor(1, 2))
+        .add(&u[1].mul(&minor(2, 0)))
+        .add(&u[2].mul(&minor(0, 1)));
+    match det.sign() {
+        1 => Orientation::Positive,
+        -1 => Orientation::Negative,
+        _ => Orientation::Zero,
+    }
 }
 
 /// The exact sign of the 2D orientation of (a, b, c): positive when counter-clockwise.
@@ -257,6 +293,51 @@ mod tests {
     const E1: [f64; 3] = [1.0, 0.0, 0.0];
     const E2: [f64; 3] = [0.0, 1.0, 0.0];
     const E3: [f64; 3] = [0.0, 0.0, 1.0];
+
+    #[test]
+    fn orient_direction_matches_orient3d_and_exact_integers() {
+        assert_eq!(orient_direction(O, E1, E2, E3), Orientation::Positive);
+        assert_eq!(
+            orient_direction(O, E1, E2, [1.0, 5.0, 0.0]),
+            Orientation::Zero
+        );
+        assert_eq!(orient_direction(O, E2, E1, E3), Orientation::Negative);
+        // Points on a 2^-10 grid, directions on a 2^-40 grid: scaled to integers the
+        // determinant fits an i128, so it is the exact reference. Directions are taken in the
+        // plane (exact zero) and then nudged by one unit of 2^-40.
+        let mut rng = crate::delaunay::order::SplitMix(17);
+        let mut int = |bits: u32| (rng.next_u64() % (1 << bits)) as i64 - (1 << (bits - 1));
+        let mut zeros = 0;
+        for _ in 0..3000 {
+            let p: [[i64; 3]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| int(15)));
+            let u: [i64; 3] = std::array::from_fn(|k| p[1][k] - p[0][k]);
+            let w: [i64; 3] = std::array::from_fn(|k| p[2][k] - p[0][k]);
+            let (s, t) = (int(4), int(4));
+            let nudge = [int(2), int(2), int(2)];
+            // v scaled by 2^40: (s·u + t·w)·2^30 + nudge.
+            let v: [i64; 3] = std::array::from_fn(|k| (s * u[k] + t * w[k]) * (1 << 30) + nudge[k]);
+            let det = |v: [i64; 3]| -> i128 {
+                let [u, w, v] = [u, w, v].map(|r| r.map(i128::from));
+                u[0] * (w[1] * v[2] - w[2] * v[1]) - u[1] * (w[0] * v[2] - w[2] * v[0])
+                    + u[2] * (w[0] * v[1] - w[1] * v[0])
+            };
+            let expect = match det(v).signum() {
+                1 => Orientation::Positive,
+                -1 => Orientation::Negative,
+                _ => Orientation::Zero,
+            };
+            zeros += usize::from(expect == Orientation::Zero);
+            let f = |p: [i64; 3], scale: f64| p.map(|x| x as f64 * scale);
+            let got = orient_direction(
+                f(p[0], 2f64.powi(-10)),
+                f(p[1], 2f64.powi(-10)),
+                f(p[2], 2f64.powi(-10)),
+                f(v, 2f64.powi(-40)),
+            );
+            assert_eq!(got, expect, "{p:?} {v:?}");
+        }
+        assert!(zeros > 20, "only {zeros} exact zeros exercised");
+    }
 
     #[test]
     fn unit_tet_pins_orientation_convention() {

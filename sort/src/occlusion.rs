@@ -1,0 +1,1 @@
+//! The exact pairwise relation of two tetrahedra for a view (being written).
