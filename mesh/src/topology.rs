@@ -15,7 +15,10 @@ use rayon::prelude::*;
 
 use crate::ids::{CellId, FaceId};
 
-const NONE: u32 = u32::MAX;
+const NONE: u32 = NO_NEIGHBOR;
+
+/// The entry of [`Adjacency::as_slice`] for a face without a neighbour.
+pub const NO_NEIGHBOR: u32 = u32::MAX;
 const NON_MANIFOLD: u32 = u32::MAX - 1;
 
 /// The vertex-to-cell incidence table: the cells around each vertex, in increasing order.
@@ -273,6 +276,15 @@ impl Adjacency {
             self.neighbors[k + 3],
         ];
         n.map(|v| if v == NONE { None } else { Some(CellId(v)) })
+    }
+
+    /// The whole table: entry `4c + i` is the cell across face `i` of cell `c`, or
+    /// [`NO_NEIGHBOR`] (boundary and non-manifold faces). For loops that visit every face
+    /// and cannot afford the `Option` per lookup.
+    #[inline]
+    #[must_use]
+    pub fn as_slice(&self) -> &[u32] {
+        &self.neighbors
     }
 
     /// The faces with no neighbour (not counting non-manifold faces), in cell order.

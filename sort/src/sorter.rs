@@ -1,4 +1,27 @@
-//! [`Sorter`]: per-mesh state, the method, and re-sorting for a new view (being written).
+//! [`Sorter`]: per-mesh sorting state, the method, and re-sorting for a new view.
+//!
+//! ```
+//! use tetvis_mesh::delaunay::{samples, triangulate, Options};
+//! use tetvis_sort::{Method, Sorter, View};
+//!
+//! let mesh = triangulate(&samples::uniform(500, 1), &Options::DEFAULT).expect("points").mesh;
+//! let mut sorter = Sorter::new(&mesh, Method::Mpvo).expect("manifold mesh");
+//! let (order, report) = sorter.sort(&View::Perspective { eye: [2.0, 0.5, 0.3] }).expect("view");
+//! assert!(report.exact && report.cycles.is_empty()); // Delaunay meshes are acyclic
+//! assert_eq!(order.cells.len(), mesh.num_cells());
+//! // A small camera move re-evaluates only the faces whose plane the eye may have crossed.
+//! let (again, _) = sorter.sort(&View::Perspective { eye: [2.0, 0.52, 0.3] }).expect("view");
+//! assert_eq!(again.cells.len(), mesh.num_cells());
+//! ```
+
+use std::time::Instant;
+
+use tetvis_mesh::TetMesh;
+
+use crate::mpvo::{self, Extra, Faces, Sides};
+use crate::report::{Order, SortReport};
+use crate::view::{Direction, View};
+use crate::{boundary, scc, SortError};
 
 /// The sorting methods.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
@@ -27,6 +50,209 @@ impl Method {
     }
 }
 
-/// Per-mesh sorting state (being written).
-#[derive(Debug, Default)]
-pub struct Sorter {}
+/// Options of a [`Sorter`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct SortOptions {
+    /// Back to front (the default) or front to back.
+    pub direction: Direction,
+    /// Whether cycles are resolved by splitting cells (on by default); without it they are
+    /// reported, and their cells emitted by centroid depth, with `exact: false`.
+    pub resolve_cycles: bool,
+}
+
+impl Default for SortOptions {
+    fn default() -> Self {
+        Self {
+            direction: Direction::BackToFront,
+            resolve_cycles: true,
+        }
+    }
+}
+
+/// Per-mesh sorting state. Build it once per mesh; [`Sorter::sort`] then orders the cells
+/// for any number of views, re-using what the previous view established.
+#[derive(Debug)]
+pub struct Sorter<'m> {
+    mesh: &'m TetMesh,
+    method: Method,
+    /// The options; change them between sorts as needed.
+    pub options: SortOptions,
+    faces: Option<Faces>,
+    sides: Sides,
+    convex: bool,
+}
+
+impl<'m> Sorter<'m> {
+    /// Prepares to sort `mesh` with `method`. For MPVO this builds the face table (and the
+    /// mesh's adjacency if it has none) and decides, exactly, whether the mesh is convex.
+    ///
+    /// # Errors
+    /// [`SortError::Unsupported`] when the method cannot sort this mesh (non-manifold faces
+    /// for MPVO; a tetrahedral mesh for the lattice order, which needs a grid).
+    pub fn new(mesh: &'m TetMesh, method: Method) -> Result<Self, SortError> {
+        let (faces, convex) = match method {
+            Method::Mpvo => (Some(Faces::build(mesh)?), boundary::is_convex(mesh)),
+            Method::Lattice => {
+                return Err(SortError::Unsupported(
+                    "the lattice order needs a structured grid, not a tetrahedral mesh".into(),
+                ))
+            }
+            _ => (None, false),
+        };
+        Ok(Self {
+            mesh,
+            method,
+            options: SortOptions::default(),
+            faces,
+            sides: Sides::default(),
+            convex,
+        })
+    }
+
+    /// The method.
+    #[must_use]
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// Whether the mesh is convex (decided exactly when the sorter was built; MPVO methods
+    /// only, `false` otherwise).
+    #[must_use]
+    pub fn is_convex(&self) -> bool {
+        self.convex
+    }
+
+    /// Forgets the last view, so that the next sort starts from scratch.
+    pub fn forget_view(&mut self) {
+        self.sides.clear();
+    }
+
+    /// Heap bytes the sorter holds beyond the mesh (the mesh's adjacency is the mesh's).
+    #[must_use]
+    pub fn heap_bytes(&self) -> usize {
+        self.faces.as_ref().map_or(0, Faces::heap_bytes) + self.sides.heap_bytes()
+    }
+
+    /// Faces re-evaluated by the last sort (all interior faces after a full pass).
+    #[must_use]
+    pub fn faces_evaluated(&self) -> usize {
+        self.sides.evaluated
+    }
+
+    /// Orders the cells for `view`.
+    ///
+    /// # Errors
+    /// [`SortError::BadView`] for an unusable view; [`SortError::Unresolved`] when cycles
+    /// could not be resolved within the split limit.
+    pub fn sort(&mut self, view: &View) -> Result<(Order, SortReport), SortError> {
+        view.validate()?;
+        let start = Instant::now();
+        let mut report = SortReport::new(self.method);
+        let mut cells = match self.method {
+            Method::Mpvo => self.mpvo(view, &mut report)?,
+            other => {
+                return Err(SortError::Unsupported(format!(
+                    "method {} is not available here",
+                    other.name()
+                )))
+            }
+        };
+        if self.options.direction == Direction::FrontToBack {
+            cells.reverse();
+        }
+        report.cells = cells.len();
+        report.seconds = start.elapsed().as_secs_f64();
+        Ok((
+            Order {
+                cells,
+                direction: self.options.direction,
+                split: None,
+            },
+            report,
+        ))
+    }
+
+    fn mpvo(&mut self, view: &View, report: &mut SortReport) -> Result<Vec<u32>, SortError> {
+        let mesh = self.mesh;
+        let Some(faces) = self.faces.as_ref() else {
+            return Err(SortError::Unsupported("no face table".into()));
+        };
+        self.sides.update(mesh, view);
+        let extra = Extra::default();
+        if !self.convex {
+            report.caveat(
+                "the mesh is not convex and boundary constraints are not available: the order \
+                 is exact only for pairs of cells a ray meets without leaving the mesh",
+            );
+        }
+        let mask = self.sides.mask();
+        report.constraints = mask
+            .iter()
+            .map(|m| (m & 0x0F).count_ones() as usize)
+            .sum::<usize>()
+            + extra.len();
+        report.boundary_constraints = extra.len();
+        let mut order = Vec::new();
+        mpvo::kahn(faces, mask, &extra, &mut order);
+        if order.len() < mesh.num_cells() {
+            self.finish_cycles(view, &extra, &mut order, report)?;
+        }
+        let Some(faces) = self.faces.as_ref() else {
+            return Err(SortError::Unsupported("no face table".into()));
+        };
+        Ok(order.into_iter().map(|k| faces.input(k)).collect())
+    }
+
+    /// Orders what Kahn's algorithm left: the strongly connected components of the rest, in
+    /// topological order of their condensation. Components of more than one cell are cycles.
+    fn finish_cycles(
+        &self,
+        view: &View,
+        extra: &Extra,
+        order: &mut Vec<u32>,
+        report: &mut SortReport,
+    ) -> Result<(), SortError> {
+        let mesh = self.mesh;
+        let Some(faces) = self.faces.as_ref() else {
+            return Err(SortError::Unsupported("no face table".into()));
+        };
+        let mut done = vec![false; mesh.num_cells()];
+        for &c in order.iter() {
+            done[c as usize] = true;
+        }
+        let rest: Vec<u32> = (0..mesh.num_cells() as u32)
+            .filter(|&c| !done[c as usize])
+            .collect();
+        let mask = self.sides.mask();
+        let comps = scc::components(&rest, |c| {
+            mpvo::successors(faces, mask, extra, c).collect::<Vec<_>>()
+        });
+        let mut sizes: Vec<usize> = comps.iter().map(Vec::len).filter(|&l| l > 1).collect();
+        sizes.sort_unstable_by(|a, b| b.cmp(a));
+        report.cycles = sizes;
+        for comp in comps {
+            if comp.len() == 1 {
+                order.push(comp[0]);
+                continue;
+            }
+            let mut comp = comp;
+            // Without splitting, draw the cycle's cells by centroid depth, farthest first.
+            let depth = |c: u32| {
+                let p = mesh.cell_points(tetvis_mesh::CellId(faces.input(c)));
+                let m: [f64; 3] =
+                    std::array::from_fn(|k| (p[0][k] + p[1][k] + p[2][k] + p[3][k]) / 4.0);
+                view.depth(m)
+            };
+            comp.sort_by(|&a, &b| depth(b).total_cmp(&depth(a)).then(a.cmp(&b)));
+            order.extend(comp);
+        }
+        if !report.cycles.is_empty() {
+            report.caveat(format!(
+                "{} visibility cycles (largest {} cells) were left unresolved",
+                report.cycles.len(),
+                report.cycles[0]
+            ));
+        }
+        Ok(())
+    }
+}

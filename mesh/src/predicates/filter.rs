@@ -170,6 +170,76 @@ pub fn orient_direction(a: [f64; 3], b: [f64; 3], c: [f64; 3], v: [f64; 3]) -> O
     }
 }
 
+/// The four face determinants of [`super::faces_orient3d`]: for face i (outward order) the
+/// value −det[a − e, b − e, c − e] = orient3d(a, b, c, e), from the shared differences
+/// pₖ = vₖ − e and their pairwise cross products; the squared norms of the face normals; and
+/// one error bound valid for all four (the orient3d bound with the maxima over the four
+/// differences, which bound every monomial of every face).
+#[inline(always)]
+pub fn faces_orient3d(t: &[[f64; 3]; 4], e: [f64; 3]) -> ([f64; 4], [f64; 4], f64) {
+    let p: [[f64; 3]; 4] =
+        std::array::from_fn(|k| [t[k][0] - e[0], t[k][1] - e[1], t[k][2] - e[2]]);
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    // FACE_VERTICES = [[1,2,3],[0,3,2],[0,1,3],[0,2,1]]; det[pa,pb,pc] = pa·(pb×pc).
+    let c23 = cross(p[2], p[3]);
+    let c32 = [-c23[0], -c23[1], -c23[2]];
+    let c13 = cross(p[1], p[3]);
+    let c21 = cross(p[2], p[1]);
+    // orient3d(a, b, c, e) = −det[a − e, b − e, c − e].
+    let dets = [
+        -dot(p[1], c23),
+        -dot(p[0], c32),
+        -dot(p[0], c13),
+        -dot(p[0], c21),
+    ];
+    // Outward normals n = (b − a) × (c − a) = pa×pb + pb×pc + pc×pa (estimates).
+    let c01 = cross(p[0], p[1]);
+    let c02 = cross(p[0], p[2]);
+    let c03 = cross(p[0], p[3]);
+    let add3 = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
+        [a[0] + b[0] + c[0], a[1] + b[1] + c[1], a[2] + b[2] + c[2]]
+    };
+    let neg = |a: [f64; 3]| [-a[0], -a[1], -a[2]];
+    let normals = [
+        add3(neg(c21), c23, neg(c13)), // (1,2,3): p1×p2 + p2×p3 + p3×p1
+        add3(c03, c32, neg(c02)),      // (0,3,2): p0×p3 + p3×p2 + p2×p0
+        add3(c01, c13, neg(c03)),      // (0,1,3): p0×p1 + p1×p3 + p3×p0
+        add3(c02, c21, neg(c01)),      // (0,2,1): p0×p2 + p2×p1 + p1×p0
+    ];
+    let norms = normals.map(|n| dot(n, n));
+    let m: [f64; 3] = std::array::from_fn(|k| {
+        p[0][k]
+            .abs()
+            .max(p[1][k].abs())
+            .max(p[2][k].abs())
+            .max(p[3][k].abs())
+    });
+    (dets, norms, ORIENT3D_BOUND * (m[0] * m[1] * m[2]))
+}
+
+/// [`orient_direction`] plus the squared norm of the face normal (an estimate).
+#[inline(always)]
+pub fn orient_direction_with_normal(
+    a: [f64; 3],
+    b: [f64; 3],
+    c: [f64; 3],
+    v: [f64; 3],
+) -> (Option<f64>, f64) {
+    let (ux, uy, uz) = (b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+    let (wx, wy, wz) = (c[0] - a[0], c[1] - a[1], c[2] - a[2]);
+    let n = [wy * uz - wz * uy, wz * ux - wx * uz, wx * uy - wy * ux];
+    let n = [-n[0], -n[1], -n[2]];
+    let nn = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+    (orient_direction(a, b, c, v), nn)
+}
+
 /// Shewchuk's insphere determinant of t = (a, b, c, d) and e (positive when e is inside the
 /// sphere and `robust::orient3d(a, b, c, d) > 0`, i.e. when (a, b, c, d) is *negatively* oriented in
 /// CGAL's sign), or `None` when the filter cannot tell.

@@ -155,6 +155,51 @@ fn orient_direction_exact(a: [f64; 3], b: [f64; 3], c: [f64; 3], v: [f64; 3]) ->
     }
 }
 
+/// For each face i of the tetrahedron `t` (the face opposite vertex i, its vertices in the
+/// outward order of [`crate::ids::FACE_VERTICES`]), the exact [`orient3d`] of that face with
+/// the point e; for a positively oriented `t` the sign is positive where e is strictly
+/// outside face i. Equal to four [`orient3d`] calls, but the differences v − e and their
+/// cross products are shared, so the filter costs about one orientation's worth of work.
+///
+/// Also returns, for each face, the float estimates (det, |n|²) with det = n·(e − a) and
+/// n the face's outward normal, which callers may use for *margins* (never for signs).
+#[inline]
+#[must_use]
+pub fn faces_orient3d(t: &[[f64; 3]; 4], e: [f64; 3]) -> ([Orientation; 4], [[f64; 2]; 4]) {
+    let (dets, norms, bound) = filter::faces_orient3d(t, e);
+    let mut out = [Orientation::Zero; 4];
+    for i in 0..4 {
+        out[i] = if dets[i] > bound {
+            Orientation::Positive
+        } else if dets[i] < -bound {
+            Orientation::Negative
+        } else {
+            let [a, b, c] = crate::ids::FACE_VERTICES[i].map(|l| t[l]);
+            orient3d(a, b, c, e)
+        };
+    }
+    (out, std::array::from_fn(|i| [dets[i], norms[i]]))
+}
+
+/// [`faces_orient3d`] for a direction: for each face i of `t`, [`orient_direction`] of that
+/// face (outward order) with v, and the float estimates (n·v, |n|²).
+#[inline]
+#[must_use]
+pub fn faces_orient_direction(t: &[[f64; 3]; 4], v: [f64; 3]) -> ([Orientation; 4], [[f64; 2]; 4]) {
+    let mut out = [Orientation::Zero; 4];
+    let mut est = [[0.0; 2]; 4];
+    for i in 0..4 {
+        let [a, b, c] = crate::ids::FACE_VERTICES[i].map(|l| t[l]);
+        let (s, det, nn) = match filter::orient_direction_with_normal(a, b, c, v) {
+            (Some(d), nn) => (Orientation::from_f64(d), d, nn),
+            (None, nn) => (orient_direction_exact(a, b, c, v), 0.0, nn),
+        };
+        out[i] = s;
+        est[i] = [det, nn];
+    }
+    (out, est)
+}
+
 /// The exact sign of the 2D orientation of (a, b, c): positive when counter-clockwise.
 #[inline]
 #[must_use]
@@ -337,6 +382,46 @@ mod tests {
             assert_eq!(got, expect, "{p:?} {v:?}");
         }
         assert!(zeros > 20, "only {zeros} exact zeros exercised");
+    }
+
+    #[test]
+    fn face_batches_match_single_predicates() {
+        let mut rng = crate::delaunay::order::SplitMix(5);
+        let mut f = |grid: bool| {
+            let x = rng.next_u64() as f64 / u64::MAX as f64 * 4.0 - 2.0;
+            if grid {
+                (x * 2.0).round() / 2.0
+            } else {
+                x
+            }
+        };
+        for k in 0..4000 {
+            let grid = k % 2 == 0;
+            let t: [[f64; 3]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| f(grid)));
+            let e: [f64; 3] = std::array::from_fn(|_| f(grid));
+            let (s, est) = faces_orient3d(&t, e);
+            let (sd, estd) = faces_orient_direction(&t, e);
+            for i in 0..4 {
+                let [a, b, c] = crate::ids::FACE_VERTICES[i].map(|l| t[l]);
+                assert_eq!(s[i], orient3d(a, b, c, e), "{t:?} {e:?} face {i}");
+                assert_eq!(sd[i], orient_direction(a, b, c, e), "{t:?} {e:?} face {i}");
+                // The estimates: det has the sign, |n|² is the squared cross product.
+                let u: [f64; 3] = std::array::from_fn(|k| b[k] - a[k]);
+                let w: [f64; 3] = std::array::from_fn(|k| c[k] - a[k]);
+                let n = [
+                    u[1] * w[2] - u[2] * w[1],
+                    u[2] * w[0] - u[0] * w[2],
+                    u[0] * w[1] - u[1] * w[0],
+                ];
+                let nn = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+                for (est, sign) in [(est[i], s[i]), (estd[i], sd[i])] {
+                    assert!((est[1] - nn).abs() <= 1e-9 * (1.0 + nn), "{est:?} {nn}");
+                    if est[0] != 0.0 && sign != Orientation::Zero {
+                        assert_eq!(est[0] > 0.0, sign == Orientation::Positive);
+                    }
+                }
+            }
+        }
     }
 
     #[test]

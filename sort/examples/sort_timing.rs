@@ -1,0 +1,118 @@
+//! Times `Sorter` on a mesh file with the fixed camera of ../shared/peers/vtk_render.py
+//! (direction (0.35, −0.55, 1) from the bounding box's centre, 30° view angle, bounding
+//! sphere fitted), as `vtk_sort.py` does for VTK. Prints one JSON line.
+//!
+//! `cargo run --release -p tetvis-sort --example sort_timing -- MESH.vtu [REPEAT]`
+
+use std::time::Instant;
+
+use tetvis_mesh::TetMesh;
+use tetvis_sort::{Method, Sorter, View};
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// The eye of vtk_render.py's fixed camera, rotated by `deg` degrees about the view-up axis
+/// (0, 1, 0) through the focal point (VTK's Azimuth).
+fn eye(b: &tetvis_mesh::Bounds, deg: f64) -> [f64; 3] {
+    let c: [f64; 3] = std::array::from_fn(|k| 0.5 * (b.min[k] + b.max[k]));
+    let r = 0.5
+        * (0..3)
+            .map(|k| (b.max[k] - b.min[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+    let dir = [0.35, -0.55, 1.0f64];
+    let n = dir.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let d = r / 15f64.to_radians().sin();
+    let v: [f64; 3] = std::array::from_fn(|k| d * dir[k] / n);
+    let (s, co) = deg.to_radians().sin_cos();
+    [
+        c[0] + co * v[0] + s * v[2],
+        c[1] + v[1],
+        c[2] - s * v[0] + co * v[2],
+    ]
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let path = std::env::args()
+        .nth(1)
+        .ok_or("usage: sort_timing MESH [REPEAT]")?;
+    let repeat: usize = std::env::args().nth(2).map_or(Ok(5), |s| s.parse())?;
+    let (mesh, _) = TetMesh::from_dataset(tetvis_mesh::io::read(std::path::Path::new(&path))?)?;
+    let b = mesh.bounds().ok_or("empty mesh")?;
+    if std::env::var_os("TETVIS_SORT_TIMING").is_some() {
+        locality(&mesh);
+    }
+    let t = Instant::now();
+    mesh.adjacency();
+    let adjacency_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let mut s = Sorter::new(&mesh, Method::Mpvo)?;
+    let build_s = t.elapsed().as_secs_f64();
+    let view = View::Perspective { eye: eye(&b, 0.0) };
+    let t = Instant::now();
+    let (_, first) = s.sort(&view)?;
+    let first_s = t.elapsed().as_secs_f64();
+    let mut fresh = Vec::new();
+    let mut resort = Vec::new();
+    let mut evaluated = 0;
+    for i in 0..repeat {
+        s.forget_view();
+        let t = Instant::now();
+        s.sort(&view)?;
+        fresh.push(t.elapsed().as_secs_f64());
+        // A 1-degree camera move from the view just sorted.
+        let moved = View::Perspective {
+            eye: eye(&b, if i % 2 == 0 { 1.0 } else { -1.0 }),
+        };
+        let t = Instant::now();
+        s.sort(&moved)?;
+        resort.push(t.elapsed().as_secs_f64());
+        evaluated = s.faces_evaluated();
+    }
+    println!(
+        "{{\"mesh\": \"{}\", \"cells\": {}, \"convex\": {}, \"exact\": {}, \"cycles\": {}, \
+         \"adjacency_s\": {:.4}, \"sorter_new_s\": {:.4}, \"first_sort_s\": {:.4}, \
+         \"fresh_sort_median_s\": {:.4}, \"resort_1deg_median_s\": {:.4}, \
+         \"resort_faces_evaluated\": {}, \"sorter_bytes_per_cell\": {:.1}, \"constraints\": {}}}",
+        std::path::Path::new(&path)
+            .file_name()
+            .map_or(path.clone(), |f| f.to_string_lossy().into()),
+        mesh.num_cells(),
+        s.is_convex(),
+        first.exact,
+        first.cycles.len(),
+        adjacency_s,
+        build_s,
+        first_s,
+        median(fresh),
+        median(resort),
+        evaluated,
+        s.heap_bytes() as f64 / mesh.num_cells() as f64,
+        first.constraints,
+    );
+    Ok(())
+}
+
+#[allow(dead_code)]
+fn locality(mesh: &TetMesh) {
+    let nb = mesh.adjacency().as_slice();
+    let mut hist = [0usize; 8];
+    for (k, &t) in nb.iter().enumerate() {
+        if t == u32::MAX {
+            continue;
+        }
+        let d = (t as i64 - (k / 4) as i64).unsigned_abs();
+        let b = match d {
+            0..=15 => 0,
+            16..=255 => 1,
+            256..=4095 => 2,
+            4096..=65535 => 3,
+            _ => 4,
+        };
+        hist[b] += 1;
+    }
+    eprintln!("neighbour distance histogram (<16, <256, <4k, <64k, more): {hist:?}");
+}
