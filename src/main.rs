@@ -24,7 +24,9 @@ mod delaunay;
 mod info;
 mod load;
 mod progress;
+mod sort;
 mod validate;
+mod view_args;
 
 use std::process::ExitCode;
 
@@ -54,6 +56,8 @@ enum Command {
     Delaunay(delaunay::Args),
     /// Check exactly that a mesh is the Delaunay tetrahedralization of its points; exits 1 when not.
     CheckDelaunay(check_delaunay::Args),
+    /// Order the cells back to front (or front to back) for a view, exactly; writes the order.
+    Sort(sort::Args),
 }
 
 /// How a subcommand failed.
@@ -90,6 +94,7 @@ fn main() -> ExitCode {
         Command::Validate(a) => validate::run(a, cli.quiet),
         Command::Delaunay(a) => delaunay::run(a, cli.quiet),
         Command::CheckDelaunay(a) => check_delaunay::run(a, cli.quiet),
+        Command::Sort(a) => sort::run(a, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -52,6 +52,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut s = Sorter::new(&mesh, Method::Mpvo)?;
     let build_s = t.elapsed().as_secs_f64();
     let view = View::Perspective { eye: eye(&b, 0.0) };
+    if std::env::var_os("TETVIS_SORT_TIMING").is_some() {
+        boundary_probe(&mesh, &view);
+    }
     let t = Instant::now();
     let (_, first) = s.sort(&view)?;
     let first_s = t.elapsed().as_secs_f64();
@@ -115,4 +118,16 @@ fn locality(mesh: &TetMesh) {
         hist[b] += 1;
     }
     eprintln!("neighbour distance histogram (<16, <256, <4k, <64k, more): {hist:?}");
+}
+
+#[allow(dead_code)]
+fn boundary_probe(mesh: &TetMesh, view: &View) {
+    let t = Instant::now();
+    let (edges, stats) = tetvis_sort::boundary::constraints(mesh, view);
+    eprintln!(
+        "boundary: {:.4} s, {} edges, {:?}",
+        t.elapsed().as_secs_f64(),
+        edges.len(),
+        stats
+    );
 }

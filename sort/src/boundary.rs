@@ -18,6 +18,9 @@ use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::predicates::{orient3d, Orientation};
 use tetvis_mesh::TetMesh;
 
+use crate::occlusion::{occlusion, Occlusion};
+use crate::View;
+
 /// Whether the mesh is convex, exactly: its cells are face-connected, every boundary edge
 /// joins exactly two boundary faces, and no boundary edge is reflex (the fourth vertex of one
 /// face is never strictly outside the plane of the other). A connected set whose boundary is
@@ -89,6 +92,378 @@ pub fn is_convex(mesh: &TetMesh) -> bool {
         i = j;
     }
     true
+}
+
+/// Statistics of one pass of [`constraints`].
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct BoundaryStats {
+    /// Boundary faces facing the viewer (entries) and facing away (exits).
+    pub front_faces: usize,
+    /// Faces facing away.
+    pub back_faces: usize,
+    /// (exit, entry) pairs whose screen boxes overlap.
+    pub candidates: usize,
+    /// Pairs decided by the exact occlusion test.
+    pub exact_tests: usize,
+    /// Pairs of cells whose interiors intersect (the mesh overlaps itself).
+    pub intersecting: usize,
+}
+
+/// A boundary face projected to one screen: its cell, its box on that screen.
+#[derive(Copy, Clone, Debug)]
+struct Item {
+    cell: u32,
+    lo: [f64; 2],
+    hi: [f64; 2],
+    /// The cell's depth range (float estimate).
+    depth: (f64, f64),
+}
+
+/// The screens a view projects onto: one plane for an orthographic view, the six faces of a
+/// cube around the eye for a perspective one (so that an eye inside the mesh, or cells
+/// behind it, are handled). Every projected box is rounded outward, so that the candidate
+/// pairs are a superset of the pairs that truly overlap.
+enum Screens {
+    Plane { u: [f64; 3], w: [f64; 3] },
+    Cube { eye: [f64; 3], frame: [[f64; 3]; 3] },
+}
+
+fn normalize(v: [f64; 3]) -> [f64; 3] {
+    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    [v[0] / n, v[1] / n, v[2] / n]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// An orthonormal frame whose third axis is `z`.
+fn frame(z: [f64; 3]) -> [[f64; 3]; 3] {
+    let z = normalize(z);
+    let a = if z[0].abs() < 0.6 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let u = normalize(cross(a, z));
+    let w = cross(z, u);
+    [u, w, z]
+}
+
+/// Relative outward rounding of projected boxes: far above the rounding error of the
+/// projection (a few ulps), far below any real gap that matters.
+const PAD: f64 = 1e-9;
+
+impl Screens {
+    fn new(view: &View, centre: [f64; 3]) -> Self {
+        match view {
+            View::Orthographic { direction } => {
+                let [u, w, _] = frame(*direction);
+                Self::Plane { u, w }
+            }
+            View::Perspective { eye } => {
+                let d = [centre[0] - eye[0], centre[1] - eye[1], centre[2] - eye[2]];
+                let f = if dot(d, d) > 0.0 {
+                    frame(d)
+                } else {
+                    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+                };
+                Self::Cube {
+                    eye: *eye,
+                    frame: f,
+                }
+            }
+        }
+    }
+
+    fn count(&self) -> usize {
+        match self {
+            Self::Plane { .. } => 1,
+            Self::Cube { .. } => 6,
+        }
+    }
+
+    /// Calls `emit(screen, lo, hi)` for every screen the triangle may appear on, with a box
+    /// (rounded outward) containing its projection there.
+    fn project(&self, tri: [[f64; 3]; 3], mut emit: impl FnMut(usize, [f64; 2], [f64; 2])) {
+        match self {
+            Self::Plane { u, w } => {
+                let mut lo = [f64::INFINITY; 2];
+                let mut hi = [f64::NEG_INFINITY; 2];
+                let mut m = 0.0f64;
+                for p in tri {
+                    let q = [dot(p, *u), dot(p, *w)];
+                    for k in 0..2 {
+                        lo[k] = lo[k].min(q[k]);
+                        hi[k] = hi[k].max(q[k]);
+                        m = m.max(q[k].abs());
+                    }
+                    m = m.max(p.iter().fold(0.0, |a, x| a.max(x.abs())));
+                }
+                let pad = PAD * m + f64::MIN_POSITIVE;
+                emit(0, [lo[0] - pad, lo[1] - pad], [hi[0] + pad, hi[1] + pad]);
+            }
+            Self::Cube { eye, frame } => {
+                // Directions in the cube's frame.
+                let d: [[f64; 3]; 3] = tri.map(|p| {
+                    let r = [p[0] - eye[0], p[1] - eye[1], p[2] - eye[2]];
+                    [dot(r, frame[0]), dot(r, frame[1]), dot(r, frame[2])]
+                });
+                for axis in 0..3 {
+                    for sign in [1.0, -1.0] {
+                        let screen = 2 * axis + usize::from(sign < 0.0);
+                        let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+                        // Clip the triangle to the half-space sign·d[axis] > 0 (with a margin
+                        // that keeps the division finite), then take the box of the central
+                        // projection of the clipped polygon: the projection of a convex
+                        // polygon in that half-space is the hull of its vertices' images.
+                        let depth = |q: &[f64; 3]| sign * q[axis];
+                        let size = |q: &[f64; 3]| q[0].abs().max(q[1].abs()).max(q[2].abs());
+                        let keep = |q: &[f64; 3]| depth(q) > 1e-7 * size(q);
+                        if d.iter().all(|q| !keep(q)) && d.iter().all(|q| depth(q) <= 0.0) {
+                            continue;
+                        }
+                        let mut poly: [[f64; 3]; 4] = [[0.0; 3]; 4];
+                        let mut n = 0;
+                        for k in 0..3 {
+                            let (p, q) = (d[k], d[(k + 1) % 3]);
+                            let (dp, dq) = (depth(&p), depth(&q));
+                            if dp > 0.0 {
+                                poly[n] = p;
+                                n += 1;
+                            }
+                            if (dp > 0.0) != (dq > 0.0) {
+                                // The crossing of the plane depth = 0 itself projects to
+                                // infinity: it means "the box reaches the screen's edge".
+                                let t = dp / (dp - dq);
+                                let x: [f64; 3] = std::array::from_fn(|c| p[c] + t * (q[c] - p[c]));
+                                poly[n] = x;
+                                n += 1;
+                            }
+                        }
+                        let mut lo = [f64::INFINITY; 2];
+                        let mut hi = [f64::NEG_INFINITY; 2];
+                        for q in &poly[..n] {
+                            let z = depth(q);
+                            let s = size(q);
+                            let (x, y) = if z > 1e-7 * s {
+                                (q[a] / z, q[b] / z)
+                            } else {
+                                // At or near the depth-0 plane: unbounded in the direction of
+                                // the point.
+                                (q[a].signum() * f64::INFINITY, q[b].signum() * f64::INFINITY)
+                            };
+                            for (k, v) in [x, y].into_iter().enumerate() {
+                                let v = if v.is_nan() { 0.0 } else { v };
+                                lo[k] = lo[k].min(v);
+                                hi[k] = hi[k].max(v);
+                            }
+                            if z <= 1e-7 * s {
+                                // Unknown along the other axis too: widen fully where zero.
+                                for k in 0..2 {
+                                    if [q[a], q[b]][k] == 0.0 {
+                                        lo[k] = f64::NEG_INFINITY;
+                                        hi[k] = f64::INFINITY;
+                                    }
+                                }
+                            }
+                        }
+                        // Clamp to the face's square (with the pad), skip if outside it.
+                        let lim = 1.0 + 1e-6;
+                        let lo = lo.map(|v| (v - PAD * (1.0 + v.abs())).max(-lim));
+                        let hi = hi.map(|v| (v + PAD * (1.0 + v.abs())).min(lim));
+                        if lo[0] <= hi[0] && lo[1] <= hi[1] {
+                            emit(screen, lo, hi);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The extra constraints for `view`: edges `(from, to)` between cells of the input mesh
+/// (`from` drawn first, back to front), one for every exit face of a cell X and entry face of
+/// another cell Y whose projections overlap and where X is in front of Y — then Y → X. Pairs
+/// where Y is in front need no edge (see the module docs: the ray went from Y to X inside
+/// the mesh, or left and re-entered in between, which other pairs cover).
+///
+/// Candidates come from a grid over each screen; a pair is decided by [`occlusion`] unless
+/// the float depth ranges of the two cells are separated by far more than their rounding
+/// error (then Y is certainly in front of X wherever they overlap, and no edge is needed).
+///
+/// [`occlusion`]: crate::occlusion::occlusion
+#[must_use]
+pub fn constraints(mesh: &TetMesh, view: &View) -> (Vec<(u32, u32)>, BoundaryStats) {
+    use rayon::prelude::*;
+
+    let mut stats = BoundaryStats::default();
+    let Some(bounds) = mesh.bounds() else {
+        return (Vec::new(), stats);
+    };
+    let centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (bounds.min[k] + bounds.max[k]));
+    let screens = Screens::new(view, centre);
+    let pts = mesh.points();
+    let cells = mesh.cells();
+    // Depth range of a cell (float, with its rounding margin).
+    let range = |c: u32| -> (f64, f64) {
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        for &v in &cells[c as usize] {
+            let d = match view {
+                View::Perspective { eye } => {
+                    let p = pts[v as usize];
+                    let r = [p[0] - eye[0], p[1] - eye[1], p[2] - eye[2]];
+                    dot(r, r).sqrt()
+                }
+                View::Orthographic { direction } => dot(pts[v as usize], normalize(*direction)),
+            };
+            lo = lo.min(d);
+            hi = hi.max(d);
+        }
+        (lo, hi)
+    };
+    // Items per screen: (entries, exits).
+    let mut items: Vec<(Vec<Item>, Vec<Item>)> =
+        (0..screens.count()).map(|_| Default::default()).collect();
+    for f in mesh.adjacency().boundary_faces() {
+        let cell = cells[f.cell.index()];
+        let tri = FACE_VERTICES[f.local as usize].map(|l| pts[cell[l] as usize]);
+        let entry = match view.side(tri[0], tri[1], tri[2]) {
+            Orientation::Positive => true,
+            Orientation::Negative => false,
+            Orientation::Zero => continue,
+        };
+        if entry {
+            stats.front_faces += 1;
+        } else {
+            stats.back_faces += 1;
+        }
+        let c = f.cell.0;
+        let depth = range(c);
+        screens.project(tri, |s, lo, hi| {
+            let it = Item {
+                cell: c,
+                lo,
+                hi,
+                depth,
+            };
+            if entry {
+                items[s].0.push(it);
+            } else {
+                items[s].1.push(it);
+            }
+        });
+    }
+    let scale = (0..3)
+        .map(|k| bounds.max[k].abs().max(bounds.min[k].abs()))
+        .fold(0.0, f64::max)
+        + match view {
+            View::Perspective { eye } => eye.iter().fold(0.0f64, |a, x| a.max(x.abs())),
+            View::Orthographic { .. } => 0.0,
+        };
+    let margin = 1e-9 * scale;
+    let mut edges = Vec::new();
+    for (entries, exits) in &items {
+        if entries.is_empty() || exits.is_empty() {
+            continue;
+        }
+        // A grid over the boxes' common extent, about one exit per cell of the grid.
+        let mut lo = [f64::INFINITY; 2];
+        let mut hi = [f64::NEG_INFINITY; 2];
+        for it in entries.iter().chain(exits) {
+            for k in 0..2 {
+                lo[k] = lo[k].min(it.lo[k]);
+                hi[k] = hi[k].max(it.hi[k]);
+            }
+        }
+        let g = ((exits.len().min(entries.len()) as f64).sqrt().ceil() as usize).clamp(1, 1024);
+        let cell_of = |x: f64, k: usize| -> usize {
+            let w = hi[k] - lo[k];
+            if w <= 0.0 || !w.is_finite() {
+                return 0;
+            }
+            (((x - lo[k]) / w * g as f64) as usize).min(g - 1)
+        };
+        let bin = |it: &Item| -> (usize, usize, usize, usize) {
+            (
+                cell_of(it.lo[0], 0),
+                cell_of(it.hi[0], 0),
+                cell_of(it.lo[1], 1),
+                cell_of(it.hi[1], 1),
+            )
+        };
+        let mut bins_in: Vec<Vec<u32>> = vec![Vec::new(); g * g];
+        for (k, it) in entries.iter().enumerate() {
+            let (x0, x1, y0, y1) = bin(it);
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    bins_in[y * g + x].push(k as u32);
+                }
+            }
+        }
+        // Each exit against the entries in its bins; a pair is taken in the bin holding the
+        // low corner of the two boxes' intersection only, so it is tested once per screen.
+        let found: Vec<(Vec<(u32, u32)>, BoundaryStats)> = exits
+            .par_iter()
+            .with_min_len(256)
+            .map(|x| {
+                let mut out = Vec::new();
+                let mut st = BoundaryStats::default();
+                let (x0, x1, y0, y1) = bin(x);
+                let xr = x.depth;
+                let xt = cells[x.cell as usize].map(|v| pts[v as usize]);
+                for by in y0..=y1 {
+                    for bx in x0..=x1 {
+                        for &e in &bins_in[by * g + bx] {
+                            let y = &entries[e as usize];
+                            if y.cell == x.cell
+                                || y.lo[0] > x.hi[0]
+                                || y.hi[0] < x.lo[0]
+                                || y.lo[1] > x.hi[1]
+                                || y.hi[1] < x.lo[1]
+                            {
+                                continue;
+                            }
+                            let corner = [x.lo[0].max(y.lo[0]), x.lo[1].max(y.lo[1])];
+                            if (cell_of(corner[0], 0), cell_of(corner[1], 1)) != (bx, by) {
+                                continue;
+                            }
+                            st.candidates += 1;
+                            if y.depth.1 + margin < xr.0 {
+                                continue; // Y entirely nearer than X: Y in front.
+                            }
+                            st.exact_tests += 1;
+                            let yt = cells[y.cell as usize].map(|v| pts[v as usize]);
+                            match occlusion(view, &xt, &yt) {
+                                Occlusion::FirstInFront => out.push((y.cell, x.cell)),
+                                Occlusion::Intersecting => st.intersecting += 1,
+                                _ => {}
+                            }
+                        }
+                    }
+                }
+                (out, st)
+            })
+            .collect();
+        for (out, st) in found {
+            edges.extend(out);
+            stats.candidates += st.candidates;
+            stats.exact_tests += st.exact_tests;
+            stats.intersecting += st.intersecting;
+        }
+    }
+    edges.sort_unstable();
+    edges.dedup();
+    (edges, stats)
 }
 
 #[cfg(test)]

@@ -140,6 +140,9 @@ fn to_i8(o: Orientation) -> i8 {
 /// then its antisymmetry gives every permutation).
 struct Signs<'v> {
     p: [[f64; 3]; 8],
+    /// For each point, the first index with the same coordinates: cells that share vertices
+    /// (neighbours, as in a mesh) give exact zeros without calling the exact arithmetic.
+    canon: [usize; 8],
     view: &'v View,
     side: [i8; 56],
     orient: [i8; 70],
@@ -148,6 +151,7 @@ struct Signs<'v> {
 impl Signs<'_> {
     /// `view.side(p[i], p[j], p[k])` as −1, 0 or 1.
     fn side(&mut self, i: usize, j: usize, k: usize) -> i8 {
+        let [i, j, k] = [i, j, k].map(|x| self.canon[x]);
         if i == j || j == k || i == k {
             return 0;
         }
@@ -166,6 +170,7 @@ impl Signs<'_> {
 
     /// `orient3d(p[i], p[j], p[k], p[l])` as −1, 0 or 1.
     fn orient(&mut self, i: usize, j: usize, k: usize, l: usize) -> i8 {
+        let [i, j, k, l] = [i, j, k, l].map(|x| self.canon[x]);
         if i == j || i == k || i == l || j == k || j == l || k == l {
             return 0;
         }
@@ -288,8 +293,11 @@ pub fn occlusion(view: &View, a: &[[f64; 3]; 4], b: &[[f64; 3]; 4]) -> Occlusion
     {
         return Occlusion::Disjoint;
     }
+    let p = [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]];
+    let canon = std::array::from_fn(|k| (0..k).find(|&j| p[j] == p[k]).unwrap_or(k));
     let mut s = Signs {
-        p: [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]],
+        p,
+        canon,
         view,
         side: [UNKNOWN; 56],
         orient: [UNKNOWN; 70],
@@ -303,7 +311,7 @@ pub fn occlusion(view: &View, a: &[[f64; 3]; 4], b: &[[f64; 3]; 4]) -> Occlusion
     // 2. A plane separating them: the viewer's side of it decides.
     for &(i, j, k) in &TRIPLES {
         if let Some(a_side) = separates(|m| s.orient(i, j, k, m)) {
-            let viewer = to_i8(view.side(s.p[i], s.p[j], s.p[k]));
+            let viewer = s.side(i, j, k);
             return if viewer == a_side {
                 Occlusion::FirstInFront
             } else if viewer == -a_side {

@@ -178,13 +178,23 @@ impl<'m> Sorter<'m> {
             return Err(SortError::Unsupported("no face table".into()));
         };
         self.sides.update(mesh, view);
-        let extra = Extra::default();
-        if !self.convex {
-            report.caveat(
-                "the mesh is not convex and boundary constraints are not available: the order \
-                 is exact only for pairs of cells a ray meets without leaving the mesh",
-            );
-        }
+        let extra = if self.convex {
+            Extra::default()
+        } else {
+            let (edges, stats) = boundary::constraints(mesh, view);
+            if stats.intersecting > 0 {
+                report.caveat(format!(
+                    "{} pairs of boundary cells have intersecting interiors: the mesh overlaps \
+                     itself and no order is correct for them",
+                    stats.intersecting
+                ));
+            }
+            let edges = edges
+                .into_iter()
+                .map(|(a, b)| (faces.spatial(a), faces.spatial(b)))
+                .collect();
+            Extra::new(mesh.num_cells(), edges)
+        };
         let mask = self.sides.mask();
         report.constraints = mask
             .iter()
