@@ -27,6 +27,9 @@ pub struct Loaded {
     pub fields: Vec<FieldSummary>,
     /// Seconds spent reading the file and converting it.
     pub read_seconds: f64,
+    /// The grid itself, when the file held one and the caller asked to keep it
+    /// ([`load_keeping_grid`]).
+    pub source_grid: Option<tetvis::mesh::Grid>,
 }
 
 /// A field's name, association, component count and range.
@@ -95,6 +98,15 @@ pub fn read_dataset(
 
 /// Reads and converts the input.
 pub fn load(args: &InputArgs, stages: &Stages) -> anyhow::Result<Loaded> {
+    load_inner(args, stages, false)
+}
+
+/// [`load`], keeping a copy of the grid when the file holds one (for the lattice order).
+pub fn load_keeping_grid(args: &InputArgs, stages: &Stages) -> anyhow::Result<Loaded> {
+    load_inner(args, stages, true)
+}
+
+fn load_inner(args: &InputArgs, stages: &Stages, keep_grid: bool) -> anyhow::Result<Loaded> {
     let path = args.file.as_path();
     let t0 = Instant::now();
     let (format, data, _) = read_dataset(args, stages)?;
@@ -122,6 +134,10 @@ pub fn load(args: &InputArgs, stages: &Stages) -> anyhow::Result<Loaded> {
             )
         }
     };
+    let source_grid = match &data {
+        Dataset::Grid(g) if keep_grid => Some(g.clone()),
+        _ => None,
+    };
     stages.stage(format!("converting {} to tetrahedra", display_name(path)));
     let (mesh, conversion) = TetMesh::from_dataset(data)
         .with_context(|| format!("{}: not a valid mesh", path.display()))?;
@@ -134,6 +150,7 @@ pub fn load(args: &InputArgs, stages: &Stages) -> anyhow::Result<Loaded> {
         conversion,
         fields,
         read_seconds,
+        source_grid,
     })
 }
 

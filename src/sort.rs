@@ -7,7 +7,7 @@ use serde_json::json;
 use tetvis::mesh::io;
 use tetvis::sort::{Method, Order, SortReport, Sorter};
 
-use crate::load::{load, InputArgs};
+use crate::load::{load_keeping_grid, InputArgs};
 use crate::progress::Stages;
 use crate::view_args::ViewArgs;
 use crate::Failure;
@@ -95,7 +95,7 @@ fn order_text(order: &Order) -> String {
 /// Runs `tetvis sort`.
 pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     let stages = Stages::new(quiet);
-    let loaded = load(&args.input, &stages)?;
+    let loaded = load_keeping_grid(&args.input, &stages)?;
     let file = args.input.file.display().to_string();
     let view = args.view.view();
     view.validate()
@@ -105,8 +105,16 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         loaded.mesh.num_cells(),
         Method::from(args.method).name()
     ));
-    let mut sorter = Sorter::new(&loaded.mesh, args.method.into())
-        .with_context(|| format!("{file}: cannot sort"))?;
+    let sorter = match (&loaded.source_grid, args.method) {
+        (Some(grid), MethodArg::Lattice) => Sorter::for_grid(grid, &loaded.mesh),
+        (None, MethodArg::Lattice) => Err(tetvis::sort::SortError::Unsupported(
+            "the lattice method needs a structured grid file (VTK STRUCTURED_POINTS, \
+             RECTILINEAR_GRID or STRUCTURED_GRID, or PLOT3D); use mpvo for unstructured meshes"
+                .into(),
+        )),
+        (_, m) => Sorter::new(&loaded.mesh, m.into()),
+    };
+    let mut sorter = sorter.with_context(|| format!("{file}: cannot sort"))?;
     sorter.options.direction = args.view.direction();
     sorter.options.resolve_cycles = !args.no_split;
     let (order, report) = sorter

@@ -217,6 +217,32 @@ impl Screens {
                     let r = [p[0] - eye[0], p[1] - eye[1], p[2] - eye[2]];
                     [dot(r, frame[0]), dot(r, frame[1]), dot(r, frame[2])]
                 });
+                // Fast path: all three directions well inside one face's pyramid (strictly
+                // in front, |x|, |y| < depth): the projection is there and nowhere else.
+                for axis in 0..3 {
+                    'sign: for sign in [1.0f64, -1.0] {
+                        let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+                        let mut lo = [f64::INFINITY; 2];
+                        let mut hi = [f64::NEG_INFINITY; 2];
+                        for q in &d {
+                            let z = sign * q[axis];
+                            if z.is_nan()
+                                || z <= 0.0
+                                || q[a].abs() >= 0.99 * z
+                                || q[b].abs() >= 0.99 * z
+                            {
+                                continue 'sign;
+                            }
+                            let (x, y) = (q[a] / z, q[b] / z);
+                            lo = [lo[0].min(x), lo[1].min(y)];
+                            hi = [hi[0].max(x), hi[1].max(y)];
+                        }
+                        let lo = lo.map(|v| v - PAD * (1.0 + v.abs()));
+                        let hi = hi.map(|v| v + PAD * (1.0 + v.abs()));
+                        emit(2 * axis + usize::from(sign < 0.0), lo, hi);
+                        return;
+                    }
+                }
                 for axis in 0..3 {
                     for sign in [1.0, -1.0] {
                         let screen = 2 * axis + usize::from(sign < 0.0);
@@ -334,34 +360,50 @@ pub fn constraints(mesh: &TetMesh, view: &View) -> (Vec<(u32, u32)>, BoundarySta
     // Items per screen: (entries, exits).
     let mut items: Vec<(Vec<Item>, Vec<Item>)> =
         (0..screens.count()).map(|_| Default::default()).collect();
-    for f in mesh.adjacency().boundary_faces() {
-        let cell = cells[f.cell.index()];
-        let tri = FACE_VERTICES[f.local as usize].map(|l| pts[cell[l] as usize]);
-        let entry = match view.side(tri[0], tri[1], tri[2]) {
-            Orientation::Positive => true,
-            Orientation::Negative => false,
-            Orientation::Zero => continue,
-        };
+    // Classify and project in parallel; collected in face order, so deterministic.
+    let projected: Vec<(bool, Vec<(usize, Item)>)> = mesh
+        .adjacency()
+        .boundary_faces()
+        .par_iter()
+        .with_min_len(512)
+        .filter_map(|f| {
+            let cell = cells[f.cell.index()];
+            let tri = FACE_VERTICES[f.local as usize].map(|l| pts[cell[l] as usize]);
+            let entry = match view.side(tri[0], tri[1], tri[2]) {
+                Orientation::Positive => true,
+                Orientation::Negative => false,
+                Orientation::Zero => return None,
+            };
+            let c = f.cell.0;
+            let depth = range(c);
+            let mut out = Vec::new();
+            screens.project(tri, |s, lo, hi| {
+                out.push((
+                    s,
+                    Item {
+                        cell: c,
+                        lo,
+                        hi,
+                        depth,
+                    },
+                ));
+            });
+            Some((entry, out))
+        })
+        .collect();
+    for (entry, out) in projected {
         if entry {
             stats.front_faces += 1;
         } else {
             stats.back_faces += 1;
         }
-        let c = f.cell.0;
-        let depth = range(c);
-        screens.project(tri, |s, lo, hi| {
-            let it = Item {
-                cell: c,
-                lo,
-                hi,
-                depth,
-            };
+        for (s, it) in out {
             if entry {
                 items[s].0.push(it);
             } else {
                 items[s].1.push(it);
             }
-        });
+        }
     }
     let scale = (0..3)
         .map(|k| bounds.max[k].abs().max(bounds.min[k].abs()))
@@ -410,6 +452,17 @@ pub fn constraints(mesh: &TetMesh, view: &View) -> (Vec<(u32, u32)>, BoundarySta
                 }
             }
         }
+        // Farthest entries first in each bin: an exit stops scanning at the first entry that
+        // lies entirely nearer than itself (no edge is needed for those).
+        for b in &mut bins_in {
+            b.sort_by(|&p, &q| {
+                entries[q as usize]
+                    .depth
+                    .1
+                    .total_cmp(&entries[p as usize].depth.1)
+                    .then(p.cmp(&q))
+            });
+        }
         // Each exit against the entries in its bins; a pair is taken in the bin holding the
         // low corner of the two boxes' intersection only, so it is tested once per screen.
         let found: Vec<(Vec<(u32, u32)>, BoundaryStats)> = exits
@@ -425,6 +478,9 @@ pub fn constraints(mesh: &TetMesh, view: &View) -> (Vec<(u32, u32)>, BoundarySta
                     for bx in x0..=x1 {
                         for &e in &bins_in[by * g + bx] {
                             let y = &entries[e as usize];
+                            if y.depth.1 + margin < xr.0 {
+                                break; // This and every later entry: nearer than X.
+                            }
                             if y.cell == x.cell
                                 || y.lo[0] > x.hi[0]
                                 || y.hi[0] < x.lo[0]
@@ -438,9 +494,6 @@ pub fn constraints(mesh: &TetMesh, view: &View) -> (Vec<(u32, u32)>, BoundarySta
                                 continue;
                             }
                             st.candidates += 1;
-                            if y.depth.1 + margin < xr.0 {
-                                continue; // Y entirely nearer than X: Y in front.
-                            }
                             st.exact_tests += 1;
                             let yt = cells[y.cell as usize].map(|v| pts[v as usize]);
                             match occlusion(view, &xt, &yt) {

@@ -522,7 +522,6 @@ impl Extra {
 pub fn kahn(faces: &Faces, mask: &[u8], extra: &Extra, order: &mut Vec<u32>) {
     let n = faces.perm.len();
     let mut m: Vec<u8> = faces.perm.par_iter().map(|&c| mask[c as usize]).collect();
-    let out_bits: Vec<u8> = m.par_iter().map(|&b| b & 0x0F).collect();
     let mut ext_in = extra.indegree.clone();
     order.clear();
     order.reserve_exact(n);
@@ -534,7 +533,8 @@ pub fn kahn(faces: &Faces, mask: &[u8], extra: &Extra, order: &mut Vec<u32>) {
     while let Some(c) = stack.pop() {
         order.push(c);
         let cu = c as usize;
-        let mut out = out_bits[cu];
+        // Only in-bits are ever cleared: the low nibble is still the cell's out-edges.
+        let mut out = m[cu] & 0x0F;
         let row = faces.nb[cu];
         while out != 0 {
             let i = out.trailing_zeros() as usize;

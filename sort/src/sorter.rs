@@ -16,8 +16,10 @@
 
 use std::time::Instant;
 
-use tetvis_mesh::TetMesh;
+use tetvis_mesh::{Grid, TetMesh};
 
+use crate::centroid::centroid_order;
+use crate::lattice::grid_tet_order;
 use crate::mpvo::{self, Extra, Faces, Sides};
 use crate::report::{Order, SortReport};
 use crate::view::{Direction, View};
@@ -74,6 +76,8 @@ impl Default for SortOptions {
 #[derive(Debug)]
 pub struct Sorter<'m> {
     mesh: &'m TetMesh,
+    /// The grid the mesh was made from (lattice order only).
+    grid: Option<&'m Grid>,
     method: Method,
     /// The options; change them between sorts as needed.
     pub options: SortOptions,
@@ -94,18 +98,39 @@ impl<'m> Sorter<'m> {
             Method::Mpvo => (Some(Faces::build(mesh)?), boundary::is_convex(mesh)),
             Method::Lattice => {
                 return Err(SortError::Unsupported(
-                    "the lattice order needs a structured grid, not a tetrahedral mesh".into(),
+                    "the lattice order needs a structured grid (Sorter::for_grid), not a \
+                     tetrahedral mesh"
+                        .into(),
                 ))
             }
             _ => (None, false),
         };
         Ok(Self {
             mesh,
+            grid: None,
             method,
             options: SortOptions::default(),
             faces,
             sides: Sides::default(),
             convex,
+        })
+    }
+
+    /// Prepares the lattice order of `tets`, the tetrahedra [`Grid::to_tet_mesh`] made from
+    /// `grid`: hexahedra ordered from the viewpoint, the tetrahedra of each ordered exactly
+    /// inside it. Exact for uniform and rectilinear grids.
+    ///
+    /// # Errors
+    /// None yet; a mismatch between `grid` and `tets` is reported by [`Sorter::sort`].
+    pub fn for_grid(grid: &'m Grid, tets: &'m TetMesh) -> Result<Self, SortError> {
+        Ok(Self {
+            mesh: tets,
+            grid: Some(grid),
+            method: Method::Lattice,
+            options: SortOptions::default(),
+            faces: None,
+            sides: Sides::default(),
+            convex: false,
         })
     }
 
@@ -148,18 +173,41 @@ impl<'m> Sorter<'m> {
         view.validate()?;
         let start = Instant::now();
         let mut report = SortReport::new(self.method);
-        let mut cells = match self.method {
-            Method::Mpvo => self.mpvo(view, &mut report)?,
-            other => {
-                return Err(SortError::Unsupported(format!(
-                    "method {} is not available here",
-                    other.name()
-                )))
+        let cells = match self.method {
+            Method::Mpvo => {
+                let mut cells = self.mpvo(view, &mut report)?;
+                if self.options.direction == Direction::FrontToBack {
+                    cells.reverse();
+                }
+                cells
+            }
+            Method::Centroid => {
+                report.caveat(
+                    "centroid depth order: approximate, not a visibility order in general \
+                     (large cells, non-convex meshes, cycles)",
+                );
+                let m = self.mesh;
+                centroid_order(m.points(), m.cells(), view, self.options.direction)?
+            }
+            Method::Lattice => {
+                let Some(grid) = self.grid else {
+                    return Err(SortError::Unsupported(
+                        "the lattice order needs a grid".into(),
+                    ));
+                };
+                let o = grid_tet_order(grid, self.mesh, view, self.options.direction)?;
+                if let Some(c) = o.caveat {
+                    report.caveat(c);
+                }
+                report.exact &= o.exact;
+                o.cells
+            }
+            Method::Nns => {
+                return Err(SortError::Unsupported(
+                    "method nns is not available here".into(),
+                ))
             }
         };
-        if self.options.direction == Direction::FrontToBack {
-            cells.reverse();
-        }
         report.cells = cells.len();
         report.seconds = start.elapsed().as_secs_f64();
         Ok((

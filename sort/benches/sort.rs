@@ -1,0 +1,119 @@
+//! Sorting benchmarks (criterion) on the 1M-tet peer meshes, with the camera of
+//! ../shared/peers/vtk_render.py, so that the figures compare with VTK's
+//! `vtkCellCenterDepthSort` as `vtk_sort.py` measures it.
+//!
+//! `TETVIS_PEERS=~/tetvis-peers cargo bench -p tetvis-sort` (the meshes are
+//! `$TETVIS_PEERS/.data/meshes/{ball,torus,boxhole}_1m.vtu`, made by the peers'
+//! `make_meshes.py`); without them, a 200k-point Delaunay mesh and a carved copy stand in.
+//! The side-by-side run with VTK in one process tree is `scripts/bench_sort_vs_vtk.py`.
+
+// criterion's macros generate undocumented public functions.
+#![allow(missing_docs)]
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use tetvis_mesh::delaunay::{samples, triangulate, Options};
+use tetvis_mesh::{Bounds, TetMesh};
+use tetvis_sort::{Method, Sorter, View};
+
+/// The eye of vtk_render.py's fixed camera (direction (0.35, −0.55, 1) from the centre,
+/// bounding sphere fitted to a 30° view angle), turned by `deg` about the y axis.
+fn eye(b: &Bounds, deg: f64) -> [f64; 3] {
+    let c: [f64; 3] = std::array::from_fn(|k| 0.5 * (b.min[k] + b.max[k]));
+    let r = 0.5
+        * (0..3)
+            .map(|k| (b.max[k] - b.min[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+    let dir = [0.35, -0.55, 1.0f64];
+    let n = dir.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let d = r / 15f64.to_radians().sin();
+    let v: [f64; 3] = std::array::from_fn(|k| d * dir[k] / n);
+    let (s, co) = deg.to_radians().sin_cos();
+    [
+        c[0] + co * v[0] + s * v[2],
+        c[1] + v[1],
+        c[2] - s * v[0] + co * v[2],
+    ]
+}
+
+fn meshes() -> Vec<(String, TetMesh)> {
+    let mut out = Vec::new();
+    if let Some(dir) = std::env::var_os("TETVIS_PEERS") {
+        for name in ["ball_1m", "torus_1m", "boxhole_1m"] {
+            let p = std::path::Path::new(&dir)
+                .join(".data/meshes")
+                .join(format!("{name}.vtu"));
+            let Ok(d) = tetvis_mesh::io::read(&p) else {
+                eprintln!("skipping {name}: cannot read {}", p.display());
+                continue;
+            };
+            match TetMesh::from_dataset(d) {
+                Ok((m, _)) => out.push((name.to_string(), m)),
+                Err(e) => eprintln!("skipping {name}: {e}"),
+            }
+        }
+    }
+    if out.is_empty() {
+        let pts = samples::uniform(200_000, 1);
+        let m = match triangulate(&pts, &Options::DEFAULT) {
+            Ok(t) => t.mesh,
+            Err(e) => panic!("bench input: {e}"),
+        };
+        let hole: Vec<[u32; 4]> = m
+            .cells()
+            .iter()
+            .copied()
+            .filter(|c| {
+                let p = c.map(|v| m.points()[v as usize]);
+                let x = (p[0][0] + p[1][0] + p[2][0] + p[3][0]) / 4.0 - 0.5;
+                let y = (p[0][1] + p[1][1] + p[2][1] + p[3][1]) / 4.0 - 0.5;
+                x * x + y * y > 0.06
+            })
+            .collect();
+        let carved = match TetMesh::new(m.points().to_vec(), hole) {
+            Ok(c) => c,
+            Err(e) => panic!("bench input: {e}"),
+        };
+        out.push(("delaunay_200k".into(), m));
+        out.push(("delaunay_200k_hole".into(), carved));
+    }
+    out
+}
+
+fn bench(c: &mut Criterion) {
+    for (name, mesh) in meshes() {
+        let Some(b) = mesh.bounds() else { continue };
+        let view = View::Perspective { eye: eye(&b, 0.0) };
+        let mut g = c.benchmark_group(format!("sort/{name}"));
+        g.sample_size(10);
+        let mut s = match Sorter::new(&mesh, Method::Mpvo) {
+            Ok(s) => s,
+            Err(e) => panic!("{name}: {e}"),
+        };
+        g.bench_function("mpvo_from_scratch", |bch| {
+            bch.iter(|| {
+                s.forget_view();
+                s.sort(&view)
+            })
+        });
+        let mut flip = false;
+        g.bench_function("mpvo_resort_after_1_degree", |bch| {
+            bch.iter(|| {
+                flip = !flip;
+                s.sort(&View::Perspective {
+                    eye: eye(&b, if flip { 1.0 } else { 0.0 }),
+                })
+            })
+        });
+        g.bench_function("sorter_new", |bch| {
+            bch.iter(|| Sorter::new(&mesh, Method::Mpvo))
+        });
+        if let Ok(mut cs) = Sorter::new(&mesh, Method::Centroid) {
+            g.bench_function("centroid", |bch| bch.iter(|| cs.sort(&view)));
+        }
+        g.finish();
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
