@@ -1,1 +1,842 @@
-//! The exact pairwise relation of two tetrahedra for a view (being written).
+//! The exact pairwise relation of two tetrahedra for a view: which one hides the other.
+//!
+//! # Method
+//! Let A and B be non-flat tetrahedra (the eight vertices p₀…p₇, A's first). Two facts about
+//! convex polytopes reduce every question to signs of [`orient3d`] and [`View::side`] on the
+//! input points, with no constructed point:
+//!
+//! 1. **Some ray meets both interiors** ⟺ no *view plane* weakly separates A and B. A view
+//!    plane is a plane through the eye (perspective) or parallel to the direction
+//!    (orthographic). The weakly separating view planes form a pointed polyhedral cone
+//!    (A is not flat), so if there is one there is an extreme one, and that passes through
+//!    two vertices x, y of A ∪ B (with x, y and the eye not collinear, or x − y not parallel
+//!    to the direction). The side of a point z of the view plane through x and y is the sign
+//!    of `view.side(x, y, z)` (for an eye e: orient3d(x, y, z, e) = −orient3d(e, x, y, z)).
+//!    So the 28 pairs of vertices are the only candidates. For perspective this is the
+//!    statement about **half-lines**: the open cones of directions from the eye towards
+//!    int A and int B are disjoint exactly when a plane through the eye separates them, so
+//!    A and B in opposite directions from the eye are [`Occlusion::Disjoint`].
+//! 2. **The interiors are disjoint** ⟺ some plane weakly separates A and B. By the same
+//!    extreme-ray argument (in the 4-dimensional cone of planes), there is then one through
+//!    three non-collinear vertices of A ∪ B: a face plane of A or B, or a plane through an
+//!    edge of one and a vertex of the other. Those are all 56 triples of the eight
+//!    vertices, and the sides are signs of [`orient3d`] on input points. (This replaces the
+//!    usual edge–edge axes, whose planes through an edge parallel to another edge would need
+//!    a new five-point predicate.)
+//!
+//! If some ray meets both interiors and a plane H weakly separates them, every such ray
+//! crosses H once, from the viewer's side to the other: the cell on the viewer's side of H
+//! is in front, for every ray (the viewer cannot lie on H, or no ray would meet both). If
+//! no plane separates them the interiors intersect: [`Occlusion::Intersecting`]. Cells
+//! with disjoint interiors can never be ordered inconsistently by two rays, so
+//! `Intersecting` happens exactly when the interiors intersect.
+//!
+//! A query costs at most 56 view-plane signs and 70 orientations (each sign is computed
+//! once and cached), usually far fewer: the search stops at the first separating plane.
+
+use tetvis_mesh::predicates::{orient3d, Orientation};
+
+use crate::view::View;
+
+/// How two tetrahedra relate for a view.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Occlusion {
+    /// No ray from the viewer passes through the interiors of both (also when either is
+    /// flat).
+    Disjoint,
+    /// Some ray meets the interiors of both, and it meets the first one first (so the first
+    /// must be drawn after the second, back to front).
+    FirstInFront,
+    /// Some ray meets both, the second first.
+    SecondInFront,
+    /// The interiors intersect, or rays disagree (no order of the two is correct): such
+    /// cells must be split.
+    Intersecting,
+}
+
+impl Occlusion {
+    /// The relation with the two cells swapped.
+    #[must_use]
+    pub const fn swapped(self) -> Self {
+        match self {
+            Self::FirstInFront => Self::SecondInFront,
+            Self::SecondInFront => Self::FirstInFront,
+            other => other,
+        }
+    }
+}
+
+/// Index of the sorted triple i < j < k < 8 among the 56 triples.
+const RANK3: [u8; 512] = {
+    let mut t = [u8::MAX; 512];
+    let mut n = 0u8;
+    let mut i = 0;
+    while i < 8 {
+        let mut j = i + 1;
+        while j < 8 {
+            let mut k = j + 1;
+            while k < 8 {
+                t[(i << 6) | (j << 3) | k] = n;
+                n += 1;
+                k += 1;
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    t
+};
+
+/// Index of the sorted quadruple i < j < k < l < 8 among the 70 quadruples.
+const RANK4: [u8; 4096] = {
+    let mut t = [u8::MAX; 4096];
+    let mut n = 0u8;
+    let mut i = 0;
+    while i < 8 {
+        let mut j = i + 1;
+        while j < 8 {
+            let mut k = j + 1;
+            while k < 8 {
+                let mut l = k + 1;
+                while l < 8 {
+                    t[(i << 9) | (j << 6) | (k << 3) | l] = n;
+                    n += 1;
+                    l += 1;
+                }
+                k += 1;
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    t
+};
+
+/// Sorts `v` in place and says whether an odd number of swaps was needed.
+fn sort_parity<const N: usize>(v: &mut [usize; N]) -> bool {
+    let mut odd = false;
+    for i in 1..N {
+        let mut j = i;
+        while j > 0 && v[j - 1] > v[j] {
+            v.swap(j - 1, j);
+            odd = !odd;
+            j -= 1;
+        }
+    }
+    odd
+}
+
+const UNKNOWN: i8 = 2;
+
+fn to_i8(o: Orientation) -> i8 {
+    match o {
+        Orientation::Positive => 1,
+        Orientation::Negative => -1,
+        Orientation::Zero => 0,
+    }
+}
+
+/// The eight vertices and the signs computed so far (each determinant is evaluated once,
+/// then its antisymmetry gives every permutation).
+struct Signs<'v> {
+    p: [[f64; 3]; 8],
+    view: &'v View,
+    side: [i8; 56],
+    orient: [i8; 70],
+}
+
+impl Signs<'_> {
+    /// `view.side(p[i], p[j], p[k])` as −1, 0 or 1.
+    fn side(&mut self, i: usize, j: usize, k: usize) -> i8 {
+        if i == j || j == k || i == k {
+            return 0;
+        }
+        let mut s = [i, j, k];
+        let odd = sort_parity(&mut s);
+        let r = RANK3[(s[0] << 6) | (s[1] << 3) | s[2]] as usize;
+        if self.side[r] == UNKNOWN {
+            self.side[r] = to_i8(self.view.side(self.p[s[0]], self.p[s[1]], self.p[s[2]]));
+        }
+        if odd {
+            -self.side[r]
+        } else {
+            self.side[r]
+        }
+    }
+
+    /// `orient3d(p[i], p[j], p[k], p[l])` as −1, 0 or 1.
+    fn orient(&mut self, i: usize, j: usize, k: usize, l: usize) -> i8 {
+        if i == j || i == k || i == l || j == k || j == l || k == l {
+            return 0;
+        }
+        let mut s = [i, j, k, l];
+        let odd = sort_parity(&mut s);
+        let r = RANK4[(s[0] << 9) | (s[1] << 6) | (s[2] << 3) | s[3]] as usize;
+        if self.orient[r] == UNKNOWN {
+            let [a, b, c, d] = s.map(|x| self.p[x]);
+            self.orient[r] = to_i8(orient3d(a, b, c, d));
+        }
+        if odd {
+            -self.orient[r]
+        } else {
+            self.orient[r]
+        }
+    }
+}
+
+/// Whether the sign function `sign` over the eight vertices (A = 0..4, B = 4..8) weakly
+/// separates A from B, and if so the side A is on (−1 or 1). A plane with every sign zero
+/// (a degenerate one) separates nothing.
+fn separates(mut sign: impl FnMut(usize) -> i8) -> Option<i8> {
+    // Bit 0: a vertex of A is positive, 1: A negative, 2: B positive, 3: B negative.
+    let mut seen = 0u8;
+    for m in 0..8 {
+        let s = sign(m);
+        let bit = match (m < 4, s) {
+            (_, 0) => 0,
+            (true, 1) => 1,
+            (true, _) => 2,
+            (false, 1) => 4,
+            (false, _) => 8,
+        };
+        seen |= bit;
+        // A on the negative side needs no A positive and no B negative; the mirror needs
+        // no A negative and no B positive.
+        if seen & 0b1001 != 0 && seen & 0b0110 != 0 {
+            return None;
+        }
+    }
+    if seen == 0 {
+        None
+    } else if seen & 0b1001 == 0 {
+        Some(-1)
+    } else {
+        Some(1)
+    }
+}
+
+/// Candidate pairs for view planes: edges of A, edges of B, then one vertex of each.
+const PAIRS: [(usize, usize); 28] = {
+    let mut t = [(0usize, 0usize); 28];
+    let mut n = 0;
+    let mut half = 0;
+    while half < 2 {
+        let o = half * 4;
+        let mut i = 0;
+        while i < 4 {
+            let mut j = i + 1;
+            while j < 4 {
+                t[n] = (o + i, o + j);
+                n += 1;
+                j += 1;
+            }
+            i += 1;
+        }
+        half += 1;
+    }
+    let mut i = 0;
+    while i < 4 {
+        let mut j = 4;
+        while j < 8 {
+            t[n] = (i, j);
+            n += 1;
+            j += 1;
+        }
+        i += 1;
+    }
+    t
+};
+
+/// Candidate planes: the faces of A and B, then edge + vertex triples.
+const TRIPLES: [(usize, usize, usize); 56] = {
+    let mut t = [(0usize, 0usize, 0usize); 56];
+    let mut n = 0;
+    // Pass 0: triples inside A or inside B; pass 1: the mixed ones.
+    let mut pass = 0;
+    while pass < 2 {
+        let mut i = 0;
+        while i < 8 {
+            let mut j = i + 1;
+            while j < 8 {
+                let mut k = j + 1;
+                while k < 8 {
+                    let in_a = (i < 4) as usize + (j < 4) as usize + (k < 4) as usize;
+                    let pure = in_a == 0 || in_a == 3;
+                    if pure == (pass == 0) {
+                        t[n] = (i, j, k);
+                        n += 1;
+                    }
+                    k += 1;
+                }
+                j += 1;
+            }
+            i += 1;
+        }
+        pass += 1;
+    }
+    t
+};
+
+/// The exact relation of tetrahedra `a` and `b` for `view` (see the module docs). The
+/// vertex order of either cell does not matter; a flat cell has no interior and gives
+/// [`Occlusion::Disjoint`]. The view should pass [`View::validate`] and the coordinates be
+/// in the predicates' exact range.
+#[must_use]
+pub fn occlusion(view: &View, a: &[[f64; 3]; 4], b: &[[f64; 3]; 4]) -> Occlusion {
+    if orient3d(a[0], a[1], a[2], a[3]) == Orientation::Zero
+        || orient3d(b[0], b[1], b[2], b[3]) == Orientation::Zero
+    {
+        return Occlusion::Disjoint;
+    }
+    let mut s = Signs {
+        p: [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]],
+        view,
+        side: [UNKNOWN; 56],
+        orient: [UNKNOWN; 70],
+    };
+    // 1. A view plane separating them: no ray meets both interiors.
+    for &(i, j) in &PAIRS {
+        if separates(|m| s.side(i, j, m)).is_some() {
+            return Occlusion::Disjoint;
+        }
+    }
+    // 2. A plane separating them: the viewer's side of it decides.
+    for &(i, j, k) in &TRIPLES {
+        if let Some(a_side) = separates(|m| s.orient(i, j, k, m)) {
+            let viewer = to_i8(view.side(s.p[i], s.p[j], s.p[k]));
+            return if viewer == a_side {
+                Occlusion::FirstInFront
+            } else if viewer == -a_side {
+                Occlusion::SecondInFront
+            } else {
+                // Unreachable: a viewer on a separating plane sees no ray through both.
+                Occlusion::Disjoint
+            };
+        }
+    }
+    Occlusion::Intersecting
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    type Tet = [[f64; 3]; 4];
+
+    fn persp(e: [f64; 3]) -> View {
+        View::Perspective { eye: e }
+    }
+    fn ortho(d: [f64; 3]) -> View {
+        View::Orthographic { direction: d }
+    }
+
+    /// The unit corner tetrahedron scaled by `s` and moved to `o`.
+    fn corner(o: [f64; 3], s: f64) -> Tet {
+        [
+            o,
+            [o[0] + s, o[1], o[2]],
+            [o[0], o[1] + s, o[2]],
+            [o[0], o[1], o[2] + s],
+        ]
+    }
+
+    /// Checks `occlusion(a, b)` against `want`, for every vertex order of either cell
+    /// tried (all 24 of `a`, a few of `b`) and for the swapped pair.
+    fn check(view: &View, a: &Tet, b: &Tet, want: Occlusion) {
+        let perms = permutations();
+        for pa in &perms {
+            let a2 = pa.map(|i| a[i]);
+            for pb in perms.iter().step_by(5) {
+                let b2 = pb.map(|i| b[i]);
+                assert_eq!(occlusion(view, &a2, &b2), want, "{view:?} {a2:?} {b2:?}");
+                assert_eq!(occlusion(view, &b2, &a2), want.swapped());
+            }
+        }
+    }
+
+    fn permutations() -> Vec<[usize; 4]> {
+        let mut v = Vec::new();
+        for i in 0..4 {
+            for j in 0..4 {
+                for k in 0..4 {
+                    for l in 0..4 {
+                        let p = [i, j, k, l];
+                        let mut seen = [false; 4];
+                        p.iter().for_each(|&x| seen[x] = true);
+                        if seen.iter().all(|&x| x) {
+                            v.push(p);
+                        }
+                    }
+                }
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn tables_are_complete() {
+        assert_eq!(RANK3.iter().filter(|&&r| r != u8::MAX).count(), 56);
+        assert_eq!(RANK4.iter().filter(|&&r| r != u8::MAX).count(), 70);
+        let mut t = TRIPLES.to_vec();
+        t.sort_unstable();
+        t.dedup();
+        assert_eq!(t.len(), 56);
+        let mut p = PAIRS.to_vec();
+        p.sort_unstable();
+        p.dedup();
+        assert_eq!(p.len(), 28);
+    }
+
+    #[test]
+    fn stacked_tets() {
+        let low = corner([0.0, 0.0, 0.0], 1.0);
+        let high = corner([0.0, 0.0, 2.0], 1.0);
+        check(
+            &persp([0.2, 0.2, 10.0]),
+            &low,
+            &high,
+            Occlusion::SecondInFront,
+        );
+        check(
+            &persp([0.2, 0.2, -10.0]),
+            &low,
+            &high,
+            Occlusion::FirstInFront,
+        );
+        check(
+            &ortho([0.0, 0.0, -1.0]),
+            &low,
+            &high,
+            Occlusion::SecondInFront,
+        );
+        check(
+            &ortho([0.01, 0.0, 1.0]),
+            &low,
+            &high,
+            Occlusion::FirstInFront,
+        );
+        // Seen from the side they do not overlap.
+        check(&ortho([1.0, 0.0, 0.0]), &low, &high, Occlusion::Disjoint);
+        check(&persp([10.0, 0.2, 1.5]), &low, &high, Occlusion::Disjoint);
+    }
+
+    #[test]
+    fn side_by_side_tets_are_disjoint() {
+        let a = corner([0.0, 0.0, 0.0], 1.0);
+        let b = corner([3.0, 0.0, 0.0], 1.0);
+        check(&persp([0.5, 0.5, 10.0]), &a, &b, Occlusion::Disjoint);
+        check(&ortho([0.0, 0.3, -1.0]), &a, &b, Occlusion::Disjoint);
+        // Looking along x they line up.
+        check(&ortho([1.0, 0.0, 0.0]), &a, &b, Occlusion::FirstInFront);
+        check(&ortho([-1.0, 0.0, 0.0]), &a, &b, Occlusion::SecondInFront);
+        check(&persp([-5.0, 0.1, 0.1]), &a, &b, Occlusion::FirstInFront);
+    }
+
+    #[test]
+    fn nested_projections() {
+        // A small tet far behind a big one, its projection inside the big one's.
+        let big = corner([-1.0, -1.0, 0.0], 4.0);
+        let small = corner([0.0, 0.0, -5.0], 0.3);
+        check(
+            &persp([0.1, 0.1, 20.0]),
+            &big,
+            &small,
+            Occlusion::FirstInFront,
+        );
+        check(
+            &ortho([0.0, 0.0, -1.0]),
+            &small,
+            &big,
+            Occlusion::SecondInFront,
+        );
+        // From below, the small one is in front.
+        check(
+            &persp([0.1, 0.1, -20.0]),
+            &small,
+            &big,
+            Occlusion::FirstInFront,
+        );
+    }
+
+    #[test]
+    fn interpenetrating_and_identical_tets_intersect() {
+        let a = corner([0.0, 0.0, 0.0], 1.0);
+        let b = corner([0.1, 0.1, 0.1], 1.0);
+        for v in [
+            persp([5.0, 5.0, 5.0]),
+            persp([0.2, 0.2, 0.2]),
+            ortho([1.0, 2.0, 3.0]),
+        ] {
+            check(&v, &a, &b, Occlusion::Intersecting);
+            check(&v, &a, &a, Occlusion::Intersecting);
+        }
+        // One strictly inside the other.
+        let inner = corner([0.1, 0.1, 0.1], 0.2);
+        check(
+            &persp([3.0, -1.0, 2.0]),
+            &a,
+            &inner,
+            Occlusion::Intersecting,
+        );
+        // Edges crossing through each other (no vertex inside the other cell).
+        let x = [
+            [-1.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.5],
+            [0.0, -1.0, 0.5],
+        ];
+        let y = [
+            [0.0, -1.0, 0.2],
+            [0.0, 1.0, 0.2],
+            [1.0, 0.0, -0.3],
+            [-1.0, 0.0, -0.3],
+        ];
+        check(&persp([0.0, 0.0, 9.0]), &x, &y, Occlusion::Intersecting);
+    }
+
+    #[test]
+    fn touching_tets_are_ordered_not_intersecting() {
+        // Two cells sharing the face x + y + z = 1 of the corner tet.
+        let a = corner([0.0, 0.0, 0.0], 1.0);
+        let b = [a[1], a[2], a[3], [1.0, 1.0, 1.0]];
+        check(&persp([-1.0, -1.0, -1.0]), &a, &b, Occlusion::FirstInFront);
+        check(&persp([3.0, 2.0, 2.0]), &a, &b, Occlusion::SecondInFront);
+        check(&persp([0.5, 0.2, 0.2]), &a, &b, Occlusion::FirstInFront);
+        // The eye on the shared face plane: no ray meets both.
+        check(&persp([2.0, -1.0, 0.0]), &a, &b, Occlusion::Disjoint);
+        check(&ortho([1.0, -1.0, 0.0]), &a, &b, Occlusion::Disjoint);
+        // Sharing only an edge, or a vertex.
+        let c = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.5, -1.0, 0.0],
+            [0.5, -0.5, -1.0],
+        ];
+        check(&persp([0.5, -0.2, 5.0]), &a, &c, Occlusion::Disjoint);
+        let d = corner([1.0, 0.0, 0.0], 1.0);
+        check(&ortho([1.0, 0.0, 0.0]), &a, &d, Occlusion::FirstInFront);
+    }
+
+    #[test]
+    fn eye_inside_a_cell() {
+        let a = corner([0.0, 0.0, 0.0], 1.0);
+        let eye = persp([0.2, 0.2, 0.2]);
+        // Any other cell is hit by a ray that starts inside a.
+        for b in [
+            corner([3.0, 0.0, 0.0], 1.0),
+            corner([-5.0, -5.0, -5.0], 0.5),
+            corner([0.0, 0.0, 7.0], 0.1),
+        ] {
+            check(&eye, &a, &b, Occlusion::FirstInFront);
+        }
+    }
+
+    #[test]
+    fn eye_on_a_face_plane() {
+        // a lies above z = 0 with a face on it; the eye is on that plane, outside a.
+        let a = corner([0.0, 0.0, 0.0], 1.0);
+        let eye = persp([3.0, 3.0, 0.0]);
+        let below = corner([0.0, 0.0, -2.0], 1.0);
+        check(&eye, &a, &below, Occlusion::Disjoint);
+        let above_behind = corner([-2.0, -2.0, 0.1], 0.5);
+        check(&eye, &a, &above_behind, Occlusion::FirstInFront);
+        // The eye on a's face, inside it.
+        let eye = persp([0.2, 0.2, 0.0]);
+        check(
+            &eye,
+            &a,
+            &corner([0.0, 0.0, 3.0], 1.0),
+            Occlusion::FirstInFront,
+        );
+        check(&eye, &a, &below, Occlusion::Disjoint);
+    }
+
+    #[test]
+    fn cells_behind_the_eye_do_not_count() {
+        // On one line through the eye, but in opposite directions: half-lines meet one.
+        let a = corner([0.0, 0.0, 1.0], 1.0);
+        let b = corner([0.0, 0.0, -2.0], 1.0);
+        check(&persp([0.1, 0.1, 0.0]), &a, &b, Occlusion::Disjoint);
+        check(&persp([0.1, 0.1, 3.0]), &a, &b, Occlusion::FirstInFront);
+        // Orthographic lines are whole lines.
+        check(&ortho([0.0, 0.0, 1.0]), &a, &b, Occlusion::SecondInFront);
+    }
+
+    #[test]
+    fn flat_cells_are_disjoint() {
+        let a = corner([0.0, 0.0, 0.0], 1.0);
+        let flat = [
+            [0.0, 0.0, 0.5],
+            [1.0, 0.0, 0.5],
+            [0.0, 1.0, 0.5],
+            [0.3, 0.3, 0.5],
+        ];
+        check(&persp([0.1, 0.1, 5.0]), &a, &flat, Occlusion::Disjoint);
+    }
+
+    /// A float reference: rays through sample points of both cells, intersected with both
+    /// (slab clipping); says what the rays saw with a margin, `None` when nothing was clear.
+    fn reference(view: &View, a: &Tet, b: &Tet, samples: usize, seed: u64) -> Seen {
+        let mut rng = Rng(seed);
+        let mut seen = Seen::default();
+        for k in 0..samples {
+            let t = if k % 2 == 0 { a } else { b };
+            let p = rng.point_in(t);
+            let (o, d, half) = match view {
+                View::Perspective { eye } => (*eye, sub(p, *eye), true),
+                View::Orthographic { direction } => (p, *direction, false),
+            };
+            let (Some(ia), Some(ib)) = (clip(a, o, d, half), clip(b, o, d, half)) else {
+                continue;
+            };
+            let scale = norm(d);
+            let m = 1e-9 * (1.0 + ia.1.abs() + ib.1.abs()) / scale.max(1e-300);
+            if ia.1 - ia.0 < m || ib.1 - ib.0 < m {
+                continue;
+            }
+            if ia.1 < ib.0 - m {
+                seen.a_first = true;
+            } else if ib.1 < ia.0 - m {
+                seen.b_first = true;
+            } else if ia.0.max(ib.0) < ia.1.min(ib.1) - m {
+                seen.overlap = true;
+            }
+        }
+        seen
+    }
+
+    #[derive(Default, Debug)]
+    struct Seen {
+        a_first: bool,
+        b_first: bool,
+        overlap: bool,
+    }
+
+    fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+        [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+    }
+    fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+        a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    }
+    fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    }
+    fn norm(a: [f64; 3]) -> f64 {
+        dot(a, a).sqrt()
+    }
+
+    /// The parameter interval of o + t·d inside tet `t` (t > 0 when `half`).
+    fn clip(t: &Tet, o: [f64; 3], d: [f64; 3], half: bool) -> Option<(f64, f64)> {
+        let (mut lo, mut hi) = (if half { 0.0 } else { f64::NEG_INFINITY }, f64::INFINITY);
+        for f in 0..4 {
+            let [i, j, k] = [(f + 1) % 4, (f + 2) % 4, (f + 3) % 4];
+            let mut n = cross(sub(t[j], t[i]), sub(t[k], t[i]));
+            if dot(n, sub(t[f], t[i])) > 0.0 {
+                n = n.map(|x| -x); // outward
+            }
+            // Inside: n·(o + s d − t_i) ≤ 0.
+            let num = -dot(n, sub(o, t[i]));
+            let den = dot(n, d);
+            if den == 0.0 {
+                if num < 0.0 {
+                    return None;
+                }
+            } else if den > 0.0 {
+                hi = hi.min(num / den);
+            } else {
+                lo = lo.max(num / den);
+            }
+        }
+        (lo < hi).then_some((lo, hi))
+    }
+
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn point_in(&mut self, t: &Tet) -> [f64; 3] {
+            let mut w = [self.next(), self.next(), self.next(), self.next()];
+            w = w.map(|x| -(x.max(1e-12)).ln());
+            let s: f64 = w.iter().sum();
+            let mut p = [0.0; 3];
+            for v in 0..4 {
+                for c in 0..3 {
+                    p[c] += w[v] / s * t[v][c];
+                }
+            }
+            p
+        }
+        fn tet(&mut self, c: [f64; 3], size: f64) -> Tet {
+            std::array::from_fn(|_| {
+                [
+                    c[0] + size * (self.next() - 0.5),
+                    c[1] + size * (self.next() - 0.5),
+                    c[2] + size * (self.next() - 0.5),
+                ]
+            })
+        }
+    }
+
+    /// The exact answer must explain everything the sampled rays saw; and when the
+    /// exact answer says the rays meet both, the rays should (nearly always) see it.
+    fn compare_with_reference(view: &View, a: &Tet, b: &Tet, seed: u64) -> bool {
+        let got = occlusion(view, a, b);
+        let seen = reference(view, a, b, 4000, seed);
+        match got {
+            Occlusion::Disjoint => {
+                assert!(
+                    !seen.a_first && !seen.b_first && !seen.overlap,
+                    "{view:?} {a:?} {b:?}: {seen:?}"
+                );
+                true
+            }
+            Occlusion::FirstInFront => {
+                assert!(
+                    !seen.b_first && !seen.overlap,
+                    "{view:?} {a:?} {b:?}: {seen:?}"
+                );
+                seen.a_first
+            }
+            Occlusion::SecondInFront => {
+                assert!(
+                    !seen.a_first && !seen.overlap,
+                    "{view:?} {a:?} {b:?}: {seen:?}"
+                );
+                seen.b_first
+            }
+            Occlusion::Intersecting => seen.overlap,
+        }
+    }
+
+    #[test]
+    fn random_pairs_agree_with_sampled_rays() {
+        let mut rng = Rng(7);
+        let mut counts = std::collections::HashMap::new();
+        let mut unseen = 0;
+        let n = 1500;
+        for k in 0..n {
+            let a = rng.tet([0.0, 0.0, 0.0], 1.0);
+            let off = [
+                2.0 * (rng.next() - 0.5),
+                2.0 * (rng.next() - 0.5),
+                2.0 * (rng.next() - 0.5),
+            ];
+            let b = rng.tet(off, 1.0);
+            let view = match k % 3 {
+                0 => persp([
+                    6.0 * (rng.next() - 0.5),
+                    6.0 * (rng.next() - 0.5),
+                    6.0 * (rng.next() - 0.5),
+                ]),
+                // Eyes near the cells, often inside one.
+                1 => persp([rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5]),
+                _ => ortho([rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5]),
+            };
+            *counts.entry(occlusion(&view, &a, &b)).or_insert(0) += 1;
+            if !compare_with_reference(&view, &a, &b, k) {
+                unseen += 1;
+            }
+        }
+        // Every relation occurs, and the sampled rays found almost all the exact ones.
+        assert_eq!(counts.len(), 4, "{counts:?}");
+        assert!(unseen * 50 < n, "{unseen} of {n} not seen by the rays");
+    }
+
+    #[test]
+    fn face_neighbours_agree_with_the_shared_face_plane() {
+        // Cross-check against the MPVO rule: across a shared face, the cell on the viewer's
+        // side of the face plane is in front; a viewer on the plane sees no ray through both.
+        use tetvis_mesh::delaunay::{samples, triangulate, Options};
+        use tetvis_mesh::ids::FACE_VERTICES;
+        use tetvis_mesh::CellId;
+        let mesh = triangulate(&samples::uniform(150, 3), &Options::DEFAULT)
+            .expect("points are valid")
+            .mesh;
+        let mut rng = Rng(11);
+        let mut checked = 0;
+        for k in 0..6 {
+            let r = |rng: &mut Rng| 3.0 * (rng.next() - 0.5);
+            let view = if k % 2 == 0 {
+                persp([r(&mut rng), r(&mut rng), r(&mut rng)])
+            } else {
+                ortho([r(&mut rng), r(&mut rng), r(&mut rng)])
+            };
+            for c in 0..mesh.num_cells() {
+                let pa = mesh.cell_points(CellId(c as u32));
+                for (i, f) in FACE_VERTICES.iter().enumerate() {
+                    let Some(n) = mesh.neighbor(CellId(c as u32), i) else {
+                        continue;
+                    };
+                    let pb = mesh.cell_points(n);
+                    let want = match view.side(pa[f[0]], pa[f[1]], pa[f[2]]) {
+                        Orientation::Positive => Occlusion::SecondInFront,
+                        Orientation::Negative => Occlusion::FirstInFront,
+                        Orientation::Zero => Occlusion::Disjoint,
+                    };
+                    assert_eq!(occlusion(&view, &pa, &pb), want);
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 1000);
+    }
+
+    fn coord() -> impl Strategy<Value = f64> {
+        // Small integers: many coplanar and collinear configurations.
+        (-3i32..=3).prop_map(f64::from)
+    }
+    fn point() -> impl Strategy<Value = [f64; 3]> {
+        [coord(), coord(), coord()]
+    }
+    fn tet() -> impl Strategy<Value = Tet> {
+        [point(), point(), point(), point()]
+    }
+    fn view() -> impl Strategy<Value = View> {
+        prop_oneof![
+            point().prop_map(persp),
+            point()
+                .prop_filter("nonzero", |d| d.iter().any(|&x| x != 0.0))
+                .prop_map(ortho),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+
+        /// On degenerate-rich integer inputs: the relation is symmetric, ignores vertex
+        /// order, and explains every ray the reference sees.
+        #[test]
+        fn symmetric_order_free_and_consistent(v in view(), a in tet(), b in tet(),
+                                               pa in 0usize..24, pb in 0usize..24) {
+            let perms = permutations();
+            let got = occlusion(&v, &a, &b);
+            prop_assert_eq!(occlusion(&v, &b, &a), got.swapped());
+            let a2 = perms[pa].map(|i| a[i]);
+            let b2 = perms[pb].map(|i| b[i]);
+            prop_assert_eq!(occlusion(&v, &a2, &b2), got);
+            let flat = |t: &Tet| orient3d(t[0], t[1], t[2], t[3]) == Orientation::Zero;
+            if flat(&a) || flat(&b) {
+                // The reference's clipping is meaningless for a flat cell.
+                prop_assert_eq!(got, Occlusion::Disjoint);
+                return Ok(());
+            }
+            let seen = reference(&v, &a, &b, 300, 1);
+            match got {
+                Occlusion::Disjoint => prop_assert!(!seen.a_first && !seen.b_first && !seen.overlap),
+                Occlusion::FirstInFront => prop_assert!(!seen.b_first && !seen.overlap),
+                Occlusion::SecondInFront => prop_assert!(!seen.a_first && !seen.overlap),
+                Occlusion::Intersecting => {}
+            }
+        }
+    }
+}
