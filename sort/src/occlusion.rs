@@ -140,6 +140,9 @@ fn to_i8(o: Orientation) -> i8 {
 /// then its antisymmetry gives every permutation).
 struct Signs<'v> {
     p: [[f64; 3]; 8],
+    /// For each vertex, the first vertex with the same coordinates (a shared vertex of the
+    /// two cells is one point: its repeated determinants are zero without evaluation).
+    canon: [usize; 8],
     view: &'v View,
     side: [i8; 56],
     orient: [i8; 70],
@@ -148,6 +151,7 @@ struct Signs<'v> {
 impl Signs<'_> {
     /// `view.side(p[i], p[j], p[k])` as −1, 0 or 1.
     fn side(&mut self, i: usize, j: usize, k: usize) -> i8 {
+        let [i, j, k] = [i, j, k].map(|x| self.canon[x]);
         if i == j || j == k || i == k {
             return 0;
         }
@@ -166,6 +170,7 @@ impl Signs<'_> {
 
     /// `orient3d(p[i], p[j], p[k], p[l])` as −1, 0 or 1.
     fn orient(&mut self, i: usize, j: usize, k: usize, l: usize) -> i8 {
+        let [i, j, k, l] = [i, j, k, l].map(|x| self.canon[x]);
         if i == j || i == k || i == l || j == k || j == l || k == l {
             return 0;
         }
@@ -288,20 +293,30 @@ pub fn occlusion(view: &View, a: &[[f64; 3]; 4], b: &[[f64; 3]; 4]) -> Occlusion
     {
         return Occlusion::Disjoint;
     }
+    let p = [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]];
+    let canon = std::array::from_fn(|m| (0..m).find(|&j| p[j] == p[m]).unwrap_or(m));
     let mut s = Signs {
-        p: [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]],
+        p,
+        canon,
         view,
         side: [UNKNOWN; 56],
         orient: [UNKNOWN; 70],
     };
     // 1. A view plane separating them: no ray meets both interiors.
     for &(i, j) in &PAIRS {
+        if s.canon[i] == s.canon[j] {
+            continue;
+        }
         if separates(|m| s.side(i, j, m)).is_some() {
             return Occlusion::Disjoint;
         }
     }
     // 2. A plane separating them: the viewer's side of it decides.
     for &(i, j, k) in &TRIPLES {
+        let c = [i, j, k].map(|x| s.canon[x]);
+        if c[0] == c[1] || c[1] == c[2] || c[0] == c[2] {
+            continue;
+        }
         if let Some(a_side) = separates(|m| s.orient(i, j, k, m)) {
             let viewer = to_i8(view.side(s.p[i], s.p[j], s.p[k]));
             return if viewer == a_side {
