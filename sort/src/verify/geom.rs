@@ -1,0 +1,100 @@
+//! Floating-point helpers of the verifier: rays, their clipping by a tetrahedron, sample
+//! points, a seeded generator. They build witnesses and choose which cells a sampled ray
+//! crosses; they never decide an order (that is [`crate::occlusion`]'s, exactly).
+
+use crate::view::View;
+
+/// A tetrahedron's four corners.
+pub(crate) type Tet = [[f64; 3]; 4];
+
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+pub(crate) fn normalized(a: [f64; 3]) -> [f64; 3] {
+    let n = dot(a, a).sqrt();
+    a.map(|x| x / n)
+}
+
+/// The viewer's ray through `q`: origin, direction, and whether it is a half-line (from the
+/// eye) rather than a whole line (orthographic).
+pub(crate) fn ray_through(view: &View, q: [f64; 3]) -> ([f64; 3], [f64; 3], bool) {
+    match view {
+        View::Perspective { eye } => (*eye, sub(q, *eye), true),
+        View::Orthographic { direction } => (q, *direction, false),
+    }
+}
+
+/// The parameter interval (t₀, t₁), t₀ < t₁, of o + t·d inside the tetrahedron `t` (either
+/// orientation, not flat), with t ≥ 0 for a half-line; `None` when the ray misses it.
+pub(crate) fn clip(t: &Tet, o: [f64; 3], d: [f64; 3], half: bool) -> Option<(f64, f64)> {
+    let mut lo = if half { 0.0 } else { f64::NEG_INFINITY };
+    let mut hi = f64::INFINITY;
+    for f in 0..4 {
+        let [i, j, k] = [(f + 1) % 4, (f + 2) % 4, (f + 3) % 4];
+        let mut n = cross(sub(t[j], t[i]), sub(t[k], t[i]));
+        if dot(n, sub(t[f], t[i])) > 0.0 {
+            n = n.map(|x| -x); // outward
+        }
+        // Inside where n·(o + s·d − t_i) ≤ 0.
+        let num = -dot(n, sub(o, t[i]));
+        let den = dot(n, d);
+        if den == 0.0 {
+            if num < 0.0 {
+                return None;
+            }
+        } else if den > 0.0 {
+            hi = hi.min(num / den);
+        } else {
+            lo = lo.max(num / den);
+        }
+    }
+    (lo < hi).then_some((lo, hi))
+}
+
+/// The point of `t` with barycentric weights `w` (summing to 1).
+pub(crate) fn at(t: &Tet, w: [f64; 4]) -> [f64; 3] {
+    std::array::from_fn(|c| (0..4).map(|v| w[v] * t[v][c]).sum())
+}
+
+/// A small seeded generator (SplitMix64).
+pub(crate) struct Rng(pub(crate) u64);
+
+impl Rng {
+    pub(crate) fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub(crate) fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in `0..n` (`n > 0`).
+    pub(crate) fn below(&mut self, n: usize) -> usize {
+        ((u128::from(self.next_u64()) * n as u128) >> 64) as usize
+    }
+
+    /// A uniform point inside `t`.
+    pub(crate) fn point_in(&mut self, t: &Tet) -> [f64; 3] {
+        let w: [f64; 4] = std::array::from_fn(|_| -(self.unit().max(1e-300)).ln());
+        let s: f64 = w.iter().sum();
+        at(t, w.map(|x| x / s))
+    }
+}

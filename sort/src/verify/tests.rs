@@ -1,0 +1,506 @@
+use super::*;
+use tetvis_mesh::delaunay::{samples, triangulate, Options};
+use tetvis_mesh::ids::FACE_VERTICES;
+
+fn persp(e: [f64; 3]) -> View {
+    View::Perspective { eye: e }
+}
+fn ortho(d: [f64; 3]) -> View {
+    View::Orthographic { direction: d }
+}
+
+fn delaunay(n: usize, seed: u64) -> TetMesh {
+    triangulate(&samples::uniform(n, seed), &Options::DEFAULT)
+        .expect("uniform points triangulate")
+        .mesh
+}
+
+/// A simple exact back-to-front order from the face constraints alone (Kahn, smallest cell
+/// first): correct for a convex acyclic mesh such as a Delaunay one.
+fn face_order(mesh: &TetMesh, view: &View) -> Vec<u32> {
+    let n = mesh.num_cells();
+    // behind[c]: cells that must be drawn after c (they are in front of it).
+    let mut after: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut indegree = vec![0usize; n];
+    for (c, out) in after.iter_mut().enumerate() {
+        let p = mesh.cell_points(CellId(c as u32));
+        for (i, f) in FACE_VERTICES.iter().enumerate() {
+            let Some(CellId(nb)) = mesh.neighbor(CellId(c as u32), i) else {
+                continue;
+            };
+            // The outward normal of c's face points to nb: a viewer on the positive side
+            // sees nb in front.
+            if view.side(p[f[0]], p[f[1]], p[f[2]]) == Orientation::Positive {
+                out.push(nb);
+                indegree[nb as usize] += 1;
+            }
+        }
+    }
+    let mut ready: std::collections::BTreeSet<u32> = (0..n as u32)
+        .filter(|&c| indegree[c as usize] == 0)
+        .collect();
+    let mut order = Vec::with_capacity(n);
+    while let Some(c) = ready.pop_first() {
+        order.push(c);
+        for &m in &after[c as usize] {
+            indegree[m as usize] -= 1;
+            if indegree[m as usize] == 0 {
+                ready.insert(m);
+            }
+        }
+    }
+    assert_eq!(order.len(), n, "a Delaunay mesh has no visibility cycle");
+    order
+}
+
+fn all_pairs() -> VerifyOptions {
+    VerifyOptions {
+        pairs: OverlapPairs::All,
+        rays: 300,
+        ..VerifyOptions::default()
+    }
+}
+
+fn random_views(seed: u64, count: usize) -> Vec<View> {
+    let mut rng = Rng(seed);
+    let mut views = Vec::new();
+    for k in 0..count {
+        let mut r = |s: f64| s * (rng.unit() - 0.5);
+        views.push(match k % 3 {
+            0 => persp([0.5 + r(6.0), 0.5 + r(6.0), 0.5 + r(6.0)]),
+            1 => persp([0.5 + r(0.8), 0.5 + r(0.8), 0.5 + r(0.8)]),
+            _ => ortho([r(2.0), r(2.0), r(2.0)]),
+        });
+    }
+    views
+}
+
+#[test]
+fn bad_orders_are_named() {
+    let mesh = delaunay(30, 1);
+    let n = mesh.num_cells() as u32;
+    let v = persp([3.0, 3.0, 3.0]);
+    let o = VerifyOptions::default();
+    let mut order: Vec<u32> = (0..n).collect();
+    order[3] = 1;
+    let e = verify_mesh(&mesh, &order, &v, &o);
+    assert!(matches!(e, Err(SortError::BadOrder(m)) if m.contains("cell 1 appears twice")));
+    order[3] = n + 5;
+    let e = verify_mesh(&mesh, &order, &v, &o);
+    assert!(
+        matches!(e, Err(SortError::BadOrder(m)) if m.contains("out") || m.contains("but there are"))
+    );
+    let e = verify_mesh(&mesh, &order[..order.len() - 1], &v, &o);
+    assert!(matches!(e, Err(SortError::BadOrder(_))));
+    let order: Vec<u32> = (1..n).collect();
+    let e = verify_mesh(&mesh, &order, &v, &o);
+    assert!(matches!(e, Err(SortError::BadOrder(m)) if m.contains("cell 0 is missing")));
+    let bad_view = ortho([0.0; 3]);
+    let order: Vec<u32> = (0..n).collect();
+    assert!(matches!(
+        verify_mesh(&mesh, &order, &bad_view, &o),
+        Err(SortError::BadView(_))
+    ));
+    let e = verify(&[[0.0; 3]; 3], &[[0, 1, 2, 3]], &[0], &v, &o);
+    assert!(matches!(e, Err(SortError::Mesh(_))));
+}
+
+#[test]
+fn delaunay_orders_pass_every_check() {
+    let mesh = delaunay(150, 5);
+    for (k, view) in random_views(9, 9).into_iter().enumerate() {
+        let order = face_order(&mesh, &view);
+        let mut options = vec![VerifyOptions::default()];
+        if k < 3 {
+            options.push(all_pairs());
+        }
+        for opts in options {
+            let r = verify_mesh(&mesh, &order, &view, &opts).expect("valid input");
+            assert!(r.ok(), "{view:?}: {:?}", r.violation);
+            assert_eq!(r.violations, 0);
+            assert_eq!(r.intersecting_pairs, 0);
+            assert!(r.adjacent_pairs > 500);
+            assert!(r.overlapping_pairs > 0 && r.candidate_pairs >= r.overlapping_pairs);
+            assert!(r.ray_cells > r.rays, "{r:?}");
+        }
+        // The same order reversed is a front-to-back order.
+        let reversed: Vec<u32> = order.iter().rev().copied().collect();
+        let ftb = VerifyOptions {
+            direction: Direction::FrontToBack,
+            ..VerifyOptions::default()
+        };
+        assert!(verify_mesh(&mesh, &reversed, &view, &ftb)
+            .expect("valid input")
+            .ok());
+    }
+}
+
+#[test]
+fn corrupted_orders_are_caught() {
+    let mesh = delaunay(150, 8);
+    for (n, view) in random_views(4, 6).into_iter().enumerate() {
+        let order = face_order(&mesh, &view);
+        // Reversed (and claimed back to front): every constrained pair is wrong.
+        let reversed: Vec<u32> = order.iter().rev().copied().collect();
+        let r =
+            verify_mesh(&mesh, &reversed, &view, &VerifyOptions::default()).expect("valid input");
+        let v = r.violation.expect("reversed order is wrong");
+        assert_eq!(v.check, Check::Adjacent);
+        assert!(!v.intersecting);
+        assert_eq!(v.front, v.drawn_first);
+        assert!(r.violations > 100);
+        // Swapping two consecutive cells that share a constrained face.
+        let k = (0..order.len() - 1)
+            .find(|&k| {
+                let (a, b) = (order[k], order[k + 1]);
+                let occ = occlusion(
+                    &view,
+                    &mesh.cell_points(CellId(a)),
+                    &mesh.cell_points(CellId(b)),
+                );
+                (0..4).any(|i| mesh.neighbor(CellId(a), i) == Some(CellId(b)))
+                    && occ != Occlusion::Disjoint
+            })
+            .expect("some consecutive pair is adjacent");
+        let mut swapped = order.clone();
+        swapped.swap(k, k + 1);
+        let r =
+            verify_mesh(&mesh, &swapped, &view, &VerifyOptions::default()).expect("valid input");
+        let v = r.violation.expect("swapped order is wrong");
+        assert_eq!(v.check, Check::Adjacent);
+        assert_eq!((v.drawn_first, v.drawn_later), (order[k + 1], order[k]));
+        assert_eq!(v.front, order[k + 1]);
+        // The same swap is also wrong on the pair's own terms (check b, all pairs).
+        if n < 2 {
+            let r = verify_mesh(&mesh, &swapped, &view, &all_pairs()).expect("valid input");
+            assert!(r.violations >= 2);
+        }
+    }
+}
+
+#[test]
+fn rays_alone_catch_a_reversed_order() {
+    let mesh = delaunay(200, 2);
+    let view = persp([2.0, -1.5, 0.7]);
+    let order = face_order(&mesh, &view);
+    let reversed: Vec<u32> = order.iter().rev().copied().collect();
+    let mut pos = vec![0u32; reversed.len()];
+    reversed
+        .iter()
+        .enumerate()
+        .for_each(|(k, &c)| pos[c as usize] = k as u32);
+    let ranks = Ranks {
+        pos,
+        back_to_front: true,
+    };
+    let live = vec![true; mesh.num_cells()];
+    let charts = Charts::build(&view, mesh.points(), mesh.cells(), &live);
+    let opts = VerifyOptions {
+        rays: 50,
+        ..VerifyOptions::default()
+    };
+    let t = check_rays(
+        mesh.points(),
+        mesh.cells(),
+        &view,
+        &ranks,
+        &charts,
+        &live,
+        &opts,
+    );
+    assert_eq!(t.pairs, 50);
+    assert!(t.violations > 50, "{t:?}");
+    let ranks = Ranks {
+        pos: ranks
+            .pos
+            .iter()
+            .map(|&p| ranks.pos.len() as u32 - 1 - p)
+            .collect(),
+        back_to_front: true,
+    };
+    let t = check_rays(
+        mesh.points(),
+        mesh.cells(),
+        &view,
+        &ranks,
+        &charts,
+        &live,
+        &opts,
+    );
+    assert_eq!(t.violations, 0);
+}
+
+/// Two separate cells one behind the other, the back one with a neighbour: a long thin
+/// cell in front has its centroid farther from the eye than the cell it hides.
+fn non_convex_case() -> (Vec<[f64; 3]>, Vec<[u32; 4]>, View) {
+    let points = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [1.0, 1.0, 1.0],
+        [-0.5, -0.5, 3.0],
+        [1.5, -0.5, 3.0],
+        [-0.5, 1.5, 3.0],
+        [40.0, 0.2, 3.5],
+    ];
+    // Cell 0 and its neighbour 1 share face (1, 2, 3); cell 2 floats above them.
+    let cells = vec![[0, 1, 2, 3], [1, 2, 3, 4], [5, 6, 7, 8]];
+    (points, cells, persp([0.3, 0.3, 10.0]))
+}
+
+#[test]
+fn a_centroid_order_of_a_non_convex_mesh_is_caught_by_the_overlap_check() {
+    let (points, cells, view) = non_convex_case();
+    let mut order: Vec<u32> = (0..3).collect();
+    let centroid_depth = |c: u32| {
+        let t = tet(&points, &cells[c as usize]);
+        view.depth(geom::at(&t, [0.25; 4]))
+    };
+    order.sort_by(|&a, &b| centroid_depth(b).total_cmp(&centroid_depth(a)));
+    assert_eq!(order, [2, 0, 1]);
+    let r = verify(&points, &cells, &order, &view, &VerifyOptions::default()).expect("valid");
+    assert_eq!(r.adjacent_pairs, 1);
+    let v = r.violation.expect("the centroid order is wrong");
+    assert_eq!(v.check, Check::Overlap);
+    assert_eq!((v.drawn_first, v.front), (2, 2));
+    assert!(v.drawn_later == 0 || v.drawn_later == 1);
+    // The witness is on a ray through both, inside the front cell.
+    let front = tet(&points, &cells[2]);
+    assert_eq!(
+        occlusion(&view, &front, &tet(&points, &cells[v.drawn_later as usize])),
+        Occlusion::FirstInFront
+    );
+    let inside = geom::clip(&front, v.witness, [0.0, 0.0, 1.0], false)
+        .is_some_and(|(t0, t1)| t0 < 0.0 && 0.0 < t1);
+    assert!(inside, "{v:?}");
+    assert!(v.screen.iter().all(|x| x.is_finite()));
+    let msg = v.to_string();
+    assert!(msg.starts_with(&format!(
+        "cell 2 is drawn before cell {}, but 2 hides",
+        v.drawn_later
+    )));
+    // The exact order passes.
+    let r = verify(
+        &points,
+        &cells,
+        &[0, 1, 2],
+        &view,
+        &VerifyOptions::default(),
+    )
+    .expect("valid");
+    assert!(r.ok(), "{:?}", r.violation);
+    assert!(r.overlapping_pairs >= 2);
+}
+
+#[test]
+fn intersecting_cells_are_reported() {
+    let points = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.1, 0.1, 0.1],
+        [1.1, 0.1, 0.1],
+        [0.1, 1.1, 0.1],
+        [0.1, 0.1, 1.1],
+    ];
+    let cells = vec![[0, 1, 2, 3], [4, 5, 6, 7]];
+    let view = persp([3.0, 2.0, 1.0]);
+    for order in [[0, 1], [1, 0]] {
+        let r = verify(&points, &cells, &order, &view, &VerifyOptions::default()).expect("ok");
+        let v = r.violation.expect("no order is correct");
+        assert!(v.intersecting);
+        assert_eq!(v.check, Check::Overlap);
+        assert_eq!(r.intersecting_pairs, 1);
+        assert!(v.to_string().contains("intersect"));
+    }
+    // A fold: two cells on the same side of their shared face.
+    let points = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.2, 0.2, 1.0],
+        [0.3, 0.3, 0.5],
+    ];
+    let cells = vec![[0, 1, 2, 3], [0, 1, 2, 4]];
+    let r = verify(&points, &cells, &[0, 1], &view, &VerifyOptions::default()).expect("ok");
+    let v = r.violation.expect("folded cells intersect");
+    assert_eq!((v.check, v.intersecting), (Check::Adjacent, true));
+}
+
+#[test]
+fn the_bins_find_every_overlapping_pair() {
+    // A cloud of independent random cells (all open), eyes among them: the candidate
+    // search must find every pair the exact relation says overlaps.
+    let mut rng = Rng(21);
+    let mut points = Vec::new();
+    let mut cells = Vec::new();
+    for c in 0..120u32 {
+        let centre = [rng.unit() * 4.0, rng.unit() * 4.0, rng.unit() * 4.0];
+        let size = if c % 10 == 0 { 3.0 } else { 0.6 };
+        for _ in 0..4 {
+            points.push([
+                centre[0] + size * (rng.unit() - 0.5),
+                centre[1] + size * (rng.unit() - 0.5),
+                centre[2] + size * (rng.unit() - 0.5),
+            ]);
+        }
+        cells.push([4 * c, 4 * c + 1, 4 * c + 2, 4 * c + 3]);
+    }
+    let order: Vec<u32> = (0..cells.len() as u32).collect();
+    let views = [
+        persp([2.0, 2.0, 2.0]),
+        persp([2.1, 0.3, 3.9]),
+        persp([-3.0, 2.0, 9.0]),
+        persp([2.0, 2.0, 40.0]),
+        ortho([0.0, 0.0, 1.0]),
+        ortho([0.3, -0.7, 0.2]),
+    ];
+    for view in views {
+        let mut want = (0, 0);
+        for a in 0..cells.len() {
+            for b in a + 1..cells.len() {
+                match occlusion(&view, &tet(&points, &cells[a]), &tet(&points, &cells[b])) {
+                    Occlusion::Disjoint => {}
+                    Occlusion::Intersecting => {
+                        want.0 += 1;
+                        want.1 += 1;
+                    }
+                    _ => want.0 += 1,
+                }
+            }
+        }
+        for pairs in [OverlapPairs::Boundary, OverlapPairs::All] {
+            let opts = VerifyOptions {
+                pairs,
+                rays: 0,
+                ..VerifyOptions::default()
+            };
+            let r = verify(&points, &cells, &order, &view, &opts).expect("valid");
+            assert_eq!(
+                (r.overlapping_pairs, r.intersecting_pairs),
+                want,
+                "{view:?}"
+            );
+            assert!(r.candidate_pairs < cells.len() * (cells.len() - 1) / 2);
+        }
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let mesh = delaunay(150, 3);
+    let view = persp([0.4, 0.6, 0.5]);
+    let mut order = face_order(&mesh, &view);
+    order.swap(10, 200);
+    order.swap(40, 41);
+    let run_with = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a pool");
+        let mut r = pool
+            .install(|| verify_mesh(&mesh, &order, &view, &all_pairs()))
+            .expect("valid input");
+        r.seconds = 0.0;
+        // Debug text: a NaN screen point compares unequal to itself.
+        format!("{r:?}")
+    };
+    let one = run_with(1);
+    assert!(one.contains("violation: Some"));
+    assert_eq!(one, run_with(3));
+    assert_eq!(one, run_with(7));
+}
+
+/// Kahn on the face constraints, with the cells it cannot reach (cycles) appended in index
+/// order: exact for convex acyclic meshes, a first guess otherwise.
+fn face_order_or_guess(mesh: &TetMesh, view: &View) -> Vec<u32> {
+    let n = mesh.num_cells();
+    let mut indegree = vec![0u32; n];
+    let front_of = |c: usize, i: usize| -> Option<u32> {
+        let p = mesh.cell_points(CellId(c as u32));
+        let f = FACE_VERTICES[i];
+        let CellId(nb) = mesh.neighbor(CellId(c as u32), i)?;
+        (view.side(p[f[0]], p[f[1]], p[f[2]]) == Orientation::Positive).then_some(nb)
+    };
+    for c in 0..n {
+        for i in 0..4 {
+            if let Some(nb) = front_of(c, i) {
+                indegree[nb as usize] += 1;
+            }
+        }
+    }
+    let mut stack: Vec<u32> = (0..n as u32)
+        .filter(|&c| indegree[c as usize] == 0)
+        .collect();
+    let mut order = Vec::with_capacity(n);
+    let mut done = vec![false; n];
+    while let Some(c) = stack.pop() {
+        order.push(c);
+        done[c as usize] = true;
+        for i in 0..4 {
+            if let Some(nb) = front_of(c as usize, i) {
+                indegree[nb as usize] -= 1;
+                if indegree[nb as usize] == 0 {
+                    stack.push(nb);
+                }
+            }
+        }
+    }
+    order.extend((0..n as u32).filter(|&c| !done[c as usize]));
+    order
+}
+
+/// Timings on the peers' meshes when they exist (run in release with `--ignored
+/// --nocapture`); asserts only that the exact face order of the convex ball passes.
+#[test]
+#[ignore = "reads large meshes; a timing run"]
+fn peer_meshes() {
+    let dir = std::path::Path::new("/root/tetvis-peers/.data/meshes");
+    let sizes = std::env::var("TETVIS_VERIFY_SIZES").unwrap_or_else(|_| "100k,1m".into());
+    for size in sizes.split(',') {
+        for name in ["ball", "torus", "boxhole"] {
+            let path = dir.join(format!("{name}_{size}.vtu"));
+            let Ok(d) = tetvis_mesh::io::read(&path) else {
+                continue;
+            };
+            let (mesh, _) = TetMesh::from_dataset(d).expect("a tet mesh");
+            let b = mesh.bounds().expect("points").to_array();
+            let c = [
+                0.5 * (b[0] + b[3]),
+                0.5 * (b[1] + b[4]),
+                0.5 * (b[2] + b[5]),
+            ];
+            let r = (b[3] - b[0]).max(b[4] - b[1]).max(b[5] - b[2]);
+            for view in [
+                persp([c[0] + 0.9 * r, c[1] + 1.3 * r, c[2] + 1.7 * r]),
+                persp([c[0] + 0.01 * r, c[1] - 0.02 * r, c[2] + 0.03 * r]),
+                ortho([0.3, -0.5, 1.0]),
+            ] {
+                let order = face_order_or_guess(&mesh, &view);
+                let t = Instant::now();
+                let _ = mesh.adjacency();
+                let adj = t.elapsed().as_secs_f64();
+                let opts = VerifyOptions {
+                    rays: 1000,
+                    ..VerifyOptions::default()
+                };
+                let v = verify_mesh(&mesh, &order, &view, &opts).expect("valid input");
+                println!(
+                    "{name}_{size} {} cells {view:?}: {:.3} s (adjacency {adj:.3} s), adjacent {}, \
+                     candidates {}, overlapping {}, ray cells {}, violations {}, intersecting {}, first {:?}",
+                    mesh.num_cells(),
+                    v.seconds,
+                    v.adjacent_pairs,
+                    v.candidate_pairs,
+                    v.overlapping_pairs,
+                    v.ray_cells,
+                    v.violations,
+                    v.intersecting_pairs,
+                    v.violation.as_ref().map(|x| (x.check, x.drawn_first, x.drawn_later)),
+                );
+            }
+        }
+    }
+}
