@@ -24,6 +24,7 @@ mod delaunay;
 mod info;
 mod load;
 mod progress;
+mod sort_check;
 mod validate;
 
 use std::process::ExitCode;
@@ -54,6 +55,8 @@ enum Command {
     Delaunay(delaunay::Args),
     /// Check exactly that a mesh is the Delaunay tetrahedralization of its points; exits 1 when not.
     CheckDelaunay(check_delaunay::Args),
+    /// Check exactly that an order of the cells is a visibility order for a view; exits 1 when not.
+    SortCheck(sort_check::Args),
 }
 
 /// How a subcommand failed.
@@ -90,6 +93,7 @@ fn main() -> ExitCode {
         Command::Validate(a) => validate::run(a, cli.quiet),
         Command::Delaunay(a) => delaunay::run(a, cli.quiet),
         Command::CheckDelaunay(a) => check_delaunay::run(a, cli.quiet),
+        Command::SortCheck(a) => sort_check::run(a, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -335,9 +335,8 @@ pub fn occlusion(view: &View, a: &[[f64; 3]; 4], b: &[[f64; 3]; 4]) -> Occlusion
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::verify::geom::{self, Tet, Uniform};
     use proptest::prelude::*;
-
-    type Tet = [[f64; 3]; 4];
 
     fn persp(e: [f64; 3]) -> View {
         View::Perspective { eye: e }
@@ -403,49 +402,42 @@ mod tests {
         assert_eq!(p.len(), 28);
     }
 
+    /// Runs [`check`] on each (view, a, b, expected) row.
+    fn check_all(rows: &[(View, Tet, Tet, Occlusion)]) {
+        for (view, a, b, want) in rows {
+            check(view, a, b, *want);
+        }
+    }
+
+    use Occlusion::{Disjoint, FirstInFront, Intersecting, SecondInFront};
+
     #[test]
     fn stacked_tets() {
         let low = corner([0.0, 0.0, 0.0], 1.0);
         let high = corner([0.0, 0.0, 2.0], 1.0);
-        check(
-            &persp([0.2, 0.2, 10.0]),
-            &low,
-            &high,
-            Occlusion::SecondInFront,
-        );
-        check(
-            &persp([0.2, 0.2, -10.0]),
-            &low,
-            &high,
-            Occlusion::FirstInFront,
-        );
-        check(
-            &ortho([0.0, 0.0, -1.0]),
-            &low,
-            &high,
-            Occlusion::SecondInFront,
-        );
-        check(
-            &ortho([0.01, 0.0, 1.0]),
-            &low,
-            &high,
-            Occlusion::FirstInFront,
-        );
-        // Seen from the side they do not overlap.
-        check(&ortho([1.0, 0.0, 0.0]), &low, &high, Occlusion::Disjoint);
-        check(&persp([10.0, 0.2, 1.5]), &low, &high, Occlusion::Disjoint);
+        check_all(&[
+            (persp([0.2, 0.2, 10.0]), low, high, SecondInFront),
+            (persp([0.2, 0.2, -10.0]), low, high, FirstInFront),
+            (ortho([0.0, 0.0, -1.0]), low, high, SecondInFront),
+            (ortho([0.01, 0.0, 1.0]), low, high, FirstInFront),
+            // Seen from the side they do not overlap.
+            (ortho([1.0, 0.0, 0.0]), low, high, Disjoint),
+            (persp([10.0, 0.2, 1.5]), low, high, Disjoint),
+        ]);
     }
 
     #[test]
     fn side_by_side_tets_are_disjoint() {
         let a = corner([0.0, 0.0, 0.0], 1.0);
         let b = corner([3.0, 0.0, 0.0], 1.0);
-        check(&persp([0.5, 0.5, 10.0]), &a, &b, Occlusion::Disjoint);
-        check(&ortho([0.0, 0.3, -1.0]), &a, &b, Occlusion::Disjoint);
-        // Looking along x they line up.
-        check(&ortho([1.0, 0.0, 0.0]), &a, &b, Occlusion::FirstInFront);
-        check(&ortho([-1.0, 0.0, 0.0]), &a, &b, Occlusion::SecondInFront);
-        check(&persp([-5.0, 0.1, 0.1]), &a, &b, Occlusion::FirstInFront);
+        check_all(&[
+            (persp([0.5, 0.5, 10.0]), a, b, Disjoint),
+            (ortho([0.0, 0.3, -1.0]), a, b, Disjoint),
+            // Looking along x they line up.
+            (ortho([1.0, 0.0, 0.0]), a, b, FirstInFront),
+            (ortho([-1.0, 0.0, 0.0]), a, b, SecondInFront),
+            (persp([-5.0, 0.1, 0.1]), a, b, FirstInFront),
+        ]);
     }
 
     #[test]
@@ -453,47 +445,20 @@ mod tests {
         // A small tet far behind a big one, its projection inside the big one's.
         let big = corner([-1.0, -1.0, 0.0], 4.0);
         let small = corner([0.0, 0.0, -5.0], 0.3);
-        check(
-            &persp([0.1, 0.1, 20.0]),
-            &big,
-            &small,
-            Occlusion::FirstInFront,
-        );
-        check(
-            &ortho([0.0, 0.0, -1.0]),
-            &small,
-            &big,
-            Occlusion::SecondInFront,
-        );
-        // From below, the small one is in front.
-        check(
-            &persp([0.1, 0.1, -20.0]),
-            &small,
-            &big,
-            Occlusion::FirstInFront,
-        );
+        check_all(&[
+            (persp([0.1, 0.1, 20.0]), big, small, FirstInFront),
+            (ortho([0.0, 0.0, -1.0]), small, big, SecondInFront),
+            // From below, the small one is in front.
+            (persp([0.1, 0.1, -20.0]), small, big, FirstInFront),
+        ]);
     }
 
     #[test]
     fn interpenetrating_and_identical_tets_intersect() {
         let a = corner([0.0, 0.0, 0.0], 1.0);
         let b = corner([0.1, 0.1, 0.1], 1.0);
-        for v in [
-            persp([5.0, 5.0, 5.0]),
-            persp([0.2, 0.2, 0.2]),
-            ortho([1.0, 2.0, 3.0]),
-        ] {
-            check(&v, &a, &b, Occlusion::Intersecting);
-            check(&v, &a, &a, Occlusion::Intersecting);
-        }
         // One strictly inside the other.
         let inner = corner([0.1, 0.1, 0.1], 0.2);
-        check(
-            &persp([3.0, -1.0, 2.0]),
-            &a,
-            &inner,
-            Occlusion::Intersecting,
-        );
         // Edges crossing through each other (no vertex inside the other cell).
         let x = [
             [-1.0, 0.0, 0.0],
@@ -507,30 +472,39 @@ mod tests {
             [1.0, 0.0, -0.3],
             [-1.0, 0.0, -0.3],
         ];
-        check(&persp([0.0, 0.0, 9.0]), &x, &y, Occlusion::Intersecting);
+        let mut rows = vec![
+            (persp([3.0, -1.0, 2.0]), a, inner, Intersecting),
+            (persp([0.0, 0.0, 9.0]), x, y, Intersecting),
+        ];
+        for v in [
+            persp([5.0, 5.0, 5.0]),
+            persp([0.2, 0.2, 0.2]),
+            ortho([1.0, 2.0, 3.0]),
+        ] {
+            rows.push((v, a, b, Intersecting));
+            rows.push((v, a, a, Intersecting));
+        }
+        check_all(&rows);
     }
 
     #[test]
     fn touching_tets_are_ordered_not_intersecting() {
-        // Two cells sharing the face x + y + z = 1 of the corner tet.
+        // Two cells sharing the face x + y + z = 1 of the corner tet; c shares only an edge
+        // with a, d only a vertex.
         let a = corner([0.0, 0.0, 0.0], 1.0);
         let b = [a[1], a[2], a[3], [1.0, 1.0, 1.0]];
-        check(&persp([-1.0, -1.0, -1.0]), &a, &b, Occlusion::FirstInFront);
-        check(&persp([3.0, 2.0, 2.0]), &a, &b, Occlusion::SecondInFront);
-        check(&persp([0.5, 0.2, 0.2]), &a, &b, Occlusion::FirstInFront);
-        // The eye on the shared face plane: no ray meets both.
-        check(&persp([2.0, -1.0, 0.0]), &a, &b, Occlusion::Disjoint);
-        check(&ortho([1.0, -1.0, 0.0]), &a, &b, Occlusion::Disjoint);
-        // Sharing only an edge, or a vertex.
-        let c = [
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.5, -1.0, 0.0],
-            [0.5, -0.5, -1.0],
-        ];
-        check(&persp([0.5, -0.2, 5.0]), &a, &c, Occlusion::Disjoint);
+        let c = [a[0], a[1], [0.5, -1.0, 0.0], [0.5, -0.5, -1.0]];
         let d = corner([1.0, 0.0, 0.0], 1.0);
-        check(&ortho([1.0, 0.0, 0.0]), &a, &d, Occlusion::FirstInFront);
+        check_all(&[
+            (persp([-1.0, -1.0, -1.0]), a, b, FirstInFront),
+            (persp([3.0, 2.0, 2.0]), a, b, SecondInFront),
+            (persp([0.5, 0.2, 0.2]), a, b, FirstInFront),
+            // The eye on the shared face plane: no ray meets both.
+            (persp([2.0, -1.0, 0.0]), a, b, Disjoint),
+            (ortho([1.0, -1.0, 0.0]), a, b, Disjoint),
+            (persp([0.5, -0.2, 5.0]), a, c, Disjoint),
+            (ortho([1.0, 0.0, 0.0]), a, d, FirstInFront),
+        ]);
     }
 
     #[test]
@@ -538,44 +512,39 @@ mod tests {
         let a = corner([0.0, 0.0, 0.0], 1.0);
         let eye = persp([0.2, 0.2, 0.2]);
         // Any other cell is hit by a ray that starts inside a.
-        for b in [
-            corner([3.0, 0.0, 0.0], 1.0),
-            corner([-5.0, -5.0, -5.0], 0.5),
-            corner([0.0, 0.0, 7.0], 0.1),
-        ] {
-            check(&eye, &a, &b, Occlusion::FirstInFront);
-        }
+        check_all(&[
+            (eye, a, corner([3.0, 0.0, 0.0], 1.0), FirstInFront),
+            (eye, a, corner([-5.0, -5.0, -5.0], 0.5), FirstInFront),
+            (eye, a, corner([0.0, 0.0, 7.0], 0.1), FirstInFront),
+        ]);
     }
 
     #[test]
     fn eye_on_a_face_plane() {
-        // a lies above z = 0 with a face on it; the eye is on that plane, outside a.
+        // a lies above z = 0 with a face on it; the eye is on that plane, outside a, then
+        // on a's face, inside it.
         let a = corner([0.0, 0.0, 0.0], 1.0);
-        let eye = persp([3.0, 3.0, 0.0]);
         let below = corner([0.0, 0.0, -2.0], 1.0);
-        check(&eye, &a, &below, Occlusion::Disjoint);
-        let above_behind = corner([-2.0, -2.0, 0.1], 0.5);
-        check(&eye, &a, &above_behind, Occlusion::FirstInFront);
-        // The eye on a's face, inside it.
-        let eye = persp([0.2, 0.2, 0.0]);
-        check(
-            &eye,
-            &a,
-            &corner([0.0, 0.0, 3.0], 1.0),
-            Occlusion::FirstInFront,
-        );
-        check(&eye, &a, &below, Occlusion::Disjoint);
+        let (outside, on_face) = (persp([3.0, 3.0, 0.0]), persp([0.2, 0.2, 0.0]));
+        check_all(&[
+            (outside, a, below, Disjoint),
+            (outside, a, corner([-2.0, -2.0, 0.1], 0.5), FirstInFront),
+            (on_face, a, corner([0.0, 0.0, 3.0], 1.0), FirstInFront),
+            (on_face, a, below, Disjoint),
+        ]);
     }
 
     #[test]
     fn cells_behind_the_eye_do_not_count() {
         // On one line through the eye, but in opposite directions: half-lines meet one.
+        // Orthographic lines are whole lines.
         let a = corner([0.0, 0.0, 1.0], 1.0);
         let b = corner([0.0, 0.0, -2.0], 1.0);
-        check(&persp([0.1, 0.1, 0.0]), &a, &b, Occlusion::Disjoint);
-        check(&persp([0.1, 0.1, 3.0]), &a, &b, Occlusion::FirstInFront);
-        // Orthographic lines are whole lines.
-        check(&ortho([0.0, 0.0, 1.0]), &a, &b, Occlusion::SecondInFront);
+        check_all(&[
+            (persp([0.1, 0.1, 0.0]), a, b, Disjoint),
+            (persp([0.1, 0.1, 3.0]), a, b, FirstInFront),
+            (ortho([0.0, 0.0, 1.0]), a, b, SecondInFront),
+        ]);
     }
 
     #[test]
@@ -587,25 +556,22 @@ mod tests {
             [0.0, 1.0, 0.5],
             [0.3, 0.3, 0.5],
         ];
-        check(&persp([0.1, 0.1, 5.0]), &a, &flat, Occlusion::Disjoint);
+        check(&persp([0.1, 0.1, 5.0]), &a, &flat, Disjoint);
     }
 
     /// A float reference: rays through sample points of both cells, intersected with both
-    /// (slab clipping); says what the rays saw with a margin, `None` when nothing was clear.
+    /// (slab clipping); says what the rays saw beyond a margin.
     fn reference(view: &View, a: &Tet, b: &Tet, samples: usize, seed: u64) -> Seen {
-        let mut rng = Rng(seed);
+        let mut u = Uniform::new(seed);
         let mut seen = Seen::default();
         for k in 0..samples {
-            let t = if k % 2 == 0 { a } else { b };
-            let p = rng.point_in(t);
-            let (o, d, half) = match view {
-                View::Perspective { eye } => (*eye, sub(p, *eye), true),
-                View::Orthographic { direction } => (p, *direction, false),
-            };
-            let (Some(ia), Some(ib)) = (clip(a, o, d, half), clip(b, o, d, half)) else {
+            let p = u.point_in(if k % 2 == 0 { a } else { b });
+            let (o, d, half) = geom::ray_through(view, p);
+            let (Some(ia), Some(ib)) = (geom::clip(a, o, d, half), geom::clip(b, o, d, half))
+            else {
                 continue;
             };
-            let scale = norm(d);
+            let scale = geom::dot(d, d).sqrt();
             let m = 1e-9 * (1.0 + ia.1.abs() + ib.1.abs()) / scale.max(1e-300);
             if ia.1 - ia.0 < m || ib.1 - ib.0 < m {
                 continue;
@@ -628,137 +594,58 @@ mod tests {
         overlap: bool,
     }
 
-    fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-        [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-    }
-    fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-        a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-    }
-    fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    }
-    fn norm(a: [f64; 3]) -> f64 {
-        dot(a, a).sqrt()
-    }
+    impl Seen {
+        /// Whether the exact relation `got` explains every ray seen.
+        fn explained_by(&self, got: Occlusion) -> bool {
+            match got {
+                Disjoint => !self.a_first && !self.b_first && !self.overlap,
+                FirstInFront => !self.b_first && !self.overlap,
+                SecondInFront => !self.a_first && !self.overlap,
+                Intersecting => true,
+            }
+        }
 
-    /// The parameter interval of o + t·d inside tet `t` (t > 0 when `half`).
-    fn clip(t: &Tet, o: [f64; 3], d: [f64; 3], half: bool) -> Option<(f64, f64)> {
-        let (mut lo, mut hi) = (if half { 0.0 } else { f64::NEG_INFINITY }, f64::INFINITY);
-        for f in 0..4 {
-            let [i, j, k] = [(f + 1) % 4, (f + 2) % 4, (f + 3) % 4];
-            let mut n = cross(sub(t[j], t[i]), sub(t[k], t[i]));
-            if dot(n, sub(t[f], t[i])) > 0.0 {
-                n = n.map(|x| -x); // outward
+        /// Whether the rays saw what `got` says (some ray through both, in its order).
+        fn saw(&self, got: Occlusion) -> bool {
+            match got {
+                Disjoint => true,
+                FirstInFront => self.a_first,
+                SecondInFront => self.b_first,
+                Intersecting => self.overlap,
             }
-            // Inside: n·(o + s d − t_i) ≤ 0.
-            let num = -dot(n, sub(o, t[i]));
-            let den = dot(n, d);
-            if den == 0.0 {
-                if num < 0.0 {
-                    return None;
-                }
-            } else if den > 0.0 {
-                hi = hi.min(num / den);
-            } else {
-                lo = lo.max(num / den);
-            }
-        }
-        (lo < hi).then_some((lo, hi))
-    }
-
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn point_in(&mut self, t: &Tet) -> [f64; 3] {
-            let mut w = [self.next(), self.next(), self.next(), self.next()];
-            w = w.map(|x| -(x.max(1e-12)).ln());
-            let s: f64 = w.iter().sum();
-            let mut p = [0.0; 3];
-            for v in 0..4 {
-                for c in 0..3 {
-                    p[c] += w[v] / s * t[v][c];
-                }
-            }
-            p
-        }
-        fn tet(&mut self, c: [f64; 3], size: f64) -> Tet {
-            std::array::from_fn(|_| {
-                [
-                    c[0] + size * (self.next() - 0.5),
-                    c[1] + size * (self.next() - 0.5),
-                    c[2] + size * (self.next() - 0.5),
-                ]
-            })
         }
     }
 
-    /// The exact answer must explain everything the sampled rays saw; and when the
-    /// exact answer says the rays meet both, the rays should (nearly always) see it.
-    fn compare_with_reference(view: &View, a: &Tet, b: &Tet, seed: u64) -> bool {
-        let got = occlusion(view, a, b);
-        let seen = reference(view, a, b, 4000, seed);
-        match got {
-            Occlusion::Disjoint => {
-                assert!(
-                    !seen.a_first && !seen.b_first && !seen.overlap,
-                    "{view:?} {a:?} {b:?}: {seen:?}"
-                );
-                true
-            }
-            Occlusion::FirstInFront => {
-                assert!(
-                    !seen.b_first && !seen.overlap,
-                    "{view:?} {a:?} {b:?}: {seen:?}"
-                );
-                seen.a_first
-            }
-            Occlusion::SecondInFront => {
-                assert!(
-                    !seen.a_first && !seen.overlap,
-                    "{view:?} {a:?} {b:?}: {seen:?}"
-                );
-                seen.b_first
-            }
-            Occlusion::Intersecting => seen.overlap,
-        }
+    /// A tetrahedron of random corners in the cube of side `size` around `c`.
+    fn random_tet(u: &mut Uniform, c: [f64; 3], size: f64) -> Tet {
+        std::array::from_fn(|_| std::array::from_fn(|k| c[k] + size * (u.next() - 0.5)))
     }
 
     #[test]
     fn random_pairs_agree_with_sampled_rays() {
-        let mut rng = Rng(7);
+        let mut u = Uniform::new(7);
         let mut counts = std::collections::HashMap::new();
         let mut unseen = 0;
         let n = 1500;
         for k in 0..n {
-            let a = rng.tet([0.0, 0.0, 0.0], 1.0);
-            let off = [
-                2.0 * (rng.next() - 0.5),
-                2.0 * (rng.next() - 0.5),
-                2.0 * (rng.next() - 0.5),
-            ];
-            let b = rng.tet(off, 1.0);
+            let a = random_tet(&mut u, [0.0; 3], 1.0);
+            let centre = random_tet(&mut u, [0.0; 3], 2.0)[0];
+            let b = random_tet(&mut u, centre, 1.0);
+            let p = random_tet(&mut u, [0.0; 3], 1.0)[0];
             let view = match k % 3 {
-                0 => persp([
-                    6.0 * (rng.next() - 0.5),
-                    6.0 * (rng.next() - 0.5),
-                    6.0 * (rng.next() - 0.5),
-                ]),
+                0 => persp(p.map(|x| 6.0 * x)),
                 // Eyes near the cells, often inside one.
-                1 => persp([rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5]),
-                _ => ortho([rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5]),
+                1 => persp(p),
+                _ => ortho(p),
             };
-            *counts.entry(occlusion(&view, &a, &b)).or_insert(0) += 1;
-            if !compare_with_reference(&view, &a, &b, k) {
+            let got = occlusion(&view, &a, &b);
+            *counts.entry(got).or_insert(0) += 1;
+            let seen = reference(&view, &a, &b, 4000, k);
+            assert!(
+                seen.explained_by(got),
+                "{view:?} {a:?} {b:?}: {got:?} {seen:?}"
+            );
+            if !seen.saw(got) {
                 unseen += 1;
             }
         }
@@ -777,15 +664,11 @@ mod tests {
         let mesh = triangulate(&samples::uniform(150, 3), &Options::DEFAULT)
             .expect("points are valid")
             .mesh;
-        let mut rng = Rng(11);
+        let mut u = Uniform::new(11);
         let mut checked = 0;
         for k in 0..6 {
-            let r = |rng: &mut Rng| 3.0 * (rng.next() - 0.5);
-            let view = if k % 2 == 0 {
-                persp([r(&mut rng), r(&mut rng), r(&mut rng)])
-            } else {
-                ortho([r(&mut rng), r(&mut rng), r(&mut rng)])
-            };
+            let p = random_tet(&mut u, [0.0; 3], 3.0)[0];
+            let view = if k % 2 == 0 { persp(p) } else { ortho(p) };
             for c in 0..mesh.num_cells() {
                 let pa = mesh.cell_points(CellId(c as u32));
                 for (i, f) in FACE_VERTICES.iter().enumerate() {
@@ -846,12 +729,7 @@ mod tests {
                 return Ok(());
             }
             let seen = reference(&v, &a, &b, 300, 1);
-            match got {
-                Occlusion::Disjoint => prop_assert!(!seen.a_first && !seen.b_first && !seen.overlap),
-                Occlusion::FirstInFront => prop_assert!(!seen.b_first && !seen.overlap),
-                Occlusion::SecondInFront => prop_assert!(!seen.a_first && !seen.overlap),
-                Occlusion::Intersecting => {}
-            }
+            prop_assert!(seen.explained_by(got), "{:?}", seen);
         }
     }
 }

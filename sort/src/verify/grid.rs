@@ -33,6 +33,13 @@ use crate::view::View;
 const REL: f64 = 8.0 * f64::EPSILON;
 /// Absolute margin, against underflow.
 const ABS: f64 = 1e-300;
+/// A box (u₀, u₁, v₀, v₁) that any point widens.
+const EMPTY: [f64; 4] = [
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+];
 
 /// One cell's box in one chart.
 #[derive(Copy, Clone, Debug)]
@@ -192,12 +199,7 @@ impl Charts {
             View::Orthographic { direction: d } => {
                 let k = self.k;
                 let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-                let mut b = [
-                    f64::INFINITY,
-                    f64::NEG_INFINITY,
-                    f64::INFINITY,
-                    f64::NEG_INFINITY,
-                ];
+                let mut b = EMPTY;
                 for p in t {
                     for (axis, c) in [(0, i), (2, j)] {
                         let (x, y) = (d[k] * p[c], d[c] * p[k]);
@@ -366,12 +368,7 @@ fn pyramid_box(
             b[slot + 1] = b[slot + 1].min(h);
         }
         if rel.iter().all(|r| s * r[k] > 0.0) {
-            let mut v = [
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-            ];
+            let mut v = EMPTY;
             for r in rel {
                 let z = s * r[k];
                 for (slot, a) in [(0, i), (2, j)] {

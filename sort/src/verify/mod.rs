@@ -31,7 +31,7 @@
 //! in front of the eye along w). u is w × (the coordinate axis least aligned with w),
 //! normalised, and v = w × u.
 
-mod geom;
+pub(crate) mod geom;
 mod grid;
 #[cfg(test)]
 mod tests;
@@ -47,7 +47,7 @@ use crate::occlusion::{occlusion, Occlusion};
 use crate::view::{Direction, View};
 use crate::SortError;
 
-use geom::{Rng, Tet};
+use geom::{Tet, Uniform};
 use grid::Charts;
 
 /// Which pairs check (b) tests.
@@ -180,7 +180,8 @@ pub struct Verification {
     /// The first violation (of the first check that found one), or `None`: the order is
     /// correct (for checks a and b, exactly; see the module docs for what that covers).
     pub violation: Option<Violation>,
-    /// Violating pairs found, over all checks (a pair found by two checks counts twice).
+    /// Violations found, over all checks: a pair counts once per check, and once per ray,
+    /// that finds it.
     pub violations: usize,
     /// Pairs found with intersecting interiors (adjacent or overlapping).
     pub intersecting_pairs: usize,
@@ -371,6 +372,34 @@ fn tet(points: &[[f64; 3]], cell: &[u32; 4]) -> Tet {
     cell.map(|v| points[v as usize])
 }
 
+/// What every check reads: the cells, the view, the order, and which cells are not flat.
+struct Scene<'a> {
+    points: &'a [[f64; 3]],
+    cells: &'a [[u32; 4]],
+    view: &'a View,
+    ranks: Ranks,
+    live: Vec<bool>,
+}
+
+impl Scene<'_> {
+    /// The corners of cell `c`.
+    fn tet(&self, c: u32) -> Tet {
+        tet(self.points, &self.cells[c as usize])
+    }
+
+    /// The violation, if any, found by the exact relation of cells a and b.
+    fn judge_pair(&self, a: u32, b: u32) -> (Occlusion, Option<Found>) {
+        let occ = occlusion(self.view, &self.tet(a), &self.tet(b));
+        let found = match occ {
+            Occlusion::Disjoint => None,
+            Occlusion::FirstInFront => self.ranks.judge(a, b, false),
+            Occlusion::SecondInFront => self.ranks.judge(b, a, false),
+            Occlusion::Intersecting => self.ranks.judge(a, b, true),
+        };
+        (occ, found)
+    }
+}
+
 fn run(
     points: &[[f64; 3]],
     cells: &[[u32; 4]],
@@ -380,15 +409,10 @@ fn run(
     opts: &VerifyOptions,
     start: Instant,
 ) -> Verification {
-    let n = cells.len();
-    let mut pos = vec![0u32; n];
+    let mut pos = vec![0u32; cells.len()];
     for (k, &c) in order.iter().enumerate() {
         pos[c as usize] = k as u32;
     }
-    let ranks = Ranks {
-        pos,
-        back_to_front: opts.direction == Direction::BackToFront,
-    };
     let live: Vec<bool> = cells
         .par_iter()
         .with_min_len(4096)
@@ -397,14 +421,24 @@ fn run(
             orient3d(a, b, cc, d) != Orientation::Zero
         })
         .collect();
-    let (adjacent, open) = check_adjacent(points, cells, adjacency, view, &ranks, &live);
-    let charts = Charts::build(view, points, cells, &live);
+    let scene = Scene {
+        points,
+        cells,
+        view,
+        ranks: Ranks {
+            pos,
+            back_to_front: opts.direction == Direction::BackToFront,
+        },
+        live,
+    };
+    let (adjacent, open) = scene.check_adjacent(adjacency);
+    let charts = Charts::build(view, points, cells, &scene.live);
     let wanted = match opts.pairs {
         OverlapPairs::Boundary => &open,
-        OverlapPairs::All => &live,
+        OverlapPairs::All => &scene.live,
     };
-    let overlap = check_overlaps(points, cells, view, &ranks, &charts, wanted);
-    let rays = check_rays(points, cells, view, &ranks, &charts, &live, opts);
+    let overlap = scene.check_overlaps(&charts, wanted);
+    let rays = scene.check_rays(&charts, opts);
     let violation = [
         (Check::Adjacent, &adjacent),
         (Check::Overlap, &overlap),
@@ -413,12 +447,10 @@ fn run(
     .into_iter()
     .find_map(|(check, t)| t.first.map(|f| (check, f, t.witness)))
     .map(|(check, f, w)| {
-        let (a, b) = (
-            tet(points, &cells[f.front as usize]),
-            tet(points, &cells[f.back as usize]),
-        );
+        let (a, b) = (scene.tet(f.front), scene.tet(f.back));
         let witness = w.unwrap_or_else(|| witness(view, &a, &b, f.intersecting));
-        let (first, later) = if ranks.pos[f.front as usize] < ranks.pos[f.back as usize] {
+        let pos = &scene.ranks.pos;
+        let (first, later) = if pos[f.front as usize] < pos[f.back as usize] {
             (f.front, f.back)
         } else {
             (f.back, f.front)
@@ -446,200 +478,181 @@ fn run(
     }
 }
 
-/// Check (a); also returns which cells are open (live, with a face whose neighbour is
-/// missing or flat).
-fn check_adjacent(
-    points: &[[f64; 3]],
-    cells: &[[u32; 4]],
-    adjacency: &Adjacency,
-    view: &View,
-    ranks: &Ranks,
-    live: &[bool],
-) -> (Tally, Vec<bool>) {
-    let per_cell = |c: usize| -> (Tally, bool) {
-        let mut t = Tally::default();
-        if !live[c] {
-            return (t, false);
-        }
-        let mut open = false;
-        let cell = cells[c];
-        for i in 0..4 {
-            let Some(CellId(nb)) = adjacency.neighbor(CellId(c as u32), i) else {
-                open = true;
-                continue;
-            };
-            if !live[nb as usize] {
-                open = true;
-                continue;
+impl Scene<'_> {
+    /// Check (a); also returns which cells are open (live, with a face whose neighbour is
+    /// missing or flat).
+    fn check_adjacent(&self, adjacency: &Adjacency) -> (Tally, Vec<bool>) {
+        let Self {
+            points,
+            cells,
+            view,
+            ranks,
+            live,
+        } = self;
+        let per_cell = |c: usize| -> (Tally, bool) {
+            let mut t = Tally::default();
+            if !live[c] {
+                return (t, false);
             }
-            if (nb as usize) < c {
-                continue;
-            }
-            t.pairs += 1;
-            let f = [cell[(i + 1) % 4], cell[(i + 2) % 4], cell[(i + 3) % 4]];
-            let other = cells[nb as usize];
-            let Some(&opp) = other.iter().find(|v| !f.contains(v)) else {
-                continue;
-            };
-            let [p, q, r] = f.map(|v| points[v as usize]);
-            let mine = orient3d(p, q, r, points[cell[i] as usize]);
-            let theirs = orient3d(p, q, r, points[opp as usize]);
-            let found = if mine == theirs {
-                ranks.judge(c as u32, nb, true)
-            } else {
-                let s = view.side(p, q, r);
-                if s == Orientation::Zero {
-                    None
-                } else if s == mine {
-                    ranks.judge(c as u32, nb, false)
-                } else {
-                    ranks.judge(nb, c as u32, false)
+            let mut open = false;
+            let cell = cells[c];
+            for i in 0..4 {
+                let Some(CellId(nb)) = adjacency.neighbor(CellId(c as u32), i) else {
+                    open = true;
+                    continue;
+                };
+                if !live[nb as usize] {
+                    open = true;
+                    continue;
                 }
-            };
-            if let Some(f) = found {
-                t.note(f, None);
-            }
-        }
-        (t, open)
-    };
-    let results: Vec<(Tally, bool)> = (0..cells.len())
-        .into_par_iter()
-        .with_min_len(4096)
-        .map(per_cell)
-        .collect();
-    let mut open = Vec::with_capacity(cells.len());
-    let mut total = Tally::default();
-    for (t, o) in results {
-        open.push(o);
-        if t.pairs > 0 || t.violations > 0 {
-            total = total.merge(t);
-        }
-    }
-    (total, open)
-}
-
-/// Check (b).
-fn check_overlaps(
-    points: &[[f64; 3]],
-    cells: &[[u32; 4]],
-    view: &View,
-    ranks: &Ranks,
-    charts: &Charts,
-    wanted: &[bool],
-) -> Tally {
-    let mut bins = Vec::new();
-    for (c, g) in charts.grids.iter().enumerate() {
-        bins.extend((0..g.bins()).map(|b| (c, b)));
-    }
-    bins.par_iter()
-        .fold(
-            || (Tally::default(), Vec::new()),
-            |(mut t, mut scratch), &(chart, bin)| {
-                charts.pairs_in_bin(chart, bin, wanted, &mut scratch, |a, b| {
-                    t.pairs += 1;
-                    let ta = tet(points, &cells[a as usize]);
-                    let tb = tet(points, &cells[b as usize]);
-                    let found = match occlusion(view, &ta, &tb) {
-                        Occlusion::Disjoint => return,
-                        Occlusion::FirstInFront => ranks.judge(a, b, false),
-                        Occlusion::SecondInFront => ranks.judge(b, a, false),
-                        Occlusion::Intersecting => ranks.judge(a, b, true),
-                    };
-                    t.overlapping += 1;
-                    if let Some(f) = found {
-                        t.note(f, None);
+                if (nb as usize) < c {
+                    continue;
+                }
+                t.pairs += 1;
+                let f = [cell[(i + 1) % 4], cell[(i + 2) % 4], cell[(i + 3) % 4]];
+                let other = cells[nb as usize];
+                let Some(&opp) = other.iter().find(|v| !f.contains(v)) else {
+                    continue;
+                };
+                let [p, q, r] = f.map(|v| points[v as usize]);
+                let mine = orient3d(p, q, r, points[cell[i] as usize]);
+                let theirs = orient3d(p, q, r, points[opp as usize]);
+                let found = if mine == theirs {
+                    ranks.judge(c as u32, nb, true)
+                } else {
+                    let s = view.side(p, q, r);
+                    if s == Orientation::Zero {
+                        None
+                    } else if s == mine {
+                        ranks.judge(c as u32, nb, false)
+                    } else {
+                        ranks.judge(nb, c as u32, false)
                     }
-                });
-                (t, scratch)
-            },
-        )
-        .map(|(t, _)| t)
-        .reduce(Tally::default, Tally::merge)
-}
-
-/// Check (c). In the tally, `pairs` counts rays and `overlapping` the cells they cross.
-fn check_rays(
-    points: &[[f64; 3]],
-    cells: &[[u32; 4]],
-    view: &View,
-    ranks: &Ranks,
-    charts: &Charts,
-    live: &[bool],
-    opts: &VerifyOptions,
-) -> Tally {
-    if cells.is_empty() || !live.iter().any(|&l| l) {
-        return Tally::default();
-    }
-    (0..opts.rays)
-        .into_par_iter()
-        .map(|r| {
-            let mut t = Tally {
-                pairs: 1,
-                ..Tally::default()
-            };
-            let mut rng = Rng(opts.seed ^ (r as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
-            // A random live cell (a few tries), a random point in it.
-            let Some(c) = (0..16).map(|_| rng.below(cells.len())).find(|&c| live[c]) else {
-                return t;
-            };
-            let q = rng.point_in(&tet(points, &cells[c]));
-            let Some((chart, bin)) = charts.locate(q) else {
-                return t;
-            };
-            let (o, d, half) = geom::ray_through(view, q);
-            let mut hits: Vec<(f64, f64, u32)> = charts.grids[chart]
-                .bin(bin)
-                .iter()
-                .filter_map(|&e| {
-                    let cell = charts.entries[e as usize].cell;
-                    geom::clip(&tet(points, &cells[cell as usize]), o, d, half)
-                        .map(|(t0, t1)| (t0, t1, cell))
-                })
-                .collect();
-            hits.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
-            t.overlapping = hits.len();
-            for w in hits.windows(2) {
-                let (a, b) = (w[0].2, w[1].2);
-                let ta = tet(points, &cells[a as usize]);
-                let tb = tet(points, &cells[b as usize]);
-                let (found, mid) = match occlusion(view, &ta, &tb) {
-                    Occlusion::Disjoint => continue,
-                    Occlusion::FirstInFront => (ranks.judge(a, b, false), w[0]),
-                    Occlusion::SecondInFront => (ranks.judge(b, a, false), w[1]),
-                    Occlusion::Intersecting => (ranks.judge(a, b, true), w[1]),
                 };
                 if let Some(f) = found {
-                    let s = 0.5 * (mid.0 + mid.1);
-                    t.note(f, Some([o[0] + s * d[0], o[1] + s * d[1], o[2] + s * d[2]]));
+                    t.note(f, None);
                 }
             }
-            t
-        })
-        .reduce(Tally::default, Tally::merge)
+            (t, open)
+        };
+        let results: Vec<(Tally, bool)> = (0..cells.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(per_cell)
+            .collect();
+        let mut open = Vec::with_capacity(cells.len());
+        let mut total = Tally::default();
+        for (t, o) in results {
+            open.push(o);
+            if t.pairs > 0 || t.violations > 0 {
+                total = total.merge(t);
+            }
+        }
+        (total, open)
+    }
+
+    /// Check (b).
+    fn check_overlaps(&self, charts: &Charts, wanted: &[bool]) -> Tally {
+        let mut bins = Vec::new();
+        for (c, g) in charts.grids.iter().enumerate() {
+            bins.extend((0..g.bins()).map(|b| (c, b)));
+        }
+        bins.par_iter()
+            .fold(
+                || (Tally::default(), Vec::new()),
+                |(mut t, mut scratch), &(chart, bin)| {
+                    charts.pairs_in_bin(chart, bin, wanted, &mut scratch, |a, b| {
+                        t.pairs += 1;
+                        let (occ, found) = self.judge_pair(a, b);
+                        if occ == Occlusion::Disjoint {
+                            return;
+                        }
+                        t.overlapping += 1;
+                        if let Some(f) = found {
+                            t.note(f, None);
+                        }
+                    });
+                    (t, scratch)
+                },
+            )
+            .map(|(t, _)| t)
+            .reduce(Tally::default, Tally::merge)
+    }
+
+    /// Check (c). In the tally, `pairs` counts rays and `overlapping` the cells they cross.
+    fn check_rays(&self, charts: &Charts, opts: &VerifyOptions) -> Tally {
+        let live_ids: Vec<u32> = (0..self.cells.len() as u32)
+            .filter(|&c| self.live[c as usize])
+            .collect();
+        if live_ids.is_empty() {
+            return Tally::default();
+        }
+        (0..opts.rays)
+            .into_par_iter()
+            .map(|r| {
+                let mut t = Tally {
+                    pairs: 1,
+                    ..Tally::default()
+                };
+                let mut u =
+                    Uniform::new(opts.seed ^ (r as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
+                // A random live cell, a random point in it.
+                let c = live_ids[u.below(live_ids.len())] as usize;
+                let q = u.point_in(&self.tet(c as u32));
+                let Some((chart, bin)) = charts.locate(q) else {
+                    return t;
+                };
+                let (o, d, half) = geom::ray_through(self.view, q);
+                let mut hits: Vec<(f64, f64, u32)> = charts.grids[chart]
+                    .bin(bin)
+                    .iter()
+                    .filter_map(|&e| {
+                        let cell = charts.entries[e as usize].cell;
+                        geom::clip(&self.tet(cell), o, d, half).map(|(t0, t1)| (t0, t1, cell))
+                    })
+                    .collect();
+                hits.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
+                t.overlapping = hits.len();
+                for w in hits.windows(2) {
+                    let (occ, found) = self.judge_pair(w[0].2, w[1].2);
+                    // The witness: inside the cell in front (the second when they intersect).
+                    let mid = if occ == Occlusion::FirstInFront {
+                        w[0]
+                    } else {
+                        w[1]
+                    };
+                    if let Some(f) = found {
+                        let s = 0.5 * (mid.0 + mid.1);
+                        t.note(f, Some([o[0] + s * d[0], o[1] + s * d[1], o[2] + s * d[2]]));
+                    }
+                }
+                t
+            })
+            .reduce(Tally::default, Tally::merge)
+    }
 }
 
 /// A point on a ray through both `front` and `back`, inside `front` (inside both when
 /// they intersect); `front`'s centroid when the samples find none.
 fn witness(view: &View, front: &Tet, back: &Tet, intersecting: bool) -> [f64; 3] {
-    let weights = [
-        [0.25, 0.25, 0.25, 0.25],
-        [0.55, 0.15, 0.15, 0.15],
-        [0.15, 0.55, 0.15, 0.15],
-        [0.15, 0.15, 0.55, 0.15],
-        [0.15, 0.15, 0.15, 0.55],
-        [0.4, 0.4, 0.1, 0.1],
-        [0.4, 0.1, 0.4, 0.1],
-        [0.4, 0.1, 0.1, 0.4],
-        [0.1, 0.4, 0.4, 0.1],
-        [0.1, 0.4, 0.1, 0.4],
-        [0.1, 0.1, 0.4, 0.4],
-    ];
-    let mut rng = Rng(0x5eed);
-    let samples = weights
+    // The centroid, a point near each vertex, a point near each edge.
+    let mut weights = vec![[0.25; 4]];
+    for i in 0..4 {
+        let mut w = [0.15; 4];
+        w[i] = 0.55;
+        weights.push(w);
+        for j in i + 1..4 {
+            let mut w = [0.1; 4];
+            (w[i], w[j]) = (0.4, 0.4);
+            weights.push(w);
+        }
+    }
+    let mut u = Uniform::new(0x5eed);
+    let fixed = weights
         .iter()
-        .flat_map(|w| [geom::at(front, *w), geom::at(back, *w)])
-        .chain((0..200).flat_map(|_| [rng.point_in(front), rng.point_in(back)]));
-    for q in samples {
+        .flat_map(|w| [geom::at(front, *w), geom::at(back, *w)]);
+    let random = (0..400).map(|k| u.point_in(if k % 2 == 0 { front } else { back }));
+    for q in fixed.chain(random) {
         let (o, d, half) = geom::ray_through(view, q);
         let (Some(f), Some(b)) = (geom::clip(front, o, d, half), geom::clip(back, o, d, half))
         else {

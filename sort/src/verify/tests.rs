@@ -62,10 +62,10 @@ fn all_pairs() -> VerifyOptions {
 }
 
 fn random_views(seed: u64, count: usize) -> Vec<View> {
-    let mut rng = Rng(seed);
+    let mut u = Uniform::new(seed);
     let mut views = Vec::new();
     for k in 0..count {
-        let mut r = |s: f64| s * (rng.unit() - 0.5);
+        let mut r = |s: f64| s * (u.next() - 0.5);
         views.push(match k % 3 {
             0 => persp([0.5 + r(6.0), 0.5 + r(6.0), 0.5 + r(6.0)]),
             1 => persp([0.5 + r(0.8), 0.5 + r(0.8), 0.5 + r(0.8)]),
@@ -184,66 +184,54 @@ fn rays_alone_catch_a_reversed_order() {
     let view = persp([2.0, -1.5, 0.7]);
     let order = face_order(&mesh, &view);
     let reversed: Vec<u32> = order.iter().rev().copied().collect();
-    let mut pos = vec![0u32; reversed.len()];
-    reversed
-        .iter()
-        .enumerate()
-        .for_each(|(k, &c)| pos[c as usize] = k as u32);
-    let ranks = Ranks {
-        pos,
-        back_to_front: true,
-    };
     let live = vec![true; mesh.num_cells()];
     let charts = Charts::build(&view, mesh.points(), mesh.cells(), &live);
     let opts = VerifyOptions {
         rays: 50,
         ..VerifyOptions::default()
     };
-    let t = check_rays(
-        mesh.points(),
-        mesh.cells(),
-        &view,
-        &ranks,
-        &charts,
-        &live,
-        &opts,
-    );
+    let rays_on = |order: &[u32]| {
+        let mut pos = vec![0u32; order.len()];
+        order
+            .iter()
+            .enumerate()
+            .for_each(|(k, &c)| pos[c as usize] = k as u32);
+        let scene = Scene {
+            points: mesh.points(),
+            cells: mesh.cells(),
+            view: &view,
+            ranks: Ranks {
+                pos,
+                back_to_front: true,
+            },
+            live: live.clone(),
+        };
+        scene.check_rays(&charts, &opts)
+    };
+    let t = rays_on(&reversed);
     assert_eq!(t.pairs, 50);
     assert!(t.violations > 50, "{t:?}");
-    let ranks = Ranks {
-        pos: ranks
-            .pos
-            .iter()
-            .map(|&p| ranks.pos.len() as u32 - 1 - p)
-            .collect(),
-        back_to_front: true,
-    };
-    let t = check_rays(
-        mesh.points(),
-        mesh.cells(),
-        &view,
-        &ranks,
-        &charts,
-        &live,
-        &opts,
-    );
+    let t = rays_on(&order);
     assert_eq!(t.violations, 0);
+}
+
+/// The corner tetrahedron of side `s` at `o`: o and o + s·eᵢ.
+fn corner(o: [f64; 3], s: f64) -> Vec<[f64; 3]> {
+    let mut v = vec![o; 4];
+    for (k, p) in v.iter_mut().skip(1).enumerate() {
+        p[k] += s;
+    }
+    v
 }
 
 /// Two separate cells one behind the other, the back one with a neighbour: a long thin
 /// cell in front has its centroid farther from the eye than the cell it hides.
 fn non_convex_case() -> (Vec<[f64; 3]>, Vec<[u32; 4]>, View) {
-    let points = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, 0.0, 1.0],
-        [1.0, 1.0, 1.0],
-        [-0.5, -0.5, 3.0],
-        [1.5, -0.5, 3.0],
-        [-0.5, 1.5, 3.0],
-        [40.0, 0.2, 3.5],
-    ];
+    let mut points = corner([0.0; 3], 1.0);
+    points.push([1.0, 1.0, 1.0]);
+    // A wide base at z = 3 over the pair, and a far apex.
+    points.extend(corner([-0.5, -0.5, 3.0], 2.0).into_iter().take(3));
+    points.push([40.0, 0.2, 3.5]);
     // Cell 0 and its neighbour 1 share face (1, 2, 3); cell 2 floats above them.
     let cells = vec![[0, 1, 2, 3], [1, 2, 3, 4], [5, 6, 7, 8]];
     (points, cells, persp([0.3, 0.3, 10.0]))
@@ -295,16 +283,8 @@ fn a_centroid_order_of_a_non_convex_mesh_is_caught_by_the_overlap_check() {
 
 #[test]
 fn intersecting_cells_are_reported() {
-    let points = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, 0.0, 1.0],
-        [0.1, 0.1, 0.1],
-        [1.1, 0.1, 0.1],
-        [0.1, 1.1, 0.1],
-        [0.1, 0.1, 1.1],
-    ];
+    let mut points = corner([0.0; 3], 1.0);
+    points.extend(corner([0.1; 3], 1.0));
     let cells = vec![[0, 1, 2, 3], [4, 5, 6, 7]];
     let view = persp([3.0, 2.0, 1.0]);
     for order in [[0, 1], [1, 0]] {
@@ -316,13 +296,8 @@ fn intersecting_cells_are_reported() {
         assert!(v.to_string().contains("intersect"));
     }
     // A fold: two cells on the same side of their shared face.
-    let points = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.2, 0.2, 1.0],
-        [0.3, 0.3, 0.5],
-    ];
+    let mut points = corner([0.0; 3], 1.0);
+    points.push([0.2, 0.2, 0.5]);
     let cells = vec![[0, 1, 2, 3], [0, 1, 2, 4]];
     let r = verify(&points, &cells, &[0, 1], &view, &VerifyOptions::default()).expect("ok");
     let v = r.violation.expect("folded cells intersect");
@@ -333,17 +308,17 @@ fn intersecting_cells_are_reported() {
 fn the_bins_find_every_overlapping_pair() {
     // A cloud of independent random cells (all open), eyes among them: the candidate
     // search must find every pair the exact relation says overlaps.
-    let mut rng = Rng(21);
+    let mut u = Uniform::new(21);
     let mut points = Vec::new();
     let mut cells = Vec::new();
     for c in 0..120u32 {
-        let centre = [rng.unit() * 4.0, rng.unit() * 4.0, rng.unit() * 4.0];
+        let centre = [u.next() * 4.0, u.next() * 4.0, u.next() * 4.0];
         let size = if c % 10 == 0 { 3.0 } else { 0.6 };
         for _ in 0..4 {
             points.push([
-                centre[0] + size * (rng.unit() - 0.5),
-                centre[1] + size * (rng.unit() - 0.5),
-                centre[2] + size * (rng.unit() - 0.5),
+                centre[0] + size * (u.next() - 0.5),
+                centre[1] + size * (u.next() - 0.5),
+                centre[2] + size * (u.next() - 0.5),
             ]);
         }
         cells.push([4 * c, 4 * c + 1, 4 * c + 2, 4 * c + 3]);
