@@ -15,41 +15,84 @@ fn delaunay(n: usize, seed: u64) -> TetMesh {
         .mesh
 }
 
-/// A simple exact back-to-front order from the face constraints alone (Kahn, smallest cell
-/// first): correct for a convex acyclic mesh such as a Delaunay one.
-fn face_order(mesh: &TetMesh, view: &View) -> Vec<u32> {
-    let n = mesh.num_cells();
-    // behind[c]: cells that must be drawn after c (they are in front of it).
-    let mut after: Vec<Vec<u32>> = vec![Vec::new(); n];
-    let mut indegree = vec![0usize; n];
-    for (c, out) in after.iter_mut().enumerate() {
-        let p = mesh.cell_points(CellId(c as u32));
-        for (i, f) in FACE_VERTICES.iter().enumerate() {
-            let Some(CellId(nb)) = mesh.neighbor(CellId(c as u32), i) else {
-                continue;
-            };
-            // The outward normal of c's face points to nb: a viewer on the positive side
-            // sees nb in front.
-            if view.side(p[f[0]], p[f[1]], p[f[2]]) == Orientation::Positive {
-                out.push(nb);
-                indegree[nb as usize] += 1;
+/// `after[c]`: the cells that must be drawn after c back to front (they hide it), from the
+/// shared faces alone.
+fn face_constraints(mesh: &TetMesh, view: &View) -> Vec<Vec<u32>> {
+    (0..mesh.num_cells() as u32)
+        .map(|c| {
+            let p = mesh.cell_points(CellId(c));
+            // The outward normal of c's face points to the neighbour: a viewer on its
+            // positive side sees the neighbour in front.
+            (0..4)
+                .filter_map(|i| {
+                    let f = FACE_VERTICES[i];
+                    let nb = mesh.neighbor(CellId(c), i)?;
+                    (view.side(p[f[0]], p[f[1]], p[f[2]]) == Orientation::Positive).then_some(nb.0)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// `after[c]` from every pairwise relation (brute force).
+fn all_constraints(mesh: &TetMesh, view: &View) -> Vec<Vec<u32>> {
+    let n = mesh.num_cells() as u32;
+    let mut after = vec![Vec::new(); n as usize];
+    for a in 0..n {
+        for b in a + 1..n {
+            let (ta, tb) = (mesh.cell_points(CellId(a)), mesh.cell_points(CellId(b)));
+            match occlusion(view, &ta, &tb) {
+                Occlusion::FirstInFront => after[b as usize].push(a),
+                Occlusion::SecondInFront => after[a as usize].push(b),
+                _ => {}
             }
         }
     }
-    let mut ready: std::collections::BTreeSet<u32> = (0..n as u32)
+    after
+}
+
+/// Kahn's topological sort of `after`, the ready cell of smallest `key` first; the cells
+/// left in cycles are appended in index order, and the count of those is returned too.
+fn kahn(after: &[Vec<u32>], key: impl Fn(u32) -> f64) -> (Vec<u32>, usize) {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let n = after.len();
+    let mut indegree = vec![0u32; n];
+    after
+        .iter()
+        .flatten()
+        .for_each(|&m| indegree[m as usize] += 1);
+    // Keys as ordered integers (total order of f64 bits for the sign-adjusted value).
+    let rank = |c: u32| {
+        let b = key(c).to_bits() as i64;
+        (b ^ (((b >> 63) as u64) >> 1) as i64, c)
+    };
+    let mut heap: BinaryHeap<_> = (0..n as u32)
         .filter(|&c| indegree[c as usize] == 0)
+        .map(|c| Reverse(rank(c)))
         .collect();
     let mut order = Vec::with_capacity(n);
-    while let Some(c) = ready.pop_first() {
+    let mut done = vec![false; n];
+    while let Some(Reverse((_, c))) = heap.pop() {
         order.push(c);
+        done[c as usize] = true;
         for &m in &after[c as usize] {
             indegree[m as usize] -= 1;
             if indegree[m as usize] == 0 {
-                ready.insert(m);
+                heap.push(Reverse(rank(m)));
             }
         }
     }
-    assert_eq!(order.len(), n, "a Delaunay mesh has no visibility cycle");
+    let left = n - order.len();
+    order.extend((0..n as u32).filter(|&c| !done[c as usize]));
+    (order, left)
+}
+
+/// A simple exact back-to-front order from the face constraints (smallest cell first):
+/// correct for a convex acyclic mesh such as a Delaunay one.
+fn face_order(mesh: &TetMesh, view: &View) -> Vec<u32> {
+    let (order, left) = kahn(&face_constraints(mesh, view), f64::from);
+    assert_eq!(left, 0, "a Delaunay mesh has no visibility cycle");
     order
 }
 
@@ -388,45 +431,6 @@ fn results_do_not_depend_on_the_thread_count() {
     assert_eq!(one, run_with(7));
 }
 
-/// Kahn on the face constraints, with the cells it cannot reach (cycles) appended in index
-/// order: exact for convex acyclic meshes, a first guess otherwise.
-fn face_order_or_guess(mesh: &TetMesh, view: &View) -> Vec<u32> {
-    let n = mesh.num_cells();
-    let mut indegree = vec![0u32; n];
-    let front_of = |c: usize, i: usize| -> Option<u32> {
-        let p = mesh.cell_points(CellId(c as u32));
-        let f = FACE_VERTICES[i];
-        let CellId(nb) = mesh.neighbor(CellId(c as u32), i)?;
-        (view.side(p[f[0]], p[f[1]], p[f[2]]) == Orientation::Positive).then_some(nb)
-    };
-    for c in 0..n {
-        for i in 0..4 {
-            if let Some(nb) = front_of(c, i) {
-                indegree[nb as usize] += 1;
-            }
-        }
-    }
-    let mut stack: Vec<u32> = (0..n as u32)
-        .filter(|&c| indegree[c as usize] == 0)
-        .collect();
-    let mut order = Vec::with_capacity(n);
-    let mut done = vec![false; n];
-    while let Some(c) = stack.pop() {
-        order.push(c);
-        done[c as usize] = true;
-        for i in 0..4 {
-            if let Some(nb) = front_of(c as usize, i) {
-                indegree[nb as usize] -= 1;
-                if indegree[nb as usize] == 0 {
-                    stack.push(nb);
-                }
-            }
-        }
-    }
-    order.extend((0..n as u32).filter(|&c| !done[c as usize]));
-    order
-}
-
 /// Timings on the peers' meshes when they exist (run in release with `--ignored
 /// --nocapture`); asserts only that the exact face order of the convex ball passes.
 #[test]
@@ -441,6 +445,9 @@ fn peer_meshes() {
                 continue;
             };
             let (mesh, _) = TetMesh::from_dataset(d).expect("a tet mesh");
+            let t = Instant::now();
+            let _ = mesh.adjacency();
+            let adj = t.elapsed().as_secs_f64();
             let b = mesh.bounds().expect("points").to_array();
             let c = [
                 0.5 * (b[0] + b[3]),
@@ -453,12 +460,14 @@ fn peer_meshes() {
                 persp([c[0] + 0.01 * r, c[1] - 0.02 * r, c[2] + 0.03 * r]),
                 ortho([0.3, -0.5, 1.0]),
             ] {
-                let order = face_order_or_guess(&mesh, &view);
-                let t = Instant::now();
-                let _ = mesh.adjacency();
-                let adj = t.elapsed().as_secs_f64();
+                let order = kahn(&face_constraints(&mesh, &view), f64::from).0;
                 let opts = VerifyOptions {
                     rays: 1000,
+                    pairs: if std::env::var_os("TETVIS_VERIFY_ALL").is_some() {
+                        OverlapPairs::All
+                    } else {
+                        OverlapPairs::Boundary
+                    },
                     ..VerifyOptions::default()
                 };
                 let v = verify_mesh(&mesh, &order, &view, &opts).expect("valid input");
@@ -478,4 +487,65 @@ fn peer_meshes() {
             }
         }
     }
+}
+
+/// A Delaunay mesh with a spherical cavity and a tunnel carved out: non-convex, cells with
+/// disjoint interiors.
+fn holed_mesh(n: usize, seed: u64) -> TetMesh {
+    let full = delaunay(n, seed);
+    let keep: Vec<[u32; 4]> = (0..full.num_cells())
+        .filter(|&c| {
+            let p = geom::at(&full.cell_points(CellId(c as u32)), [0.25; 4]);
+            let d = geom::sub(p, [0.5, 0.5, 0.5]);
+            let in_cavity = geom::dot(d, d) < 0.06;
+            let in_tunnel = (p[0] - 0.2).abs() < 0.12 && (p[1] - 0.7).abs() < 0.12;
+            !in_cavity && !in_tunnel
+        })
+        .map(|c| full.cells()[c])
+        .collect();
+    TetMesh::new(full.points().to_vec(), keep).expect("a valid mesh")
+}
+
+#[test]
+fn boundary_pairs_decide_like_all_pairs_on_a_non_convex_mesh() {
+    let mesh = holed_mesh(120, 12);
+    let mut outcomes = [0usize; 2];
+    for view in random_views(31, 3) {
+        let depth = |c: u32| view.depth(geom::at(&mesh.cell_points(CellId(c)), [0.25; 4]));
+        let exact = kahn(&all_constraints(&mesh, &view), f64::from);
+        // The relation of any subset of a Delaunay mesh is acyclic.
+        assert_eq!(exact.1, 0);
+        let faces = face_constraints(&mesh, &view);
+        let orders = [
+            exact.0,
+            kahn(&faces, depth).0,
+            kahn(&faces, |c| -depth(c)).0,
+        ];
+        for (k, order) in orders.iter().enumerate() {
+            let opts = VerifyOptions {
+                rays: 100,
+                ..VerifyOptions::default()
+            };
+            let b = verify_mesh(&mesh, order, &view, &opts).expect("valid input");
+            let all = VerifyOptions {
+                pairs: OverlapPairs::All,
+                ..opts
+            };
+            let a = verify_mesh(&mesh, order, &view, &all).expect("valid input");
+            assert_eq!(
+                b.ok(),
+                a.ok(),
+                "{view:?} {k}: {:?} / {:?}",
+                b.violation,
+                a.violation
+            );
+            assert!(a.candidate_pairs >= b.candidate_pairs);
+            if k == 0 {
+                assert!(a.ok(), "{view:?}: {:?}", a.violation);
+            }
+            outcomes[usize::from(a.ok())] += 1;
+        }
+    }
+    // Wrong face-only orders occur: the mesh needs the pairs beyond the faces.
+    assert!(outcomes[0] > 0, "{outcomes:?}");
 }
