@@ -205,7 +205,8 @@ impl Verification {
 /// [`SortError::BadOrder`] when `order` is not a permutation of the cells (naming the
 /// missing, repeated or out-of-range index), [`SortError::BadView`] for a bad view,
 /// [`SortError::Mesh`] when a cell names a missing point, and [`SortError::Unsupported`]
-/// for a point outside the range of the exact predicates.
+/// for a point outside the range of the exact predicates (checked for every point, used or
+/// not) or more than [`MAX_CELLS`] cells.
 pub fn verify(
     points: &[[f64; 3]],
     cells: &[[u32; 4]],
@@ -213,12 +214,6 @@ pub fn verify(
     view: &View,
     opts: &VerifyOptions,
 ) -> Result<Verification, SortError> {
-    if cells.len() >= u32::MAX as usize {
-        return Err(SortError::Unsupported(format!(
-            "{} cells are more than 32-bit ids address",
-            cells.len()
-        )));
-    }
     if let Some((c, &p)) = cells.iter().enumerate().find_map(|(c, cell)| {
         cell.iter()
             .find(|&&p| p as usize >= points.len())
@@ -260,12 +255,22 @@ pub fn verify_mesh(
     ))
 }
 
+/// The most cells [`verify`] takes: six chart entries per cell, and eight bin entries per
+/// chart entry, stay below 2³¹.
+pub const MAX_CELLS: usize = 1 << 28;
+
 fn check_inputs(
     points: &[[f64; 3]],
     cells: &[[u32; 4]],
     order: &[u32],
     view: &View,
 ) -> Result<(), SortError> {
+    if cells.len() > MAX_CELLS {
+        return Err(SortError::Unsupported(format!(
+            "{} cells are more than the verifier's 32-bit bin tables hold ({MAX_CELLS})",
+            cells.len()
+        )));
+    }
     view.validate()?;
     tetvis_mesh::delaunay::validate_points(points)
         .map_err(|e| SortError::Unsupported(e.to_string()))?;

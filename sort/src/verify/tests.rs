@@ -439,7 +439,9 @@ fn peer_meshes() {
     let dir = std::path::Path::new("/root/tetvis-peers/.data/meshes");
     let sizes = std::env::var("TETVIS_VERIFY_SIZES").unwrap_or_else(|_| "100k,1m".into());
     for size in sizes.split(',') {
-        for name in ["ball", "torus", "boxhole"] {
+        let names =
+            std::env::var("TETVIS_VERIFY_MESHES").unwrap_or_else(|_| "ball,torus,boxhole".into());
+        for name in names.split(',') {
             let path = dir.join(format!("{name}_{size}.vtu"));
             let Ok(d) = tetvis_mesh::io::read(&path) else {
                 continue;
