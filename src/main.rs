@@ -25,6 +25,7 @@ mod info;
 mod load;
 mod progress;
 mod sort;
+mod sort_check;
 mod validate;
 mod view_args;
 
@@ -58,6 +59,8 @@ enum Command {
     CheckDelaunay(check_delaunay::Args),
     /// Order the cells back to front (or front to back) for a view, exactly; writes the order.
     Sort(sort::Args),
+    /// Check exactly that an order of the cells is a visibility order for a view; exits 1 when not.
+    SortCheck(sort_check::Args),
 }
 
 /// How a subcommand failed.
@@ -95,6 +98,7 @@ fn main() -> ExitCode {
         Command::Delaunay(a) => delaunay::run(a, cli.quiet),
         Command::CheckDelaunay(a) => check_delaunay::run(a, cli.quiet),
         Command::Sort(a) => sort::run(a, cli.quiet),
+        Command::SortCheck(a) => sort_check::run(a, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

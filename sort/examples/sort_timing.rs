@@ -3,6 +3,9 @@
 //! sphere fitted), as `vtk_sort.py` does for VTK. Prints one JSON line.
 //!
 //! `cargo run --release -p tetvis-sort --example sort_timing -- MESH.vtu [REPEAT]`
+//!
+//! With `TETVIS_SORT_TIMING=1` it also prints, on standard error, how far apart neighbouring
+//! cells are in the file's numbering and the boundary pass timed alone.
 
 use std::time::Instant;
 
@@ -75,11 +78,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         resort.push(t.elapsed().as_secs_f64());
         evaluated = s.faces_evaluated();
     }
+    let mut cs = Sorter::new(&mesh, Method::Centroid)?;
+    let mut centroid = Vec::new();
+    for _ in 0..repeat {
+        let t = Instant::now();
+        cs.sort(&view)?;
+        centroid.push(t.elapsed().as_secs_f64());
+    }
     println!(
         "{{\"mesh\": \"{}\", \"cells\": {}, \"convex\": {}, \"exact\": {}, \"cycles\": {}, \
          \"adjacency_s\": {:.4}, \"sorter_new_s\": {:.4}, \"first_sort_s\": {:.4}, \
          \"fresh_sort_median_s\": {:.4}, \"resort_1deg_median_s\": {:.4}, \
-         \"resort_faces_evaluated\": {}, \"sorter_bytes_per_cell\": {:.1}, \"constraints\": {}}}",
+         \"resort_faces_evaluated\": {}, \"sorter_bytes_per_cell\": {:.1}, \"constraints\": {}, \
+         \"boundary_constraints\": {}, \"centroid_median_s\": {:.4}}}",
         std::path::Path::new(&path)
             .file_name()
             .map_or(path.clone(), |f| f.to_string_lossy().into()),
@@ -95,11 +106,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         evaluated,
         s.heap_bytes() as f64 / mesh.num_cells() as f64,
         first.constraints,
+        first.boundary_constraints,
+        median(centroid),
     );
     Ok(())
 }
 
-#[allow(dead_code)]
 fn locality(mesh: &TetMesh) {
     let nb = mesh.adjacency().as_slice();
     let mut hist = [0usize; 8];
@@ -120,7 +132,6 @@ fn locality(mesh: &TetMesh) {
     eprintln!("neighbour distance histogram (<16, <256, <4k, <64k, more): {hist:?}");
 }
 
-#[allow(dead_code)]
 fn boundary_probe(mesh: &TetMesh, view: &View) {
     let t = Instant::now();
     let (edges, stats) = tetvis_sort::boundary::constraints(mesh, view);
