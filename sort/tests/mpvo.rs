@@ -6,6 +6,7 @@ use tetvis_mesh::delaunay::{samples, triangulate, Options};
 use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::predicates::Orientation;
 use tetvis_mesh::{CellId, TetMesh};
+use tetvis_sort::verify::{verify_mesh, VerifyOptions};
 use tetvis_sort::{Direction, Method, Sorter, View};
 
 fn delaunay(n: usize, seed: u64) -> TetMesh {
@@ -74,6 +75,8 @@ proptest! {
         prop_assert!(report.exact, "{:?}", report.caveats);
         prop_assert!(report.cycles.is_empty());
         faces_honoured(&mesh, &order.cells, &view);
+        let v = verify_mesh(&mesh, &order.cells, &view, &VerifyOptions { rays: 200, ..VerifyOptions::default() }).expect("valid");
+        prop_assert!(v.ok(), "{:?}", v.violation);
     }
 
     #[test]

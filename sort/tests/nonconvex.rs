@@ -6,6 +6,7 @@ use proptest::prelude::*;
 use tetvis_mesh::delaunay::{samples, triangulate, Options};
 use tetvis_mesh::TetMesh;
 use tetvis_sort::occlusion::{occlusion, Occlusion};
+use tetvis_sort::verify::{verify_mesh, VerifyOptions};
 use tetvis_sort::{Method, Sorter, View};
 
 /// The cells of a Delaunay mesh of `n` random points whose centroid `keep` accepts.
@@ -122,7 +123,37 @@ proptest! {
         prop_assert!(report.cycles.is_empty(), "{:?}", report);
         prop_assert!(report.exact, "{:?}", report.caveats);
         check_all_pairs(&mesh, &order.cells, &view);
+        let v = verify_mesh(&mesh, &order.cells, &view, &VerifyOptions { rays: 200, ..VerifyOptions::default() }).expect("valid");
+        prop_assert!(v.ok(), "{:?}", v.violation);
     }
+}
+
+#[test]
+fn centroid_fails_where_mpvo_is_exact() {
+    // A box with a through-hole, seen from several eyes: the centroid order is wrong for at
+    // least one of them (cells across the hole are ordered by centroid, not by occlusion),
+    // MPVO's order is right for all.
+    let mesh = carved(1500, 11, shape(0));
+    let mut mpvo = Sorter::new(&mesh, Method::Mpvo).expect("manifold");
+    let mut centroid = Sorter::new(&mesh, Method::Centroid).expect("any mesh");
+    let mut centroid_failures = 0;
+    for eye in [
+        [0.5, -2.0, 0.9],
+        [2.5, 0.5, 0.5],
+        [-1.0, 1.7, -0.4],
+        [0.5, 0.5, 3.0],
+    ] {
+        let view = View::Perspective { eye };
+        let (o, r) = mpvo.sort(&view).expect("view");
+        assert!(r.exact && r.boundary_constraints > 0, "{r:?}");
+        let v = verify_mesh(&mesh, &o.cells, &view, &VerifyOptions::default()).expect("valid");
+        assert!(v.ok(), "MPVO from {eye:?}: {:?}", v.violation);
+        let (c, rc) = centroid.sort(&view).expect("view");
+        assert!(!rc.exact);
+        let v = verify_mesh(&mesh, &c.cells, &view, &VerifyOptions::default()).expect("valid");
+        centroid_failures += usize::from(!v.ok());
+    }
+    assert!(centroid_failures > 0, "the centroid order never failed");
 }
 
 #[test]
