@@ -67,15 +67,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for i in 0..repeat {
         s.forget_view();
         let t = Instant::now();
-        s.sort(&view)?;
+        let (_, r) = s.sort(&view)?;
         fresh.push(t.elapsed().as_secs_f64());
+        if std::env::var_os("TETVIS_SORT_TIMING").is_some() {
+            eprintln!("fresh: {:?}", r.phases);
+        }
         // A 1-degree camera move from the view just sorted.
         let moved = View::Perspective {
             eye: eye(&b, if i % 2 == 0 { 1.0 } else { -1.0 }),
         };
         let t = Instant::now();
-        s.sort(&moved)?;
+        let (_, r) = s.sort(&moved)?;
         resort.push(t.elapsed().as_secs_f64());
+        if std::env::var_os("TETVIS_SORT_TIMING").is_some() {
+            eprintln!("resort: {:?}", r.phases);
+        }
         evaluated = s.faces_evaluated();
     }
     let mut cs = Sorter::new(&mesh, Method::Centroid)?;
@@ -134,7 +140,7 @@ fn locality(mesh: &TetMesh) {
 
 fn boundary_probe(mesh: &TetMesh, view: &View) {
     let t = Instant::now();
-    let (edges, stats) = tetvis_sort::boundary::constraints(mesh, view);
+    let (edges, stats) = tetvis_sort::boundary::constraints(mesh, view, false);
     eprintln!(
         "boundary: {:.4} s, {} edges, {:?}",
         t.elapsed().as_secs_f64(),

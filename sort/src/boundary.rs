@@ -107,12 +107,26 @@ pub struct BoundaryStats {
     pub exact_tests: usize,
     /// Pairs of cells whose interiors intersect (the mesh overlaps itself).
     pub intersecting: usize,
+    /// Edges added on a separating face plane alone, without testing that the two cells
+    /// overlap in projection (see [`constraints`]).
+    pub unverified: usize,
+}
+
+/// Whether every vertex of `other` lies on the plane of face `local` of `cell` or beyond it
+/// (outside the cell), exactly. Shared vertices are on the plane without any arithmetic.
+fn beyond(cell: &[[f64; 3]; 4], local: u8, other: &[[f64; 3]; 4]) -> bool {
+    let [a, b, c] = FACE_VERTICES[local as usize].map(|l| cell[l]);
+    other
+        .iter()
+        .all(|&p| p == a || p == b || p == c || orient3d(a, b, c, p) != Orientation::Negative)
 }
 
 /// A boundary face projected to one screen: its cell, its box on that screen.
 #[derive(Copy, Clone, Debug)]
 struct Item {
     cell: u32,
+    /// The local index of the face in its cell.
+    local: u8,
     lo: [f64; 2],
     hi: [f64; 2],
     /// The cell's depth range (float estimate).
@@ -322,13 +336,24 @@ impl Screens {
 /// where Y is in front need no edge (see the module docs: the ray went from Y to X inside
 /// the mesh, or left and re-entered in between, which other pairs cover).
 ///
-/// Candidates come from a grid over each screen; a pair is decided by [`occlusion`] unless
-/// the float depth ranges of the two cells are separated by far more than their rounding
-/// error (then Y is certainly in front of X wherever they overlap, and no edge is needed).
+/// Candidates come from a grid over each screen. A pair needs no test when the float depth
+/// ranges of the two cells are separated by far more than their rounding error with Y
+/// nearer (then Y is in front wherever they overlap, and no edge is needed). Otherwise:
+/// - with `exact_overlap`, [`occlusion`] decides it;
+/// - without, when the plane of X's exit face or of Y's entry face separates the two cells
+///   (exactly), the edge is added without testing that their projections really overlap:
+///   it is then right wherever a ray meets both, and where none does it is an extra edge.
+///   An extra edge never makes an order wrong, but it can close a cycle that the geometry
+///   does not have; the sorter then recomputes with `exact_overlap` before treating any
+///   cycle as real. Other pairs go to [`occlusion`].
 ///
 /// [`occlusion`]: crate::occlusion::occlusion
 #[must_use]
-pub fn constraints(mesh: &TetMesh, view: &View) -> (Vec<(u32, u32)>, BoundaryStats) {
+pub fn constraints(
+    mesh: &TetMesh,
+    view: &View,
+    exact_overlap: bool,
+) -> (Vec<(u32, u32)>, BoundaryStats) {
     use rayon::prelude::*;
 
     let mut stats = BoundaryStats::default();
@@ -382,6 +407,7 @@ pub fn constraints(mesh: &TetMesh, view: &View) -> (Vec<(u32, u32)>, BoundarySta
                     s,
                     Item {
                         cell: c,
+                        local: f.local,
                         lo,
                         hi,
                         depth,
@@ -494,8 +520,17 @@ pub fn constraints(mesh: &TetMesh, view: &View) -> (Vec<(u32, u32)>, BoundarySta
                                 continue;
                             }
                             st.candidates += 1;
-                            st.exact_tests += 1;
                             let yt = cells[y.cell as usize].map(|v| pts[v as usize]);
+                            if !exact_overlap
+                                && (beyond(&xt, x.local, &yt) || beyond(&yt, y.local, &xt))
+                            {
+                                // A face plane separates the cells with X on the viewer's
+                                // side: wherever a ray meets both, X is in front.
+                                st.unverified += 1;
+                                out.push((y.cell, x.cell));
+                                continue;
+                            }
+                            st.exact_tests += 1;
                             match occlusion(view, &xt, &yt) {
                                 Occlusion::FirstInFront => out.push((y.cell, x.cell)),
                                 Occlusion::Intersecting => st.intersecting += 1,
@@ -512,6 +547,7 @@ pub fn constraints(mesh: &TetMesh, view: &View) -> (Vec<(u32, u32)>, BoundarySta
             stats.candidates += st.candidates;
             stats.exact_tests += st.exact_tests;
             stats.intersecting += st.intersecting;
+            stats.unverified += st.unverified;
         }
     }
     edges.sort_unstable();

@@ -216,8 +216,8 @@ fn decode(k: u8, base: i32) -> f64 {
     }
 }
 
-/// The viewer's side of the four faces of cell `t` (exact), and for each a distance the
-/// viewer may move without changing it: to the face plane for an eye, to the plane's great
+/// The viewer's side of the four faces of cell `t` (exact), and for each the square of a
+/// distance the viewer may move without changing it: to the face plane for an eye, to the plane's great
 /// circle (a chord of the unit sphere) for a unit direction. The distances come from the
 /// float estimates with their error bounds subtracted; 0 where that leaves nothing.
 #[inline(always)]
@@ -233,8 +233,7 @@ fn cell_sides(view: &View, t: &[[f64; 3]; 4]) -> ([Orientation; 4], [f64; 4]) {
                 .flat_map(|p| (0..3).map(move |k| (p[k] - eye[k]).abs()))
                 .fold(0.0, f64::max);
             let (sd, sn) = (1e-14 * m * m * m, 1e-14 * m * m);
-            let d = est.map(|[det, nn]| (det.abs() - sd) / (nn.sqrt() + sn) * (1.0 - 1e-9));
-            (s, d)
+            (s, est.map(|[det, nn]| margin_sq(det, sd, nn, sn)))
         }
         View::Orthographic { direction: v } => {
             // The viewer is on the side the direction points away from.
@@ -246,12 +245,35 @@ fn cell_sides(view: &View, t: &[[f64; 3]; 4]) -> ([Orientation; 4], [f64; 4]) {
                 .flat_map(|p| (0..3).map(move |k| (p[k] - t[0][k]).abs()))
                 .fold(0.0, f64::max);
             let sd = 1e-14 * m * m * vn;
-            let d = est.map(|[det, nn]| {
-                (det.abs() - sd) / ((nn.sqrt() + 1e-14 * m * m) * vn) * (1.0 - 1e-9)
-            });
-            (s, d)
+            let sn = 1e-14 * m * m;
+            (
+                s,
+                est.map(|[det, nn]| margin_sq(det, sd, nn, sn) / (vn * vn)),
+            )
         }
     }
+}
+
+/// A lower bound of the squared distance (|det| − sd)² / (√nn + sn)², without a square
+/// root: (√nn + sn)² ≤ nn·(1 + 10⁻⁶) + sn²·(1 + 10⁶). 0 when |det| ≤ sd.
+#[inline(always)]
+fn margin_sq(det: f64, sd: f64, nn: f64, sn: f64) -> f64 {
+    let a = det.abs() - sd;
+    if a > 0.0 {
+        a * a / (nn * (1.0 + 1e-6) + sn * sn * (1.0 + 1e6)) * (1.0 - 1e-9)
+    } else {
+        0.0
+    }
+}
+
+/// [`code`] of d from d² (d ≥ 2^⌊e/2⌋ when d² ≥ 2^e).
+#[inline]
+fn code_sq(d2: f64, base: i32) -> u8 {
+    if d2.is_nan() || d2 <= 0.0 {
+        return 0;
+    }
+    let e = ((d2.to_bits() >> 52) & 0x7FF) as i32 - 1023;
+    (e.div_euclid(2) - base + 1).clamp(0, 63) as u8
 }
 
 /// A distance measure of the move from the reference view to `view`, rounded up, or `None`
@@ -337,19 +359,23 @@ impl Sides {
             .enumerate()
             .for_each(|(k, (slots, mask))| {
                 let c0 = k * CHUNK;
-                for (s, m) in mask.iter_mut().enumerate() {
-                    let c = c0 + s;
-                    let t = cells[c].map(|v| pts[v as usize]);
+                for ((s, m), row) in mask
+                    .iter_mut()
+                    .enumerate()
+                    .zip(nb[4 * c0..].chunks_exact(4))
+                {
+                    let t = cells[c0 + s].map(|v| pts[v as usize]);
                     let (sides, dist) = cell_sides(view, &t);
                     let mut bits = 0u8;
+                    let out = &mut slots[4 * s..4 * s + 4];
                     for i in 0..4 {
-                        let slot = &mut slots[4 * s + i];
-                        if nb[4 * c + i] == NO_NEIGHBOR {
-                            *slot = 0;
-                            continue;
-                        }
-                        *slot = encode(sides[i], code(dist[i], base));
-                        bits |= mask_bits(*slot, i);
+                        let slot = if row[i] == NO_NEIGHBOR {
+                            0
+                        } else {
+                            encode(sides[i], code_sq(dist[i], base))
+                        };
+                        out[i] = slot;
+                        bits |= mask_bits(slot, i);
                     }
                     *m = bits;
                 }
@@ -580,6 +606,17 @@ pub fn successors<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn squared_codes_round_down() {
+        for &d in &[1e-30, 3e-7, 0.5, 1.0, 1.5, 2.0, 1023.9, 1e12] {
+            for base in [-60, -20, 0] {
+                let k = code_sq(d * d, base);
+                assert!(decode(k, base) <= d, "{d} {base} {k}");
+                assert!(k + 1 >= code(d, base), "{d} {base} {k}");
+            }
+        }
+    }
 
     #[test]
     fn codes_round_down() {

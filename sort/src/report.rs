@@ -53,6 +53,8 @@ pub struct SortReport {
     pub caveats: Vec<String>,
     /// Wall-clock seconds of the sort.
     pub seconds: f64,
+    /// Where the time went: (phase, seconds), in order.
+    pub phases: Vec<(&'static str, f64)>,
 }
 
 impl SortReport {
@@ -70,6 +72,7 @@ impl SortReport {
             pieces: 0,
             caveats: Vec::new(),
             seconds: 0.0,
+            phases: Vec::new(),
         }
     }
 

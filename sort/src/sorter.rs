@@ -225,24 +225,21 @@ impl<'m> Sorter<'m> {
         let Some(faces) = self.faces.as_ref() else {
             return Err(SortError::Unsupported("no face table".into()));
         };
+        let t = Instant::now();
         self.sides.update(mesh, view);
-        let extra = if self.convex {
+        report
+            .phases
+            .push(("face sides", t.elapsed().as_secs_f64()));
+        let t = Instant::now();
+        let mut extra = if self.convex {
             Extra::default()
         } else {
-            let (edges, stats) = boundary::constraints(mesh, view);
-            if stats.intersecting > 0 {
-                report.caveat(format!(
-                    "{} pairs of boundary cells have intersecting interiors: the mesh overlaps \
-                     itself and no order is correct for them",
-                    stats.intersecting
-                ));
-            }
-            let edges = edges
-                .into_iter()
-                .map(|(a, b)| (faces.spatial(a), faces.spatial(b)))
-                .collect();
-            Extra::new(mesh.num_cells(), edges)
+            Self::boundary_extra(mesh, faces, view, false, report)
         };
+        report
+            .phases
+            .push(("boundary constraints", t.elapsed().as_secs_f64()));
+        let t = Instant::now();
         let mask = self.sides.mask();
         report.constraints = mask
             .iter()
@@ -252,13 +249,55 @@ impl<'m> Sorter<'m> {
         report.boundary_constraints = extra.len();
         let mut order = Vec::new();
         mpvo::kahn(faces, mask, &extra, &mut order);
+        if order.len() < mesh.num_cells() && !self.convex {
+            // Edges taken on a separating plane alone may close a cycle the geometry does
+            // not have: decide every boundary pair exactly before believing the cycle.
+            report.caveats.clear();
+            report.exact = true;
+            extra = Self::boundary_extra(mesh, faces, view, true, report);
+            report.constraints = mask
+                .iter()
+                .map(|m| (m & 0x0F).count_ones() as usize)
+                .sum::<usize>()
+                + extra.len();
+            report.boundary_constraints = extra.len();
+            mpvo::kahn(faces, mask, &extra, &mut order);
+        }
+        report
+            .phases
+            .push(("topological sort", t.elapsed().as_secs_f64()));
         if order.len() < mesh.num_cells() {
+            let t = Instant::now();
             self.finish_cycles(view, &extra, &mut order, report)?;
+            report.phases.push(("cycles", t.elapsed().as_secs_f64()));
         }
         let Some(faces) = self.faces.as_ref() else {
             return Err(SortError::Unsupported("no face table".into()));
         };
         Ok(order.into_iter().map(|k| faces.input(k)).collect())
+    }
+
+    /// The boundary constraints of a non-convex mesh, in the spatial numbering.
+    fn boundary_extra(
+        mesh: &TetMesh,
+        faces: &Faces,
+        view: &View,
+        exact_overlap: bool,
+        report: &mut SortReport,
+    ) -> Extra {
+        let (edges, stats) = boundary::constraints(mesh, view, exact_overlap);
+        if stats.intersecting > 0 {
+            report.caveat(format!(
+                "{} pairs of boundary cells have intersecting interiors: the mesh overlaps \
+                 itself and no order is correct for them",
+                stats.intersecting
+            ));
+        }
+        let edges = edges
+            .into_iter()
+            .map(|(a, b)| (faces.spatial(a), faces.spatial(b)))
+            .collect();
+        Extra::new(mesh.num_cells(), edges)
     }
 
     /// Orders what Kahn's algorithm left: the strongly connected components of the rest, in

@@ -167,18 +167,34 @@ fn orient_direction_exact(a: [f64; 3], b: [f64; 3], c: [f64; 3], v: [f64; 3]) ->
 #[must_use]
 pub fn faces_orient3d(t: &[[f64; 3]; 4], e: [f64; 3]) -> ([Orientation; 4], [[f64; 2]; 4]) {
     let (dets, norms, bound) = filter::faces_orient3d(t, e);
-    let mut out = [Orientation::Zero; 4];
-    for i in 0..4 {
-        out[i] = if dets[i] > bound {
-            Orientation::Positive
-        } else if dets[i] < -bound {
-            Orientation::Negative
+    let est = [
+        [dets[0], norms[0]],
+        [dets[1], norms[1]],
+        [dets[2], norms[2]],
+        [dets[3], norms[3]],
+    ];
+    if dets.iter().all(|d| d.abs() > bound) {
+        return (dets.map(Orientation::from_f64), est);
+    }
+    (faces_orient3d_exact(t, e, &dets, bound), est)
+}
+
+#[cold]
+#[inline(never)]
+fn faces_orient3d_exact(
+    t: &[[f64; 3]; 4],
+    e: [f64; 3],
+    dets: &[f64; 4],
+    bound: f64,
+) -> [Orientation; 4] {
+    std::array::from_fn(|i| {
+        if dets[i].abs() > bound {
+            Orientation::from_f64(dets[i])
         } else {
             let [a, b, c] = crate::ids::FACE_VERTICES[i].map(|l| t[l]);
             orient3d(a, b, c, e)
-        };
-    }
-    (out, std::array::from_fn(|i| [dets[i], norms[i]]))
+        }
+    })
 }
 
 /// [`faces_orient3d`] for a direction: for each face i of `t`, [`orient_direction`] of that
