@@ -24,7 +24,7 @@
 
 use rayon::prelude::*;
 use tetvis_mesh::ids::FACE_VERTICES;
-use tetvis_mesh::predicates::{faces_orient3d, faces_orient_direction, Orientation};
+use tetvis_mesh::predicates::{faces_orient3d_bits, faces_orient_direction, Orientation};
 use tetvis_mesh::topology::NO_NEIGHBOR;
 use tetvis_mesh::TetMesh;
 
@@ -137,12 +137,6 @@ impl Faces {
         self.perm[k as usize]
     }
 
-    /// The local index, in the neighbour across face `i` of spatial cell `c`, of that face.
-    #[inline]
-    #[must_use]
-    fn twin(&self, c: usize, i: usize) -> usize {
-        ((self.twin[c] >> (2 * i)) & 3) as usize
-    }
 }
 
 /// The cells sorted along a Hilbert curve through their centroids (ties by index).
@@ -221,24 +215,25 @@ fn decode(k: u8, base: i32) -> f64 {
 /// circle (a chord of the unit sphere) for a unit direction. The distances come from the
 /// float estimates with their error bounds subtracted; 0 where that leaves nothing.
 #[inline(always)]
-fn cell_sides(view: &View, t: &[[f64; 3]; 4]) -> ([Orientation; 4], [f64; 4]) {
+fn cell_sides(view: &View, t: &[[f64; 3]; 4]) -> (u8, u8, [f64; 4]) {
     match view {
         View::Perspective { eye } => {
-            let (s, est) = faces_orient3d(t, *eye);
             // Every monomial of a face determinant is below m³ and every normal component
             // below 2m², m the largest |coordinate difference| to the eye: the rounding
             // errors are below 1e-14 of those.
-            let m = t
-                .iter()
-                .flat_map(|p| (0..3).map(move |k| (p[k] - eye[k]).abs()))
-                .fold(0.0, f64::max);
+            let (pos, neg, est, m) = faces_orient3d_bits(t, *eye);
             let (sd, sn) = (1e-14 * m * m * m, 1e-14 * m * m);
-            (s, est.map(|[det, nn]| margin_sq(det, sd, nn, sn)))
+            (pos, neg, est.map(|[det, nn]| margin_sq(det, sd, nn, sn)))
         }
         View::Orthographic { direction: v } => {
             // The viewer is on the side the direction points away from.
             let (s, est) = faces_orient_direction(t, *v);
-            let s = s.map(Orientation::reversed);
+            let mut pos = 0u8;
+            let mut neg = 0u8;
+            for (i, o) in s.iter().enumerate() {
+                pos |= u8::from(*o == Orientation::Negative) << i;
+                neg |= u8::from(*o == Orientation::Positive) << i;
+            }
             let vn = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
             let m = t
                 .iter()
@@ -247,7 +242,8 @@ fn cell_sides(view: &View, t: &[[f64; 3]; 4]) -> ([Orientation; 4], [f64; 4]) {
             let sd = 1e-14 * m * m * vn;
             let sn = 1e-14 * m * m;
             (
-                s,
+                pos,
+                neg,
                 est.map(|[det, nn]| margin_sq(det, sd, nn, sn) / (vn * vn)),
             )
         }
@@ -258,12 +254,8 @@ fn cell_sides(view: &View, t: &[[f64; 3]; 4]) -> ([Orientation; 4], [f64; 4]) {
 /// root: (√nn + sn)² ≤ nn·(1 + 10⁻⁶) + sn²·(1 + 10⁶). 0 when |det| ≤ sd.
 #[inline(always)]
 fn margin_sq(det: f64, sd: f64, nn: f64, sn: f64) -> f64 {
-    let a = det.abs() - sd;
-    if a > 0.0 {
-        a * a / (nn * (1.0 + 1e-6) + sn * sn * (1.0 + 1e6)) * (1.0 - 1e-9)
-    } else {
-        0.0
-    }
+    let a = (det.abs() - sd).max(0.0);
+    a * a / (nn * (1.0 + 1e-6) + sn * sn * (1.0 + 1e6)) * (1.0 - 1e-9)
 }
 
 /// [`code`] of d from d² (d ≥ 2^⌊e/2⌋ when d² ≥ 2^e).
@@ -365,19 +357,21 @@ impl Sides {
                     .zip(nb[4 * c0..].chunks_exact(4))
                 {
                     let t = cells[c0 + s].map(|v| pts[v as usize]);
-                    let (sides, dist) = cell_sides(view, &t);
-                    let mut bits = 0u8;
-                    let out = &mut slots[4 * s..4 * s + 4];
-                    for i in 0..4 {
-                        let slot = if row[i] == NO_NEIGHBOR {
-                            0
-                        } else {
-                            encode(sides[i], code_sq(dist[i], base))
-                        };
-                        out[i] = slot;
-                        bits |= mask_bits(slot, i);
+                    let (pos, neg, dist) = cell_sides(view, &t);
+                    // Branch-free: the sides are data, and random to a branch predictor.
+                    let mut has = 0u8;
+                    for (i, &x) in row.iter().enumerate() {
+                        has |= u8::from(x != NO_NEIGHBOR) << i;
                     }
-                    *m = bits;
+                    let (out_bits, in_bits) = (pos & has, neg & has);
+                    let out = &mut slots[4 * s..4 * s + 4];
+                    for (i, o) in out.iter_mut().enumerate() {
+                        let h = (has >> i) & 1;
+                        *o = ((out_bits >> i) & 1) << 7
+                            | ((in_bits >> i) & 1) << 6
+                            | (code_sq(dist[i], base) * h);
+                    }
+                    *m = out_bits | (in_bits << 4);
                 }
             });
         self.reference = Some(*view);
@@ -546,46 +540,72 @@ impl Extra {
 /// The ready cells are kept on a stack, so that a cell is usually processed right after the
 /// neighbour that released it: with the spatial numbering that keeps the working set small.
 pub fn kahn(faces: &Faces, mask: &[u8], extra: &Extra, order: &mut Vec<u32>) {
+    /// Bit of a cell's word: it still waits for extra (boundary) predecessors.
+    const WAITS: u16 = 0x100;
+    /// The bits that keep a cell from being ready.
+    const BLOCKED: u16 = 0x1F0;
     let n = faces.perm.len();
-    let mut m: Vec<u8> = faces.perm.par_iter().map(|&c| mask[c as usize]).collect();
+    // One word per spatial cell, plus a sentinel that absorbs the branch-free writes of
+    // missing out-edges.
+    let mut m: Vec<u16> = Vec::with_capacity(n + 1);
+    m.par_extend(faces.perm.par_iter().map(|&c| u16::from(mask[c as usize])));
+    m.push(0);
     let mut ext_in = extra.indegree.clone();
+    for (k, &c) in extra.cells.iter().enumerate() {
+        if ext_in[k] > 0 {
+            m[c as usize] |= WAITS;
+        }
+    }
     order.clear();
-    order.reserve_exact(n);
-    let mut stack: Vec<u32> = (0..n as u32)
-        .rev()
-        .filter(|&c| m[c as usize] & 0xF0 == 0 && extra.slot(c).is_none_or(|k| ext_in[k] == 0))
-        .collect();
+    order.resize(n, 0);
+    let mut stack = vec![0u32; n + 4];
+    let mut top = 0usize;
+    for c in (0..n as u32).rev() {
+        stack[top] = c;
+        top += usize::from(m[c as usize] & BLOCKED == 0);
+    }
+    let sentinel = n as u32;
     let has_extra = !extra.is_empty();
-    while let Some(c) = stack.pop() {
-        order.push(c);
+    let mut done = 0usize;
+    // Branch-free inner step: which faces are out-edges, and whether a neighbour became
+    // ready, are data a branch predictor cannot learn.
+    while top > 0 {
+        top -= 1;
+        let c = stack[top];
+        order[done] = c;
+        done += 1;
         let cu = c as usize;
         // Only in-bits are ever cleared: the low nibble is still the cell's out-edges.
-        let mut out = m[cu] & 0x0F;
+        let out = m[cu] & 0x0F;
         let row = faces.nb[cu];
-        while out != 0 {
-            let i = out.trailing_zeros() as usize;
-            out &= out - 1;
-            let t = row[i];
-            let j = faces.twin(cu, i);
+        let twin = faces.twin[cu];
+        for (i, &r) in row.iter().enumerate() {
+            let bit = (out >> i) & 1;
+            let t = if bit != 0 { r } else { sentinel };
+            let j = (twin >> (2 * i)) & 3;
             let tm = &mut m[t as usize];
-            *tm &= !(16 << j);
-            if *tm & 0xF0 == 0 && (!has_extra || extra.slot(t).is_none_or(|k| ext_in[k] == 0)) {
-                stack.push(t);
-            }
+            *tm &= !((bit << (4 + j)) as u16);
+            stack[top] = t;
+            top += usize::from(bit != 0 && *tm & BLOCKED == 0);
         }
         if has_extra {
             if let Some(k) = extra.slot(c) {
                 for e in extra.offsets[k] as usize..extra.offsets[k + 1] as usize {
                     let t = extra.to[e] as usize;
                     ext_in[t] -= 1;
-                    let tc = extra.cells[t];
-                    if ext_in[t] == 0 && m[tc as usize] & 0xF0 == 0 {
-                        stack.push(tc);
+                    let tc = extra.cells[t] as usize;
+                    if ext_in[t] == 0 {
+                        m[tc] &= !WAITS;
+                        if m[tc] & BLOCKED == 0 {
+                            stack[top] = tc as u32;
+                            top += 1;
+                        }
                     }
                 }
             }
         }
     }
+    order.truncate(done);
 }
 
 /// The successors of spatial cell `c` in the current graph (face out-edges and extra edges).

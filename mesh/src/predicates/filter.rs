@@ -174,9 +174,9 @@ pub fn orient_direction(a: [f64; 3], b: [f64; 3], c: [f64; 3], v: [f64; 3]) -> O
 /// value −det[a − e, b − e, c − e] = orient3d(a, b, c, e), from the shared differences
 /// pₖ = vₖ − e and their pairwise cross products; the squared norms of the face normals; and
 /// one error bound valid for all four (the orient3d bound with the maxima over the four
-/// differences, which bound every monomial of every face).
+/// differences, which bound every monomial of every face); and the largest |difference|.
 #[inline(always)]
-pub fn faces_orient3d(t: &[[f64; 3]; 4], e: [f64; 3]) -> ([f64; 4], [f64; 4], f64) {
+pub fn faces_orient3d(t: &[[f64; 3]; 4], e: [f64; 3]) -> ([f64; 4], [f64; 4], f64, f64) {
     let p: [[f64; 3]; 4] =
         std::array::from_fn(|k| [t[k][0] - e[0], t[k][1] - e[1], t[k][2] - e[2]]);
     let cross = |a: [f64; 3], b: [f64; 3]| {
@@ -221,7 +221,7 @@ pub fn faces_orient3d(t: &[[f64; 3]; 4], e: [f64; 3]) -> ([f64; 4], [f64; 4], f6
             .max(p[2][k].abs())
             .max(p[3][k].abs())
     });
-    (dets, norms, ORIENT3D_BOUND * (m[0] * m[1] * m[2]))
+    (dets, norms, ORIENT3D_BOUND * (m[0] * m[1] * m[2]), m[0].max(m[1]).max(m[2]))
 }
 
 /// [`orient_direction`] plus the squared norm of the face normal (an estimate).

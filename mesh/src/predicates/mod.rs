@@ -162,11 +162,12 @@ fn orient_direction_exact(a: [f64; 3], b: [f64; 3], c: [f64; 3], v: [f64; 3]) ->
 /// cross products are shared, so the filter costs about one orientation's worth of work.
 ///
 /// Also returns, for each face, the float estimates (det, |n|²) with det = n·(e − a) and
-/// n the face's outward normal, which callers may use for *margins* (never for signs).
+/// n the face's outward normal, which callers may use for *margins* (never for signs), and
+/// the largest |coordinate of vᵢ − e| (which bounds every term of those estimates).
 #[inline]
 #[must_use]
-pub fn faces_orient3d(t: &[[f64; 3]; 4], e: [f64; 3]) -> ([Orientation; 4], [[f64; 2]; 4]) {
-    let (dets, norms, bound) = filter::faces_orient3d(t, e);
+pub fn faces_orient3d(t: &[[f64; 3]; 4], e: [f64; 3]) -> ([Orientation; 4], [[f64; 2]; 4], f64) {
+    let (dets, norms, bound, m) = filter::faces_orient3d(t, e);
     let est = [
         [dets[0], norms[0]],
         [dets[1], norms[1]],
@@ -174,9 +175,9 @@ pub fn faces_orient3d(t: &[[f64; 3]; 4], e: [f64; 3]) -> ([Orientation; 4], [[f6
         [dets[3], norms[3]],
     ];
     if dets.iter().all(|d| d.abs() > bound) {
-        return (dets.map(Orientation::from_f64), est);
+        return (dets.map(Orientation::from_f64), est, m);
     }
-    (faces_orient3d_exact(t, e, &dets, bound), est)
+    (faces_orient3d_exact(t, e, &dets, bound), est, m)
 }
 
 #[cold]
@@ -195,6 +196,42 @@ fn faces_orient3d_exact(
             orient3d(a, b, c, e)
         }
     })
+}
+
+/// [`faces_orient3d`] with the signs packed as bit masks: bit i of the first mask is set
+/// when face i's orientation is positive, of the second when it is negative (neither: zero).
+/// Branch-free on the common path, for loops over millions of cells.
+#[inline]
+#[must_use]
+pub fn faces_orient3d_bits(t: &[[f64; 3]; 4], e: [f64; 3]) -> (u8, u8, [[f64; 2]; 4], f64) {
+    let (dets, norms, bound, m) = filter::faces_orient3d(t, e);
+    let est = [
+        [dets[0], norms[0]],
+        [dets[1], norms[1]],
+        [dets[2], norms[2]],
+        [dets[3], norms[3]],
+    ];
+    let certain = (dets[0].abs() > bound)
+        & (dets[1].abs() > bound)
+        & (dets[2].abs() > bound)
+        & (dets[3].abs() > bound);
+    if certain {
+        let mut pos = 0u8;
+        let mut neg = 0u8;
+        for (i, d) in dets.iter().enumerate() {
+            pos |= u8::from(*d > 0.0) << i;
+            neg |= u8::from(*d < 0.0) << i;
+        }
+        return (pos, neg, est, m);
+    }
+    let s = faces_orient3d_exact(t, e, &dets, bound);
+    let mut pos = 0u8;
+    let mut neg = 0u8;
+    for (i, o) in s.iter().enumerate() {
+        pos |= u8::from(*o == Orientation::Positive) << i;
+        neg |= u8::from(*o == Orientation::Negative) << i;
+    }
+    (pos, neg, est, m)
 }
 
 /// [`faces_orient3d`] for a direction: for each face i of `t`, [`orient_direction`] of that
@@ -415,7 +452,12 @@ mod tests {
             let grid = k % 2 == 0;
             let t: [[f64; 3]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| f(grid)));
             let e: [f64; 3] = std::array::from_fn(|_| f(grid));
-            let (s, est) = faces_orient3d(&t, e);
+            let (s, est, _) = faces_orient3d(&t, e);
+            let (pos, neg, _, _) = faces_orient3d_bits(&t, e);
+            for (i, o) in s.iter().enumerate() {
+                assert_eq!(pos >> i & 1 == 1, *o == Orientation::Positive);
+                assert_eq!(neg >> i & 1 == 1, *o == Orientation::Negative);
+            }
             let (sd, estd) = faces_orient_direction(&t, e);
             for i in 0..4 {
                 let [a, b, c] = crate::ids::FACE_VERTICES[i].map(|l| t[l]);
