@@ -17,6 +17,8 @@
 //! and sorted by stable LSD radix sorts whose parallel passes write to positions fixed by
 //! the counts alone; the result does not depend on the thread count or scheduling.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use rayon::prelude::*;
 
 use crate::{Direction, SortError, View};
@@ -47,40 +49,54 @@ pub fn centroid_order(
             cells.len()
         )));
     }
-    let np = points.len();
-    if let Some(bad) = cells
+    let b = index_bits(cells.len());
+    let low = (1u64 << b) - 1;
+    // One pass: each cell's key, cut to its upper bits, with the cell index packed below.
+    let missing = AtomicBool::new(false);
+    let words: Vec<u64> = cells
         .par_iter()
         .with_min_len(CHUNK)
-        .position_first(|c| c.iter().any(|&v| v as usize >= np))
-    {
-        return Err(SortError::Unsupported(format!(
-            "cell {bad} names a point out of range ({np} points): {:?}",
-            cells[bad]
-        )));
-    }
-    let keys: Vec<u64> = cells
-        .par_iter()
-        .with_min_len(CHUNK)
-        .map(|c| depth_key(cell_depth(points, c, view)))
+        .enumerate()
+        .map(|(i, c)| match cell_depth(points, c, view) {
+            Some(d) => (depth_key(d) & !low) | i as u64,
+            None => {
+                missing.store(true, Ordering::Relaxed);
+                i as u64
+            }
+        })
         .collect();
-    let mut order = sort_indices(&keys);
+    if missing.load(Ordering::Relaxed) {
+        let np = points.len();
+        if let Some(bad) = cells
+            .iter()
+            .position(|c| c.iter().any(|&v| v as usize >= np))
+        {
+            return Err(SortError::Unsupported(format!(
+                "cell {bad} names a point out of range ({np} points): {:?}",
+                cells[bad]
+            )));
+        }
+    }
+    // Every point exists: the depth is defined for every cell.
+    let key = |i: usize| depth_key(cell_depth(points, &cells[i], view).unwrap_or(f64::NAN));
+    let mut order = sort_packed(words, b, key);
     if direction == Direction::BackToFront {
         order.reverse();
     }
     Ok(order)
 }
 
-/// The depth of the centroid of cell `c`, whose point ids are all in range.
+/// The depth of the centroid of cell `c`, or `None` when it names a missing point.
 #[inline]
-fn cell_depth(points: &[[f64; 3]], c: &[u32; 4], view: &View) -> f64 {
+fn cell_depth(points: &[[f64; 3]], c: &[u32; 4], view: &View) -> Option<f64> {
     let mut s = [0.0f64; 3];
     for &v in c {
-        let p = points[v as usize];
+        let p = points.get(v as usize)?;
         for a in 0..3 {
             s[a] += p[a];
         }
     }
-    view.depth(s.map(|x| x * 0.25))
+    Some(view.depth(s.map(|x| x * 0.25)))
 }
 
 /// Maps a depth to a key whose unsigned order is the depth order: −0 and +0 map to one key,
@@ -98,24 +114,22 @@ pub(crate) fn depth_key(d: f64) -> u64 {
     }
 }
 
-/// The indices `0..keys.len()` sorted by (key, index) increasing.
+/// Bits enough for every index below `n` (at least 1, at most 32).
+fn index_bits(n: usize) -> u32 {
+    (u64::BITS - (n.max(2) as u64 - 1).leading_zeros()).min(32)
+}
+
+/// The indices sorted by (key, index) increasing, from `w`: word i holds the key of index i
+/// with its lower `b` bits replaced by i (b bits hold every index), and `key(i)` is the
+/// whole key.
 ///
-/// With b bits enough for every index, each index is packed under the upper 64 − b bits of
-/// its key into one `u64`, and those words are sorted by their upper bits with a stable radix
-/// sort, which keeps equal upper parts in index order. Each run of equal upper parts (rare:
-/// it needs depths that agree to about 64 − b − 12 bits) is then sorted the same way on (the
-/// lower b bits of the key, index), which also fits in a word. Sorting 8-byte words instead
-/// of (key, index) pairs halves the memory traffic.
-pub(crate) fn sort_indices(keys: &[u64]) -> Vec<u32> {
-    // `centroid_order` checked that every index fits in a u32.
-    let b = (u64::BITS - (keys.len().max(2) as u64 - 1).leading_zeros()).min(32);
+/// The words are sorted by their upper 64 − b bits with a stable radix sort, which keeps
+/// equal upper parts in index order. Each run of equal upper parts (rare: it needs depths
+/// that agree to about 52 − b significant bits) is then sorted the same way on (the lower b
+/// bits of the key, index), which also fits in a word. Sorting 8-byte words instead of
+/// (key, index) pairs halves the memory traffic.
+fn sort_packed(mut w: Vec<u64>, b: u32, key: impl Fn(usize) -> u64 + Sync) -> Vec<u32> {
     let low = (1u64 << b) - 1;
-    let mut w: Vec<u64> = keys
-        .par_iter()
-        .with_min_len(CHUNK)
-        .enumerate()
-        .map(|(i, &k)| (k & !low) | i as u64)
-        .collect();
     sort_upper(&mut w, b);
     // Runs of equal upper parts: sort each on the lower bits of the key.
     let mut runs = Vec::new();
@@ -143,7 +157,7 @@ pub(crate) fn sort_indices(keys: &[u64]) -> Vec<u32> {
     pieces.par_iter_mut().for_each(|run| {
         for x in run.iter_mut() {
             let i = *x & low;
-            *x = ((keys[i as usize] & low) << b) | i;
+            *x = ((key(i as usize) & low) << b) | i;
         }
         sort_upper(run, b);
     });
@@ -307,7 +321,10 @@ mod tests {
     }
 
     fn naive(points: &[[f64; 3]], cells: &[[u32; 4]], view: &View, dir: Direction) -> Vec<u32> {
-        let depth: Vec<f64> = cells.iter().map(|c| cell_depth(points, c, view)).collect();
+        let depth: Vec<f64> = cells
+            .iter()
+            .map(|c| cell_depth(points, c, view).expect("valid test cells"))
+            .collect();
         let mut idx: Vec<u32> = (0..cells.len() as u32).collect();
         // -0.0 and 0.0 are equal depths: compare with partial_cmp, which has them equal.
         idx.sort_by(|&a, &b| {
@@ -386,6 +403,41 @@ mod tests {
         };
         let o = centroid_order(&p, &c, &v, Direction::BackToFront).expect("valid");
         assert_eq!(o, naive(&p, &c, &v, Direction::BackToFront));
+    }
+
+    /// The indices sorted by (key, index), through the packed sort.
+    fn sort_indices(keys: &[u64]) -> Vec<u32> {
+        let b = index_bits(keys.len());
+        let low = (1u64 << b) - 1;
+        let words = keys
+            .iter()
+            .enumerate()
+            .map(|(i, &k)| (k & !low) | i as u64)
+            .collect();
+        sort_packed(words, b, |i| keys[i])
+    }
+
+    #[test]
+    fn packed_sort_matches_a_comparison_sort_on_hard_keys() {
+        // Keys that share upper bits in long runs, differ only in their lowest bits, or tie.
+        for (n, mask) in [
+            (1usize, u64::MAX),
+            (2, 1),
+            (300, 0xff),
+            (70_000, 0x3_ffff),
+            (70_000, 0xffff_0000_0000_0000),
+            (70_000, u64::MAX),
+            (200_000, 0x1_0000_0003),
+        ] {
+            let raw = uniform(n.div_ceil(3), n as u64).into_iter().flatten();
+            let keys: Vec<u64> = raw
+                .take(n)
+                .map(|x| ((x * 2f64.powi(53)) as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15) & mask)
+                .collect();
+            let mut expect: Vec<u32> = (0..n as u32).collect();
+            expect.sort_by_key(|&i| (keys[i as usize], i));
+            assert_eq!(sort_indices(&keys), expect, "n {n} mask {mask:x}");
+        }
     }
 
     #[test]

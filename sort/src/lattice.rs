@@ -492,24 +492,46 @@ pub fn grid_tet_order(
         cyclic += usize::from(l.cyclic);
     }
     let mut caveat = hexes.caveat;
-    if cyclic > 0 {
-        let c = format!(
-            "the tetrahedra of {cyclic} hexahedra have a cyclic visibility relation from this \
-             view; each such hexahedron's tetrahedra are drawn in index order"
+    let lo = 2f64.powi(-142);
+    let hi = 2f64.powi(201);
+    let out_of_range = tets
+        .points()
+        .par_iter()
+        .with_min_len(1 << 14)
+        .any(|p| p.iter().any(|&x| x != 0.0 && !(lo..=hi).contains(&x.abs())));
+    if out_of_range {
+        add_caveat(
+            &mut caveat,
+            "a point coordinate is outside 0 or [2^-142, 2^201], where the exact predicates of \
+             the local sorts could overflow"
+                .into(),
         );
-        caveat = Some(match caveat {
-            Some(h) => format!("{h}; {c}"),
-            None => c,
-        });
+    }
+    if cyclic > 0 {
+        add_caveat(
+            &mut caveat,
+            format!(
+                "the tetrahedra of {cyclic} hexahedra have a cyclic visibility relation from \
+                 this view; each such hexahedron's tetrahedra are drawn in index order"
+            ),
+        );
     }
     Ok(finish(
         LatticeOrder {
             cells,
-            exact: hexes.exact && cyclic == 0,
+            exact: hexes.exact && cyclic == 0 && !out_of_range,
             caveat,
         },
         direction,
     ))
+}
+
+/// Appends `c` to the caveat.
+fn add_caveat(caveat: &mut Option<String>, c: String) {
+    *caveat = Some(match caveat.take() {
+        Some(h) => format!("{h}; {c}"),
+        None => c,
+    });
 }
 
 /// Checks that the mesh has exactly the grid's points.
@@ -992,6 +1014,16 @@ mod tests {
         }
     }
 
+    /// Asserts that the order is marked inexact with a caveat that mentions `why`.
+    fn assert_inexact(o: &LatticeOrder, why: &str) {
+        assert!(!o.exact, "{o:?}");
+        assert!(
+            o.caveat.as_deref().is_some_and(|c| c.contains(why)),
+            "{:?}",
+            o.caveat
+        );
+    }
+
     fn from_eye(g: &Grid, eye: [f64; 3]) -> Result<LatticeOrder, SortError> {
         grid_order(g, &View::Perspective { eye }, Direction::BackToFront)
     }
@@ -1055,13 +1087,7 @@ mod tests {
         };
         let oc = grid_order(&c, &v, Direction::BackToFront).expect("valid");
         let ou = grid_order(&u, &v, Direction::BackToFront).expect("valid");
-        assert!(
-            !oc.exact
-                && oc
-                    .caveat
-                    .as_deref()
-                    .is_some_and(|s| s.contains("curvilinear"))
-        );
+        assert_inexact(&oc, "curvilinear");
         // Unbent, the logical order of an orthographic view is the exact one.
         assert_eq!(oc.cells, ou.cells);
         let p = View::Perspective {
@@ -1075,12 +1101,7 @@ mod tests {
         // A rectilinear grid with a coordinate out of order falls back the same way.
         let r = rectilinear(&[0.0, 2.0, 1.0], &[0.0, 1.0], &[0.0, 1.0]);
         let o = grid_order(&r, &p, Direction::BackToFront).expect("valid");
-        assert!(
-            !o.exact
-                && o.caveat
-                    .as_deref()
-                    .is_some_and(|s| s.contains("x coordinates"))
-        );
+        assert_inexact(&o, "x coordinates");
         assert_eq!(o.cells.len(), 2);
     }
 
@@ -1370,6 +1391,25 @@ mod tests {
             }
         }
         assert!(rays > 500, "{rays}");
+    }
+
+    #[test]
+    fn tetrahedra_of_curvilinear_or_extreme_grids_are_marked_inexact() {
+        let v = View::Perspective {
+            eye: [0.3, 0.6, 0.45],
+        };
+        let tiny = rectilinear(&[0.0, 1e-50, 1.0], &[0.0, 1.0], &[0.0, 1.0]);
+        let (tt, _) = tiny.to_tet_mesh().expect("valid");
+        let o = grid_tet_order(&tiny, &tt, &v, Direction::BackToFront).expect("valid");
+        assert_inexact(&o, "2^-142");
+        assert_eq!(o.cells.len(), 12);
+        let u = rectilinear(&[0.0, 0.5, 1.0], &[0.0, 1.0], &[0.0, 1.0]);
+        let c =
+            Grid::new(u.dims(), GridGeometry::Curvilinear { points: u.points() }).expect("valid");
+        let (ct, _) = c.to_tet_mesh().expect("valid");
+        let o = grid_tet_order(&c, &ct, &v, Direction::BackToFront).expect("valid");
+        assert_inexact(&o, "curvilinear");
+        assert_eq!(o.cells.len(), 12);
     }
 
     #[test]
