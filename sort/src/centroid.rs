@@ -17,8 +17,6 @@
 //! and sorted by stable LSD radix sorts whose parallel passes write to positions fixed by
 //! the counts alone; the result does not depend on the thread count or scheduling.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-
 use rayon::prelude::*;
 
 use crate::{Direction, SortError, View};
@@ -51,21 +49,34 @@ pub fn centroid_order(
     }
     let b = index_bits(cells.len());
     let low = (1u64 << b) - 1;
-    // One pass: each cell's key, cut to its upper bits, with the cell index packed below.
-    let missing = AtomicBool::new(false);
-    let words: Vec<u64> = cells
-        .par_iter()
-        .with_min_len(CHUNK)
+    // One pass: each cell's key, cut to its upper bits, with the cell index packed below;
+    // and the bits in which the words differ (where the OR and the AND of all differ).
+    let mut words = vec![0u64; cells.len()];
+    let (or, and, missing) = words
+        .par_chunks_mut(CHUNK)
+        .zip(cells.par_chunks(CHUNK))
         .enumerate()
-        .map(|(i, c)| match cell_depth(points, c, view) {
-            Some(d) => (depth_key(d) & !low) | i as u64,
-            None => {
-                missing.store(true, Ordering::Relaxed);
-                i as u64
+        .map(|(ci, (out, cs))| {
+            let (mut or, mut and, mut missing) = (0u64, u64::MAX, false);
+            for (j, (o, c)) in out.iter_mut().zip(cs).enumerate() {
+                let i = (ci * CHUNK + j) as u64;
+                *o = match cell_depth(points, c, view) {
+                    Some(d) => (depth_key(d) & !low) | i,
+                    None => {
+                        missing = true;
+                        i
+                    }
+                };
+                or |= *o;
+                and &= *o;
             }
+            (or, and, missing)
         })
-        .collect();
-    if missing.load(Ordering::Relaxed) {
+        .reduce(
+            || (0, u64::MAX, false),
+            |a, b| (a.0 | b.0, a.1 & b.1, a.2 || b.2),
+        );
+    if missing {
         let np = points.len();
         if let Some(bad) = cells
             .iter()
@@ -79,11 +90,13 @@ pub fn centroid_order(
     }
     // Every point exists: the depth is defined for every cell.
     let key = |i: usize| depth_key(cell_depth(points, &cells[i], view).unwrap_or(f64::NAN));
-    let mut order = sort_packed(words, b, key);
-    if direction == Direction::BackToFront {
-        order.reverse();
-    }
-    Ok(order)
+    Ok(sort_packed(
+        words,
+        b,
+        or ^ and,
+        key,
+        direction == Direction::BackToFront,
+    ))
 }
 
 /// The depth of the centroid of cell `c`, or `None` when it names a missing point.
@@ -119,18 +132,25 @@ fn index_bits(n: usize) -> u32 {
     (u64::BITS - (n.max(2) as u64 - 1).leading_zeros()).min(32)
 }
 
-/// The indices sorted by (key, index) increasing, from `w`: word i holds the key of index i
-/// with its lower `b` bits replaced by i (b bits hold every index), and `key(i)` is the
-/// whole key.
+/// The indices sorted by (key, index) increasing (decreasing when `reverse`), from `w`: word
+/// i holds the key of index i with its lower `b` bits replaced by i (b bits hold every
+/// index), `key(i)` is the whole key, and `differ` has (at least) the bits that are not the
+/// same in every word.
 ///
 /// The words are sorted by their upper 64 − b bits with a stable radix sort, which keeps
 /// equal upper parts in index order. Each run of equal upper parts (rare: it needs depths
 /// that agree to about 52 − b significant bits) is then sorted the same way on (the lower b
 /// bits of the key, index), which also fits in a word. Sorting 8-byte words instead of
 /// (key, index) pairs halves the memory traffic.
-fn sort_packed(mut w: Vec<u64>, b: u32, key: impl Fn(usize) -> u64 + Sync) -> Vec<u32> {
+fn sort_packed(
+    mut w: Vec<u64>,
+    b: u32,
+    differ: u64,
+    key: impl Fn(usize) -> u64 + Sync,
+    reverse: bool,
+) -> Vec<u32> {
     let low = (1u64 << b) - 1;
-    sort_upper(&mut w, b);
+    sort_upper(&mut w, b, Some(differ));
     // Runs of equal upper parts: sort each on the lower bits of the key.
     let mut runs = Vec::new();
     let mut a = 0;
@@ -159,29 +179,67 @@ fn sort_packed(mut w: Vec<u64>, b: u32, key: impl Fn(usize) -> u64 + Sync) -> Ve
             let i = *x & low;
             *x = ((key(i as usize) & low) << b) | i;
         }
-        sort_upper(run, b);
+        sort_upper(run, b, None);
     });
-    w.into_iter().map(|x| (x & low) as u32).collect()
+    let index = |&x: &u64| (x & low) as u32;
+    if reverse {
+        w.par_iter().with_min_len(CHUNK).rev().map(index).collect()
+    } else {
+        w.par_iter().with_min_len(CHUNK).map(index).collect()
+    }
 }
 
-/// Bits per radix digit.
+/// The most bits per radix digit.
 const DIGIT: u32 = 11;
 /// Buckets per radix digit.
 const BUCKETS: usize = 1 << DIGIT;
 
-/// Sorts words by their bits from `lo` up, stably: an LSD radix sort on 11-bit digits that
-/// skips digits every word shares (short slices use the standard library's stable sort).
-fn sort_upper(w: &mut [u64], lo: u32) {
+/// One radix digit: `(word >> shift) & mask`.
+#[derive(Copy, Clone)]
+struct Digit {
+    shift: u32,
+    mask: u64,
+}
+
+impl Digit {
+    #[inline]
+    fn of(self, k: u64) -> usize {
+        ((k >> self.shift) & self.mask) as usize
+    }
+}
+
+/// Sorts words by their bits from `lo` up, stably: an LSD radix sort over the bits that are
+/// not the same in every word (`differ` when known), cut into the fewest digits of at most
+/// 11 bits (short slices use the standard library's stable sort).
+fn sort_upper(w: &mut [u64], lo: u32, differ: Option<u64>) {
     if w.len() <= 256 {
         w.sort_by_key(|x| x >> lo);
         return;
     }
     let n = w.len();
-    let shifts: Vec<u32> = (lo..u64::BITS).step_by(DIGIT as usize).collect();
-    let hist = histograms(w, &shifts);
+    let differ = differ.unwrap_or_else(|| {
+        let first = w[0];
+        w.par_iter()
+            .with_min_len(CHUNK)
+            .map(|&x| x ^ first)
+            .reduce(|| 0, |a, b| a | b)
+    }) & (u64::MAX << lo);
+    if differ == 0 {
+        return;
+    }
+    let (bottom, top) = (differ.trailing_zeros(), u64::BITS - differ.leading_zeros());
+    let passes = (top - bottom).div_ceil(DIGIT);
+    let width = (top - bottom).div_ceil(passes);
+    let digits: Vec<Digit> = (0..passes)
+        .map(|p| Digit {
+            shift: bottom + p * width,
+            mask: (1u64 << width) - 1,
+        })
+        .collect();
+    let hist = histograms(w, &digits);
     let mut buf = vec![0u64; n];
     let mut in_buf = false;
-    for (&shift, h) in shifts.iter().zip(&hist) {
+    for (&d, h) in digits.iter().zip(&hist) {
         if h.contains(&n) {
             // Every word has the same digit here: the pass would not move anything.
             continue;
@@ -192,9 +250,9 @@ fn sort_upper(w: &mut [u64], lo: u32) {
             (&w[..], &mut buf[..])
         };
         if n >= PARALLEL_MIN && rayon::current_num_threads() > 1 {
-            scatter_parallel(src, dst, shift);
+            scatter_parallel(src, dst, d);
         } else {
-            scatter(src, dst, shift, h);
+            scatter(src, dst, d, h);
         }
         in_buf = !in_buf;
     }
@@ -203,19 +261,13 @@ fn sort_upper(w: &mut [u64], lo: u32) {
     }
 }
 
-/// The digit of `k` at `shift`.
-#[inline]
-fn digit(k: u64, shift: u32) -> usize {
-    ((k >> shift) as usize) & (BUCKETS - 1)
-}
-
-/// The count of each value of each digit (at `shifts`) of the words.
-fn histograms(w: &[u64], shifts: &[u32]) -> Vec<Vec<usize>> {
+/// The count of each value of each digit of the words.
+fn histograms(w: &[u64], digits: &[Digit]) -> Vec<Vec<usize>> {
     let count = |c: &[u64]| {
-        let mut h = vec![vec![0usize; BUCKETS]; shifts.len()];
+        let mut h = vec![vec![0usize; BUCKETS]; digits.len()];
         for &k in c {
-            for (hd, &s) in h.iter_mut().zip(shifts) {
-                hd[digit(k, s)] += 1;
+            for (hd, &d) in h.iter_mut().zip(digits) {
+                hd[d.of(k)] += 1;
             }
         }
         h
@@ -224,7 +276,7 @@ fn histograms(w: &[u64], shifts: &[u32]) -> Vec<Vec<usize>> {
         return count(w);
     }
     w.par_chunks(CHUNK * 4).map(count).reduce(
-        || vec![vec![0usize; BUCKETS]; shifts.len()],
+        || vec![vec![0usize; BUCKETS]; digits.len()],
         |mut a, b| {
             for (x, y) in a.iter_mut().zip(&b) {
                 for (p, q) in x.iter_mut().zip(y) {
@@ -237,7 +289,7 @@ fn histograms(w: &[u64], shifts: &[u32]) -> Vec<Vec<usize>> {
 }
 
 /// One stable counting pass on one thread, with the digit's counts `h`.
-fn scatter(src: &[u64], dst: &mut [u64], shift: u32, h: &[usize]) {
+fn scatter(src: &[u64], dst: &mut [u64], d: Digit, h: &[usize]) {
     let mut start = vec![0usize; BUCKETS];
     let mut acc = 0;
     for (s, &c) in start.iter_mut().zip(h) {
@@ -245,7 +297,7 @@ fn scatter(src: &[u64], dst: &mut [u64], shift: u32, h: &[usize]) {
         acc += c;
     }
     for &e in src {
-        let b = digit(e, shift);
+        let b = d.of(e);
         dst[start[b]] = e;
         start[b] += 1;
     }
@@ -255,7 +307,7 @@ fn scatter(src: &[u64], dst: &mut [u64], shift: u32, h: &[usize]) {
 /// block t writes the elements of bucket b to the range after those of buckets below b and
 /// of blocks before t in bucket b. The ranges are disjoint slices of `dst` handed out before
 /// any thread starts, so the result is the sequential pass's.
-fn scatter_parallel(src: &[u64], dst: &mut [u64], shift: u32) {
+fn scatter_parallel(src: &[u64], dst: &mut [u64], d: Digit) {
     let blocks = rayon::current_num_threads().clamp(1, 64);
     let len = src.len().div_ceil(blocks);
     let parts: Vec<&[u64]> = src.chunks(len).collect();
@@ -264,7 +316,7 @@ fn scatter_parallel(src: &[u64], dst: &mut [u64], shift: u32) {
         .map(|p| {
             let mut h = vec![0usize; BUCKETS];
             for &e in *p {
-                h[digit(e, shift)] += 1;
+                h[d.of(e)] += 1;
             }
             h
         })
@@ -284,7 +336,7 @@ fn scatter_parallel(src: &[u64], dst: &mut [u64], shift: u32) {
     parts.par_iter().zip(outs).for_each(|(p, mut out)| {
         let mut at = vec![0usize; BUCKETS];
         for &e in *p {
-            let b = digit(e, shift);
+            let b = d.of(e);
             out[b][at[b]] = e;
             at[b] += 1;
         }
@@ -414,7 +466,7 @@ mod tests {
             .enumerate()
             .map(|(i, &k)| (k & !low) | i as u64)
             .collect();
-        sort_packed(words, b, |i| keys[i])
+        sort_packed(words, b, u64::MAX, |i| keys[i], false)
     }
 
     #[test]
