@@ -377,9 +377,9 @@ fn finish(mut o: LatticeOrder, direction: Direction) -> LatticeOrder {
 /// Cells are numbered as [`Grid::to_mixed`] numbers them: `i + nx·(j + ny·k)`
 /// (`nx = dims[0] − 1` etc.) when nothing is blanked; cells with a blanked corner are left
 /// out and the rest renumbered consecutively, so the ids index the cells of `to_mixed`.
-/// Uniform and rectilinear grids (with monotone coordinates) get an exact order; curvilinear grids the
-/// logical analogue, with `exact: false` and a caveat. See the module docs for the
-/// construction and its proof.
+/// Uniform and rectilinear grids (with monotone coordinates) get an exact order;
+/// curvilinear grids the logical analogue, with `exact: false` and a caveat. See the module
+/// docs for the construction and its proof.
 ///
 /// # Errors
 /// [`SortError::BadView`] for an unusable view; [`SortError::Unsupported`] when the grid's
