@@ -178,9 +178,19 @@ impl Grid {
     /// numbering and fields. Cells with a blanked corner are left out; cell data follows.
     ///
     /// # Errors
-    /// [`MeshError::FieldSize`] when a field does not match the grid.
+    /// [`MeshError::FieldSize`] when a field does not match the grid, [`MeshError::BadGrid`]
+    /// when the visibility does not have one entry per point.
     pub fn to_mixed(&self) -> Result<MixedMesh, MeshError> {
         self.point_data.check_len(self.num_points())?;
+        if let Some(v) = &self.visible {
+            if v.len() != self.num_points() {
+                return Err(MeshError::BadGrid(format!(
+                    "the visibility (IBLANK) has {} entries for {} points",
+                    v.len(),
+                    self.num_points()
+                )));
+            }
+        }
         self.cell_data.check_len(self.num_cells())?;
         let mut m = MixedMesh::new();
         m.points = self.points();
@@ -251,5 +261,26 @@ impl Grid {
     /// As [`Grid::to_mixed`] and [`crate::TetMesh::from_mixed`].
     pub fn to_tet_mesh(&self) -> Result<(crate::TetMesh, crate::cells::TetConversion), MeshError> {
         crate::TetMesh::from_mixed(self.to_mixed()?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_visibility_of_the_wrong_length_is_an_error_not_a_panic() {
+        let mut g = Grid::new(
+            [2, 2, 2],
+            GridGeometry::Uniform {
+                origin: [0.0; 3],
+                spacing: [1.0; 3],
+            },
+        )
+        .expect("valid grid");
+        g.visible = Some(vec![true; 3]);
+        assert!(matches!(g.to_mixed(), Err(MeshError::BadGrid(m)) if m.contains("3 entries")));
+        g.visible = Some(vec![true; 8]);
+        assert!(g.to_mixed().is_ok());
     }
 }
