@@ -80,7 +80,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (_, r) = s.sort(&moved)?;
         resort.push(t.elapsed().as_secs_f64());
         if std::env::var_os("TETVIS_SORT_TIMING").is_some() {
-            eprintln!("resort: {:?}", r.phases);
+            eprintln!(
+                "resort: {:?}, {} face slots changed side",
+                r.phases,
+                s.faces_changed()
+            );
         }
         evaluated = s.faces_evaluated();
     }

@@ -136,7 +136,6 @@ impl Faces {
     pub fn input(&self, k: u32) -> u32 {
         self.perm[k as usize]
     }
-
 }
 
 /// The cells sorted along a Hilbert curve through their centroids (ties by index).
@@ -181,6 +180,8 @@ pub struct Sides {
     pub evaluated: usize,
     /// Faces evaluated since the reference view (a full pass resets it).
     pub since_reference: usize,
+    /// Face slots whose side changed in the last incremental update.
+    pub changed: usize,
     /// Whether the last update was a full pass.
     pub full: bool,
 }
@@ -387,31 +388,42 @@ impl Sides {
         let pts = mesh.points();
         let cells = mesh.cells();
         let nb = mesh.adjacency().as_slice();
-        let evaluated: usize = self
+        // Codes are below 64, so a slot needs a look when (code + (63 − k)) reaches 64: one
+        // add and mask over the cell's four slots at once finds the rare cells that need one.
+        let bump = u32::from_ne_bytes([63 - k; 4]);
+        let (evaluated, changed): (usize, usize) = self
             .slots
             .par_chunks_mut(4 * CHUNK)
             .zip(self.mask.par_chunks_mut(CHUNK))
             .enumerate()
             .map(|(t, (slots, mask))| {
-                let mut evaluated = 0usize;
-                for (s, m) in mask.iter_mut().enumerate() {
+                let (mut evaluated, mut changed) = (0usize, 0usize);
+                for ((s, m), four) in mask.iter_mut().enumerate().zip(slots.chunks_exact_mut(4)) {
+                    let word = u32::from_ne_bytes([four[0], four[1], four[2], four[3]]);
+                    let codes = word & u32::from_ne_bytes([CODE; 4]);
+                    // A byte's bit 6 after the add: its code exceeds k (no look needed).
+                    if (codes + bump) & 0x4040_4040 == 0x4040_4040 {
+                        continue;
+                    }
                     let c = t * CHUNK + s;
-                    for i in 0..4 {
-                        let slot = &mut slots[4 * s + i];
+                    for (i, slot) in four.iter_mut().enumerate() {
                         if *slot & CODE > k || nb[4 * c + i] == NO_NEIGHBOR {
                             continue;
                         }
                         evaluated += 1;
                         let cell = cells[c];
                         let [a, b, d] = FACE_VERTICES[i].map(|l| pts[cell[l] as usize]);
-                        *slot = encode(view.side(a, b, d), 0);
+                        let new = encode(view.side(a, b, d), 0);
+                        changed += usize::from(new & (OUT | IN) != *slot & (OUT | IN));
+                        *slot = new;
                         *m = (*m & !(0x11 << i)) | mask_bits(*slot, i);
                     }
                 }
-                evaluated
+                (evaluated, changed)
             })
-            .sum();
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
         self.evaluated = evaluated;
+        self.changed = changed;
         self.since_reference += evaluated;
     }
 }

@@ -158,6 +158,13 @@ impl<'m> Sorter<'m> {
         self.faces.as_ref().map_or(0, Faces::heap_bytes) + self.sides.heap_bytes()
     }
 
+    /// Face slots (a face seen from one of its cells) whose side changed in the last sort,
+    /// when it was incremental.
+    #[must_use]
+    pub fn faces_changed(&self) -> usize {
+        self.sides.changed
+    }
+
     /// Faces re-evaluated by the last sort (all interior faces after a full pass).
     #[must_use]
     pub fn faces_evaluated(&self) -> usize {

@@ -221,7 +221,12 @@ pub fn faces_orient3d(t: &[[f64; 3]; 4], e: [f64; 3]) -> ([f64; 4], [f64; 4], f6
             .max(p[2][k].abs())
             .max(p[3][k].abs())
     });
-    (dets, norms, ORIENT3D_BOUND * (m[0] * m[1] * m[2]), m[0].max(m[1]).max(m[2]))
+    (
+        dets,
+        norms,
+        ORIENT3D_BOUND * (m[0] * m[1] * m[2]),
+        m[0].max(m[1]).max(m[2]),
+    )
 }
 
 /// [`orient_direction`] plus the squared norm of the face normal (an estimate).
