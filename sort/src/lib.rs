@@ -12,6 +12,7 @@
 //! | [`view`] | [`View`] (perspective eye or orthographic direction) and [`Direction`] |
 //! | [`occlusion`] | the exact pairwise relation of two tetrahedra for a view |
 //! | [`mpvo`] | Williams' face DAG and its topological sort (Kahn), with cycle detection |
+//! | [`coherent`] | re-sorting after a camera move by repairing the previous order |
 //! | [`scc`] | strongly connected components (Tarjan) of the cells Kahn could not order |
 //! | [`boundary`] | the extra constraints between boundary faces of non-convex meshes |
 //! | [`split`] | cutting cells with planes, re-tetrahedralising, carrying fields |
@@ -24,6 +25,7 @@
 
 pub mod boundary;
 pub mod centroid;
+pub mod coherent;
 pub mod lattice;
 pub mod mpvo;
 pub mod nns;

@@ -130,6 +130,13 @@ impl Faces {
         self.inv[c as usize]
     }
 
+    /// The neighbours of spatial cell `k`, in the spatial numbering.
+    #[inline]
+    #[must_use]
+    pub fn neighbors(&self, k: u32) -> [u32; 4] {
+        self.nb[k as usize]
+    }
+
     /// The input cell of spatial number `k`.
     #[inline]
     #[must_use]
@@ -182,6 +189,9 @@ pub struct Sides {
     pub since_reference: usize,
     /// Face slots whose side changed in the last incremental update.
     pub changed: usize,
+    /// The slots `4c + i` (input numbering) that became "viewer outside" in the last
+    /// incremental update: each is a new edge c → neighbour (one per face that changed).
+    pub new_out: Vec<u32>,
     /// Whether the last update was a full pass.
     pub full: bool,
 }
@@ -330,6 +340,7 @@ impl Sides {
 
     fn full_pass(&mut self, mesh: &TetMesh, view: &View) {
         let n = mesh.num_cells();
+        self.new_out.clear();
         let pts = mesh.points();
         let cells = mesh.cells();
         let nb = mesh.adjacency().as_slice();
@@ -391,13 +402,14 @@ impl Sides {
         // Codes are below 64, so a slot needs a look when (code + (63 − k)) reaches 64: one
         // add and mask over the cell's four slots at once finds the rare cells that need one.
         let bump = u32::from_ne_bytes([63 - k; 4]);
-        let (evaluated, changed): (usize, usize) = self
+        let (evaluated, changed, list): (usize, usize, Vec<u32>) = self
             .slots
             .par_chunks_mut(4 * CHUNK)
             .zip(self.mask.par_chunks_mut(CHUNK))
             .enumerate()
             .map(|(t, (slots, mask))| {
                 let (mut evaluated, mut changed) = (0usize, 0usize);
+                let mut list = Vec::new();
                 for ((s, m), four) in mask.iter_mut().enumerate().zip(slots.chunks_exact_mut(4)) {
                     let word = u32::from_ne_bytes([four[0], four[1], four[2], four[3]]);
                     let codes = word & u32::from_ne_bytes([CODE; 4]);
@@ -414,16 +426,28 @@ impl Sides {
                         let cell = cells[c];
                         let [a, b, d] = FACE_VERTICES[i].map(|l| pts[cell[l] as usize]);
                         let new = encode(view.side(a, b, d), 0);
-                        changed += usize::from(new & (OUT | IN) != *slot & (OUT | IN));
+                        if new & (OUT | IN) != *slot & (OUT | IN) {
+                            changed += 1;
+                            if new & OUT != 0 {
+                                list.push((4 * c + i) as u32);
+                            }
+                        }
                         *slot = new;
                         *m = (*m & !(0x11 << i)) | mask_bits(*slot, i);
                     }
                 }
-                (evaluated, changed)
+                (evaluated, changed, list)
             })
-            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+            .reduce(
+                || (0, 0, Vec::new()),
+                |mut a, b| {
+                    a.2.extend(b.2);
+                    (a.0 + b.0, a.1 + b.1, a.2)
+                },
+            );
         self.evaluated = evaluated;
         self.changed = changed;
+        self.new_out = list;
         self.since_reference += evaluated;
     }
 }
@@ -468,6 +492,10 @@ pub struct Extra {
     indegree: Vec<u32>,
     /// A bit per mesh cell: whether it is in `cells`.
     member: Vec<u64>,
+    /// Reverse CSR: offsets into `from`, one per entry of `cells`, plus one.
+    rev_offsets: Vec<u32>,
+    /// Sources, as indices into `cells`.
+    from: Vec<u32>,
 }
 
 impl Extra {
@@ -496,12 +524,30 @@ impl Extra {
         for &c in &cells {
             member[c as usize / 64] |= 1 << (c % 64);
         }
+        let mut rev_offsets = vec![0u32; cells.len() + 1];
+        for &t in &to {
+            rev_offsets[t as usize + 1] += 1;
+        }
+        for k in 0..cells.len() {
+            rev_offsets[k + 1] += rev_offsets[k];
+        }
+        let mut fill = rev_offsets.clone();
+        let mut from = vec![0u32; to.len()];
+        for k in 0..cells.len() {
+            for &t in &to[offsets[k] as usize..offsets[k + 1] as usize] {
+                let t = t as usize;
+                from[fill[t] as usize] = k as u32;
+                fill[t] += 1;
+            }
+        }
         Self {
             cells,
             offsets,
             to,
             indegree,
             member,
+            rev_offsets,
+            from,
         }
     }
 
@@ -533,10 +579,28 @@ impl Extra {
         self.to[r].iter().map(move |&t| self.cells[t as usize])
     }
 
+    /// The extra predecessors of cell `c`.
+    pub fn predecessors(&self, c: u32) -> impl Iterator<Item = u32> + '_ {
+        let r = self.slot(c).map_or(0..0, |k| {
+            self.rev_offsets[k] as usize..self.rev_offsets[k + 1] as usize
+        });
+        self.from[r].iter().map(move |&f| self.cells[f as usize])
+    }
+
+    /// Every edge (from, to).
+    pub fn edges(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        (0..self.cells.len()).flat_map(move |k| {
+            (self.offsets[k] as usize..self.offsets[k + 1] as usize)
+                .map(move |e| (self.cells[k], self.cells[self.to[e] as usize]))
+        })
+    }
+
     /// Heap bytes held.
     #[must_use]
     pub fn heap_bytes(&self) -> usize {
         (self.cells.capacity()
+            + self.rev_offsets.capacity()
+            + self.from.capacity()
             + self.offsets.capacity()
             + self.to.capacity()
             + self.indegree.capacity())
@@ -549,8 +613,6 @@ impl Extra {
 /// Appends the cells it can order to `order` (cleared first), back to front, as spatial
 /// numbers. Cells left out lie on or behind a cycle.
 ///
-/// The ready cells are kept on a stack, so that a cell is usually processed right after the
-/// neighbour that released it: with the spatial numbering that keeps the working set small.
 pub fn kahn(faces: &Faces, mask: &[u8], extra: &Extra, order: &mut Vec<u32>) {
     /// Bit of a cell's word: it still waits for extra (boundary) predecessors.
     const WAITS: u16 = 0x100;
@@ -568,24 +630,25 @@ pub fn kahn(faces: &Faces, mask: &[u8], extra: &Extra, order: &mut Vec<u32>) {
             m[c as usize] |= WAITS;
         }
     }
+    // The order is its own queue (first in, first out): cells are drawn in the order they
+    // become ready, a sweep front by front. That keeps neighbours across a face close in the
+    // order, which is what makes repairing it after a small camera move cheap
+    // ([`crate::coherent`]).
     order.clear();
-    order.resize(n, 0);
-    let mut stack = vec![0u32; n + 4];
-    let mut top = 0usize;
-    for c in (0..n as u32).rev() {
-        stack[top] = c;
-        top += usize::from(m[c as usize] & BLOCKED == 0);
+    order.resize(n + 1, 0);
+    let mut done = 0usize;
+    for c in 0..n as u32 {
+        order[done] = c;
+        done += usize::from(m[c as usize] & BLOCKED == 0);
     }
     let sentinel = n as u32;
     let has_extra = !extra.is_empty();
-    let mut done = 0usize;
+    let mut head = 0usize;
     // Branch-free inner step: which faces are out-edges, and whether a neighbour became
     // ready, are data a branch predictor cannot learn.
-    while top > 0 {
-        top -= 1;
-        let c = stack[top];
-        order[done] = c;
-        done += 1;
+    while head < done {
+        let c = order[head];
+        head += 1;
         let cu = c as usize;
         // Only in-bits are ever cleared: the low nibble is still the cell's out-edges.
         let out = m[cu] & 0x0F;
@@ -596,9 +659,9 @@ pub fn kahn(faces: &Faces, mask: &[u8], extra: &Extra, order: &mut Vec<u32>) {
             let t = if bit != 0 { r } else { sentinel };
             let j = (twin >> (2 * i)) & 3;
             let tm = &mut m[t as usize];
-            *tm &= !((bit << (4 + j)) as u16);
-            stack[top] = t;
-            top += usize::from(bit != 0 && *tm & BLOCKED == 0);
+            *tm &= !(bit << (4 + j));
+            order[done] = t;
+            done += usize::from(bit != 0 && *tm & BLOCKED == 0);
         }
         if has_extra {
             if let Some(k) = extra.slot(c) {
@@ -609,8 +672,8 @@ pub fn kahn(faces: &Faces, mask: &[u8], extra: &Extra, order: &mut Vec<u32>) {
                     if ext_in[t] == 0 {
                         m[tc] &= !WAITS;
                         if m[tc] & BLOCKED == 0 {
-                            stack[top] = tc as u32;
-                            top += 1;
+                            order[done] = tc as u32;
+                            done += 1;
                         }
                     }
                 }
@@ -633,6 +696,21 @@ pub fn successors<'a>(
         .filter(move |i| out & (1 << i) != 0)
         .map(move |i| row[i])
         .chain(extra.successors(c))
+}
+
+/// The predecessors of spatial cell `c` in the current graph (face in-edges and extra edges).
+pub fn predecessors<'a>(
+    faces: &'a Faces,
+    mask: &'a [u8],
+    extra: &'a Extra,
+    c: u32,
+) -> impl Iterator<Item = u32> + 'a {
+    let bits = mask[faces.perm[c as usize] as usize] >> 4;
+    let row = faces.nb[c as usize];
+    (0..4)
+        .filter(move |i| bits & (1 << i) != 0)
+        .map(move |i| row[i])
+        .chain(extra.predecessors(c))
 }
 
 #[cfg(test)]

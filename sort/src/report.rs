@@ -55,6 +55,8 @@ pub struct SortReport {
     pub seconds: f64,
     /// Where the time went: (phase, seconds), in order.
     pub phases: Vec<(&'static str, f64)>,
+    /// When the order was repaired from the previous view's: the cells the repair visited.
+    pub repair_visits: Option<usize>,
 }
 
 impl SortReport {
@@ -73,6 +75,7 @@ impl SortReport {
             caveats: Vec::new(),
             seconds: 0.0,
             phases: Vec::new(),
+            repair_visits: None,
         }
     }
 

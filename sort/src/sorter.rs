@@ -19,6 +19,7 @@ use std::time::Instant;
 use tetvis_mesh::{Grid, TetMesh};
 
 use crate::centroid::centroid_order;
+use crate::coherent::Repair;
 use crate::lattice::grid_tet_order;
 use crate::mpvo::{self, Extra, Faces, Sides};
 use crate::report::{Order, SortReport};
@@ -83,6 +84,7 @@ pub struct Sorter<'m> {
     pub options: SortOptions,
     faces: Option<Faces>,
     sides: Sides,
+    repair: Repair,
     convex: bool,
 }
 
@@ -112,6 +114,7 @@ impl<'m> Sorter<'m> {
             options: SortOptions::default(),
             faces,
             sides: Sides::default(),
+            repair: Repair::default(),
             convex,
         })
     }
@@ -130,6 +133,7 @@ impl<'m> Sorter<'m> {
             options: SortOptions::default(),
             faces: None,
             sides: Sides::default(),
+            repair: Repair::default(),
             convex: false,
         })
     }
@@ -150,12 +154,15 @@ impl<'m> Sorter<'m> {
     /// Forgets the last view, so that the next sort starts from scratch.
     pub fn forget_view(&mut self) {
         self.sides.clear();
+        self.repair.clear();
     }
 
     /// Heap bytes the sorter holds beyond the mesh (the mesh's adjacency is the mesh's).
     #[must_use]
     pub fn heap_bytes(&self) -> usize {
-        self.faces.as_ref().map_or(0, Faces::heap_bytes) + self.sides.heap_bytes()
+        self.faces.as_ref().map_or(0, Faces::heap_bytes)
+            + self.sides.heap_bytes()
+            + self.repair.heap_bytes()
     }
 
     /// Face slots (a face seen from one of its cells) whose side changed in the last sort,
@@ -255,20 +262,49 @@ impl<'m> Sorter<'m> {
             + extra.len();
         report.boundary_constraints = extra.len();
         let mut order = Vec::new();
-        mpvo::kahn(faces, mask, &extra, &mut order);
-        if order.len() < mesh.num_cells() && !self.convex {
-            // Edges taken on a separating plane alone may close a cycle the geometry does
-            // not have: decide every boundary pair exactly before believing the cycle.
-            report.caveats.clear();
-            report.exact = true;
-            extra = Self::boundary_extra(mesh, faces, view, true, report);
-            report.constraints = mask
+        let mut repaired = false;
+        if !self.sides.full {
+            // A small move: repair the previous order with the constraints that changed.
+            let pending = self
+                .sides
+                .new_out
                 .iter()
-                .map(|m| (m & 0x0F).count_ones() as usize)
-                .sum::<usize>()
-                + extra.len();
-            report.boundary_constraints = extra.len();
+                .map(|&f| {
+                    let u = faces.spatial(f / 4);
+                    (u, faces.neighbors(u)[(f % 4) as usize])
+                })
+                .chain(extra.edges());
+            let res = self
+                .repair
+                .repair(faces, mask, &extra, pending, mesh.num_cells() / 4);
+            if let Ok(work) = res {
+                order.extend_from_slice(self.repair.order());
+                repaired = true;
+                report.phases.push(("repair", t.elapsed().as_secs_f64()));
+                report.repair_visits = Some(work);
+            }
+        }
+        if !repaired {
             mpvo::kahn(faces, mask, &extra, &mut order);
+            if order.len() < mesh.num_cells() && !self.convex {
+                // Edges taken on a separating plane alone may close a cycle the geometry
+                // does not have: decide every boundary pair exactly before believing it.
+                report.caveats.clear();
+                report.exact = true;
+                extra = Self::boundary_extra(mesh, faces, view, true, report);
+                report.constraints = mask
+                    .iter()
+                    .map(|m| (m & 0x0F).count_ones() as usize)
+                    .sum::<usize>()
+                    + extra.len();
+                report.boundary_constraints = extra.len();
+                mpvo::kahn(faces, mask, &extra, &mut order);
+            }
+            if order.len() == mesh.num_cells() {
+                self.repair.set(&order);
+            } else {
+                self.repair.clear();
+            }
         }
         report
             .phases

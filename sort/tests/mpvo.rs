@@ -94,33 +94,50 @@ proptest! {
 }
 
 #[test]
-fn resorting_after_small_moves_equals_sorting_from_scratch() {
+fn resorting_after_small_moves_is_exact() {
+    // A camera circling the mesh in small steps: every re-sort repairs the previous order
+    // (or sorts again when that does not pay) and must be as correct as a fresh sort.
     let mesh = delaunay(3000, 7);
     let mut coherent = Sorter::new(&mesh, Method::Mpvo).expect("manifold");
     let mut fresh = Sorter::new(&mesh, Method::Mpvo).expect("manifold");
-    let mut partial = 0;
-    for step in 0..40 {
-        let a = f64::from(step) * 0.01;
-        let eye = [0.5 + 2.5 * a.cos(), 0.5 + 2.5 * a.sin(), 0.7];
-        let view = View::Perspective { eye };
-        let (o1, _) = coherent.sort(&view).expect("view");
-        partial += usize::from(coherent.faces_evaluated() < mesh.num_cells());
-        fresh.forget_view();
-        let (o2, _) = fresh.sort(&view).expect("view");
-        assert_eq!(o1.cells, o2.cells, "step {step}");
-        faces_honoured(&mesh, &o1.cells, &view);
-    }
-    assert!(partial > 20, "only {partial} incremental re-sorts");
-    for step in 0..20 {
-        let a = f64::from(step) * 0.01;
-        let view = View::Orthographic {
+    let (mut partial, mut repaired) = (0, 0);
+    let opts = VerifyOptions {
+        rays: 100,
+        ..VerifyOptions::default()
+    };
+    let mut views: Vec<View> = (0..30)
+        .map(|step| {
+            let a = f64::from(step) * 0.01;
+            View::Perspective {
+                eye: [0.5 + 2.5 * a.cos(), 0.5 + 2.5 * a.sin(), 0.7],
+            }
+        })
+        .collect();
+    // An eye moving through the mesh, and orthographic turns.
+    views.extend((0..15).map(|k| View::Perspective {
+        eye: [0.2 + 0.04 * f64::from(k), 0.45, 0.55],
+    }));
+    views.extend((0..15).map(|k| {
+        let a = f64::from(k) * 0.01;
+        View::Orthographic {
             direction: [a.cos(), a.sin(), -0.3],
-        };
-        let (o1, _) = coherent.sort(&view).expect("view");
+        }
+    }));
+    for (step, view) in views.iter().enumerate() {
+        let (o1, r1) = coherent.sort(view).expect("view");
+        partial += usize::from(coherent.faces_evaluated() < mesh.num_cells());
+        repaired += usize::from(r1.repair_visits.is_some());
         fresh.forget_view();
-        let (o2, _) = fresh.sort(&view).expect("view");
-        assert_eq!(o1.cells, o2.cells, "ortho step {step}");
+        let (o2, r2) = fresh.sort(view).expect("view");
+        assert!(r2.repair_visits.is_none());
+        assert!(r1.exact && r2.exact);
+        faces_honoured(&mesh, &o1.cells, view);
+        faces_honoured(&mesh, &o2.cells, view);
+        let v = verify_mesh(&mesh, &o1.cells, view, &opts).expect("valid");
+        assert!(v.ok(), "step {step}: {:?}", v.violation);
     }
+    assert!(partial > 30, "only {partial} incremental updates");
+    assert!(repaired > 30, "only {repaired} repaired orders");
 }
 
 #[test]
