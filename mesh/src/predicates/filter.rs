@@ -172,48 +172,38 @@ pub fn orient_direction(a: [f64; 3], b: [f64; 3], c: [f64; 3], v: [f64; 3]) -> O
 
 /// The four face determinants of [`super::faces_orient3d`]: for face i (outward order) the
 /// value −det[a − e, b − e, c − e] = orient3d(a, b, c, e), from the shared differences
-/// pₖ = vₖ − e and their pairwise cross products; the squared norms of the face normals; and
+/// pₖ = vₖ − e (one lane per face); the squared norms of the face normals; and
 /// one error bound valid for all four (the orient3d bound with the maxima over the four
 /// differences, which bound every monomial of every face); and the largest |difference|.
 #[inline(always)]
 pub fn faces_orient3d(t: &[[f64; 3]; 4], e: [f64; 3]) -> ([f64; 4], [f64; 4], f64, f64) {
+    // One lane per face (a, b, c) = FACE_VERTICES[i] = [1,2,3], [0,3,2], [0,1,3], [0,2,1],
+    // written as loops over four lanes so that they compile to vector instructions.
+    const A: [usize; 4] = [1, 0, 0, 0];
+    const B: [usize; 4] = [2, 3, 1, 2];
+    const C: [usize; 4] = [3, 2, 3, 1];
     let p: [[f64; 3]; 4] =
         std::array::from_fn(|k| [t[k][0] - e[0], t[k][1] - e[1], t[k][2] - e[2]]);
-    let cross = |a: [f64; 3], b: [f64; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    // FACE_VERTICES = [[1,2,3],[0,3,2],[0,1,3],[0,2,1]]; det[pa,pb,pc] = pa·(pb×pc).
-    let c23 = cross(p[2], p[3]);
-    let c32 = [-c23[0], -c23[1], -c23[2]];
-    let c13 = cross(p[1], p[3]);
-    let c21 = cross(p[2], p[1]);
-    // orient3d(a, b, c, e) = −det[a − e, b − e, c − e].
-    let dets = [
-        -dot(p[1], c23),
-        -dot(p[0], c32),
-        -dot(p[0], c13),
-        -dot(p[0], c21),
-    ];
-    // Outward normals n = (b − a) × (c − a) = pa×pb + pb×pc + pc×pa (estimates).
-    let c01 = cross(p[0], p[1]);
-    let c02 = cross(p[0], p[2]);
-    let c03 = cross(p[0], p[3]);
-    let add3 = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
-        [a[0] + b[0] + c[0], a[1] + b[1] + c[1], a[2] + b[2] + c[2]]
-    };
-    let neg = |a: [f64; 3]| [-a[0], -a[1], -a[2]];
-    let normals = [
-        add3(neg(c21), c23, neg(c13)), // (1,2,3): p1×p2 + p2×p3 + p3×p1
-        add3(c03, c32, neg(c02)),      // (0,3,2): p0×p3 + p3×p2 + p2×p0
-        add3(c01, c13, neg(c03)),      // (0,1,3): p0×p1 + p1×p3 + p3×p0
-        add3(c02, c21, neg(c01)),      // (0,2,1): p0×p2 + p2×p1 + p1×p0
-    ];
-    let norms = normals.map(|n| dot(n, n));
+    let lane = |v: &[usize; 4], k: usize| -> [f64; 4] { std::array::from_fn(|i| p[v[i]][k]) };
+    let (ax, ay, az) = (lane(&A, 0), lane(&A, 1), lane(&A, 2));
+    let (bx, by, bz) = (lane(&B, 0), lane(&B, 1), lane(&B, 2));
+    let (cx, cy, cz) = (lane(&C, 0), lane(&C, 1), lane(&C, 2));
+    let mut dets = [0.0; 4];
+    let mut norms = [0.0; 4];
+    for i in 0..4 {
+        // orient3d(a, b, c, e) = −det[a − e, b − e, c − e] = −pa·(pb × pc).
+        let kx = by[i] * cz[i] - bz[i] * cy[i];
+        let ky = bz[i] * cx[i] - bx[i] * cz[i];
+        let kz = bx[i] * cy[i] - by[i] * cx[i];
+        dets[i] = -(ax[i] * kx + ay[i] * ky + az[i] * kz);
+        // The outward normal (b − a) × (c − a), an estimate for margins.
+        let (ux, uy, uz) = (bx[i] - ax[i], by[i] - ay[i], bz[i] - az[i]);
+        let (wx, wy, wz) = (cx[i] - ax[i], cy[i] - ay[i], cz[i] - az[i]);
+        let nx = uy * wz - uz * wy;
+        let ny = uz * wx - ux * wz;
+        let nz = ux * wy - uy * wx;
+        norms[i] = nx * nx + ny * ny + nz * nz;
+    }
     let m: [f64; 3] = std::array::from_fn(|k| {
         p[0][k]
             .abs()
