@@ -110,6 +110,26 @@ pub struct BoundaryStats {
     /// Edges added on a separating face plane alone, without testing that the two cells
     /// overlap in projection (see [`constraints`]).
     pub unverified: usize,
+    /// Candidate pairs whose faces a view plane through an edge separates (no edge needed).
+    pub apart: usize,
+}
+
+/// Whether a view plane through an edge of triangle `t` weakly separates `t` from `u`: `t`'s
+/// third vertex strictly on one side, every vertex of `u` on the other side or on the
+/// plane. Exact (`View::side`); a vertex of `u` equal to an end of the edge is on the plane
+/// without arithmetic. Then no ray from the viewer passes through both interiors.
+fn apart(view: &View, t: &[[f64; 3]; 3], u: &[[f64; 3]; 3]) -> bool {
+    (0..3).any(|e| {
+        let (p, q, r) = (t[e], t[(e + 1) % 3], t[(e + 2) % 3]);
+        let own = view.side(p, q, r);
+        own != Orientation::Zero
+            && u.iter().all(|&x| {
+                x == p || x == q || {
+                    let s = view.side(p, q, x);
+                    s == Orientation::Zero || s == own.reversed()
+                }
+            })
+    })
 }
 
 /// Whether every vertex of `other` lies on the plane of face `local` of `cell` or beyond it
@@ -521,6 +541,14 @@ pub fn constraints(
                             }
                             st.candidates += 1;
                             let yt = cells[y.cell as usize].map(|v| pts[v as usize]);
+                            let fx = FACE_VERTICES[x.local as usize].map(|l| xt[l]);
+                            let fy = FACE_VERTICES[y.local as usize].map(|l| yt[l]);
+                            if apart(view, &fx, &fy) || apart(view, &fy, &fx) {
+                                // The two faces do not overlap on screen: no ray leaves
+                                // through one and enters through the other.
+                                st.apart += 1;
+                                continue;
+                            }
                             if !exact_overlap
                                 && (beyond(&xt, x.local, &yt) || beyond(&yt, y.local, &xt))
                             {
@@ -548,6 +576,7 @@ pub fn constraints(
             stats.exact_tests += st.exact_tests;
             stats.intersecting += st.intersecting;
             stats.unverified += st.unverified;
+            stats.apart += st.apart;
         }
     }
     edges.sort_unstable();
