@@ -22,7 +22,10 @@ use crate::centroid::centroid_order;
 use crate::coherent::Repair;
 use crate::lattice::grid_tet_order;
 use crate::mpvo::{self, Extra, Faces, Sides};
+use crate::nns::{nns, nns_mesh, NnsOptions};
+use crate::report::SplitMesh;
 use crate::report::{Order, SortReport};
+use crate::split::Splitter;
 use crate::view::{Direction, View};
 use crate::{boundary, scc, SortError};
 
@@ -187,9 +190,11 @@ impl<'m> Sorter<'m> {
         view.validate()?;
         let start = Instant::now();
         let mut report = SortReport::new(self.method);
+        let mut split = None;
         let cells = match self.method {
             Method::Mpvo => {
-                let mut cells = self.mpvo(view, &mut report)?;
+                let (mut cells, s) = self.mpvo(view, &mut report)?;
+                split = s;
                 if self.options.direction == Direction::FrontToBack {
                     cells.reverse();
                 }
@@ -217,9 +222,32 @@ impl<'m> Sorter<'m> {
                 o.cells
             }
             Method::Nns => {
-                return Err(SortError::Unsupported(
-                    "method nns is not available here".into(),
-                ))
+                let opts = NnsOptions {
+                    direction: self.options.direction,
+                    ..NnsOptions::for_cells(self.mesh.num_cells())
+                };
+                let (order, res) = nns_mesh(self.mesh, view, &opts)?;
+                report.constraints = res.comparisons as usize;
+                report.split_cells = res.split_cells;
+                if let Some(s) = &order.split {
+                    (report.split_cells, report.pieces) = pieces(s, self.mesh.num_cells());
+                }
+                if res.unordered_pairs > 0 {
+                    report.caveat(format!(
+                        "{} pairs of cells could not be ordered (overlapping cells, or cuts \
+                         thinner than the rounding)",
+                        res.unordered_pairs
+                    ));
+                }
+                if res.intersecting_pairs > 0 {
+                    report.caveat(format!(
+                        "{} pairs of cells intersect (overlapping meshes): they were split, but \
+                         the order of their pieces is not certified",
+                        res.intersecting_pairs
+                    ));
+                }
+                split = order.split;
+                order.cells
             }
         };
         report.cells = cells.len();
@@ -228,13 +256,17 @@ impl<'m> Sorter<'m> {
             Order {
                 cells,
                 direction: self.options.direction,
-                split: None,
+                split,
             },
             report,
         ))
     }
 
-    fn mpvo(&mut self, view: &View, report: &mut SortReport) -> Result<Vec<u32>, SortError> {
+    fn mpvo(
+        &mut self,
+        view: &View,
+        report: &mut SortReport,
+    ) -> Result<(Vec<u32>, Option<SplitMesh>), SortError> {
         let mesh = self.mesh;
         let Some(faces) = self.faces.as_ref() else {
             return Err(SortError::Unsupported("no face table".into()));
@@ -311,13 +343,11 @@ impl<'m> Sorter<'m> {
             .push(("topological sort", t.elapsed().as_secs_f64()));
         if order.len() < mesh.num_cells() {
             let t = Instant::now();
-            self.finish_cycles(view, &extra, &mut order, report)?;
+            let split = self.finish_cycles(view, &extra, &mut order, report)?;
             report.phases.push(("cycles", t.elapsed().as_secs_f64()));
+            return Ok((order, split));
         }
-        let Some(faces) = self.faces.as_ref() else {
-            return Err(SortError::Unsupported("no face table".into()));
-        };
-        Ok(order.into_iter().map(|k| faces.input(k)).collect())
+        Ok((order.into_iter().map(|k| faces.input(k)).collect(), None))
     }
 
     /// The boundary constraints of a non-convex mesh, in the spatial numbering.
@@ -344,14 +374,21 @@ impl<'m> Sorter<'m> {
     }
 
     /// Orders what Kahn's algorithm left: the strongly connected components of the rest, in
-    /// topological order of their condensation. Components of more than one cell are cycles.
+    /// topological order of their condensation. Components of more than one cell are
+    /// visibility cycles: with [`SortOptions::resolve_cycles`] each is ordered by
+    /// Newell–Newell–Sancha with splitting, as one block. That is exact: a ray that meets
+    /// cells of a cycle, leaves them and comes back would put the cells between on the
+    /// cycle too, so only the cells of the cycle need ordering among themselves.
+    ///
+    /// `order` holds spatial numbers on entry; on return it holds input cells, or the cells
+    /// of the returned split mesh.
     fn finish_cycles(
         &self,
         view: &View,
         extra: &Extra,
         order: &mut Vec<u32>,
         report: &mut SortReport,
-    ) -> Result<(), SortError> {
+    ) -> Result<Option<SplitMesh>, SortError> {
         let mesh = self.mesh;
         let Some(faces) = self.faces.as_ref() else {
             return Err(SortError::Unsupported("no face table".into()));
@@ -363,6 +400,7 @@ impl<'m> Sorter<'m> {
         let rest: Vec<u32> = (0..mesh.num_cells() as u32)
             .filter(|&c| !done[c as usize])
             .collect();
+        drop(done);
         let mask = self.sides.mask();
         let comps = scc::components(&rest, |c| {
             mpvo::successors(faces, mask, extra, c).collect::<Vec<_>>()
@@ -370,29 +408,75 @@ impl<'m> Sorter<'m> {
         let mut sizes: Vec<usize> = comps.iter().map(Vec::len).filter(|&l| l > 1).collect();
         sizes.sort_unstable_by(|a, b| b.cmp(a));
         report.cycles = sizes;
+        // From here on: input cells (which are also the splitter's ids of unsplit cells).
+        for c in order.iter_mut() {
+            *c = faces.input(*c);
+        }
+        let mut splitter = self.options.resolve_cycles.then(|| Splitter::new(mesh));
+        let mut unordered = 0usize;
         for comp in comps {
+            let mut comp: Vec<u32> = comp.into_iter().map(|c| faces.input(c)).collect();
             if comp.len() == 1 {
                 order.push(comp[0]);
                 continue;
             }
-            let mut comp = comp;
-            // Without splitting, draw the cycle's cells by centroid depth, farthest first.
-            let depth = |c: u32| {
-                let p = mesh.cell_points(tetvis_mesh::CellId(faces.input(c)));
-                let m: [f64; 3] =
-                    std::array::from_fn(|k| (p[0][k] + p[1][k] + p[2][k] + p[3][k]) / 4.0);
-                view.depth(m)
-            };
-            comp.sort_by(|&a, &b| depth(b).total_cmp(&depth(a)).then(a.cmp(&b)));
-            order.extend(comp);
+            comp.sort_unstable();
+            if let Some(sp) = splitter.as_mut() {
+                let opts = NnsOptions::for_cells(comp.len());
+                let res = nns(sp, &comp, view, &opts)?;
+                unordered += res.unordered_pairs + res.intersecting_pairs;
+                order.extend(res.order);
+            } else {
+                // Without splitting, draw the cycle's cells by centroid depth, farthest first.
+                let depth = |c: u32| {
+                    let p = mesh.cell_points(tetvis_mesh::CellId(c));
+                    let m: [f64; 3] =
+                        std::array::from_fn(|k| (p[0][k] + p[1][k] + p[2][k] + p[3][k]) / 4.0);
+                    view.depth(m)
+                };
+                comp.sort_by(|&a, &b| depth(b).total_cmp(&depth(a)).then(a.cmp(&b)));
+                order.extend(comp);
+            }
         }
-        if !report.cycles.is_empty() {
+        if report.cycles.is_empty() {
+            return Ok(None);
+        }
+        let Some(sp) = splitter else {
             report.caveat(format!(
                 "{} visibility cycles (largest {} cells) were left unresolved",
                 report.cycles.len(),
                 report.cycles[0]
             ));
+            return Ok(None);
+        };
+        if unordered > 0 {
+            report.caveat(format!(
+                "{unordered} pairs of pieces in visibility cycles could not be ordered (cells \
+                 that overlap, or cuts thinner than the rounding)"
+            ));
         }
-        Ok(())
+        if sp.splits() == 0 {
+            return Ok(None);
+        }
+        let (split, map) = sp.finish()?;
+        for c in order.iter_mut() {
+            *c = map[*c as usize];
+        }
+        (report.split_cells, report.pieces) = pieces(&split, mesh.num_cells());
+        Ok(Some(split))
     }
+}
+
+/// The input cells a split mesh replaced, and the pieces that replaced them.
+fn pieces(split: &SplitMesh, inputs: usize) -> (usize, usize) {
+    let mut count = vec![0u32; inputs];
+    for &p in &split.parent {
+        if let Some(c) = count.get_mut(p as usize) {
+            *c += 1;
+        }
+    }
+    // An input cell that was split has more than one piece (a cut never leaves one piece).
+    let split_cells = count.iter().filter(|&&c| c > 1).count();
+    let pieces = count.iter().filter(|&&c| c > 1).map(|&c| c as usize).sum();
+    (split_cells, pieces)
 }
