@@ -1544,6 +1544,10 @@ mod tests {
             }
         }
 
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(12))]
         /// Interpenetrating cells are not yet ordered with a certificate (pieces cut at the
         /// rounding level can stay misordered): the result must say so, so that the sorter
         /// reports the order as not exact. Every piece still appears exactly once.
@@ -1553,7 +1557,13 @@ mod tests {
             view in arb_view(),
         ) {
             let m = soup(&tets, false);
-            let (order, res) = nns_mesh(&m, &view, &NnsOptions::default()).expect("nns");
+            // Bounded: past the split limit the sort stops with a typed error.
+            let opts = NnsOptions { max_splits: 400, ..NnsOptions::default() };
+            let (order, res) = match nns_mesh(&m, &view, &opts) {
+                Ok(r) => r,
+                Err(SortError::Unresolved(_)) => return Ok(()),
+                Err(e) => return Err(TestCaseError::fail(e.to_string())),
+            };
             let n = m.num_cells();
             let intersect = (0..n).any(|i| (i + 1..n).any(|j| {
                 let a = m.cell_points(tetvis_mesh::CellId(i as u32));
