@@ -12,28 +12,12 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use tetvis_mesh::delaunay::{samples, triangulate, Options};
-use tetvis_mesh::{Bounds, TetMesh};
+use tetvis_mesh::TetMesh;
 use tetvis_sort::{Method, Sorter, View};
 
-/// The eye of vtk_render.py's fixed camera (direction (0.35, −0.55, 1) from the centre,
-/// bounding sphere fitted to a 30° view angle), turned by `deg` about the y axis.
-fn eye(b: &Bounds, deg: f64) -> [f64; 3] {
-    let c: [f64; 3] = std::array::from_fn(|k| 0.5 * (b.min[k] + b.max[k]));
-    let r = 0.5
-        * (0..3)
-            .map(|k| (b.max[k] - b.min[k]).powi(2))
-            .sum::<f64>()
-            .sqrt();
-    let dir = [0.35, -0.55, 1.0f64];
-    let n = dir.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let d = r / 15f64.to_radians().sin();
-    let v: [f64; 3] = std::array::from_fn(|k| d * dir[k] / n);
-    let (s, co) = deg.to_radians().sin_cos();
-    [
-        c[0] + co * v[0] + s * v[2],
-        c[1] + v[1],
-        c[2] - s * v[0] + co * v[2],
-    ]
+/// The eye of the peers' fixed camera, turned by `deg` about the y axis.
+fn eye(b: &tetvis_mesh::Bounds, deg: f64) -> [f64; 3] {
+    tetvis_sort::view::peer_camera_eye(b, deg)
 }
 
 fn meshes() -> Vec<(String, TetMesh)> {

@@ -17,25 +17,9 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// The eye of vtk_render.py's fixed camera, rotated by `deg` degrees about the view-up axis
-/// (0, 1, 0) through the focal point (VTK's Azimuth).
+/// The eye of the peers' fixed camera, turned by `deg` about the y axis.
 fn eye(b: &tetvis_mesh::Bounds, deg: f64) -> [f64; 3] {
-    let c: [f64; 3] = std::array::from_fn(|k| 0.5 * (b.min[k] + b.max[k]));
-    let r = 0.5
-        * (0..3)
-            .map(|k| (b.max[k] - b.min[k]).powi(2))
-            .sum::<f64>()
-            .sqrt();
-    let dir = [0.35, -0.55, 1.0f64];
-    let n = dir.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let d = r / 15f64.to_radians().sin();
-    let v: [f64; 3] = std::array::from_fn(|k| d * dir[k] / n);
-    let (s, co) = deg.to_radians().sin_cos();
-    [
-        c[0] + co * v[0] + s * v[2],
-        c[1] + v[1],
-        c[2] - s * v[0] + co * v[2],
-    ]
+    tetvis_sort::view::peer_camera_eye(b, deg)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -93,6 +93,27 @@ impl View {
     }
 }
 
+/// The eye of the fixed camera the peer scripts use (`../shared/peers/vtk_render.py`):
+/// looking at the centre of `bounds` from the direction (0.35, −0.55, 1), far enough that the
+/// bounding sphere fills a 30° view angle, turned by `azimuth_deg` degrees about the y axis
+/// through the centre (VTK's `Azimuth`). For benchmarks that compare with VTK.
+#[must_use]
+pub fn peer_camera_eye(bounds: &tetvis_mesh::Bounds, azimuth_deg: f64) -> [f64; 3] {
+    let (lo, hi) = (bounds.min, bounds.max);
+    let c: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+    let r = 0.5 * (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt();
+    let dir = [0.35, -0.55, 1.0f64];
+    let n = dir.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let d = r / 15f64.to_radians().sin();
+    let v: [f64; 3] = std::array::from_fn(|k| d * dir[k] / n);
+    let (s, co) = azimuth_deg.to_radians().sin_cos();
+    [
+        c[0] + co * v[0] + s * v[2],
+        c[1] + v[1],
+        c[2] - s * v[0] + co * v[2],
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
