@@ -1,1 +1,992 @@
-//! (being written)
+//! Cutting tetrahedra by planes, re-tetrahedralising the pieces, and carrying fields over.
+//!
+//! A [`Splitter`] sits on an input [`TetMesh`] and replaces chosen cells by pieces, one plane
+//! at a time. Every *decision* (which side of the plane a vertex is on, whether a piece is
+//! positively oriented, whether a new point lies in its cell) is an exact
+//! [`orient3d`] sign; the new points themselves are floating-point constructions.
+//!
+//! # Ids
+//! Input cells keep their index as id. Each piece gets the next id (`num_cells`,
+//! `num_cells + 1`, …) in creation order. A split cell or piece is *dead*; its id stays
+//! valid for [`Splitter::cell`] and [`Splitter::parent`].
+//!
+//! # How a plane cuts a tetrahedron
+//! With the exact signs of the four vertices (− 0 +):
+//! - all on one closed side: the cell is returned unchanged on that side;
+//! - 1 | 3: a tetrahedron and a prism (3 tetrahedra);
+//! - 2 | 2: two prisms (3 tetrahedra each);
+//! - 1 | 2 with one vertex on the plane: a tetrahedron and a pyramid (2 tetrahedra);
+//! - 1 | 1 with two vertices on the plane (the plane contains an edge): two tetrahedra.
+//!
+//! Quadrilaterals (prism and pyramid faces) are cut by the diagonal through their vertex of
+//! smallest global point id, on both sides of every face, so the pieces of one cell are
+//! conforming, and so are the pieces of two cells that share a face and are cut by the same
+//! plane (the new point on a shared edge is made once, keyed by the edge's end points and the
+//! plane). With the smallest-id rule a prism never gets the one diagonal pattern that cannot
+//! be tetrahedralised without an extra point (Dompierre et al., "How to subdivide pyramids,
+//! prisms and hexahedra into tetrahedra", 1999). Every piece is positively oriented, by
+//! construction and by an exact check.
+//!
+//! # New points
+//! The point on edge (p, q) is p + t (q − p), with t = f(p) / (f(p) − f(q)) from the two
+//! signed distances f (computed from the edge end with the smaller point id, so the same
+//! edge always gives the same point) and clamped into (0, 1). A rounded point may lie a
+//! hair off the edge, outside the cell; it is then moved, by the smallest of a doubling
+//! sequence of steps towards the inside, to a point that lies exactly (by [`orient3d`]) in
+//! the closed cell being cut and, for [`Splitter::split_toward`], on the closed side asked
+//! for. So pieces never overlap the cells around their parent, and the pieces on the
+//! `keep` side lie exactly in the closed half-space: the plane separates them from whatever
+//! is on the other side. Point fields are interpolated with the same t along the edge
+//! (the linear interpolant of the parent cell; the move is a few ulps).
+//!
+//! A piece whose rounded vertices are flat or inverted (a part of the cell thinner than the
+//! rounding) is dropped; when that empties one side, the cell is returned unchanged on the
+//! other. Callers that need a real cut test the plane first (the NNS sort asks for parts
+//! thicker than about 10⁻⁹ of the cell's diameter).
+
+use std::collections::HashMap;
+
+use tetvis_mesh::ids::FACE_VERTICES;
+use tetvis_mesh::predicates::{orient3d, Orientation};
+use tetvis_mesh::{Field, TetMesh};
+
+use crate::report::SplitMesh;
+use crate::SortError;
+
+/// A plane through three points, oriented: the side of x is `orient3d(a, b, c, x)`.
+pub type Plane = [[f64; 3]; 3];
+
+/// A point made by a cut: on the edge `ends` at parameter `t` from `ends[0]`.
+#[derive(Clone, Copy, Debug)]
+struct NewPoint {
+    pos: [f64; 3],
+    ends: [u32; 2],
+    t: f64,
+}
+
+/// A piece: its four point ids (positively oriented) and the input cell it came from.
+#[derive(Clone, Copy, Debug)]
+struct Piece {
+    verts: [u32; 4],
+    parent: u32,
+}
+
+/// The key of a new point: edge end ids (smaller first), plane coordinates, kept side.
+type PointKey = (u32, u32, [u64; 9], i8);
+
+/// Builds a mesh in which chosen cells are replaced by pieces. See the module docs.
+#[derive(Debug)]
+pub struct Splitter<'m> {
+    mesh: &'m TetMesh,
+    new_points: Vec<NewPoint>,
+    pieces: Vec<Piece>,
+    dead: Vec<bool>,
+    dedupe: HashMap<PointKey, u32>,
+    splits: usize,
+}
+
+/// How a crossing plane divides the (re-labelled) vertices; see [`canonical`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+enum Cut {
+    /// v0 alone on its side, v1 v2 v3 on the other.
+    OneThree,
+    /// v0 v1 on one side, v2 v3 on the other.
+    TwoTwo,
+    /// v0 and v1 on opposite sides, v2 v3 on the plane.
+    Edge,
+    /// v0 alone on its side, v1 v2 on the other, v3 on the plane.
+    Pyramid,
+}
+
+const fn sign(o: Orientation) -> i8 {
+    match o {
+        Orientation::Positive => 1,
+        Orientation::Negative => -1,
+        Orientation::Zero => 0,
+    }
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// `a + s (b − a)`.
+fn lerp(a: [f64; 3], b: [f64; 3], s: f64) -> [f64; 3] {
+    [
+        a[0] + s * (b[0] - a[0]),
+        a[1] + s * (b[1] - a[1]),
+        a[2] + s * (b[2] - a[2]),
+    ]
+}
+
+/// Bit patterns of the plane's coordinates (−0 read as +0), for keys.
+fn plane_bits(plane: &Plane) -> [u64; 9] {
+    let mut k = [0u64; 9];
+    for (i, p) in plane.iter().enumerate() {
+        for (j, &c) in p.iter().enumerate() {
+            k[3 * i + j] = (c + 0.0).to_bits();
+        }
+    }
+    k
+}
+
+/// Whether the permutation `p` of 0..4 is odd.
+fn is_odd(p: [usize; 4]) -> bool {
+    let mut inv = 0;
+    for i in 0..4 {
+        for j in i + 1..4 {
+            if p[i] > p[j] {
+                inv += 1;
+            }
+        }
+    }
+    inv % 2 == 1
+}
+
+/// Re-labels the vertices of a crossed cell (signs `s`, with both −1 and +1 present) into
+/// the canonical form of its [`Cut`], by an even permutation (so the cell stays positive).
+fn canonical(s: [i8; 4]) -> Option<([usize; 4], Cut)> {
+    let mut by = [[0usize; 4]; 3];
+    let mut n = [0usize; 3];
+    for (i, &si) in s.iter().enumerate() {
+        let c = (si + 1) as usize;
+        by[c][n[c]] = i;
+        n[c] += 1;
+    }
+    let (neg, zero, pos) = (by[0], by[1], by[2]);
+    let (mut perm, cut, fix) = match (n[0], n[2], n[1]) {
+        (1, 3, 0) => ([neg[0], pos[0], pos[1], pos[2]], Cut::OneThree, (2, 3)),
+        (3, 1, 0) => ([pos[0], neg[0], neg[1], neg[2]], Cut::OneThree, (2, 3)),
+        (2, 2, 0) => ([neg[0], neg[1], pos[0], pos[1]], Cut::TwoTwo, (2, 3)),
+        (1, 1, 2) => ([neg[0], pos[0], zero[0], zero[1]], Cut::Edge, (2, 3)),
+        (1, 2, 1) => ([neg[0], pos[0], pos[1], zero[0]], Cut::Pyramid, (1, 2)),
+        (2, 1, 1) => ([pos[0], neg[0], neg[1], zero[0]], Cut::Pyramid, (1, 2)),
+        _ => return None,
+    };
+    if is_odd(perm) {
+        perm.swap(fix.0, fix.1);
+    }
+    Some((perm, cut))
+}
+
+/// The three tetrahedra of the prism with bottom (p0, p1, p2) and top (p3, p4, p5) (lateral
+/// edges p_i–p_{i+3}), labelled so that (p0, p1, p2, p3) is positive; every quadrilateral is
+/// cut by the diagonal through its smallest id. All three are positive.
+fn prism_tets(p: [u32; 6]) -> [[u32; 4]; 3] {
+    let argmin = |p: &[u32; 6]| (0..6).min_by_key(|&i| p[i]).unwrap_or(0);
+    // The mirror labelling (top reversed as bottom) is positive too.
+    let p = if argmin(&p) >= 3 {
+        [p[3], p[5], p[4], p[0], p[2], p[1]]
+    } else {
+        p
+    };
+    let m = argmin(&p) % 3;
+    let r = |i: usize| (i + m) % 3;
+    let l = [
+        p[r(0)],
+        p[r(1)],
+        p[r(2)],
+        p[3 + r(0)],
+        p[3 + r(1)],
+        p[3 + r(2)],
+    ];
+    // l0 is the smallest: the quads l0 l1 l4 l3 and l2 l0 l3 l5 take diagonals l0–l4 and
+    // l0–l5; the quad l1 l2 l5 l4 takes the one through its own smallest vertex.
+    if l[1].min(l[5]) < l[2].min(l[4]) {
+        [
+            [l[0], l[1], l[2], l[5]],
+            [l[0], l[1], l[5], l[4]],
+            [l[0], l[4], l[5], l[3]],
+        ]
+    } else {
+        [
+            [l[0], l[1], l[2], l[4]],
+            [l[0], l[4], l[2], l[5]],
+            [l[0], l[4], l[5], l[3]],
+        ]
+    }
+}
+
+/// The two tetrahedra of the pyramid with base (q0, q1, q2, q3) (in cyclic order, with
+/// (q0, q1, q2, apex) positive), cut by the diagonal through the base's smallest id.
+fn pyramid_tets(q: [u32; 4], apex: u32) -> [[u32; 4]; 2] {
+    if q[0].min(q[2]) < q[1].min(q[3]) {
+        [[q[0], q[1], q[2], apex], [q[0], q[2], q[3], apex]]
+    } else {
+        [[q[0], q[1], q[3], apex], [q[1], q[2], q[3], apex]]
+    }
+}
+
+/// The signed quantity det[b − a, c − a, x − a] in floating point (a measurement: its sign
+/// is never used for a decision).
+fn plane_value(plane: &Plane, x: [f64; 3]) -> f64 {
+    let [a, b, c] = *plane;
+    dot(cross(sub(b, a), sub(c, a)), sub(x, a))
+}
+
+impl<'m> Splitter<'m> {
+    /// A splitter over `mesh`, with every input cell live.
+    #[must_use]
+    pub fn new(mesh: &'m TetMesh) -> Self {
+        Self {
+            mesh,
+            new_points: Vec::new(),
+            pieces: Vec::new(),
+            dead: vec![false; mesh.num_cells()],
+            dedupe: HashMap::new(),
+            splits: 0,
+        }
+    }
+
+    /// The input mesh.
+    #[must_use]
+    pub fn mesh(&self) -> &'m TetMesh {
+        self.mesh
+    }
+
+    /// How many ids have been issued (input cells plus pieces, live or dead).
+    #[must_use]
+    pub fn num_ids(&self) -> usize {
+        self.dead.len()
+    }
+
+    /// How many points exist: the input points, then the new ones.
+    #[must_use]
+    pub fn num_points(&self) -> usize {
+        self.mesh.num_points() + self.new_points.len()
+    }
+
+    /// How many cells or pieces have been split.
+    #[must_use]
+    pub fn splits(&self) -> usize {
+        self.splits
+    }
+
+    /// Point `v` (input points first, then new points).
+    ///
+    /// # Panics
+    /// If `v >= num_points()`.
+    #[must_use]
+    pub fn point(&self, v: u32) -> [f64; 3] {
+        let n = self.mesh.num_points();
+        let v = v as usize;
+        if v < n {
+            self.mesh.points()[v]
+        } else {
+            self.new_points[v - n].pos
+        }
+    }
+
+    /// The four point ids of cell-or-piece `id` (positively oriented).
+    ///
+    /// # Panics
+    /// If `id >= num_ids()`.
+    #[must_use]
+    pub fn vertices(&self, id: u32) -> [u32; 4] {
+        let n = self.mesh.num_cells();
+        let i = id as usize;
+        if i < n {
+            self.mesh.cells()[i]
+        } else {
+            self.pieces[i - n].verts
+        }
+    }
+
+    /// The vertex coordinates of cell-or-piece `id`, live or dead.
+    ///
+    /// # Panics
+    /// If `id >= num_ids()`.
+    #[must_use]
+    pub fn cell(&self, id: u32) -> [[f64; 3]; 4] {
+        self.vertices(id).map(|v| self.point(v))
+    }
+
+    /// Whether `id` names a cell or piece that has not been split (false for ids never
+    /// issued).
+    #[must_use]
+    pub fn is_live(&self, id: u32) -> bool {
+        self.dead.get(id as usize).is_some_and(|d| !d)
+    }
+
+    /// The input cell that `id` is (a piece of).
+    ///
+    /// # Panics
+    /// If `id >= num_ids()`.
+    #[must_use]
+    pub fn parent(&self, id: u32) -> u32 {
+        let n = self.mesh.num_cells();
+        let i = id as usize;
+        if i < n {
+            id
+        } else {
+            self.pieces[i - n].parent
+        }
+    }
+
+    /// Cuts cell-or-piece `id` by the plane through a, b, c (exact side tests of its
+    /// vertices with [`orient3d`]). Returns the ids of the pieces on the negative side and on
+    /// the positive side; a cell the plane does not cross (all vertices on one closed side)
+    /// is returned unchanged on its side (a flat cell, on the negative side). New points are
+    /// placed in the closed cell, on either side of the plane.
+    ///
+    /// # Errors
+    /// [`SortError::BadOrder`] when `id` is not live, [`SortError::Unsupported`] past 2³² − 2
+    /// ids or points.
+    pub fn split(&mut self, id: u32, plane: Plane) -> Result<(Vec<u32>, Vec<u32>), SortError> {
+        self.split_toward(id, plane, Orientation::Zero)
+    }
+
+    /// [`Splitter::split`], with the new points placed on the closed `keep` side of the plane
+    /// (checked exactly), so that every piece on that side lies in the closed half-space.
+    /// [`Orientation::Zero`] asks for no side.
+    ///
+    /// # Errors
+    /// As [`Splitter::split`].
+    pub fn split_toward(
+        &mut self,
+        id: u32,
+        plane: Plane,
+        keep: Orientation,
+    ) -> Result<(Vec<u32>, Vec<u32>), SortError> {
+        if !self.is_live(id) {
+            return Err(SortError::BadOrder(format!(
+                "cell {id} is not a live cell or piece (of {} ids)",
+                self.num_ids()
+            )));
+        }
+        let verts = self.vertices(id);
+        let x = self.cell(id);
+        if orient3d(x[0], x[1], x[2], x[3]) != Orientation::Positive {
+            return Ok((vec![id], Vec::new()));
+        }
+        let [a, b, c] = plane;
+        let s = x.map(|p| sign(orient3d(a, b, c, p)));
+        let Some((perm, cut)) = canonical(s) else {
+            // Not crossed: every vertex on one closed side.
+            return Ok(if s.iter().any(|&v| v > 0) {
+                (Vec::new(), vec![id])
+            } else {
+                (vec![id], Vec::new())
+            });
+        };
+        if self.num_ids() + 6 >= u32::MAX as usize || self.num_points() + 4 >= u32::MAX as usize {
+            return Err(SortError::Unsupported(
+                "splitting would pass 2^32 - 2 cells or points".into(),
+            ));
+        }
+        let v = perm.map(|i| verts[i]);
+        let sv = perm.map(|i| s[i]);
+        let edges: &[(usize, usize)] = match cut {
+            Cut::OneThree => &[(0, 1), (0, 2), (0, 3)],
+            Cut::TwoTwo => &[(0, 2), (0, 3), (1, 2), (1, 3)],
+            Cut::Edge => &[(0, 1)],
+            Cut::Pyramid => &[(0, 1), (0, 2)],
+        };
+        let q = self.cut_points(&x, &s, v, edges, &plane, sign(keep));
+        // Pieces with their side, in the canonical labelling (positive by construction).
+        let mut pieces: Vec<([u32; 4], i8)> = Vec::with_capacity(6);
+        match cut {
+            Cut::OneThree => {
+                pieces.push(([v[0], q[0], q[1], q[2]], sv[0]));
+                for t in prism_tets([q[0], q[1], q[2], v[1], v[2], v[3]]) {
+                    pieces.push((t, sv[1]));
+                }
+            }
+            Cut::TwoTwo => {
+                // q = [q02, q03, q12, q13].
+                for t in prism_tets([v[0], q[0], q[1], v[1], q[2], q[3]]) {
+                    pieces.push((t, sv[0]));
+                }
+                for t in prism_tets([v[2], q[0], q[2], v[3], q[1], q[3]]) {
+                    pieces.push((t, sv[2]));
+                }
+            }
+            Cut::Edge => {
+                pieces.push(([v[0], q[0], v[2], v[3]], sv[0]));
+                pieces.push(([q[0], v[1], v[2], v[3]], sv[1]));
+            }
+            Cut::Pyramid => {
+                pieces.push(([v[0], q[0], q[1], v[3]], sv[0]));
+                for t in pyramid_tets([q[0], v[1], v[2], q[1]], v[3]) {
+                    pieces.push((t, sv[1]));
+                }
+            }
+        }
+        // Drop pieces that rounding made flat or inverted.
+        pieces.retain(|(t, _)| {
+            let [p0, p1, p2, p3] = t.map(|i| self.point(i));
+            orient3d(p0, p1, p2, p3) == Orientation::Positive
+        });
+        let has = |side: i8| pieces.iter().any(|&(_, s)| s == side);
+        if !has(-1) || !has(1) {
+            // One side is thinner than the rounding: the cell stays whole on the other.
+            return Ok(if has(1) {
+                (Vec::new(), vec![id])
+            } else {
+                (vec![id], Vec::new())
+            });
+        }
+        let parent = self.parent(id);
+        self.dead[id as usize] = true;
+        self.splits += 1;
+        let (mut neg, mut pos) = (Vec::new(), Vec::new());
+        for (t, side) in pieces {
+            let pid = self.dead.len() as u32;
+            self.pieces.push(Piece { verts: t, parent });
+            self.dead.push(false);
+            if side < 0 {
+                neg.push(pid);
+            } else {
+                pos.push(pid);
+            }
+        }
+        Ok((neg, pos))
+    }
+
+    /// The point ids on `edges` (pairs of canonical slots of `v`) cut by `plane`, made or
+    /// found. `x` and `s` are the cell's coordinates and signs in its stored order.
+    fn cut_points(
+        &mut self,
+        x: &[[f64; 3]; 4],
+        s: &[i8; 4],
+        v: [u32; 4],
+        edges: &[(usize, usize)],
+        plane: &Plane,
+        keep: i8,
+    ) -> [u32; 4] {
+        let bits = plane_bits(plane);
+        let mut out = [0u32; 4];
+        // (slot in `out`, key, raw point) of the points still to make.
+        let mut fresh: Vec<(usize, PointKey, NewPoint)> = Vec::new();
+        let mut raw = [[0.0f64; 3]; 4];
+        for (k, &(i, j)) in edges.iter().enumerate() {
+            let (lo, hi) = (v[i].min(v[j]), v[i].max(v[j]));
+            let key = (lo, hi, bits, keep);
+            if let Some(&id) = self.dedupe.get(&key) {
+                out[k] = id;
+                raw[k] = self.point(id);
+                continue;
+            }
+            let (p, q) = (self.point(lo), self.point(hi));
+            let (fp, fq) = (plane_value(plane, p), plane_value(plane, q));
+            let mut t = fp / (fp - fq);
+            if t.is_nan() || t <= 0.0 {
+                t = f64::EPSILON;
+            } else if t >= 1.0 {
+                t = 1.0 - f64::EPSILON;
+            }
+            let pos = if t <= 0.5 {
+                lerp(p, q, t)
+            } else {
+                lerp(q, p, 1.0 - t)
+            };
+            raw[k] = pos;
+            fresh.push((
+                k,
+                key,
+                NewPoint {
+                    pos,
+                    ends: [lo, hi],
+                    t,
+                },
+            ));
+        }
+        if !fresh.is_empty() {
+            // A point strictly inside the part to be kept (or the cell): the average of the
+            // part's vertices.
+            let mut g = [0.0f64; 3];
+            let mut count = 0.0;
+            let mut add = |p: [f64; 3]| {
+                g = [g[0] + p[0], g[1] + p[1], g[2] + p[2]];
+                count += 1.0;
+            };
+            for (xi, &si) in x.iter().zip(s) {
+                if keep == 0 || si == keep || si == 0 {
+                    add(*xi);
+                }
+            }
+            if keep != 0 {
+                raw[..edges.len()].iter().for_each(|&p| add(p));
+            }
+            let g = g.map(|c| c / count);
+            let ok = |p: [f64; 3]| {
+                FACE_VERTICES
+                    .iter()
+                    .all(|f| orient3d(x[f[0]], x[f[1]], x[f[2]], p) != Orientation::Positive)
+                    && (keep == 0 || {
+                        let sp = sign(orient3d(plane[0], plane[1], plane[2], p));
+                        sp == 0 || sp == keep
+                    })
+            };
+            for (k, key, mut np) in fresh {
+                if !ok(np.pos) {
+                    // Steps 2^-52, 2^-50, …, 1 towards g: the first that lands inside.
+                    let mut step = f64::EPSILON;
+                    while step <= 1.0 {
+                        let cand = lerp(np.pos, g, step);
+                        if ok(cand) {
+                            np.pos = cand;
+                            break;
+                        }
+                        step *= 4.0;
+                    }
+                }
+                let id = (self.mesh.num_points() + self.new_points.len()) as u32;
+                self.new_points.push(np);
+                self.dedupe.insert(key, id);
+                out[k] = id;
+            }
+        }
+        out
+    }
+
+    /// The split mesh and, for every id, its cell index there (`u32::MAX` for dead ids).
+    ///
+    /// Numbering: the live input cells in input order, then the live pieces in id
+    /// (creation) order. Points: the input points, then the new points that some live piece
+    /// uses, in creation order. Point fields are interpolated along the cut edges with the
+    /// edge parameter of each new point (recursively for points on edges of pieces), cell
+    /// fields are copied from the input cell; [`SplitMesh::parent`] names it.
+    ///
+    /// # Errors
+    /// [`SortError::Mesh`] if the mesh or a field cannot be built (it should not happen).
+    pub fn finish(self) -> Result<(SplitMesh, Vec<u32>), SortError> {
+        let n_in = self.mesh.num_points();
+        let mut map = vec![u32::MAX; self.dead.len()];
+        let mut cells = Vec::new();
+        let mut parent = Vec::new();
+        let mut used = vec![false; self.new_points.len()];
+        for (id, slot) in map.iter_mut().enumerate() {
+            if self.dead[id] {
+                continue;
+            }
+            let verts = self.vertices(id as u32);
+            for &p in &verts {
+                if p as usize >= n_in {
+                    used[p as usize - n_in] = true;
+                }
+            }
+            *slot = cells.len() as u32;
+            cells.push(verts);
+            parent.push(self.parent(id as u32));
+        }
+        // Point renumbering: input points keep theirs, used new points follow.
+        let mut renum = vec![u32::MAX; self.new_points.len()];
+        let mut points = self.mesh.points().to_vec();
+        for (k, np) in self.new_points.iter().enumerate() {
+            if used[k] {
+                renum[k] = points.len() as u32;
+                points.push(np.pos);
+            }
+        }
+        let at = |p: u32| {
+            if (p as usize) < n_in {
+                p
+            } else {
+                renum[p as usize - n_in]
+            }
+        };
+        let cells: Vec<[u32; 4]> = cells.iter().map(|c| c.map(at)).collect();
+        let mut mesh = TetMesh::new(points, cells)?;
+        for f in self.mesh.point_data() {
+            let c = f.components();
+            // Values of every new point in f64 (ends are always older points).
+            let mut extra = vec![0.0f64; self.new_points.len() * c];
+            let mut values: Vec<f32> = f.values().to_vec();
+            for (k, np) in self.new_points.iter().enumerate() {
+                for comp in 0..c {
+                    let end = |e: u32| {
+                        let e = e as usize;
+                        if e < n_in {
+                            f64::from(f.values()[e * c + comp])
+                        } else {
+                            extra[(e - n_in) * c + comp]
+                        }
+                    };
+                    let val = (1.0 - np.t) * end(np.ends[0]) + np.t * end(np.ends[1]);
+                    extra[k * c + comp] = val;
+                }
+                if used[k] {
+                    values.extend(extra[k * c..(k + 1) * c].iter().map(|&v| v as f32));
+                }
+            }
+            mesh.insert_point_field(Field::new(f.name(), c, values)?)?;
+        }
+        for f in self.mesh.cell_data() {
+            mesh.insert_cell_field(f.gather(&parent))?;
+        }
+        Ok((SplitMesh { mesh, parent }, map))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tetvis_mesh::delaunay::{samples, triangulate, Options};
+    use tetvis_mesh::tet_volume;
+
+    type Tet = [[f64; 3]; 4];
+
+    /// A small deterministic generator for the tests.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn point(&mut self) -> [f64; 3] {
+            [self.next(), self.next(), self.next()]
+        }
+    }
+
+    fn one_tet(t: Tet) -> TetMesh {
+        TetMesh::new(t.to_vec(), vec![[0, 1, 2, 3]]).expect("a tetrahedron")
+    }
+
+    /// Barycentric coordinates of x in t (floating point).
+    fn bary(t: &Tet, x: [f64; 3]) -> [f64; 4] {
+        let v = tet_volume(*t);
+        let mut b = [0.0; 4];
+        for i in 0..4 {
+            let mut u = *t;
+            u[i] = x;
+            b[i] = tet_volume(u) / v;
+        }
+        b
+    }
+
+    /// Checks the pieces of `parent` (the ids `neg` and `pos` of splitter `s`): positive,
+    /// on their closed side (original vertices exactly, `keep` side exactly), inside the
+    /// closed parent (exactly), same total volume, and covering sample points exactly once.
+    fn check_pieces(s: &Splitter, parent: &Tet, plane: &Plane, neg: &[u32], pos: &[u32], keep: i8) {
+        let [a, b, c] = *plane;
+        let mut vol = 0.0;
+        for (side, ids) in [(-1i8, neg), (1, pos)] {
+            for &id in ids {
+                let t = s.cell(id);
+                assert_eq!(orient3d(t[0], t[1], t[2], t[3]), Orientation::Positive);
+                vol += tet_volume(t);
+                for (k, &p) in t.iter().enumerate() {
+                    let sp = sign(orient3d(a, b, c, p));
+                    let original = (s.vertices(id)[k] as usize) < s.mesh().num_points();
+                    if original || side == keep {
+                        assert!(
+                            sp == 0 || sp == side,
+                            "vertex {p:?} on side {sp}, not {side}"
+                        );
+                    }
+                    for f in FACE_VERTICES {
+                        assert_ne!(
+                            orient3d(parent[f[0]], parent[f[1]], parent[f[2]], p),
+                            Orientation::Positive,
+                            "vertex {p:?} outside the parent"
+                        );
+                    }
+                }
+            }
+        }
+        let pv = tet_volume(*parent);
+        assert!((vol - pv).abs() <= 1e-12 * pv, "volume {vol} vs {pv}");
+        // Random points of the parent away from its boundary lie in exactly one piece,
+        // unless they are near a piece boundary.
+        let mut rng = Rng(7);
+        let all: Vec<u32> = neg.iter().chain(pos).copied().collect();
+        for _ in 0..400 {
+            let mut w = [rng.next(), rng.next(), rng.next(), rng.next()];
+            let sum: f64 = w.iter().sum();
+            w.iter_mut().for_each(|x| *x /= sum);
+            if w.iter().any(|&x| x < 1e-3) {
+                continue;
+            }
+            let mut x = [0.0; 3];
+            for (i, p) in parent.iter().enumerate() {
+                for k in 0..3 {
+                    x[k] += w[i] * p[k];
+                }
+            }
+            let (mut inside, mut near) = (0, false);
+            for &id in &all {
+                let b = bary(&s.cell(id), x);
+                let m = b.iter().copied().fold(f64::INFINITY, f64::min);
+                if m > 1e-9 {
+                    inside += 1;
+                } else if m > -1e-9 {
+                    near = true;
+                }
+            }
+            assert!(
+                inside == 1 || (inside == 0 && near),
+                "{x:?} in {inside} pieces"
+            );
+        }
+    }
+
+    fn corner() -> Tet {
+        [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ]
+    }
+
+    /// The plane z = h with normal +z (its positive side is above).
+    fn horizontal(h: f64) -> Plane {
+        [[0.0, 0.0, h], [1.0, 0.0, h], [0.0, 1.0, h]]
+    }
+
+    #[test]
+    fn every_kind_of_cut() {
+        let t = corner();
+        // (plane, pieces below, pieces above)
+        let cases: Vec<(Plane, usize, usize)> = vec![
+            (horizontal(0.3), 3, 1),  // 3 | 1: prism below, tet above
+            (horizontal(-0.1), 0, 1), // untouched, above
+            (horizontal(0.0), 0, 1),  // a face on the plane
+            (horizontal(1.0), 1, 0),  // a vertex on the plane
+            // x + y = 0.7: 2 | 2 (vertices 0 and 3 below).
+            ([[0.7, 0.0, 0.0], [0.0, 0.7, 0.0], [0.7, 0.0, 1.0]], 3, 3),
+            // x = y: contains the edge 0–3, splits edge 1–2: 1 | 1.
+            ([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 0.0]], 1, 1),
+            // x + y = 1 − ... through vertex 3 and crossing edges 0-1, 0-2: pyramid.
+            ([[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 1.0]], 1, 2),
+        ];
+        for (plane, nb, na) in cases {
+            for keep in [
+                Orientation::Zero,
+                Orientation::Negative,
+                Orientation::Positive,
+            ] {
+                let m = one_tet(t);
+                let mut s = Splitter::new(&m);
+                let (neg, pos) = s.split_toward(0, plane, keep).expect("split");
+                // The orientation of the plane decides which side is which.
+                let (below, above) = if orient3d(plane[0], plane[1], plane[2], [0.0, 0.0, 9.0])
+                    == Orientation::Positive
+                {
+                    (&neg, &pos)
+                } else {
+                    (&pos, &neg)
+                };
+                let total = below.len() + above.len();
+                assert!(
+                    (below.len(), above.len()) == (nb, na)
+                        || (below.len(), above.len()) == (na, nb),
+                    "{plane:?}: {} below, {} above",
+                    below.len(),
+                    above.len()
+                );
+                assert_eq!(s.is_live(0), total == 1);
+                check_pieces(&s, &t, &plane, &neg, &pos, sign(keep));
+            }
+        }
+    }
+
+    #[test]
+    fn random_cuts_of_random_tets() {
+        let mut rng = Rng(11);
+        for _ in 0..300 {
+            let t: Tet = [rng.point(), rng.point(), rng.point(), rng.point()];
+            if orient3d(t[0], t[1], t[2], t[3]) == Orientation::Zero {
+                continue;
+            }
+            let m = one_tet(t);
+            let t = m.cell_points(tetvis_mesh::CellId(0));
+            let plane: Plane = [rng.point(), rng.point(), rng.point()];
+            let keep = [
+                Orientation::Zero,
+                Orientation::Negative,
+                Orientation::Positive,
+            ][(rng.next() * 3.0) as usize % 3];
+            let mut s = Splitter::new(&m);
+            let (neg, pos) = s.split_toward(0, plane, keep).expect("split");
+            check_pieces(&s, &t, &plane, &neg, &pos, sign(keep));
+            // Cut the pieces again, and check against the original parent.
+            let plane2: Plane = [rng.point(), rng.point(), rng.point()];
+            let (mut neg2, mut pos2) = (Vec::new(), Vec::new());
+            for id in neg.iter().chain(&pos) {
+                let (a, b) = s.split(*id, plane2).expect("split");
+                neg2.extend(a);
+                pos2.extend(b);
+            }
+            check_pieces(&s, &t, &plane2, &neg2, &pos2, 0);
+            assert!(neg2
+                .iter()
+                .chain(&pos2)
+                .all(|&id| s.is_live(id) && s.parent(id) == 0));
+        }
+    }
+
+    #[test]
+    fn dead_ids_are_errors() {
+        let m = one_tet(corner());
+        let mut s = Splitter::new(&m);
+        let (a, b) = s.split(0, horizontal(0.5)).expect("split");
+        assert_eq!((a.len(), b.len()), (3, 1));
+        assert!(matches!(
+            s.split(0, horizontal(0.2)),
+            Err(SortError::BadOrder(_))
+        ));
+        assert!(matches!(
+            s.split(99, horizontal(0.2)),
+            Err(SortError::BadOrder(_))
+        ));
+        assert_eq!(s.splits(), 1);
+        assert_eq!(s.cell(0), corner());
+    }
+
+    /// A Delaunay mesh with the point field f = g·x + c and a cell field = the cell index.
+    fn linear_mesh(n: usize, seed: u64) -> (TetMesh, [f64; 3], f64) {
+        let pts = samples::uniform(n, seed);
+        let mut m = triangulate(&pts, &Options::DEFAULT)
+            .expect("triangulate")
+            .mesh;
+        let g = [0.7, -1.3, 2.1];
+        let c = 0.25;
+        let f: Vec<f32> = m.points().iter().map(|p| (dot(g, *p) + c) as f32).collect();
+        m.insert_point_field(Field::scalar("f", f).expect("field"))
+            .expect("insert");
+        let v: Vec<f32> = m
+            .points()
+            .iter()
+            .flat_map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])
+            .collect();
+        m.insert_point_field(Field::new("x", 3, v).expect("field"))
+            .expect("insert");
+        let id: Vec<f32> = (0..m.num_cells()).map(|i| i as f32).collect();
+        m.insert_cell_field(Field::scalar("id", id).expect("field"))
+            .expect("insert");
+        (m, g, c)
+    }
+
+    #[test]
+    fn fields_are_carried_and_the_mesh_stays_conforming() {
+        let (m, g, c) = linear_mesh(200, 3);
+        let mut s = Splitter::new(&m);
+        // Cut every cell by one plane, then every live piece by a second one.
+        let p1: Plane = [[0.5, 0.0, 0.0], [0.4, 1.0, 0.1], [0.6, 0.2, 1.0]];
+        let p2: Plane = [[0.0, 0.3, 0.0], [1.0, 0.6, 0.0], [0.0, 0.5, 1.0]];
+        for plane in [p1, p2] {
+            for id in 0..s.num_ids() as u32 {
+                if s.is_live(id) {
+                    s.split(id, plane).expect("split");
+                }
+            }
+        }
+        assert!(s.splits() > 20);
+        let live: Vec<u32> = (0..s.num_ids() as u32).filter(|&i| s.is_live(i)).collect();
+        let (sm, map) = s.finish().expect("finish");
+        let out = &sm.mesh;
+        assert_eq!(out.num_cells(), live.len());
+        assert_eq!(map.iter().filter(|&&i| i != u32::MAX).count(), live.len());
+        // Live ids in order get 0, 1, 2, ...
+        for (k, &id) in live.iter().enumerate() {
+            assert_eq!(map[id as usize], k as u32);
+        }
+        assert_eq!(out.num_reoriented(), 0);
+        assert!(out.degenerate_cells().is_empty());
+        let report = out.validate();
+        assert!(report.is_valid(), "{}", report.summary());
+        // Volume and boundary area are those of the input: the cut faces match up.
+        let vol = |mm: &TetMesh| {
+            (0..mm.num_cells())
+                .map(|i| mm.cell_volume(tetvis_mesh::CellId(i as u32)))
+                .sum::<f64>()
+        };
+        assert!((vol(out) - vol(&m)).abs() < 1e-12 * vol(&m));
+        let area = |mm: &TetMesh| {
+            mm.adjacency()
+                .boundary_faces()
+                .iter()
+                .map(|f| {
+                    let cell = mm.cells()[f.cell.index()];
+                    let [i, j, k] =
+                        FACE_VERTICES[f.local as usize].map(|l| mm.points()[cell[l] as usize]);
+                    let n = cross(sub(j, i), sub(k, i));
+                    dot(n, n).sqrt() / 2.0
+                })
+                .sum::<f64>()
+        };
+        assert!((area(out) - area(&m)).abs() < 1e-9 * area(&m));
+        // The linear field is reproduced at every point, new ones included.
+        let f = out.point_data().get("f").expect("f");
+        let xf = out.point_data().get("x").expect("x");
+        assert!(out.num_points() > m.num_points());
+        for (i, p) in out.points().iter().enumerate() {
+            let want = dot(g, *p) + c;
+            assert!(
+                (f.scalar_at(i) - want).abs() < 1e-6,
+                "{i}: {} vs {want}",
+                f.scalar_at(i)
+            );
+            let xv = xf.vector_at(i);
+            for k in 0..3 {
+                assert!((xv[k] - p[k]).abs() < 1e-6);
+            }
+        }
+        // Cell fields follow the parent.
+        let id = out.cell_data().get("id").expect("id");
+        for (k, &p) in sm.parent.iter().enumerate() {
+            assert_eq!(id.scalar_at(k), f64::from(p as f32));
+        }
+    }
+
+    #[test]
+    fn no_split_gives_the_input() {
+        let (m, _, _) = linear_mesh(30, 5);
+        let s = Splitter::new(&m);
+        let (sm, map) = s.finish().expect("finish");
+        assert_eq!(sm.mesh.cells(), m.cells());
+        assert_eq!(sm.mesh.points(), m.points());
+        assert_eq!(map, (0..m.num_cells() as u32).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn prisms_are_split_consistently() {
+        // Every labelling of one prism gives three positive tetrahedra filling it.
+        // A frustum of a tetrahedron (planar quadrilaterals), as cuts make.
+        let apex = [0.2, 0.3, 2.0];
+        let bottom = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let top = bottom.map(|b| lerp(b, apex, 0.4));
+        let pts = [bottom[0], bottom[1], bottom[2], top[0], top[1], top[2]];
+        let mut ids = [0u32, 1, 2, 3, 4, 5];
+        for rot in 0..720 {
+            // A permutation of the ids (the labels stay with the geometry).
+            let mut k = rot;
+            let mut pool: Vec<u32> = (0..6).collect();
+            for slot in &mut ids {
+                let n = pool.len();
+                *slot = pool.remove(k % n);
+                k /= n;
+            }
+            let at = |id: u32| pts[ids.iter().position(|&x| x == id).unwrap_or(0)];
+            let tets = prism_tets(ids);
+            let mut vol = 0.0;
+            for t in tets {
+                let c = t.map(at);
+                assert_eq!(orient3d(c[0], c[1], c[2], c[3]), Orientation::Positive);
+                vol += tet_volume(c);
+            }
+            // Prism volume by a fixed decomposition.
+            let want = tet_volume([pts[0], pts[1], pts[2], pts[5]])
+                + tet_volume([pts[0], pts[1], pts[5], pts[4]])
+                + tet_volume([pts[0], pts[4], pts[5], pts[3]]);
+            assert!((vol - want).abs() < 1e-12);
+        }
+    }
+}
