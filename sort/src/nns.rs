@@ -1,1 +1,1557 @@
-//! (being written)
+//! Newell–Newell–Sancha with cell splitting, for sets of cells without adjacency.
+//!
+//! Stein, Becker and Max ("Sorting and hardware assisted rendering for volume visualization",
+//! VolVis 1994) applied Newell, Newell and Sancha's list-priority algorithm to cells, with
+//! the pairwise test corrected by Williams, Max and Stein (1998). Here the pairwise test is
+//! the exact relation [`occlusion`]: the only question asked of a pair (P, Q) is "does P
+//! hide part of Q", i.e. does some ray from the viewer meet the interiors of both, P first.
+//!
+//! # The algorithm (back to front)
+//! 1. Each cell gets a depth range ([`View::depth`] of its vertices; for a perspective view
+//!    the near end is the distance to its bounding box), widened by a rounding bound. The
+//!    list is ordered by far depth, farthest first.
+//! 2. Take the head P. Every cell Q still in the list that P could hide — Q's far depth
+//!    beyond P's near depth, and their screen extents overlapping — is tested. If P hides
+//!    part of Q, Q must be drawn first: Q moves to the head and is *marked*. When the head
+//!    hides no one it is output.
+//! 3. If the head P hides a marked Q, the moved cells form a cycle Q → … → P → Q (each hides
+//!    the next). One of its cells is split by a face plane of its neighbour in the cycle, a
+//!    plane with the viewer on the side that makes one piece impossible to be in front of
+//!    (or behind) that neighbour; of those, the plane cutting its cell most evenly is used.
+//!    The pieces join the list by depth and the marks are cleared.
+//! 4. Cells whose interiors intersect (cells of different meshes) are split by face planes
+//!    of each other's *input* cell until every piece is outside the other input cell or
+//!    inside it. Two pieces that lie inside both input cells occupy the same space: no order
+//!    of them is right, and they are left as they are (counted in
+//!    [`NnsResult::unordered_pairs`]). Pieces of one input cell never need splitting from
+//!    each other.
+//!
+//! A plane must cut its cell into two parts each at least about 10⁻⁹ of the cell's diameter
+//! thick (with exact side tests); otherwise the pair is left unordered and counted. Splits
+//! are bounded by [`NnsOptions::max_splits`].
+//!
+//! # Finding the pairs
+//! Screen extents are boxes: for an orthographic view, of x × v (invariant along the
+//! direction v); for a perspective view, of the central projections onto the six faces of
+//! a cube around the eye (a cell with a vertex behind a face's plane covers the whole face).
+//! Boxes are binned in a grid per face, so each head looks at the cells of a few bins, not
+//! at every cell in its depth window; every prefilter is widened by a rounding bound, so it
+//! never drops a pair that [`occlusion`] would order.
+//!
+//! The output is deterministic: no hashing order, no threads.
+
+use std::collections::{BTreeSet, HashSet};
+
+use tetvis_mesh::ids::FACE_VERTICES;
+use tetvis_mesh::predicates::Orientation;
+use tetvis_mesh::TetMesh;
+
+use crate::occlusion::{occlusion, Occlusion};
+use crate::report::Order;
+use crate::split::{Plane, Splitter};
+use crate::view::{Direction, View};
+use crate::SortError;
+
+/// Options of [`nns`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct NnsOptions {
+    /// The drawing direction of the result.
+    pub direction: Direction,
+    /// The most splits allowed; past it the sort fails with [`SortError::Unresolved`].
+    pub max_splits: usize,
+}
+
+impl NnsOptions {
+    /// The split limit of [`NnsOptions::default`].
+    pub const DEFAULT_SPLITS: usize = 10_000;
+
+    /// Back to front, with a split limit of 10 000 plus `cells`.
+    #[must_use]
+    pub fn for_cells(cells: usize) -> Self {
+        Self {
+            direction: Direction::BackToFront,
+            max_splits: Self::DEFAULT_SPLITS.saturating_add(cells),
+        }
+    }
+}
+
+impl Default for NnsOptions {
+    /// Back to front, at most 10 000 splits.
+    fn default() -> Self {
+        Self::for_cells(0)
+    }
+}
+
+/// What [`nns`] produced.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct NnsResult {
+    /// Cell ids in drawing order, in the [`Splitter`]'s numbering (input cells keep their
+    /// index; pieces have the ids the splitter gave them). Every live piece of the cells
+    /// given appears once.
+    pub order: Vec<u32>,
+    /// Cells or pieces split.
+    pub splits: usize,
+    /// Input cells that were split (one or more times).
+    pub split_cells: usize,
+    /// Calls of [`occlusion`].
+    pub comparisons: u64,
+    /// Pairs left without a correct order: pieces of intersecting cells that occupy the
+    /// same space, or pairs no face plane could cut into parts thicker than the rounding.
+    /// The order is exact when this is 0.
+    pub unordered_pairs: usize,
+}
+
+/// Where a list entry is.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+enum State {
+    InList,
+    Output,
+    Dead,
+}
+
+/// One cell or piece in the list.
+#[derive(Clone, Debug)]
+struct Item {
+    id: u32,
+    x: [[f64; 3]; 4],
+    /// Near and far depth, widened by their rounding bound.
+    lo: f64,
+    /// Sort key of the far depth: ascending keys are descending depths.
+    key: u64,
+    hi: f64,
+    state: State,
+    marked: bool,
+    /// Covers too many bins: kept in [`Screen::wide`] instead.
+    wide: bool,
+    /// Its boxes: `Screen::boxes[first..first + count]`.
+    first: u32,
+    count: u8,
+}
+
+const EPS: f64 = f64::EPSILON;
+/// Bins a box may cover before its item is kept in the wide list.
+const MAX_BINS: usize = 64;
+/// Margin around the face square [−1, 1]² of a perspective cube face.
+const FACE_MARGIN: f64 = 1e-9;
+/// Cycle members examined when choosing a split (the newest ones).
+const MAX_CYCLE_MEMBERS: usize = 256;
+/// Input cells whose planes are tried on every cycle member.
+const MAX_CYCLE_ROOTS: usize = 16;
+
+/// A uniform grid of bins over one screen face.
+#[derive(Clone, Debug)]
+struct Grid {
+    u0: f64,
+    v0: f64,
+    inv_su: f64,
+    inv_sv: f64,
+    nu: usize,
+    nv: usize,
+    base: usize,
+}
+
+impl Grid {
+    fn cell_range(&self, b: &[f64; 4]) -> (usize, usize, usize, usize) {
+        let ix = |x: f64, o: f64, inv: f64, n: usize| {
+            // `as` saturates (NaN gives 0).
+            (((x - o) * inv).floor().max(0.0) as usize).min(n - 1)
+        };
+        (
+            ix(b[0], self.u0, self.inv_su, self.nu),
+            ix(b[1], self.u0, self.inv_su, self.nu),
+            ix(b[2], self.v0, self.inv_sv, self.nv),
+            ix(b[3], self.v0, self.inv_sv, self.nv),
+        )
+    }
+}
+
+/// Screen boxes of every item and the bins.
+#[derive(Debug, Default)]
+struct Screen {
+    boxes: Vec<(u8, [f64; 4])>,
+    grids: Vec<Grid>,
+    bins: Vec<Vec<u32>>,
+    wide: Vec<u32>,
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn max_abs(p: [f64; 3]) -> f64 {
+    p[0].abs().max(p[1].abs()).max(p[2].abs())
+}
+
+/// Ascending order of the key is descending order of `d` (total order, −0 = +0).
+fn desc_key(d: f64) -> u64 {
+    let b = (d + 0.0).to_bits();
+    let ord = if b >> 63 == 1 { !b } else { b | (1 << 63) };
+    !ord
+}
+
+/// The depth range of a cell, widened by a bound on its rounding error.
+fn depth_range(view: &View, x: &[[f64; 3]; 4]) -> (f64, f64) {
+    let d = x.map(|p| view.depth(p));
+    let far = d.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    match view {
+        View::Orthographic { direction: v } => {
+            let near = d.iter().copied().fold(f64::INFINITY, f64::min);
+            let err = x
+                .iter()
+                .map(|p| (p[0] * v[0]).abs() + (p[1] * v[1]).abs() + (p[2] * v[2]).abs())
+                .fold(0.0, f64::max)
+                * 4.0
+                * EPS;
+            (near - err, far + err)
+        }
+        View::Perspective { eye } => {
+            // The squared distance from the eye to the cell's bounding box: a lower bound
+            // of the nearest point (the nearest vertex is not).
+            let mut near = 0.0;
+            for k in 0..3 {
+                let lo = x.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+                let hi = x.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
+                let gap = (lo - eye[k]).max(eye[k] - hi).max(0.0);
+                near += gap * gap;
+            }
+            (near * (1.0 - 16.0 * EPS), far * (1.0 + 16.0 * EPS))
+        }
+    }
+}
+
+/// Appends the screen boxes of cell `x` (see the module docs) to `out`.
+fn screen_boxes(view: &View, x: &[[f64; 3]; 4], out: &mut Vec<(u8, [f64; 4])>) {
+    match view {
+        View::Orthographic { direction: v } => {
+            let k = (0..3)
+                .max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))
+                .unwrap_or(0);
+            let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
+            let mut b = [
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            ];
+            let mut m = 0.0f64;
+            for p in x {
+                let c = cross(*p, *v);
+                b = [
+                    b[0].min(c[i1]),
+                    b[1].max(c[i1]),
+                    b[2].min(c[i2]),
+                    b[3].max(c[i2]),
+                ];
+                m = m.max(max_abs(*p));
+            }
+            let d = 8.0 * EPS * m * max_abs(*v);
+            out.push((0, [b[0] - d, b[1] + d, b[2] - d, b[3] + d]));
+        }
+        View::Perspective { eye } => {
+            // Correctly rounded differences keep the exact sign of each coordinate.
+            let d = x.map(|p| sub(p, *eye));
+            let lim = 1.0 + FACE_MARGIN;
+            for f in 0..6u8 {
+                let k = usize::from(f / 2);
+                let sg = if f % 2 == 0 { 1.0 } else { -1.0 };
+                let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
+                let w = d.map(|q| sg * q[k]);
+                let a = d.map(|q| q[i1]);
+                let bb = d.map(|q| q[i2]);
+                let tol: [f64; 4] =
+                    std::array::from_fn(|i| 4.0 * EPS * (w[i].abs() + a[i].abs() + bb[i].abs()));
+                // Outside the face's frustum (w ≥ |a|, w ≥ |b|): every vertex violates the
+                // same one of its four half-spaces.
+                let out_by = |g: &dyn Fn(usize) -> f64| (0..4).all(|i| g(i) < -tol[i]);
+                if out_by(&|i| w[i] - a[i])
+                    || out_by(&|i| w[i] + a[i])
+                    || out_by(&|i| w[i] - bb[i])
+                    || out_by(&|i| w[i] + bb[i])
+                {
+                    continue;
+                }
+                if w.iter().all(|&wi| wi > 0.0) {
+                    let mut b = [
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                    ];
+                    for i in 0..4 {
+                        let u = a[i] / w[i];
+                        let v = bb[i] / w[i];
+                        let (du, dv) = (8.0 * EPS * (u.abs() + 1.0), 8.0 * EPS * (v.abs() + 1.0));
+                        b = [
+                            b[0].min(u - du),
+                            b[1].max(u + du),
+                            b[2].min(v - dv),
+                            b[3].max(v + dv),
+                        ];
+                    }
+                    let b = [b[0].max(-lim), b[1].min(lim), b[2].max(-lim), b[3].min(lim)];
+                    if b[0] <= b[1] && b[2] <= b[3] {
+                        out.push((f, b));
+                    }
+                } else {
+                    out.push((f, [-lim, lim, -lim, lim]));
+                }
+            }
+        }
+    }
+}
+
+/// Whether two box lists share a face on which their boxes overlap.
+fn boxes_overlap(a: &[(u8, [f64; 4])], b: &[(u8, [f64; 4])]) -> bool {
+    a.iter().any(|(fa, ba)| {
+        b.iter().any(|(fb, bb)| {
+            fa == fb && ba[0] <= bb[1] && bb[0] <= ba[1] && ba[2] <= bb[3] && bb[2] <= ba[3]
+        })
+    })
+}
+
+/// The outward plane of face `f` of the positive tetrahedron `x` (the cell is on its
+/// negative side).
+fn face_plane(x: &[[f64; 3]; 4], f: usize) -> Plane {
+    FACE_VERTICES[f].map(|i| x[i])
+}
+
+/// The rounding-level thickness below which a part of `x` cut off by `h` is not a part.
+fn thickness_floor(x: &[[f64; 3]; 4], h: &Plane) -> (f64, f64) {
+    let mut diam = 0.0f64;
+    for i in 0..4 {
+        for j in i + 1..4 {
+            let e = sub(x[i], x[j]);
+            diam = diam.max(dot(e, e).sqrt());
+        }
+    }
+    let mag = x
+        .iter()
+        .chain(h.iter())
+        .map(|&p| max_abs(p))
+        .fold(0.0, f64::max);
+    (1e-9 * diam + 64.0 * EPS * mag, diam)
+}
+
+/// Float distances of the vertices of `x` to plane `h` (positive on its positive side), or
+/// `None` for a degenerate plane.
+fn distances(x: &[[f64; 3]; 4], h: &Plane) -> Option<[f64; 4]> {
+    let n = cross(sub(h[1], h[0]), sub(h[2], h[0]));
+    let nn = dot(n, n).sqrt();
+    (nn > 0.0).then(|| x.map(|p| dot(n, sub(p, h[0])) / nn))
+}
+
+/// If plane `h` cuts cell-or-piece `id` of `sp` (coordinates `x`) cleanly — vertices on both
+/// sides ([`Splitter::sides`]), each exactly on the plane or off it by more than the
+/// rounding floor, so that no piece is a sliver of rounding size — how evenly: the thinner
+/// part's thickness over the cell's diameter.
+fn cut_score(sp: &Splitter, id: u32, x: &[[f64; 3]; 4], h: &Plane) -> Option<f64> {
+    let s = sp.sides(id, h);
+    if !s.contains(&Orientation::Positive) || !s.contains(&Orientation::Negative) {
+        return None;
+    }
+    let d = distances(x, h)?;
+    let (floor, diam) = thickness_floor(x, h);
+    let (mut tp, mut tn) = (0.0f64, 0.0f64);
+    for (si, di) in s.iter().zip(d) {
+        match si {
+            Orientation::Positive if di >= floor => tp = tp.max(di),
+            Orientation::Negative if -di >= floor => tn = tn.max(-di),
+            Orientation::Zero => {}
+            _ => return None,
+        }
+    }
+    Some(tp.min(tn) / diam)
+}
+
+/// Whether cell-or-piece `id` (coordinates `x`) lies on the closed outer side of one face
+/// plane of the positive tetrahedron `r` (sides by [`Splitter::sides`], or up to the
+/// rounding floor).
+fn outside_of(sp: &Splitter, id: u32, x: &[[f64; 3]; 4], r: &[[f64; 3]; 4]) -> bool {
+    (0..4).any(|f| {
+        let h = face_plane(r, f);
+        let s = sp.sides(id, &h);
+        if !s.contains(&Orientation::Negative) {
+            return true;
+        }
+        let (floor, _) = thickness_floor(x, &h);
+        distances(x, &h).is_some_and(|d| d.iter().all(|&di| di >= -floor))
+    })
+}
+
+/// Whether cell-or-piece `id` (coordinates `x`) lies in the closed positive tetrahedron
+/// `r` (sides by [`Splitter::sides`], or up to the rounding floor).
+fn inside_of(sp: &Splitter, id: u32, x: &[[f64; 3]; 4], r: &[[f64; 3]; 4]) -> bool {
+    (0..4).all(|f| {
+        let h = face_plane(r, f);
+        let s = sp.sides(id, &h);
+        if !s.contains(&Orientation::Positive) {
+            return true;
+        }
+        let (floor, _) = thickness_floor(x, &h);
+        distances(x, &h).is_none_or(|d| d.iter().all(|&di| di <= floor))
+    })
+}
+
+/// The relation of cells-or-pieces `p` and `q` in the geometry without rounding, for a pair
+/// that [`occlusion`] found with `p` in front or the two intersecting: if a face plane of
+/// their input cells, or a plane their vertices were made on, separates them by
+/// [`Splitter::sides`] (the mark of a piece poking a few ulps across the plane it was cut
+/// by), the viewer's side of that plane decides: `Some(true)` when `p` is in front,
+/// `Some(false)` when it is not. `None` when no such plane exists. For input cells it
+/// agrees with [`occlusion`] (a separating plane through their own points).
+fn ideally_separated(view: &View, sp: &Splitter, p: u32, q: u32) -> Option<bool> {
+    let mut planes: Vec<Plane> = Vec::new();
+    for r in [sp.parent(p), sp.parent(q)] {
+        let x = sp.cell(r);
+        planes.extend((0..4).map(|f| face_plane(&x, f)));
+    }
+    for v in sp.vertices(p).into_iter().chain(sp.vertices(q)) {
+        for h in sp.planes_of(v) {
+            if !planes.contains(h) {
+                planes.push(*h);
+            }
+        }
+    }
+    for h in &planes {
+        let (sp_, sq) = (sp.sides(p, h), sp.sides(q, h));
+        let p_neg = !sp_.contains(&Orientation::Positive) && !sq.contains(&Orientation::Negative);
+        let p_pos = !sp_.contains(&Orientation::Negative) && !sq.contains(&Orientation::Positive);
+        if p_neg == p_pos {
+            // Neither, or every vertex on the plane.
+            continue;
+        }
+        let p_side = if p_neg {
+            Orientation::Negative
+        } else {
+            Orientation::Positive
+        };
+        return Some(view.side(h[0], h[1], h[2]) == p_side);
+    }
+    None
+}
+
+/// A chosen split: the best score so far, the item to cut and the plane.
+type Choice = Option<(f64, usize, Plane)>;
+
+fn consider(best: &mut Choice, score: Option<f64>, item: usize, h: Plane) {
+    if let Some(s) = score {
+        if best.as_ref().is_none_or(|(b, _, _)| s > *b) {
+            *best = Some((s, item, h));
+        }
+    }
+}
+
+/// The sort's state.
+struct Nns<'s, 'm> {
+    sp: &'s mut Splitter<'m>,
+    view: View,
+    items: Vec<Item>,
+    /// Unmarked items in the list, by (far-depth key, slot).
+    set: BTreeSet<(u64, u32)>,
+    /// Marked items, moved to the front: each was found hidden by the one below it.
+    stack: Vec<u32>,
+    screen: Screen,
+    stamp: Vec<u32>,
+    generation: u32,
+    /// Per item, the sorted slots it need not be tested against again while it waits: found
+    /// not to hide them, or left unordered with them.
+    verified: Vec<Vec<u32>>,
+    order: Vec<u32>,
+    splits: usize,
+    split_roots: HashSet<u32>,
+    comparisons: u64,
+    unordered: usize,
+    max_splits: usize,
+}
+
+impl Nns<'_, '_> {
+    /// Adds cell-or-piece `id` as a new item: its depth, boxes, and (when `register`) its
+    /// place in the list and the bins.
+    fn add_item(&mut self, id: u32, register: bool) -> usize {
+        let x = self.sp.cell(id);
+        let (lo, hi) = depth_range(&self.view, &x);
+        let first = self.screen.boxes.len();
+        screen_boxes(&self.view, &x, &mut self.screen.boxes);
+        let count = (self.screen.boxes.len() - first) as u8;
+        let slot = self.items.len();
+        self.items.push(Item {
+            id,
+            x,
+            lo,
+            hi,
+            key: desc_key(hi),
+            state: State::InList,
+            marked: false,
+            wide: false,
+            first: first as u32,
+            count,
+        });
+        self.stamp.push(0);
+        self.verified.push(Vec::new());
+        if register {
+            self.register(slot);
+        }
+        slot
+    }
+
+    /// Puts an item in the list and in its bins (or the wide list).
+    fn register(&mut self, slot: usize) {
+        self.set.insert((self.items[slot].key, slot as u32));
+        let it = &self.items[slot];
+        let f = it.first as usize;
+        let boxes = &self.screen.boxes[f..f + usize::from(it.count)];
+        let mut ranges = Vec::with_capacity(boxes.len());
+        let mut total = 0usize;
+        for (face, b) in boxes {
+            let g = &self.screen.grids[usize::from(*face)];
+            let r = g.cell_range(b);
+            total += (r.1 - r.0 + 1) * (r.3 - r.2 + 1);
+            ranges.push((usize::from(*face), r));
+        }
+        if total > MAX_BINS {
+            self.items[slot].wide = true;
+            self.screen.wide.push(slot as u32);
+            return;
+        }
+        for (face, (u0, u1, v0, v1)) in ranges {
+            let g = &self.screen.grids[face];
+            for iv in v0..=v1 {
+                for iu in u0..=u1 {
+                    self.screen.bins[g.base + iv * g.nu + iu].push(slot as u32);
+                }
+            }
+        }
+    }
+
+    /// Builds one grid per face from the boxes of the items made so far.
+    fn build_grids(&mut self) {
+        let faces = match self.view {
+            View::Orthographic { .. } => 1,
+            View::Perspective { .. } => 6,
+        };
+        let mut base = 0;
+        for face in 0..faces {
+            let boxes: Vec<&[f64; 4]> = self
+                .screen
+                .boxes
+                .iter()
+                .filter(|(f, _)| usize::from(*f) == face)
+                .map(|(_, b)| b)
+                .collect();
+            let mut u = [f64::INFINITY, f64::NEG_INFINITY];
+            let mut v = [f64::INFINITY, f64::NEG_INFINITY];
+            let mut sizes: Vec<f64> = Vec::with_capacity(boxes.len());
+            for b in &boxes {
+                u = [u[0].min(b[0]), u[1].max(b[1])];
+                v = [v[0].min(b[2]), v[1].max(b[3])];
+                sizes.push((b[1] - b[0]).max(b[3] - b[2]));
+            }
+            let grid = if boxes.is_empty() || !(u[1] - u[0]).is_finite() {
+                Grid {
+                    u0: 0.0,
+                    v0: 0.0,
+                    inv_su: 0.0,
+                    inv_sv: 0.0,
+                    nu: 1,
+                    nv: 1,
+                    base,
+                }
+            } else {
+                let m = boxes.len();
+                let mid = m / 2;
+                sizes.select_nth_unstable_by(mid, f64::total_cmp);
+                let (wu, wv) = (u[1] - u[0], v[1] - v[0]);
+                let mut s = sizes[mid];
+                if s.is_nan() || s <= 0.0 {
+                    s = wu.max(wv) / (m as f64).sqrt();
+                }
+                let cap = 4 * m + 64;
+                let dims = |s: f64| {
+                    let n = |w: f64| {
+                        if s > 0.0 {
+                            ((w / s).ceil() as usize).clamp(1, 4096)
+                        } else {
+                            1
+                        }
+                    };
+                    (n(wu), n(wv))
+                };
+                let (mut nu, mut nv) = dims(s);
+                while nu * nv > cap {
+                    s *= 1.5;
+                    (nu, nv) = dims(s);
+                }
+                let inv = |w: f64, n: usize| if w > 0.0 { n as f64 / w } else { 0.0 };
+                Grid {
+                    u0: u[0],
+                    v0: v[0],
+                    inv_su: inv(wu, nu),
+                    inv_sv: inv(wv, nv),
+                    nu,
+                    nv,
+                    base,
+                }
+            };
+            base += grid.nu * grid.nv;
+            self.screen.grids.push(grid);
+        }
+        self.screen.bins = vec![Vec::new(); base];
+    }
+
+    /// The in-list items that head `p` could hide by the prefilters, in list order.
+    fn gather(&mut self, p: usize, out: &mut Vec<u32>) {
+        out.clear();
+        if self.generation == u32::MAX {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.generation = 0;
+        }
+        self.generation += 1;
+        let generation = self.generation;
+        let Self {
+            items,
+            screen,
+            stamp,
+            set,
+            stack,
+            ..
+        } = self;
+        let pf = items[p].first as usize;
+        let pboxes = &screen.boxes[pf..pf + usize::from(items[p].count)];
+        let p_lo = items[p].lo;
+        let mut take = |q: u32, stamp: &mut Vec<u32>| {
+            let qi = q as usize;
+            if qi == p || stamp[qi] == generation {
+                return;
+            }
+            stamp[qi] = generation;
+            let it = &items[qi];
+            let qf = it.first as usize;
+            if it.state == State::InList
+                && it.hi > p_lo
+                && boxes_overlap(pboxes, &screen.boxes[qf..qf + usize::from(it.count)])
+            {
+                out.push(q);
+            }
+        };
+        if items[p].wide {
+            for &q in stack.iter() {
+                take(q, stamp);
+            }
+            for &(_, q) in set.iter() {
+                if items[q as usize].hi <= p_lo {
+                    break;
+                }
+                take(q, stamp);
+            }
+        } else {
+            for (face, b) in pboxes {
+                let g = &screen.grids[usize::from(*face)];
+                let (u0, u1, v0, v1) = g.cell_range(b);
+                for iv in v0..=v1 {
+                    for iu in u0..=u1 {
+                        let bin = &mut screen.bins[g.base + iv * g.nu + iu];
+                        bin.retain(|&q| items[q as usize].state == State::InList);
+                        for &q in bin.iter() {
+                            take(q, stamp);
+                        }
+                    }
+                }
+            }
+            screen
+                .wide
+                .retain(|&q| items[q as usize].state == State::InList);
+            for &q in &screen.wide {
+                take(q, stamp);
+            }
+        }
+        out.sort_unstable_by_key(|&q| (items[q as usize].key, q));
+    }
+
+    fn head(&self) -> Option<usize> {
+        self.stack
+            .last()
+            .or_else(|| self.set.first().map(|(_, s)| s))
+            .map(|&s| s as usize)
+    }
+
+    fn output(&mut self, p: usize) {
+        if self.stack.last() == Some(&(p as u32)) {
+            self.stack.pop();
+        } else {
+            self.set.remove(&(self.items[p].key, p as u32));
+        }
+        self.items[p].state = State::Output;
+        self.items[p].marked = false;
+        self.verified[p] = Vec::new();
+        self.order.push(self.items[p].id);
+    }
+
+    fn push(&mut self, q: usize) {
+        self.set.remove(&(self.items[q].key, q as u32));
+        self.items[q].marked = true;
+        self.stack.push(q as u32);
+    }
+
+    /// Unmarks the moved items and returns them to their depth places.
+    fn reset_stack(&mut self) {
+        for s in std::mem::take(&mut self.stack) {
+            let it = &mut self.items[s as usize];
+            it.marked = false;
+            if it.state == State::InList {
+                self.set.insert((it.key, s));
+            }
+        }
+    }
+
+    /// Leaves the pair unordered: `p` no longer tests `q` (nor `q` `p`, when `both_ways`).
+    fn accept(&mut self, p: usize, q: usize, both_ways: bool) {
+        let mut skip = |a: usize, b: usize| {
+            let v = &mut self.verified[a];
+            if let Err(at) = v.binary_search(&(b as u32)) {
+                v.insert(at, b as u32);
+            }
+        };
+        skip(p, q);
+        if both_ways {
+            skip(q, p);
+        }
+        self.unordered += 1;
+    }
+
+    /// Cuts item `t` by `plane`, keeping the pieces on its positive side exactly there.
+    /// `Ok(false)` when the splitter did not cut it.
+    fn split_item(&mut self, t: usize, plane: Plane) -> Result<bool, SortError> {
+        if self.splits >= self.max_splits {
+            return Err(SortError::Unresolved(format!(
+                "{} splits were made (the limit) and cells still overlap or form cycles",
+                self.splits
+            )));
+        }
+        let id = self.items[t].id;
+        let (neg, pos) = self.sp.split_toward(id, plane, Orientation::Positive)?;
+        if self.sp.is_live(id) {
+            return Ok(false);
+        }
+        self.splits += 1;
+        self.split_roots.insert(self.sp.parent(id));
+        if !self.items[t].marked {
+            self.set.remove(&(self.items[t].key, t as u32));
+        }
+        self.items[t].state = State::Dead;
+        self.verified[t] = Vec::new();
+        self.reset_stack();
+        for pid in neg.into_iter().chain(pos) {
+            self.add_item(pid, true);
+        }
+        Ok(true)
+    }
+
+    /// Breaks the cycle closed by head `p` hiding the marked `q`, by the most even cut of the
+    /// first non-empty tier of candidate planes:
+    /// 0. a face plane of Y's input cell cutting X, with the viewer on that cell's side, or
+    ///    of X's input cell cutting Y, with the viewer outside (for an edge X → Y, X hides
+    ///    Y): one piece then provably loses the edge;
+    /// 1. any face plane of an input cell of the cycle cutting a member.
+    ///
+    /// Only input cells' planes are used: each cuts a lineage at most once (the splitter
+    /// knows which planes its points were made on), so this cannot go on forever. And once
+    /// no such plane cuts a member, every member lies in one cell of the arrangement of
+    /// those planes, and the cycle cannot exist: the arrangement is acyclic, the pieces of
+    /// one input cell are (replacing a cell by a cut of it keeps an order acyclic), and
+    /// pieces of two input cells that share an arrangement cell are left unordered. So
+    /// `Ok(false)` (no plane) means a cycle made by rounding or by the caps on what is
+    /// examined.
+    fn split_cycle(&mut self, p: usize, q: usize) -> Result<bool, SortError> {
+        let Some(j) = self.stack.iter().rposition(|&s| s as usize == q) else {
+            return Ok(false);
+        };
+        // The cycle q = stack[j] → … → stack[top] = p → q, the newest members first.
+        let top = self.stack.len() - 1;
+        let from = j.max(top.saturating_sub(MAX_CYCLE_MEMBERS - 1));
+        let members: Vec<usize> = (from..=top).rev().map(|i| self.stack[i] as usize).collect();
+        let mut edges: Vec<(usize, usize)> = Vec::with_capacity(members.len());
+        if from == j {
+            edges.push((p, q));
+        }
+        edges.extend(members.windows(2).map(|w| (w[1], w[0])));
+        let root = |s: &Self, m: usize| s.sp.parent(s.items[m].id);
+        let mut roots: Vec<u32> = Vec::new();
+        for &m in &members {
+            let r = root(self, m);
+            if roots.len() < MAX_CYCLE_ROOTS && !roots.contains(&r) {
+                roots.push(r);
+            }
+        }
+        let mut tiers: [Choice; 2] = [None; 2];
+        for &(x, y) in &edges {
+            let (cx, cy) = (self.items[x].x, self.items[y].x);
+            let rx = self.sp.cell(root(self, x));
+            let ry = self.sp.cell(root(self, y));
+            {
+                let (tier, px, py) = (0, &rx, &ry);
+                for f in 0..4 {
+                    // A plane of Y with the viewer on Y's side: X's part beyond it cannot
+                    // hide Y. A plane of X with the viewer outside: Y's part there is not
+                    // hidden by X.
+                    let hy = face_plane(py, f);
+                    let sx = cut_score(self.sp, self.items[x].id, &cx, &hy);
+                    let good = self.view.side(hy[0], hy[1], hy[2]) == Orientation::Negative;
+                    consider(&mut tiers[tier + usize::from(!good)], sx, x, hy);
+                    let hx = face_plane(px, f);
+                    let sy = cut_score(self.sp, self.items[y].id, &cy, &hx);
+                    let good = self.view.side(hx[0], hx[1], hx[2]) == Orientation::Positive;
+                    consider(&mut tiers[tier + usize::from(!good)], sy, y, hx);
+                }
+            }
+        }
+        if tiers[0].is_none() {
+            for &m in &members {
+                let rm = root(self, m);
+                for &r in roots.iter().filter(|&&r| r != rm) {
+                    let cr = self.sp.cell(r);
+                    for f in 0..4 {
+                        let h = face_plane(&cr, f);
+                        let score = cut_score(self.sp, self.items[m].id, &self.items[m].x, &h);
+                        consider(&mut tiers[1], score, m, h);
+                    }
+                }
+            }
+        }
+        match tiers.into_iter().flatten().next() {
+            Some((_, t, h)) => self.split_item(t, h),
+            None => Ok(false),
+        }
+    }
+
+    /// Whether items `p` and `q` are pieces of two input cells that both lie in the space
+    /// common to those cells: no order of them means anything.
+    fn co_located(&self, p: usize, q: usize) -> bool {
+        let (rp, rq) = (
+            self.sp.parent(self.items[p].id),
+            self.sp.parent(self.items[q].id),
+        );
+        rp != rq
+            && inside_of(
+                self.sp,
+                self.items[p].id,
+                &self.items[p].x,
+                &self.sp.cell(rq),
+            )
+            && inside_of(
+                self.sp,
+                self.items[q].id,
+                &self.items[q].x,
+                &self.sp.cell(rp),
+            )
+    }
+
+    /// Separates intersecting items `p` and `q` by face planes of each other's input cell.
+    fn split_intersecting(&mut self, p: usize, q: usize) -> Result<bool, SortError> {
+        let (rp, rq) = (
+            self.sp.parent(self.items[p].id),
+            self.sp.parent(self.items[q].id),
+        );
+        if rp == rq {
+            return Ok(false);
+        }
+        let (xp, xq) = (self.sp.cell(rp), self.sp.cell(rq));
+        let (cp, cq) = (self.items[p].x, self.items[q].x);
+        let (ip, iq) = (self.items[p].id, self.items[q].id);
+        if outside_of(self.sp, ip, &cp, &xq) || outside_of(self.sp, iq, &cq, &xp) {
+            return Ok(false);
+        }
+        let mut best: Choice = None;
+        for f in 0..4 {
+            let h = face_plane(&xq, f);
+            consider(&mut best, cut_score(self.sp, ip, &cp, &h), p, h);
+        }
+        for f in 0..4 {
+            let h = face_plane(&xp, f);
+            consider(&mut best, cut_score(self.sp, iq, &cq, &h), q, h);
+        }
+        match best {
+            Some((_, t, h)) => self.split_item(t, h),
+            None => Ok(false),
+        }
+    }
+
+    fn run(&mut self) -> Result<(), SortError> {
+        let mut cands = Vec::new();
+        let mut passed = Vec::new();
+        while let Some(p) = self.head() {
+            self.gather(p, &mut cands);
+            passed.clear();
+            let mut block = None;
+            for &q in &cands {
+                if self.verified[p].binary_search(&q).is_ok() {
+                    continue;
+                }
+                self.comparisons += 1;
+                let rel = occlusion(&self.view, &self.items[p].x, &self.items[q as usize].x);
+                let rel = match rel {
+                    Occlusion::FirstInFront | Occlusion::Intersecting => {
+                        let (ip, iq) = (self.items[p].id, self.items[q as usize].id);
+                        match ideally_separated(&self.view, self.sp, ip, iq) {
+                            Some(true) => Occlusion::FirstInFront,
+                            Some(false) => Occlusion::Disjoint,
+                            None => rel,
+                        }
+                    }
+                    other => other,
+                };
+                match rel {
+                    Occlusion::FirstInFront => {
+                        block = Some((q as usize, false));
+                        break;
+                    }
+                    Occlusion::Intersecting => {
+                        block = Some((q as usize, true));
+                        break;
+                    }
+                    Occlusion::Disjoint | Occlusion::SecondInFront => passed.push(q),
+                }
+            }
+            let Some((q, intersecting)) = block else {
+                self.output(p);
+                continue;
+            };
+            if !passed.is_empty() {
+                let v = &mut self.verified[p];
+                v.extend_from_slice(&passed);
+                v.sort_unstable();
+            }
+            if self.co_located(p, q) {
+                self.accept(p, q, true);
+            } else if intersecting {
+                if !self.split_intersecting(p, q)? {
+                    self.accept(p, q, true);
+                }
+            } else if !self.items[q].marked {
+                self.push(q);
+            } else if !self.split_cycle(p, q)? {
+                self.accept(p, q, false);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Checks that every coordinate is finite and in the exact predicates' range.
+fn check_coordinates(x: &[[f64; 3]; 4], id: u32) -> Result<(), SortError> {
+    let lo = 2f64.powi(-142);
+    let hi = 2f64.powi(201);
+    for p in x {
+        for &c in p {
+            if !c.is_finite() || (c != 0.0 && !(lo..=hi).contains(&c.abs())) {
+                return Err(SortError::Unsupported(format!(
+                    "cell {id} has the coordinate {c}, not finite or outside 0 or \
+                     [2^-142, 2^201] where exact predicates hold"
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Orders the cells `ids` (all live in `splitter`) for `view`, splitting cells where cycles
+/// or intersections demand it (see the module docs). The pieces are made in `splitter`; the
+/// order names them by their splitter ids.
+///
+/// # Errors
+/// [`SortError::BadView`] for an unusable view, [`SortError::BadOrder`] when an id is not
+/// live or repeats, [`SortError::Unsupported`] for coordinates outside the predicates' range,
+/// [`SortError::Unresolved`] past [`NnsOptions::max_splits`] splits.
+pub fn nns(
+    splitter: &mut Splitter,
+    ids: &[u32],
+    view: &View,
+    opts: &NnsOptions,
+) -> Result<NnsResult, SortError> {
+    view.validate()?;
+    let mut seen = HashSet::with_capacity(ids.len());
+    for &id in ids {
+        if !splitter.is_live(id) {
+            return Err(SortError::BadOrder(format!(
+                "cell {id} is not a live cell of the splitter"
+            )));
+        }
+        if !seen.insert(id) {
+            return Err(SortError::BadOrder(format!("cell {id} is given twice")));
+        }
+        check_coordinates(&splitter.cell(id), id)?;
+    }
+    let mut s = Nns {
+        sp: splitter,
+        view: *view,
+        items: Vec::with_capacity(ids.len()),
+        set: BTreeSet::new(),
+        stack: Vec::new(),
+        screen: Screen::default(),
+        stamp: Vec::with_capacity(ids.len()),
+        generation: 0,
+        verified: Vec::with_capacity(ids.len()),
+        order: Vec::with_capacity(ids.len()),
+        splits: 0,
+        split_roots: HashSet::new(),
+        comparisons: 0,
+        unordered: 0,
+        max_splits: opts.max_splits,
+    };
+    for &id in ids {
+        s.add_item(id, false);
+    }
+    s.build_grids();
+    for slot in 0..s.items.len() {
+        s.register(slot);
+    }
+    s.run()?;
+    let mut order = std::mem::take(&mut s.order);
+    if opts.direction == Direction::FrontToBack {
+        order.reverse();
+    }
+    Ok(NnsResult {
+        order,
+        splits: s.splits,
+        split_cells: s.split_roots.len(),
+        comparisons: s.comparisons,
+        unordered_pairs: s.unordered,
+    })
+}
+
+/// Sorts every cell of `mesh` with [`nns`]. The cells may come from several meshes, overlap
+/// in projection or in space, and form non-convex sets with holes; no adjacency is used.
+/// [`Order::split`] holds the split mesh when anything was split (its cells numbered as
+/// [`Splitter::finish`] says), and is `None` otherwise (the order indexes `mesh`).
+///
+/// # Errors
+/// As [`nns`], and [`SortError::Mesh`] if the split mesh cannot be built.
+pub fn nns_mesh(
+    mesh: &TetMesh,
+    view: &View,
+    opts: &NnsOptions,
+) -> Result<(Order, NnsResult), SortError> {
+    let mut sp = Splitter::new(mesh);
+    let ids: Vec<u32> = (0..mesh.num_cells() as u32).collect();
+    let res = nns(&mut sp, &ids, view, opts)?;
+    let order = if res.splits == 0 {
+        Order {
+            cells: res.order.clone(),
+            direction: opts.direction,
+            split: None,
+        }
+    } else {
+        let (split, map) = sp.finish()?;
+        Order {
+            cells: res.order.iter().map(|&id| map[id as usize]).collect(),
+            direction: opts.direction,
+            split: Some(split),
+        }
+    };
+    Ok((order, res))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use tetvis_mesh::delaunay::{samples, triangulate, Options};
+    use tetvis_mesh::predicates::orient3d;
+    use tetvis_mesh::tet_volume;
+
+    type Tet = [[f64; 3]; 4];
+
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// The cells an order refers to, with their input cell.
+    fn ordered_cells(mesh: &TetMesh, order: &Order) -> (Vec<Tet>, Vec<u32>) {
+        let (m, parent): (&TetMesh, Vec<u32>) = match &order.split {
+            Some(s) => (&s.mesh, s.parent.clone()),
+            None => (mesh, (0..mesh.num_cells() as u32).collect()),
+        };
+        let mut seen = vec![false; m.num_cells()];
+        let mut cells = Vec::new();
+        let mut par = Vec::new();
+        for &c in &order.cells {
+            assert!(!seen[c as usize], "cell {c} twice");
+            seen[c as usize] = true;
+            cells.push(m.cell_points(tetvis_mesh::CellId(c)));
+            par.push(parent[c as usize]);
+        }
+        assert!(seen.iter().all(|&s| s), "the order misses cells");
+        (cells, par)
+    }
+
+    /// Exact check of a back-to-front order: no cell is in front of a later one. Returns the
+    /// intersecting pairs.
+    fn exact_check(view: &View, cells: &[Tet]) -> Vec<(usize, usize)> {
+        let mut inter = Vec::new();
+        for i in 0..cells.len() {
+            for j in i + 1..cells.len() {
+                match occlusion(view, &cells[i], &cells[j]) {
+                    Occlusion::FirstInFront => {
+                        panic!("{i} is drawn before {j} but hides part of it")
+                    }
+                    Occlusion::Intersecting => inter.push((i, j)),
+                    _ => {}
+                }
+            }
+        }
+        inter
+    }
+
+    /// Brute-force float ray test: rays through random interior points of every cell; along
+    /// each, cells met one after the other must be drawn farthest first. Returns the number
+    /// of ordered pairs seen on rays.
+    fn ray_check(view: &View, cells: &[Tet], per_cell: usize) -> usize {
+        let mut rng = Rng(99);
+        let mut seen = 0;
+        for c in cells {
+            for _ in 0..per_cell {
+                let mut w = [rng.next(), rng.next(), rng.next(), rng.next()];
+                let sum: f64 = w.iter().sum();
+                w.iter_mut().for_each(|x| *x /= sum);
+                let mut pt = [0.0; 3];
+                for (i, p) in c.iter().enumerate() {
+                    for k in 0..3 {
+                        pt[k] += w[i] * p[k];
+                    }
+                }
+                let (o, r, t_min) = match view {
+                    View::Perspective { eye } => (*eye, sub(pt, *eye), 0.0),
+                    View::Orthographic { direction } => (pt, *direction, f64::NEG_INFINITY),
+                };
+                let mut hits = Vec::new();
+                for (idx, t) in cells.iter().enumerate() {
+                    let (mut t0, mut t1) = (t_min, f64::INFINITY);
+                    for f in 0..4 {
+                        let h = face_plane(t, f);
+                        let n = cross(sub(h[1], h[0]), sub(h[2], h[0]));
+                        let num = dot(n, sub(o, h[0]));
+                        let den = dot(n, r);
+                        if den == 0.0 {
+                            if num > 0.0 {
+                                t1 = f64::NEG_INFINITY;
+                            }
+                        } else if den > 0.0 {
+                            t1 = t1.min(-num / den);
+                        } else {
+                            t0 = t0.max(-num / den);
+                        }
+                    }
+                    if t1 - t0 > 1e-7 {
+                        hits.push((idx, t0, t1));
+                    }
+                }
+                for a in &hits {
+                    for b in &hits {
+                        // a entirely nearer than b: a must be drawn after b.
+                        if a.2 <= b.1 + 1e-9 && a.0 != b.0 {
+                            assert!(
+                                a.0 > b.0,
+                                "ray through {pt:?}: cell {} (near) is drawn before {} (far)",
+                                a.0,
+                                b.0
+                            );
+                            seen += 1;
+                        }
+                    }
+                }
+            }
+        }
+        seen
+    }
+
+    /// Three long thin tetrahedra, the sides of a triangle extended past its corners, each
+    /// rising along its length: seen from above, each lies over the next.
+    fn sticks() -> TetMesh {
+        let c = [[0.0, 0.0], [2.0, 0.0], [1.0, 3f64.sqrt()]];
+        let (ext, w) = (0.5, 0.08);
+        let mut pts = Vec::new();
+        let mut cells = Vec::new();
+        for k in 0..3 {
+            let (a, b) = (c[k], c[(k + 1) % 3]);
+            let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+            let d = [(b[0] - a[0]) / len, (b[1] - a[1]) / len];
+            let perp = [-d[1], d[0]];
+            let s = [a[0] - ext * d[0], a[1] - ext * d[1]];
+            let e = [b[0] + ext * d[0], b[1] + ext * d[1]];
+            let base = pts.len() as u32;
+            pts.push([s[0] + w * perp[0], s[1] + w * perp[1], 0.0]);
+            pts.push([s[0] - w * perp[0], s[1] - w * perp[1], 0.0]);
+            pts.push([e[0], e[1], 1.0 - w]);
+            pts.push([e[0], e[1], 1.0 + w]);
+            cells.push([base, base + 1, base + 2, base + 3]);
+        }
+        TetMesh::new(pts, cells).expect("sticks")
+    }
+
+    fn cells_of(m: &TetMesh) -> Vec<Tet> {
+        (0..m.num_cells())
+            .map(|i| m.cell_points(tetvis_mesh::CellId(i as u32)))
+            .collect()
+    }
+
+    #[test]
+    fn the_three_sticks_are_cut_and_ordered() {
+        let m = sticks();
+        let views = [
+            View::Orthographic {
+                direction: [0.0, 0.0, -1.0],
+            },
+            View::Orthographic {
+                direction: [0.05, -0.03, -1.0],
+            },
+            View::Perspective {
+                eye: [1.0, 0.6, 10.0],
+            },
+            View::Perspective {
+                eye: [0.7, 0.4, 4.0],
+            },
+        ];
+        let c = cells_of(&m);
+        for view in views {
+            // A real cycle: 0 over 1, 1 over 2, 2 over 0.
+            for k in 0..3 {
+                assert_eq!(
+                    occlusion(&view, &c[k], &c[(k + 1) % 3]),
+                    Occlusion::FirstInFront,
+                    "{view:?} {k}"
+                );
+            }
+            let (order, res) = nns_mesh(&m, &view, &NnsOptions::default()).expect("nns");
+            assert!(res.splits >= 1, "{view:?}: {res:?}");
+            assert_eq!(res.unordered_pairs, 0);
+            let split = order.split.as_ref().expect("a split mesh");
+            assert_eq!(res.order.len(), split.mesh.num_cells());
+            let (cells, _) = ordered_cells(&m, &order);
+            assert!(exact_check(&view, &cells).is_empty());
+            assert!(ray_check(&view, &cells, 200) > 0);
+            // The pieces fill the sticks.
+            let vol: f64 = cells.iter().map(|t| tet_volume(*t)).sum();
+            let want: f64 = c.iter().map(|t| tet_volume(*t)).sum();
+            assert!((vol - want).abs() < 1e-12 * want);
+        }
+    }
+
+    #[test]
+    fn the_split_limit_is_an_error() {
+        let m = sticks();
+        let view = View::Orthographic {
+            direction: [0.0, 0.0, -1.0],
+        };
+        let opts = NnsOptions {
+            max_splits: 0,
+            ..NnsOptions::default()
+        };
+        assert!(matches!(
+            nns_mesh(&m, &view, &opts),
+            Err(SortError::Unresolved(_))
+        ));
+    }
+
+    #[test]
+    fn bad_input_is_named() {
+        let m = sticks();
+        let view = View::Perspective {
+            eye: [0.0, 0.0, 5.0],
+        };
+        let mut sp = Splitter::new(&m);
+        let o = NnsOptions::default();
+        assert!(matches!(
+            nns(&mut sp, &[0, 1, 0], &view, &o),
+            Err(SortError::BadOrder(_))
+        ));
+        assert!(matches!(
+            nns(&mut sp, &[7], &view, &o),
+            Err(SortError::BadOrder(_))
+        ));
+        let bad = View::Orthographic {
+            direction: [0.0; 3],
+        };
+        assert!(matches!(
+            nns(&mut sp, &[0], &bad, &o),
+            Err(SortError::BadView(_))
+        ));
+        let r = nns(&mut sp, &[], &view, &o).expect("empty");
+        assert!(r.order.is_empty());
+    }
+
+    fn delaunay(n: usize, seed: u64) -> TetMesh {
+        triangulate(&samples::uniform(n, seed), &Options::DEFAULT)
+            .expect("triangulate")
+            .mesh
+    }
+
+    #[test]
+    fn delaunay_meshes_need_no_split() {
+        let m = delaunay(60, 4);
+        let mut rng = Rng(5);
+        for k in 0..8 {
+            let p = [rng.next(), rng.next(), rng.next()];
+            let view = match k % 4 {
+                0 => View::Orthographic {
+                    direction: [p[0] - 0.5, p[1] - 0.5, p[2] - 0.5],
+                },
+                1 => View::Perspective { eye: p },
+                _ => View::Perspective {
+                    eye: [4.0 * p[0] - 1.5, 4.0 * p[1] - 1.5, 4.0 * p[2] - 1.5],
+                },
+            };
+            let (order, res) = nns_mesh(&m, &view, &NnsOptions::default()).expect("nns");
+            assert_eq!(res.splits, 0, "{view:?}");
+            assert_eq!(res.unordered_pairs, 0);
+            assert!(order.split.is_none());
+            let (cells, _) = ordered_cells(&m, &order);
+            assert!(exact_check(&view, &cells).is_empty());
+            if k < 2 {
+                ray_check(&view, &cells, 3);
+            }
+            // Front to back is the reverse.
+            let opts = NnsOptions {
+                direction: Direction::FrontToBack,
+                ..NnsOptions::default()
+            };
+            let (rev, _) = nns_mesh(&m, &view, &opts).expect("nns");
+            let mut back = rev.cells.clone();
+            back.reverse();
+            assert_eq!(back, order.cells);
+            assert_eq!(rev.direction, Direction::FrontToBack);
+        }
+    }
+
+    /// Checks an NNS result on overlapping cells: a permutation of the pieces, an exact
+    /// back-to-front order except for pairs that occupy the same space (pieces of two input
+    /// cells, each inside the other input cell, that no face plane of those can cut), and
+    /// pieces that fill their input cells.
+    fn check_overlapping(m: &TetMesh, view: &View) -> NnsResult {
+        let mut sp = Splitter::new(m);
+        let ids: Vec<u32> = (0..m.num_cells() as u32).collect();
+        let res = nns(&mut sp, &ids, view, &NnsOptions::default()).expect("nns");
+        let live: Vec<u32> = (0..sp.num_ids() as u32)
+            .filter(|&i| sp.is_live(i))
+            .collect();
+        let mut sorted = res.order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, live, "the order is not a permutation of the pieces");
+        let mut bad = 0;
+        for (i, &a) in res.order.iter().enumerate() {
+            for &b in &res.order[i + 1..] {
+                let (xa, xb) = (sp.cell(a), sp.cell(b));
+                let rel = occlusion(view, &xa, &xb);
+                if !matches!(rel, Occlusion::FirstInFront | Occlusion::Intersecting) {
+                    continue;
+                }
+                // A poke of a few ulps across the plane a vertex was made on is no order
+                // constraint.
+                if ideally_separated(view, &sp, a, b) == Some(false) {
+                    continue;
+                }
+                // Only pieces of two input cells that both lie inside both may be unordered.
+                bad += 1;
+                let (ra, rb) = (sp.parent(a), sp.parent(b));
+                assert_ne!(ra, rb, "pieces {a} and {b} of one cell: {rel:?}");
+                assert!(
+                    inside_of(&sp, a, &xa, &sp.cell(rb)) && inside_of(&sp, b, &xb, &sp.cell(ra)),
+                    "{a} ({ra}) and {b} ({rb}) are {rel:?} and not in the common space"
+                );
+            }
+        }
+        assert!(
+            bad <= res.unordered_pairs,
+            "{bad} > {}",
+            res.unordered_pairs
+        );
+        let mut vol = vec![0.0; m.num_cells()];
+        for &id in &res.order {
+            vol[sp.parent(id) as usize] += tet_volume(sp.cell(id));
+        }
+        for (i, v) in vol.iter().enumerate() {
+            let want = m.cell_volume(tetvis_mesh::CellId(i as u32));
+            assert!((v - want).abs() <= 1e-9 * want, "cell {i}: {v} vs {want}");
+        }
+        res
+    }
+
+    #[test]
+    fn interpenetrating_tets_are_split_until_separable() {
+        let pts = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.3, 0.2, 0.25],
+            [1.3, 0.35, 0.1],
+            [0.2, 1.4, 0.3],
+            [0.25, 0.3, 1.2],
+        ];
+        let m = TetMesh::new(pts, vec![[0, 1, 2, 3], [4, 5, 6, 7]]).expect("mesh");
+        let c = cells_of(&m);
+        for view in [
+            View::Perspective {
+                eye: [2.0, 3.0, 4.0],
+            },
+            View::Orthographic {
+                direction: [-0.2, 0.1, -1.0],
+            },
+        ] {
+            assert_eq!(occlusion(&view, &c[0], &c[1]), Occlusion::Intersecting);
+            let res = check_overlapping(&m, &view);
+            assert!(res.splits >= 2, "{res:?}");
+            assert!(res.order.len() > 2);
+        }
+    }
+
+    #[test]
+    fn results_are_deterministic() {
+        let m = sticks();
+        let view = View::Perspective {
+            eye: [1.0, 0.6, 10.0],
+        };
+        let (a, ra) = nns_mesh(&m, &view, &NnsOptions::default()).expect("nns");
+        let (b, rb) = nns_mesh(&m, &view, &NnsOptions::default()).expect("nns");
+        assert_eq!(ra, rb);
+        assert_eq!(a.cells, b.cells);
+        let (sa, sb) = (a.split.expect("split"), b.split.expect("split"));
+        assert_eq!(sa.mesh.points(), sb.mesh.points());
+        assert_eq!(sa.mesh.cells(), sb.mesh.cells());
+        assert_eq!(sa.parent, sb.parent);
+    }
+
+    fn arb_view() -> impl Strategy<Value = View> {
+        prop_oneof![
+            prop::array::uniform3(-1.0f64..1.0)
+                .prop_filter("nonzero", |d| d.iter().any(|&x| x.abs() > 1e-3))
+                .prop_map(|direction| View::Orthographic { direction }),
+            prop::array::uniform3(-2.0f64..3.0).prop_map(|eye| View::Perspective { eye }),
+        ]
+    }
+
+    /// Tetrahedra of size about 0.5 in the unit cube: they often overlap.
+    fn arb_small_tet() -> impl Strategy<Value = Tet> {
+        (
+            prop::array::uniform3(0.2f64..0.8),
+            prop::array::uniform4(prop::array::uniform3(-0.3f64..0.3)),
+        )
+            .prop_map(|(c, d)| d.map(|v| [c[0] + v[0], c[1] + v[1], c[2] + v[2]]))
+    }
+
+    /// A long thin tetrahedron: an edge across each end of a segment, the two edges
+    /// perpendicular to each other and to the segment.
+    fn stick(c: [f64; 3], theta: f64, tilt: f64, len: f64, w: f64) -> Tet {
+        let d = [
+            theta.cos() * tilt.cos(),
+            theta.sin() * tilt.cos(),
+            tilt.sin(),
+        ];
+        let p1 = [-theta.sin(), theta.cos(), 0.0];
+        let p2 = cross(d, p1);
+        let at = |s: f64, p: [f64; 3], k: f64| {
+            [
+                c[0] + s * d[0] + k * p[0],
+                c[1] + s * d[1] + k * p[1],
+                c[2] + s * d[2] + k * p[2],
+            ]
+        };
+        [
+            at(-len / 2.0, p1, w),
+            at(-len / 2.0, p1, -w),
+            at(len / 2.0, p2, w),
+            at(len / 2.0, p2, -w),
+        ]
+    }
+
+    fn arb_stick() -> impl Strategy<Value = Tet> {
+        (
+            prop::array::uniform3(0.0f64..1.0),
+            0.0f64..std::f64::consts::TAU,
+            -0.6f64..0.6,
+            0.6f64..1.2,
+            0.01f64..0.08,
+        )
+            .prop_map(|(c, theta, tilt, len, w)| stick(c, theta, tilt, len, w))
+    }
+
+    /// A mesh of the given cells, dropping flat ones and (with `disjoint`) those whose
+    /// interior meets an earlier one's.
+    fn soup(tets: &[Tet], disjoint: bool) -> TetMesh {
+        let probe = View::Orthographic {
+            direction: [0.0, 0.0, -1.0],
+        };
+        let mut kept: Vec<Tet> = Vec::new();
+        for t in tets {
+            if orient3d(t[0], t[1], t[2], t[3]) == Orientation::Zero {
+                continue;
+            }
+            if disjoint
+                && kept
+                    .iter()
+                    .any(|k| occlusion(&probe, k, t) == Occlusion::Intersecting)
+            {
+                continue;
+            }
+            kept.push(*t);
+        }
+        let pts: Vec<[f64; 3]> = kept.iter().flatten().copied().collect();
+        let cells = (0..kept.len() as u32)
+            .map(|i| [4 * i, 4 * i + 1, 4 * i + 2, 4 * i + 3])
+            .collect();
+        TetMesh::new(pts, cells).expect("mesh")
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn random_sticks_are_ordered_exactly(
+            tets in prop::collection::vec(arb_stick(), 2..10),
+            view in arb_view(),
+        ) {
+            let m = soup(&tets, true);
+            let (order, res) = nns_mesh(&m, &view, &NnsOptions::default()).expect("nns");
+            prop_assert_eq!(res.unordered_pairs, 0);
+            let (cells, parent) = ordered_cells(&m, &order);
+            prop_assert!(exact_check(&view, &cells).is_empty());
+            let mut vol = vec![0.0; m.num_cells()];
+            for (c, &p) in cells.iter().zip(&parent) {
+                vol[p as usize] += tet_volume(*c);
+            }
+            for (i, v) in vol.iter().enumerate() {
+                let want = m.cell_volume(tetvis_mesh::CellId(i as u32));
+                prop_assert!((v - want).abs() <= 1e-12 * want);
+            }
+        }
+
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        #[test]
+        fn random_intersecting_tets_are_separated(
+            tets in prop::collection::vec(arb_small_tet(), 2..4),
+            view in arb_view(),
+        ) {
+            let m = soup(&tets, false);
+            check_overlapping(&m, &view);
+        }
+    }
+}

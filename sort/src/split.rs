@@ -19,13 +19,18 @@
 //! - 1 | 1 with two vertices on the plane (the plane contains an edge): two tetrahedra.
 //!
 //! Quadrilaterals (prism and pyramid faces) are cut by the diagonal through their vertex of
-//! smallest global point id, on both sides of every face, so the pieces of one cell are
-//! conforming, and so are the pieces of two cells that share a face and are cut by the same
-//! plane (the new point on a shared edge is made once, keyed by the edge's end points and the
-//! plane). With the smallest-id rule a prism never gets the one diagonal pattern that cannot
-//! be tetrahedralised without an extra point (Dompierre et al., "How to subdivide pyramids,
-//! prisms and hexahedra into tetrahedra", 1999). Every piece is positively oriented, by
-//! construction and by an exact check.
+//! smallest global point id, on both sides of every face, so the pieces of one cut are
+//! conforming with each other. With the smallest-id rule a prism never gets the one diagonal
+//! pattern that cannot be tetrahedralised without an extra point (Dompierre et al., "How to
+//! subdivide pyramids, prisms and hexahedra into tetrahedra", 1999). Every piece is
+//! positively oriented, by construction and by an exact check.
+//!
+//! New points are kept per (edge end points, plane, kept side). A point made for one cell is
+//! reused for another cell cut by the same plane only when it lies (exactly) in that cell
+//! too: then the two cells' pieces are conforming. Usually it does not (a rounded point is a
+//! hair off the edge), and each cell gets its own copy, inside itself: pieces never overlap
+//! a neighbour, at the price of a crack a few ulps wide between the two copies. An exact
+//! visibility order needs the first; a renderer does not see the second.
 //!
 //! # New points
 //! The point on edge (p, q) is p + t (q − p), with t = f(p) / (f(p) − f(q)) from the two
@@ -39,10 +44,11 @@
 //! is on the other side. Point fields are interpolated with the same t along the edge
 //! (the linear interpolant of the parent cell; the move is a few ulps).
 //!
-//! A piece whose rounded vertices are flat or inverted (a part of the cell thinner than the
-//! rounding) is dropped; when that empties one side, the cell is returned unchanged on the
-//! other. Callers that need a real cut test the plane first (the NNS sort asks for parts
-//! thicker than about 10⁻⁹ of the cell's diameter).
+//! When a piece would come out flat or inverted once its vertices are rounded (the plane
+//! passes within rounding distance of a vertex), the cell is not split: it is returned whole
+//! on the side holding most of it and stays live ([`Splitter::is_live`] tells). Callers that
+//! need a real cut test the plane first (the NNS sort wants every vertex off the plane by
+//! about 10⁻⁹ of the cell's diameter, or exactly on it).
 
 use std::collections::HashMap;
 
@@ -56,12 +62,14 @@ use crate::SortError;
 /// A plane through three points, oriented: the side of x is `orient3d(a, b, c, x)`.
 pub type Plane = [[f64; 3]; 3];
 
-/// A point made by a cut: on the edge `ends` at parameter `t` from `ends[0]`.
-#[derive(Clone, Copy, Debug)]
+/// A point made by a cut: on the edge `ends` at parameter `t` from `ends[0]`, and (without
+/// rounding) on the planes `on` (sorted plane ids).
+#[derive(Clone, Debug)]
 struct NewPoint {
     pos: [f64; 3],
     ends: [u32; 2],
     t: f64,
+    on: Vec<u32>,
 }
 
 /// A piece: its four point ids (positively oriented) and the input cell it came from.
@@ -71,8 +79,8 @@ struct Piece {
     parent: u32,
 }
 
-/// The key of a new point: edge end ids (smaller first), plane coordinates, kept side.
-type PointKey = (u32, u32, [u64; 9], i8);
+/// The key of a new point: edge end ids (smaller first), plane id, kept side.
+type PointKey = (u32, u32, u32, i8);
 
 /// Builds a mesh in which chosen cells are replaced by pieces. See the module docs.
 #[derive(Debug)]
@@ -81,7 +89,12 @@ pub struct Splitter<'m> {
     new_points: Vec<NewPoint>,
     pieces: Vec<Piece>,
     dead: Vec<bool>,
-    dedupe: HashMap<PointKey, u32>,
+    /// New points by edge and plane (several when one did not lie in a later cell).
+    dedupe: HashMap<PointKey, Vec<u32>>,
+    /// Plane ids by the plane's three points in a fixed order (either orientation).
+    plane_ids: HashMap<[u64; 9], u32>,
+    /// The planes by id, as first given.
+    planes: Vec<Plane>,
     splits: usize,
 }
 
@@ -131,13 +144,14 @@ fn lerp(a: [f64; 3], b: [f64; 3], s: f64) -> [f64; 3] {
     ]
 }
 
-/// Bit patterns of the plane's coordinates (−0 read as +0), for keys.
-fn plane_bits(plane: &Plane) -> [u64; 9] {
+/// A key of the plane through three points that does not depend on their order: the bit
+/// patterns of the points (−0 read as +0), sorted.
+fn plane_key(plane: &Plane) -> [u64; 9] {
+    let mut pts = plane.map(|p| p.map(|c| (c + 0.0).to_bits()));
+    pts.sort_unstable();
     let mut k = [0u64; 9];
-    for (i, p) in plane.iter().enumerate() {
-        for (j, &c) in p.iter().enumerate() {
-            k[3 * i + j] = (c + 0.0).to_bits();
-        }
+    for (i, p) in pts.iter().enumerate() {
+        k[3 * i..3 * i + 3].copy_from_slice(p);
     }
     k
 }
@@ -246,6 +260,8 @@ impl<'m> Splitter<'m> {
             pieces: Vec::new(),
             dead: vec![false; mesh.num_cells()],
             dedupe: HashMap::new(),
+            plane_ids: HashMap::new(),
+            planes: Vec::new(),
             splits: 0,
         }
     }
@@ -335,6 +351,64 @@ impl<'m> Splitter<'m> {
         }
     }
 
+    fn intern(&mut self, plane: &Plane) -> u32 {
+        let key = plane_key(plane);
+        if let Some(&id) = self.plane_ids.get(&key) {
+            return id;
+        }
+        let id = self.planes.len() as u32;
+        self.planes.push(*plane);
+        self.plane_ids.insert(key, id);
+        id
+    }
+
+    fn side_with(&self, v: u32, plane: &Plane, pid: Option<u32>) -> Orientation {
+        let n = self.mesh.num_points();
+        if let (Some(id), Some(np)) = (pid, (v as usize).checked_sub(n)) {
+            if self.new_points[np].on.binary_search(&id).is_ok() {
+                return Orientation::Zero;
+            }
+        }
+        orient3d(plane[0], plane[1], plane[2], self.point(v))
+    }
+
+    /// The side of the plane that point `v` is on in the geometry without rounding:
+    /// [`Orientation::Zero`] for a new point made on this plane (by a cut with it, or on an
+    /// edge lying in it — planes are recognised by their three points, in any order), the
+    /// exact [`orient3d`] sign of the stored point otherwise. Every split decides sides this
+    /// way, so a plane that made a point never cuts a piece again through that point's
+    /// rounding error.
+    ///
+    /// # Panics
+    /// If `v >= num_points()`.
+    #[must_use]
+    pub fn side(&self, v: u32, plane: &Plane) -> Orientation {
+        self.side_with(v, plane, self.plane_ids.get(&plane_key(plane)).copied())
+    }
+
+    /// [`Splitter::side`] of the four vertices of cell-or-piece `id`.
+    ///
+    /// # Panics
+    /// If `id >= num_ids()`.
+    #[must_use]
+    pub fn sides(&self, id: u32, plane: &Plane) -> [Orientation; 4] {
+        let pid = self.plane_ids.get(&plane_key(plane)).copied();
+        self.vertices(id).map(|v| self.side_with(v, plane, pid))
+    }
+
+    /// The planes point `v` lies on without rounding (empty for input points).
+    ///
+    /// # Panics
+    /// If `v >= num_points()`.
+    pub fn planes_of(&self, v: u32) -> impl Iterator<Item = &Plane> + '_ {
+        let n = self.mesh.num_points();
+        let on: &[u32] = match (v as usize).checked_sub(n) {
+            Some(k) => &self.new_points[k].on,
+            None => &[],
+        };
+        on.iter().map(|&id| &self.planes[id as usize])
+    }
+
     /// Cuts cell-or-piece `id` by the plane through a, b, c (exact side tests of its
     /// vertices with [`orient3d`]). Returns the ids of the pieces on the negative side and on
     /// the positive side; a cell the plane does not cross (all vertices on one closed side)
@@ -371,8 +445,8 @@ impl<'m> Splitter<'m> {
         if orient3d(x[0], x[1], x[2], x[3]) != Orientation::Positive {
             return Ok((vec![id], Vec::new()));
         }
-        let [a, b, c] = plane;
-        let s = x.map(|p| sign(orient3d(a, b, c, p)));
+        let pid = self.intern(&plane);
+        let s = verts.map(|v| sign(self.side_with(v, &plane, Some(pid))));
         let Some((perm, cut)) = canonical(s) else {
             // Not crossed: every vertex on one closed side.
             return Ok(if s.iter().any(|&v| v > 0) {
@@ -394,7 +468,8 @@ impl<'m> Splitter<'m> {
             Cut::Edge => &[(0, 1)],
             Cut::Pyramid => &[(0, 1), (0, 2)],
         };
-        let q = self.cut_points(&x, &s, v, edges, &plane, sign(keep));
+        let root = self.parent(id);
+        let q = self.cut_points(&x, &s, v, edges, (&plane, pid), sign(keep), root);
         // Pieces with their side, in the canonical labelling (positive by construction).
         let mut pieces: Vec<([u32; 4], i8)> = Vec::with_capacity(6);
         match cut {
@@ -424,15 +499,22 @@ impl<'m> Splitter<'m> {
                 }
             }
         }
-        // Drop pieces that rounding made flat or inverted.
-        pieces.retain(|(t, _)| {
+        // A piece that rounding made flat or inverted (the plane passes within rounding
+        // distance of a vertex): no split; the cell stays whole on the side holding most of
+        // it.
+        let flat = pieces.iter().any(|(t, _)| {
             let [p0, p1, p2, p3] = t.map(|i| self.point(i));
-            orient3d(p0, p1, p2, p3) == Orientation::Positive
+            orient3d(p0, p1, p2, p3) != Orientation::Positive
         });
-        let has = |side: i8| pieces.iter().any(|&(_, s)| s == side);
-        if !has(-1) || !has(1) {
-            // One side is thinner than the rounding: the cell stays whole on the other.
-            return Ok(if has(1) {
+        if flat {
+            let vol = |side: i8| {
+                pieces
+                    .iter()
+                    .filter(|&&(_, s)| s == side)
+                    .map(|(t, _)| tetvis_mesh::tet_volume(t.map(|i| self.point(i))))
+                    .sum::<f64>()
+            };
+            return Ok(if vol(1) > vol(-1) {
                 (Vec::new(), vec![id])
             } else {
                 (vec![id], Vec::new())
@@ -457,24 +539,48 @@ impl<'m> Splitter<'m> {
 
     /// The point ids on `edges` (pairs of canonical slots of `v`) cut by `plane`, made or
     /// found. `x` and `s` are the cell's coordinates and signs in its stored order.
+    #[allow(clippy::too_many_arguments)]
     fn cut_points(
         &mut self,
         x: &[[f64; 3]; 4],
         s: &[i8; 4],
         v: [u32; 4],
         edges: &[(usize, usize)],
-        plane: &Plane,
+        (plane, pid): (&Plane, u32),
         keep: i8,
+        root: u32,
     ) -> [u32; 4] {
-        let bits = plane_bits(plane);
+        // Where a point of this cut may lie: in the closed cell, on the closed kept side.
+        let ok = |p: [f64; 3]| {
+            FACE_VERTICES
+                .iter()
+                .all(|f| orient3d(x[f[0]], x[f[1]], x[f[2]], p) != Orientation::Positive)
+                && (keep == 0 || {
+                    let sp = sign(orient3d(plane[0], plane[1], plane[2], p));
+                    sp == 0 || sp == keep
+                })
+        };
+        // The input cell's face planes: a point on an edge lying in one lies in it.
+        let rx = self.cell(root);
+        let root_faces: [(Plane, u32); 4] = std::array::from_fn(|f| {
+            let h = FACE_VERTICES[f].map(|i| rx[i]);
+            (h, self.intern(&h))
+        });
         let mut out = [0u32; 4];
         // (slot in `out`, key, raw point) of the points still to make.
         let mut fresh: Vec<(usize, PointKey, NewPoint)> = Vec::new();
         let mut raw = [[0.0f64; 3]; 4];
         for (k, &(i, j)) in edges.iter().enumerate() {
             let (lo, hi) = (v[i].min(v[j]), v[i].max(v[j]));
-            let key = (lo, hi, bits, keep);
-            if let Some(&id) = self.dedupe.get(&key) {
+            let key = (lo, hi, pid, keep);
+            // A point made for another cell is shared only if it lies in this one too:
+            // then the pieces are conforming and still never overlap a neighbour.
+            let found = self.dedupe.get(&key).and_then(|ids| {
+                ids.iter()
+                    .copied()
+                    .find(|&id| ok(self.new_points[id as usize - self.mesh.num_points()].pos))
+            });
+            if let Some(id) = found {
                 out[k] = id;
                 raw[k] = self.point(id);
                 continue;
@@ -493,6 +599,23 @@ impl<'m> Splitter<'m> {
                 lerp(q, p, 1.0 - t)
             };
             raw[k] = pos;
+            // The planes the point lies on: this one, those both ends lie on.
+            let mut on = vec![pid];
+            let n = self.mesh.num_points();
+            if let (Some(a), Some(b)) = ((lo as usize).checked_sub(n), (hi as usize).checked_sub(n))
+            {
+                let (oa, ob) = (&self.new_points[a].on, &self.new_points[b].on);
+                on.extend(oa.iter().filter(|id| ob.binary_search(id).is_ok()));
+            }
+            for (h, fid) in &root_faces {
+                if self.side_with(lo, h, Some(*fid)) == Orientation::Zero
+                    && self.side_with(hi, h, Some(*fid)) == Orientation::Zero
+                {
+                    on.push(*fid);
+                }
+            }
+            on.sort_unstable();
+            on.dedup();
             fresh.push((
                 k,
                 key,
@@ -500,54 +623,47 @@ impl<'m> Splitter<'m> {
                     pos,
                     ends: [lo, hi],
                     t,
+                    on,
                 },
             ));
         }
-        if !fresh.is_empty() {
-            // A point strictly inside the part to be kept (or the cell): the average of the
-            // part's vertices.
-            let mut g = [0.0f64; 3];
-            let mut count = 0.0;
-            let mut add = |p: [f64; 3]| {
-                g = [g[0] + p[0], g[1] + p[1], g[2] + p[2]];
-                count += 1.0;
-            };
-            for (xi, &si) in x.iter().zip(s) {
-                if keep == 0 || si == keep || si == 0 {
-                    add(*xi);
-                }
+        if fresh.is_empty() {
+            return out;
+        }
+        // A point strictly inside the part to be kept (or the cell): the average of the
+        // part's vertices.
+        let mut g = [0.0f64; 3];
+        let mut count = 0.0;
+        let mut add = |p: [f64; 3]| {
+            g = [g[0] + p[0], g[1] + p[1], g[2] + p[2]];
+            count += 1.0;
+        };
+        for (xi, &si) in x.iter().zip(s) {
+            if keep == 0 || si == keep || si == 0 {
+                add(*xi);
             }
-            if keep != 0 {
-                raw[..edges.len()].iter().for_each(|&p| add(p));
-            }
-            let g = g.map(|c| c / count);
-            let ok = |p: [f64; 3]| {
-                FACE_VERTICES
-                    .iter()
-                    .all(|f| orient3d(x[f[0]], x[f[1]], x[f[2]], p) != Orientation::Positive)
-                    && (keep == 0 || {
-                        let sp = sign(orient3d(plane[0], plane[1], plane[2], p));
-                        sp == 0 || sp == keep
-                    })
-            };
-            for (k, key, mut np) in fresh {
-                if !ok(np.pos) {
-                    // Steps 2^-52, 2^-50, …, 1 towards g: the first that lands inside.
-                    let mut step = f64::EPSILON;
-                    while step <= 1.0 {
-                        let cand = lerp(np.pos, g, step);
-                        if ok(cand) {
-                            np.pos = cand;
-                            break;
-                        }
-                        step *= 4.0;
+        }
+        if keep != 0 {
+            raw[..edges.len()].iter().for_each(|&p| add(p));
+        }
+        let g = g.map(|c| c / count);
+        for (k, key, mut np) in fresh {
+            if !ok(np.pos) {
+                // Steps 2^-52, 2^-50, …, 1 towards g: the first that lands inside.
+                let mut step = f64::EPSILON;
+                while step <= 1.0 {
+                    let cand = lerp(np.pos, g, step);
+                    if ok(cand) {
+                        np.pos = cand;
+                        break;
                     }
+                    step *= 4.0;
                 }
-                let id = (self.mesh.num_points() + self.new_points.len()) as u32;
-                self.new_points.push(np);
-                self.dedupe.insert(key, id);
-                out[k] = id;
             }
+            let id = (self.mesh.num_points() + self.new_points.len()) as u32;
+            self.new_points.push(np);
+            self.dedupe.entry(key).or_default().push(id);
+            out[k] = id;
         }
         out
     }
@@ -833,6 +949,44 @@ mod tests {
     }
 
     #[test]
+    fn a_plane_never_cuts_its_own_points_again() {
+        let mut rng = Rng(3);
+        for _ in 0..100 {
+            let t: Tet = [rng.point(), rng.point(), rng.point(), rng.point()];
+            if orient3d(t[0], t[1], t[2], t[3]) == Orientation::Zero {
+                continue;
+            }
+            let m = one_tet(t);
+            let mut s = Splitter::new(&m);
+            let plane: Plane = [rng.point(), rng.point(), rng.point()];
+            let (neg, pos) = s
+                .split_toward(0, plane, Orientation::Positive)
+                .expect("split");
+            // The same plane, given by its points in another order, finds every piece on one
+            // closed side, and leaves it whole.
+            let again = [plane[1], plane[2], plane[0]];
+            for (side, ids) in [(Orientation::Negative, &neg), (Orientation::Positive, &pos)] {
+                for &id in ids {
+                    let sides = s.sides(id, &again);
+                    assert!(sides.iter().all(|&o| o == side || o == Orientation::Zero));
+                    let (a, b) = s.split(id, again).expect("split");
+                    assert!(s.is_live(id));
+                    assert_eq!(a.len() + b.len(), 1);
+                }
+            }
+            // Its new points lie on it.
+            for id in neg.iter().chain(&pos) {
+                for v in s.vertices(*id) {
+                    if v as usize >= m.num_points() {
+                        assert_eq!(s.side(v, &plane), Orientation::Zero);
+                        assert!(s.planes_of(v).any(|h| plane_key(h) == plane_key(&plane)));
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn dead_ids_are_errors() {
         let m = one_tet(corner());
         let mut s = Splitter::new(&m);
@@ -875,8 +1029,8 @@ mod tests {
     }
 
     #[test]
-    fn fields_are_carried_and_the_mesh_stays_conforming() {
-        let (m, g, c) = linear_mesh(200, 3);
+    fn fields_are_carried_and_pieces_never_overlap() {
+        let (m, g, c) = linear_mesh(50, 3);
         let mut s = Splitter::new(&m);
         // Cut every cell by one plane, then every live piece by a second one.
         let p1: Plane = [[0.5, 0.0, 0.0], [0.4, 1.0, 0.1], [0.6, 0.2, 1.0]];
@@ -902,27 +1056,30 @@ mod tests {
         assert!(out.degenerate_cells().is_empty());
         let report = out.validate();
         assert!(report.is_valid(), "{}", report.summary());
-        // Volume and boundary area are those of the input: the cut faces match up.
+        // The volume is the input's, and no two cells overlap (exactly): pieces stay in
+        // their cells, and cells of different parents never share a point that lies
+        // outside one of them.
         let vol = |mm: &TetMesh| {
             (0..mm.num_cells())
                 .map(|i| mm.cell_volume(tetvis_mesh::CellId(i as u32)))
                 .sum::<f64>()
         };
         assert!((vol(out) - vol(&m)).abs() < 1e-12 * vol(&m));
-        let area = |mm: &TetMesh| {
-            mm.adjacency()
-                .boundary_faces()
-                .iter()
-                .map(|f| {
-                    let cell = mm.cells()[f.cell.index()];
-                    let [i, j, k] =
-                        FACE_VERTICES[f.local as usize].map(|l| mm.points()[cell[l] as usize]);
-                    let n = cross(sub(j, i), sub(k, i));
-                    dot(n, n).sqrt() / 2.0
-                })
-                .sum::<f64>()
+        let view = crate::View::Orthographic {
+            direction: [0.3, -0.2, 1.0],
         };
-        assert!((area(out) - area(&m)).abs() < 1e-9 * area(&m));
+        let cells: Vec<Tet> = (0..out.num_cells())
+            .map(|i| out.cell_points(tetvis_mesh::CellId(i as u32)))
+            .collect();
+        for i in 0..cells.len() {
+            for j in i + 1..cells.len() {
+                assert_ne!(
+                    crate::occlusion::occlusion(&view, &cells[i], &cells[j]),
+                    crate::occlusion::Occlusion::Intersecting,
+                    "cells {i} and {j} overlap"
+                );
+            }
+        }
         // The linear field is reproduced at every point, new ones included.
         let f = out.point_data().get("f").expect("f");
         let xf = out.point_data().get("x").expect("x");
