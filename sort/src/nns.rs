@@ -43,7 +43,7 @@
 use std::collections::{BTreeSet, HashSet};
 
 use tetvis_mesh::ids::FACE_VERTICES;
-use tetvis_mesh::predicates::Orientation;
+use tetvis_mesh::predicates::{orient3d, Orientation};
 use tetvis_mesh::TetMesh;
 
 use crate::occlusion::{occlusion, Occlusion};
@@ -93,7 +93,7 @@ pub struct NnsResult {
     pub splits: usize,
     /// Input cells that were split (one or more times).
     pub split_cells: usize,
-    /// Calls of [`occlusion`].
+    /// Pairs tested (by a shared or separating face plane, or by [`occlusion`]).
     pub comparisons: u64,
     /// Pairs left without a correct order: pieces of intersecting cells that occupy the
     /// same space, or pairs no face plane could cut into parts thicker than the rounding.
@@ -170,7 +170,10 @@ impl Grid {
 struct Screen {
     boxes: Vec<(u8, [f64; 4])>,
     grids: Vec<Grid>,
+    /// Items per bin, by far depth (farthest first) once built.
     bins: Vec<Vec<u32>>,
+    /// Per bin, how many leading entries are known to have left the list.
+    bin_start: Vec<u32>,
     wide: Vec<u32>,
 }
 
@@ -474,6 +477,8 @@ struct Nns<'s, 'm> {
     comparisons: u64,
     unordered: usize,
     max_splits: usize,
+    /// Whether the bins are in depth order yet.
+    bins_sorted: bool,
 }
 
 impl Nns<'_, '_> {
@@ -525,14 +530,35 @@ impl Nns<'_, '_> {
             self.screen.wide.push(slot as u32);
             return;
         }
+        let key = (self.items[slot].key, slot as u32);
         for (face, (u0, u1, v0, v1)) in ranges {
             let g = &self.screen.grids[face];
             for iv in v0..=v1 {
                 for iu in u0..=u1 {
-                    self.screen.bins[g.base + iv * g.nu + iu].push(slot as u32);
+                    let b = g.base + iv * g.nu + iu;
+                    let bin = &mut self.screen.bins[b];
+                    if self.bins_sorted {
+                        // Keep the bin in depth order (pieces made by splits).
+                        let items = &self.items;
+                        let at = bin.partition_point(|&q| (items[q as usize].key, q) < key);
+                        bin.insert(at, slot as u32);
+                        let start = &mut self.screen.bin_start[b];
+                        *start = (*start).min(at as u32);
+                    } else {
+                        bin.push(slot as u32);
+                    }
                 }
             }
         }
+    }
+
+    /// Sorts every bin by far depth, farthest first (once, after the first registration).
+    fn sort_bins(&mut self) {
+        let items = &self.items;
+        for bin in &mut self.screen.bins {
+            bin.sort_unstable_by_key(|&q| (items[q as usize].key, q));
+        }
+        self.bins_sorted = true;
     }
 
     /// Builds one grid per face from the boxes of the items made so far.
@@ -608,6 +634,7 @@ impl Nns<'_, '_> {
             self.screen.grids.push(grid);
         }
         self.screen.bins = vec![Vec::new(); base];
+        self.screen.bin_start = vec![0; base];
     }
 
     /// The in-list items that head `p` could hide by the prefilters, in list order.
@@ -661,9 +688,20 @@ impl Nns<'_, '_> {
                 let (u0, u1, v0, v1) = g.cell_range(b);
                 for iv in v0..=v1 {
                     for iu in u0..=u1 {
-                        let bin = &mut screen.bins[g.base + iv * g.nu + iu];
-                        bin.retain(|&q| items[q as usize].state == State::InList);
-                        for &q in bin.iter() {
+                        let b = g.base + iv * g.nu + iu;
+                        let bin = &screen.bins[b];
+                        let start = &mut screen.bin_start[b];
+                        while bin
+                            .get(*start as usize)
+                            .is_some_and(|&q| items[q as usize].state != State::InList)
+                        {
+                            *start += 1;
+                        }
+                        for &q in &bin[*start as usize..] {
+                            // Farthest first: the rest cannot be behind p's near end.
+                            if items[q as usize].hi <= p_lo {
+                                break;
+                            }
                             take(q, stamp);
                         }
                     }
@@ -677,6 +715,51 @@ impl Nns<'_, '_> {
             }
         }
         out.sort_unstable_by_key(|&q| (items[q as usize].key, q));
+    }
+
+    /// A cheap exact answer to "does `p` hide part of `q`", from the face planes of the two
+    /// (points shared by id count as on the plane, without a predicate call): `Some(false)`
+    /// when a face plane separates them with the viewer not on `p`'s side; `Some(true)` when
+    /// they share a whole face with the viewer strictly on `p`'s side (a ray through the
+    /// face meets `p`, then `q`); `None` when [`occlusion`] must decide.
+    fn face_test(&self, p: usize, q: usize) -> Option<bool> {
+        let (ip, iq) = (self.items[p].id, self.items[q].id);
+        let (vp, vq) = (self.sp.vertices(ip), self.sp.vertices(iq));
+        let (xp, xq) = (&self.items[p].x, &self.items[q].x);
+        for (owner, ov, other, otv, owner_is_p) in [(xp, vp, xq, vq, true), (xq, vq, xp, vp, false)]
+        {
+            for face in FACE_VERTICES {
+                let fv = face.map(|i| ov[i]);
+                let h = face.map(|i| owner[i]);
+                // The owner is on the negative side of its outward face plane.
+                let mut shared = 0;
+                let mut separated = true;
+                for (x, v) in other.iter().zip(otv) {
+                    if fv.contains(&v) {
+                        shared += 1;
+                    } else if orient3d(h[0], h[1], h[2], *x) == Orientation::Negative {
+                        separated = false;
+                        break;
+                    }
+                }
+                if !separated {
+                    continue;
+                }
+                let p_side = if owner_is_p {
+                    Orientation::Negative
+                } else {
+                    Orientation::Positive
+                };
+                let viewer = self.view.side(h[0], h[1], h[2]);
+                if viewer != p_side {
+                    return Some(false);
+                }
+                if shared == 3 {
+                    return Some(true);
+                }
+            }
+        }
+        None
     }
 
     fn head(&self) -> Option<usize> {
@@ -899,7 +982,14 @@ impl Nns<'_, '_> {
                     continue;
                 }
                 self.comparisons += 1;
-                let rel = occlusion(&self.view, &self.items[p].x, &self.items[q as usize].x);
+                let rel = match self.face_test(p, q as usize) {
+                    Some(false) => {
+                        passed.push(q);
+                        continue;
+                    }
+                    Some(true) => Occlusion::FirstInFront,
+                    None => occlusion(&self.view, &self.items[p].x, &self.items[q as usize].x),
+                };
                 let rel = match rel {
                     Occlusion::FirstInFront | Occlusion::Intersecting => {
                         let (ip, iq) = (self.items[p].id, self.items[q as usize].id);
@@ -1008,6 +1098,7 @@ pub fn nns(
         comparisons: 0,
         unordered: 0,
         max_splits: opts.max_splits,
+        bins_sorted: false,
     };
     for &id in ids {
         s.add_item(id, false);
@@ -1016,6 +1107,7 @@ pub fn nns(
     for slot in 0..s.items.len() {
         s.register(slot);
     }
+    s.sort_bins();
     s.run()?;
     let mut order = std::mem::take(&mut s.order);
     if opts.direction == Direction::FrontToBack {
@@ -1067,7 +1159,6 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
     use tetvis_mesh::delaunay::{samples, triangulate, Options};
-    use tetvis_mesh::predicates::orient3d;
     use tetvis_mesh::tet_volume;
 
     type Tet = [[f64; 3]; 4];
@@ -1552,6 +1643,45 @@ mod tests {
         ) {
             let m = soup(&tets, false);
             check_overlapping(&m, &view);
+        }
+    }
+}
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use tetvis_mesh::delaunay::{samples, triangulate, Options};
+
+    /// Prints timings (run with `--release --ignored --nocapture`); asserts nothing about time.
+    #[test]
+    #[ignore = "timing run"]
+    fn nns_timings() {
+        for n in [1_600usize, 16_000] {
+            let m = triangulate(&samples::uniform(n, 9), &Options::DEFAULT)
+                .expect("triangulate")
+                .mesh;
+            for view in [
+                View::Perspective {
+                    eye: [0.5, -2.0, 0.7],
+                },
+                View::Perspective {
+                    eye: [0.4, 0.5, 0.6],
+                },
+                View::Orthographic {
+                    direction: [0.3, 1.0, -0.2],
+                },
+            ] {
+                let t = std::time::Instant::now();
+                let (order, res) = nns_mesh(&m, &view, &NnsOptions::default()).expect("nns");
+                eprintln!(
+                    "{} cells {view:?}: {:.3} s, splits {}, comparisons {}, unordered {}, out {}",
+                    m.num_cells(),
+                    t.elapsed().as_secs_f64(),
+                    res.splits,
+                    res.comparisons,
+                    res.unordered_pairs,
+                    order.cells.len()
+                );
+            }
         }
     }
 }
