@@ -1,10 +1,11 @@
 //! Newell–Newell–Sancha with cell splitting, for sets of cells without adjacency.
 //!
 //! Stein, Becker and Max ("Sorting and hardware assisted rendering for volume visualization",
-//! VolVis 1994) applied Newell, Newell and Sancha's list-priority algorithm to cells, with
-//! the pairwise test corrected by Williams, Max and Stein (1998). Here the pairwise test is
-//! the exact relation [`occlusion`]: the only question asked of a pair (P, Q) is "does P
-//! hide part of Q", i.e. does some ray from the viewer meet the interiors of both, P first.
+//! VolVis 1994) applied Newell, Newell and Sancha's list-priority algorithm to cells; their
+//! pairwise comparison was corrected by Williams, Max and Stein (1998). Here the pairwise
+//! test is exact, and it is the only question asked of a pair (P, Q): "does P hide part of
+//! Q", i.e. does some ray from the viewer meet the interiors of both, P first
+//! ([`occlusion`], after a cheaper exact face-plane test).
 //!
 //! # The algorithm (back to front)
 //! 1. Each cell gets a depth range ([`View::depth`] of its vertices; for a perspective view
@@ -13,30 +14,46 @@
 //! 2. Take the head P. Every cell Q still in the list that P could hide — Q's far depth
 //!    beyond P's near depth, and their screen extents overlapping — is tested. If P hides
 //!    part of Q, Q must be drawn first: Q moves to the head and is *marked*. When the head
-//!    hides no one it is output.
-//! 3. If the head P hides a marked Q, the moved cells form a cycle Q → … → P → Q (each hides
-//!    the next). One of its cells is split by a face plane of its neighbour in the cycle, a
-//!    plane with the viewer on the side that makes one piece impossible to be in front of
-//!    (or behind) that neighbour; of those, the plane cutting its cell most evenly is used.
-//!    The pieces join the list by depth and the marks are cleared.
+//!    hides no one it is output. Results already known for the head are not asked again.
+//! 3. If the head P hides a marked Q, the moved cells form a real cycle Q → … → P → Q (each
+//!    hides the next; the relation is exact). A member is split by a face plane of an
+//!    *input* cell of the cycle, preferably one with the viewer on the side that makes a
+//!    piece lose its edge of the cycle, and of those the one cutting most evenly (see
+//!    `split_cycle`). The pieces join the list by depth and the marks are cleared.
 //! 4. Cells whose interiors intersect (cells of different meshes) are split by face planes
-//!    of each other's *input* cell until every piece is outside the other input cell or
-//!    inside it. Two pieces that lie inside both input cells occupy the same space: no order
-//!    of them is right, and they are left as they are (counted in
-//!    [`NnsResult::unordered_pairs`]). Pieces of one input cell never need splitting from
-//!    each other.
+//!    of each other's input cell, until each piece is outside the other input cell or
+//!    inside it. Pieces of two input cells that lie inside both occupy the same space: no
+//!    order of them is right, and they are left unordered (counted in
+//!    [`NnsResult::unordered_pairs`]).
 //!
-//! A plane must cut its cell into two parts each at least about 10⁻⁹ of the cell's diameter
-//! thick (with exact side tests); otherwise the pair is left unordered and counted. Splits
-//! are bounded by [`NnsOptions::max_splits`].
+//! Every plane used is a face plane of an input cell, and the [`Splitter`] knows which
+//! planes each new point lies on, so a lineage is cut at most once by each plane and the
+//! splitting ends: once no such plane cuts a cycle's members, the cycle cannot exist (the
+//! arrangement of planes is acyclic, and so are the pieces of one input cell). A cut must
+//! leave every vertex exactly on the plane or off it by more than about 10⁻⁹ of the cell's
+//! size (no rounding-size slivers); when no plane qualifies the pair is left unordered and
+//! counted. Splits are bounded by [`NnsOptions::max_splits`].
+//!
+//! # Rounding
+//! New points are rounded, so a piece may poke a few ulps across the plane it was cut by.
+//! When [`occlusion`] finds a pair intersecting or in front because of such a poke, the
+//! pair is decided as the geometry without rounding has it: by a face plane of the input
+//! cells, or a plane the vertices were made on, that separates the two by
+//! [`Splitter::sides`] (which counts points made on a plane as on it). For cells that were
+//! not split this agrees with [`occlusion`] exactly. The order is exact for those pieces
+//! without rounding; the split mesh, as stored, may differ from it in regions a few ulps
+//! thick.
 //!
 //! # Finding the pairs
 //! Screen extents are boxes: for an orthographic view, of x × v (invariant along the
 //! direction v); for a perspective view, of the central projections onto the six faces of
 //! a cube around the eye (a cell with a vertex behind a face's plane covers the whole face).
-//! Boxes are binned in a grid per face, so each head looks at the cells of a few bins, not
-//! at every cell in its depth window; every prefilter is widened by a rounding bound, so it
-//! never drops a pair that [`occlusion`] would order.
+//! Boxes are binned in a grid per face, each bin kept in depth order, so each head looks at
+//! the cells of a few bins, and within them only at those its depth window reaches; every
+//! prefilter is widened by a rounding bound, so it never drops a pair that [`occlusion`]
+//! would order. Typical meshes cost a few dozen pair tests per cell (about 25 µs a cell on
+//! a 100k-cell Delaunay mesh); cells that all overlap one another cost like the arrangement
+//! of their face planes.
 //!
 //! The output is deterministic: no hashing order, no threads.
 
@@ -49,6 +66,7 @@ use tetvis_mesh::TetMesh;
 use crate::occlusion::{occlusion, Occlusion};
 use crate::report::Order;
 use crate::split::{Plane, Splitter};
+use crate::verify::geom::{cross, dot, sub};
 use crate::view::{Direction, View};
 use crate::SortError;
 
@@ -175,22 +193,6 @@ struct Screen {
     /// Per bin, how many leading entries are known to have left the list.
     bin_start: Vec<u32>,
     wide: Vec<u32>,
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 fn max_abs(p: [f64; 3]) -> f64 {
@@ -378,33 +380,30 @@ fn cut_score(sp: &Splitter, id: u32, x: &[[f64; 3]; 4], h: &Plane) -> Option<f64
     Some(tp.min(tn) / diam)
 }
 
-/// Whether cell-or-piece `id` (coordinates `x`) lies on the closed outer side of one face
-/// plane of the positive tetrahedron `r` (sides by [`Splitter::sides`], or up to the
-/// rounding floor).
-fn outside_of(sp: &Splitter, id: u32, x: &[[f64; 3]; 4], r: &[[f64; 3]; 4]) -> bool {
-    (0..4).any(|f| {
-        let h = face_plane(r, f);
-        let s = sp.sides(id, &h);
-        if !s.contains(&Orientation::Negative) {
-            return true;
-        }
-        let (floor, _) = thickness_floor(x, &h);
-        distances(x, &h).is_some_and(|d| d.iter().all(|&di| di >= -floor))
-    })
+/// Whether every vertex of cell-or-piece `id` (coordinates `x`) is on the closed `side` of
+/// plane `h`: by [`Splitter::sides`], or up to the rounding floor.
+fn all_on_side(sp: &Splitter, id: u32, x: &[[f64; 3]; 4], h: &Plane, side: Orientation) -> bool {
+    if !sp.sides(id, h).contains(&side.reversed()) {
+        return true;
+    }
+    let (floor, _) = thickness_floor(x, h);
+    let sign = if side == Orientation::Positive {
+        1.0
+    } else {
+        -1.0
+    };
+    distances(x, h).is_some_and(|d| d.iter().all(|&di| sign * di >= -floor))
 }
 
-/// Whether cell-or-piece `id` (coordinates `x`) lies in the closed positive tetrahedron
-/// `r` (sides by [`Splitter::sides`], or up to the rounding floor).
+/// Whether cell-or-piece `id` (coordinates `x`) lies on the closed outer side of a face plane
+/// of the positive tetrahedron `r`.
+fn outside_of(sp: &Splitter, id: u32, x: &[[f64; 3]; 4], r: &[[f64; 3]; 4]) -> bool {
+    (0..4).any(|f| all_on_side(sp, id, x, &face_plane(r, f), Orientation::Positive))
+}
+
+/// Whether cell-or-piece `id` (coordinates `x`) lies in the closed positive tetrahedron `r`.
 fn inside_of(sp: &Splitter, id: u32, x: &[[f64; 3]; 4], r: &[[f64; 3]; 4]) -> bool {
-    (0..4).all(|f| {
-        let h = face_plane(r, f);
-        let s = sp.sides(id, &h);
-        if !s.contains(&Orientation::Positive) {
-            return true;
-        }
-        let (floor, _) = thickness_floor(x, &h);
-        distances(x, &h).is_none_or(|d| d.iter().all(|&di| di <= floor))
-    })
+    (0..4).all(|f| all_on_side(sp, id, x, &face_plane(r, f), Orientation::Negative))
 }
 
 /// The relation of cells-or-pieces `p` and `q` in the geometry without rounding, for a pair
@@ -1163,16 +1162,7 @@ mod tests {
 
     type Tet = [[f64; 3]; 4];
 
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
+    use crate::verify::geom::Uniform as Rng;
 
     /// The cells an order refers to, with their input cell.
     fn ordered_cells(mesh: &TetMesh, order: &Order) -> (Vec<Tet>, Vec<u32>) {
@@ -1215,7 +1205,7 @@ mod tests {
     /// each, cells met one after the other must be drawn farthest first. Returns the number
     /// of ordered pairs seen on rays.
     fn ray_check(view: &View, cells: &[Tet], per_cell: usize) -> usize {
-        let mut rng = Rng(99);
+        let mut rng = Rng::new(99);
         let mut seen = 0;
         for c in cells {
             for _ in 0..per_cell {
@@ -1275,7 +1265,7 @@ mod tests {
 
     /// Three long thin tetrahedra, the sides of a triangle extended past its corners, each
     /// rising along its length: seen from above, each lies over the next.
-    fn sticks() -> TetMesh {
+    pub(super) fn sticks() -> TetMesh {
         let c = [[0.0, 0.0], [2.0, 0.0], [1.0, 3f64.sqrt()]];
         let (ext, w) = (0.5, 0.08);
         let mut pts = Vec::new();
@@ -1338,6 +1328,14 @@ mod tests {
             let (cells, _) = ordered_cells(&m, &order);
             assert!(exact_check(&view, &cells).is_empty());
             assert!(ray_check(&view, &cells, 200) > 0);
+            // The crate's verifier agrees (every pair, and sampled rays).
+            let opts = crate::verify::VerifyOptions {
+                pairs: crate::verify::OverlapPairs::All,
+                ..Default::default()
+            };
+            let v = crate::verify::verify_mesh(&split.mesh, &order.cells, &view, &opts)
+                .expect("verify");
+            assert!(v.ok(), "{:?}", v.violation);
             // The pieces fill the sticks.
             let vol: f64 = cells.iter().map(|t| tet_volume(*t)).sum();
             let want: f64 = c.iter().map(|t| tet_volume(*t)).sum();
@@ -1397,7 +1395,7 @@ mod tests {
     #[test]
     fn delaunay_meshes_need_no_split() {
         let m = delaunay(60, 4);
-        let mut rng = Rng(5);
+        let mut rng = Rng::new(5);
         for k in 0..8 {
             let p = [rng.next(), rng.next(), rng.next()];
             let view = match k % 4 {
@@ -1418,6 +1416,9 @@ mod tests {
             if k < 2 {
                 ray_check(&view, &cells, 3);
             }
+            let v = crate::verify::verify_mesh(&m, &order.cells, &view, &Default::default())
+                .expect("verify");
+            assert!(v.ok(), "{:?}", v.violation);
             // Front to back is the reverse.
             let opts = NnsOptions {
                 direction: Direction::FrontToBack,
@@ -1428,6 +1429,57 @@ mod tests {
             back.reverse();
             assert_eq!(back, order.cells);
             assert_eq!(rev.direction, Direction::FrontToBack);
+        }
+    }
+
+    #[test]
+    fn non_convex_meshes_with_holes_need_no_split() {
+        // A Delaunay mesh with a hole in the middle and a notch: a subset of an acyclic
+        // complex is acyclic, but the gaps make face-adjacency orders wrong.
+        let full = delaunay(120, 8);
+        let keep: Vec<[u32; 4]> = full
+            .cells()
+            .iter()
+            .filter(|c| {
+                let x = c.map(|v| full.points()[v as usize]);
+                let g: [f64; 3] =
+                    std::array::from_fn(|k| x.iter().map(|p| p[k]).sum::<f64>() / 4.0);
+                let r2 = (g[0] - 0.5).powi(2) + (g[1] - 0.5).powi(2) + (g[2] - 0.5).powi(2);
+                r2 > 0.06 && !(g[0] > 0.65 && g[1] > 0.65)
+            })
+            .copied()
+            .collect();
+        let m = TetMesh::new(full.points().to_vec(), keep).expect("mesh");
+        for view in [
+            View::Perspective {
+                eye: [0.5, 0.5, 0.5],
+            },
+            View::Perspective {
+                eye: [1.6, 1.5, 0.4],
+            },
+            View::Orthographic {
+                direction: [-1.0, -1.0, 0.1],
+            },
+        ] {
+            let (order, res) = nns_mesh(&m, &view, &NnsOptions::default()).expect("nns");
+            assert_eq!((res.splits, res.unordered_pairs), (0, 0), "{view:?}");
+            let v = crate::verify::verify_mesh(&m, &order.cells, &view, &Default::default())
+                .expect("verify");
+            assert!(v.ok(), "{view:?}: {:?}", v.violation);
+            let (cells, _) = ordered_cells(&m, &order);
+            assert!(exact_check(&view, &cells).is_empty());
+        }
+    }
+
+    /// The pieces (input cell, tetrahedron) have the volume of their input cells.
+    fn assert_fills(m: &TetMesh, pieces: &[(u32, Tet)]) {
+        let mut vol = vec![0.0; m.num_cells()];
+        for (p, t) in pieces {
+            vol[*p as usize] += tet_volume(*t);
+        }
+        for (i, v) in vol.iter().enumerate() {
+            let want = m.cell_volume(tetvis_mesh::CellId(i as u32));
+            assert!((v - want).abs() <= 1e-12 * want, "cell {i}: {v} vs {want}");
         }
     }
 
@@ -1473,14 +1525,12 @@ mod tests {
             "{bad} > {}",
             res.unordered_pairs
         );
-        let mut vol = vec![0.0; m.num_cells()];
-        for &id in &res.order {
-            vol[sp.parent(id) as usize] += tet_volume(sp.cell(id));
-        }
-        for (i, v) in vol.iter().enumerate() {
-            let want = m.cell_volume(tetvis_mesh::CellId(i as u32));
-            assert!((v - want).abs() <= 1e-9 * want, "cell {i}: {v} vs {want}");
-        }
+        let pieces: Vec<(u32, Tet)> = res
+            .order
+            .iter()
+            .map(|&id| (sp.parent(id), sp.cell(id)))
+            .collect();
+        assert_fills(m, &pieces);
         res
     }
 
@@ -1622,14 +1672,17 @@ mod tests {
             prop_assert_eq!(res.unordered_pairs, 0);
             let (cells, parent) = ordered_cells(&m, &order);
             prop_assert!(exact_check(&view, &cells).is_empty());
-            let mut vol = vec![0.0; m.num_cells()];
-            for (c, &p) in cells.iter().zip(&parent) {
-                vol[p as usize] += tet_volume(*c);
-            }
-            for (i, v) in vol.iter().enumerate() {
-                let want = m.cell_volume(tetvis_mesh::CellId(i as u32));
-                prop_assert!((v - want).abs() <= 1e-12 * want);
-            }
+            let sorted = order.split.as_ref().map_or(&m, |s| &s.mesh);
+            let opts = crate::verify::VerifyOptions {
+                pairs: crate::verify::OverlapPairs::All,
+                rays: 200,
+                ..Default::default()
+            };
+            let v = crate::verify::verify_mesh(sorted, &order.cells, &view, &opts)
+                .expect("verify");
+            prop_assert!(v.ok(), "{:?}", v.violation);
+            let pieces: Vec<(u32, Tet)> = parent.iter().copied().zip(cells).collect();
+            assert_fills(&m, &pieces);
         }
 
     }
@@ -1655,6 +1708,19 @@ mod timing {
     #[test]
     #[ignore = "timing run"]
     fn nns_timings() {
+        let m = super::tests::sticks();
+        let view = View::Perspective {
+            eye: [1.0, 0.6, 10.0],
+        };
+        let t = std::time::Instant::now();
+        let (order, res) = nns_mesh(&m, &view, &NnsOptions::default()).expect("nns");
+        eprintln!(
+            "sticks: {:.6} s, splits {}, comparisons {}, pieces {}",
+            t.elapsed().as_secs_f64(),
+            res.splits,
+            res.comparisons,
+            order.cells.len()
+        );
         for n in [1_600usize, 16_000] {
             let m = triangulate(&samples::uniform(n, 9), &Options::DEFAULT)
                 .expect("triangulate")

@@ -57,6 +57,7 @@ use tetvis_mesh::predicates::{orient3d, Orientation};
 use tetvis_mesh::{Field, TetMesh};
 
 use crate::report::SplitMesh;
+use crate::verify::geom::{cross, dot, sub};
 use crate::SortError;
 
 /// A plane through three points, oriented: the side of x is `orient3d(a, b, c, x)`.
@@ -117,22 +118,6 @@ const fn sign(o: Orientation) -> i8 {
         Orientation::Negative => -1,
         Orientation::Zero => 0,
     }
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// `a + s (b − a)`.
@@ -755,19 +740,11 @@ mod tests {
 
     type Tet = [[f64; 3]; 4];
 
-    /// A small deterministic generator for the tests.
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn point(&mut self) -> [f64; 3] {
-            [self.next(), self.next(), self.next()]
-        }
+    // A seeded generator (SplitMix64 through delaunay::samples).
+    use crate::verify::geom::Uniform as Rng;
+
+    fn pt(r: &mut Rng) -> [f64; 3] {
+        [r.next(), r.next(), r.next()]
     }
 
     fn one_tet(t: Tet) -> TetMesh {
@@ -820,7 +797,7 @@ mod tests {
         assert!((vol - pv).abs() <= 1e-12 * pv, "volume {vol} vs {pv}");
         // Random points of the parent away from its boundary lie in exactly one piece,
         // unless they are near a piece boundary.
-        let mut rng = Rng(7);
+        let mut rng = Rng::new(7);
         let all: Vec<u32> = neg.iter().chain(pos).copied().collect();
         for _ in 0..400 {
             let mut w = [rng.next(), rng.next(), rng.next(), rng.next()];
@@ -915,15 +892,15 @@ mod tests {
 
     #[test]
     fn random_cuts_of_random_tets() {
-        let mut rng = Rng(11);
+        let mut rng = Rng::new(11);
         for _ in 0..300 {
-            let t: Tet = [rng.point(), rng.point(), rng.point(), rng.point()];
+            let t: Tet = [pt(&mut rng), pt(&mut rng), pt(&mut rng), pt(&mut rng)];
             if orient3d(t[0], t[1], t[2], t[3]) == Orientation::Zero {
                 continue;
             }
             let m = one_tet(t);
             let t = m.cell_points(tetvis_mesh::CellId(0));
-            let plane: Plane = [rng.point(), rng.point(), rng.point()];
+            let plane: Plane = [pt(&mut rng), pt(&mut rng), pt(&mut rng)];
             let keep = [
                 Orientation::Zero,
                 Orientation::Negative,
@@ -933,7 +910,7 @@ mod tests {
             let (neg, pos) = s.split_toward(0, plane, keep).expect("split");
             check_pieces(&s, &t, &plane, &neg, &pos, sign(keep));
             // Cut the pieces again, and check against the original parent.
-            let plane2: Plane = [rng.point(), rng.point(), rng.point()];
+            let plane2: Plane = [pt(&mut rng), pt(&mut rng), pt(&mut rng)];
             let (mut neg2, mut pos2) = (Vec::new(), Vec::new());
             for id in neg.iter().chain(&pos) {
                 let (a, b) = s.split(*id, plane2).expect("split");
@@ -950,15 +927,15 @@ mod tests {
 
     #[test]
     fn a_plane_never_cuts_its_own_points_again() {
-        let mut rng = Rng(3);
+        let mut rng = Rng::new(3);
         for _ in 0..100 {
-            let t: Tet = [rng.point(), rng.point(), rng.point(), rng.point()];
+            let t: Tet = [pt(&mut rng), pt(&mut rng), pt(&mut rng), pt(&mut rng)];
             if orient3d(t[0], t[1], t[2], t[3]) == Orientation::Zero {
                 continue;
             }
             let m = one_tet(t);
             let mut s = Splitter::new(&m);
-            let plane: Plane = [rng.point(), rng.point(), rng.point()];
+            let plane: Plane = [pt(&mut rng), pt(&mut rng), pt(&mut rng)];
             let (neg, pos) = s
                 .split_toward(0, plane, Orientation::Positive)
                 .expect("split");
