@@ -44,6 +44,14 @@
 //! is on the other side. Point fields are interpolated with the same t along the edge
 //! (the linear interpolant of the parent cell; the move is a few ulps).
 //!
+//! # Sides without rounding
+//! Each new point remembers the planes it lies on without rounding: the plane that made it,
+//! the planes both ends of its edge lie on, and the face planes of its input cell that
+//! contain the edge (planes are recognised by their three points, in any order). Every side
+//! test of a split ([`Splitter::side`]) counts such a point as on the plane, whatever its
+//! rounded coordinates say, so a plane never cuts again through the rounding error of a
+//! point it made, and a piece is classified as the exact geometry has it.
+//!
 //! When a piece would come out flat or inverted once its vertices are rounded (the plane
 //! passes within rounding distance of a vertex), the cell is not split: it is returned whole
 //! on the side holding most of it and stays live ([`Splitter::is_live`] tells). Callers that
@@ -408,8 +416,9 @@ impl<'m> Splitter<'m> {
     }
 
     /// [`Splitter::split`], with the new points placed on the closed `keep` side of the plane
-    /// (checked exactly), so that every piece on that side lies in the closed half-space.
-    /// [`Orientation::Zero`] asks for no side.
+    /// (checked exactly), so that every piece on that side lies in the closed half-space —
+    /// up to the few ulps of a vertex that an earlier cut made on this same plane
+    /// ([`Splitter::side`] counts it on the plane). [`Orientation::Zero`] asks for no side.
     ///
     /// # Errors
     /// As [`Splitter::split`].
