@@ -1,10 +1,11 @@
 //! Newell–Newell–Sancha with cell splitting, for sets of cells without adjacency.
 //!
 //! Stein, Becker and Max ("Sorting and hardware assisted rendering for volume visualization",
-//! VolVis 1994) applied Newell, Newell and Sancha's list-priority algorithm to cells, with
-//! the pairwise test corrected by Williams, Max and Stein (1998). Here the pairwise test is
-//! the exact relation [`occlusion`]: the only question asked of a pair (P, Q) is "does P
-//! hide part of Q", i.e. does some ray from the viewer meet the interiors of both, P first.
+//! VolVis 1994) applied Newell, Newell and Sancha's list-priority algorithm to cells; their
+//! pairwise comparison was corrected by Williams, Max and Stein (1998). Here the pairwise
+//! test is exact, and it is the only question asked of a pair (P, Q): "does P hide part of
+//! Q", i.e. does some ray from the viewer meet the interiors of both, P first
+//! ([`occlusion`], after a cheaper exact face-plane test).
 //!
 //! # The algorithm (back to front)
 //! 1. Each cell gets a depth range ([`View::depth`] of its vertices; for a perspective view
@@ -13,30 +14,46 @@
 //! 2. Take the head P. Every cell Q still in the list that P could hide — Q's far depth
 //!    beyond P's near depth, and their screen extents overlapping — is tested. If P hides
 //!    part of Q, Q must be drawn first: Q moves to the head and is *marked*. When the head
-//!    hides no one it is output.
-//! 3. If the head P hides a marked Q, the moved cells form a cycle Q → … → P → Q (each hides
-//!    the next). One of its cells is split by a face plane of its neighbour in the cycle, a
-//!    plane with the viewer on the side that makes one piece impossible to be in front of
-//!    (or behind) that neighbour; of those, the plane cutting its cell most evenly is used.
-//!    The pieces join the list by depth and the marks are cleared.
+//!    hides no one it is output. Results already known for the head are not asked again.
+//! 3. If the head P hides a marked Q, the moved cells form a real cycle Q → … → P → Q (each
+//!    hides the next; the relation is exact). A member is split by a face plane of an
+//!    *input* cell of the cycle, preferably one with the viewer on the side that makes a
+//!    piece lose its edge of the cycle, and of those the one cutting most evenly (see
+//!    `split_cycle`). The pieces join the list by depth and the marks are cleared.
 //! 4. Cells whose interiors intersect (cells of different meshes) are split by face planes
-//!    of each other's *input* cell until every piece is outside the other input cell or
-//!    inside it. Two pieces that lie inside both input cells occupy the same space: no order
-//!    of them is right, and they are left as they are (counted in
-//!    [`NnsResult::unordered_pairs`]). Pieces of one input cell never need splitting from
-//!    each other.
+//!    of each other's input cell, until each piece is outside the other input cell or
+//!    inside it. Pieces of two input cells that lie inside both occupy the same space: no
+//!    order of them is right, and they are left unordered (counted in
+//!    [`NnsResult::unordered_pairs`]).
 //!
-//! A plane must cut its cell into two parts each at least about 10⁻⁹ of the cell's diameter
-//! thick (with exact side tests); otherwise the pair is left unordered and counted. Splits
-//! are bounded by [`NnsOptions::max_splits`].
+//! Every plane used is a face plane of an input cell, and the [`Splitter`] knows which
+//! planes each new point lies on, so a lineage is cut at most once by each plane and the
+//! splitting ends: once no such plane cuts a cycle's members, the cycle cannot exist (the
+//! arrangement of planes is acyclic, and so are the pieces of one input cell). A cut must
+//! leave every vertex exactly on the plane or off it by more than about 10⁻⁹ of the cell's
+//! size (no rounding-size slivers); when no plane qualifies the pair is left unordered and
+//! counted. Splits are bounded by [`NnsOptions::max_splits`].
+//!
+//! # Rounding
+//! New points are rounded, so a piece may poke a few ulps across the plane it was cut by.
+//! When [`occlusion`] finds a pair intersecting or in front because of such a poke, the
+//! pair is decided as the geometry without rounding has it: by a face plane of the input
+//! cells, or a plane the vertices were made on, that separates the two by
+//! [`Splitter::sides`] (which counts points made on a plane as on it). For cells that were
+//! not split this agrees with [`occlusion`] exactly. The order is exact for those pieces
+//! without rounding; the split mesh, as stored, may differ from it in regions a few ulps
+//! thick.
 //!
 //! # Finding the pairs
 //! Screen extents are boxes: for an orthographic view, of x × v (invariant along the
 //! direction v); for a perspective view, of the central projections onto the six faces of
 //! a cube around the eye (a cell with a vertex behind a face's plane covers the whole face).
-//! Boxes are binned in a grid per face, so each head looks at the cells of a few bins, not
-//! at every cell in its depth window; every prefilter is widened by a rounding bound, so it
-//! never drops a pair that [`occlusion`] would order.
+//! Boxes are binned in a grid per face, each bin kept in depth order, so each head looks at
+//! the cells of a few bins, and within them only at those its depth window reaches; every
+//! prefilter is widened by a rounding bound, so it never drops a pair that [`occlusion`]
+//! would order. Typical meshes cost a few dozen pair tests per cell (about 25 µs a cell on
+//! a 100k-cell Delaunay mesh); cells that all overlap one another cost like the arrangement
+//! of their face planes.
 //!
 //! The output is deterministic: no hashing order, no threads.
 
@@ -49,6 +66,7 @@ use tetvis_mesh::TetMesh;
 use crate::occlusion::{occlusion, Occlusion};
 use crate::report::Order;
 use crate::split::{Plane, Splitter};
+use crate::verify::geom::{cross, dot, sub};
 use crate::view::{Direction, View};
 use crate::SortError;
 
@@ -93,16 +111,12 @@ pub struct NnsResult {
     pub splits: usize,
     /// Input cells that were split (one or more times).
     pub split_cells: usize,
-    /// Calls of [`occlusion`].
+    /// Pairs tested (by a shared or separating face plane, or by [`occlusion`]).
     pub comparisons: u64,
     /// Pairs left without a correct order: pieces of intersecting cells that occupy the
     /// same space, or pairs no face plane could cut into parts thicker than the rounding.
     /// The order is exact when this is 0.
     pub unordered_pairs: usize,
-    /// Pairs found with intersecting interiors (cells of overlapping meshes), which were
-    /// split. Their pieces are not certified: when this is not 0 the order is not reported
-    /// as exact (see the crate's known limitations).
-    pub intersecting_pairs: usize,
 }
 
 /// Where a list entry is.
@@ -174,24 +188,11 @@ impl Grid {
 struct Screen {
     boxes: Vec<(u8, [f64; 4])>,
     grids: Vec<Grid>,
+    /// Items per bin, by far depth (farthest first) once built.
     bins: Vec<Vec<u32>>,
+    /// Per bin, how many leading entries are known to have left the list.
+    bin_start: Vec<u32>,
     wide: Vec<u32>,
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 fn max_abs(p: [f64; 3]) -> f64 {
@@ -356,12 +357,12 @@ fn distances(x: &[[f64; 3]; 4], h: &Plane) -> Option<[f64; 4]> {
     (nn > 0.0).then(|| x.map(|p| dot(n, sub(p, h[0])) / nn))
 }
 
-/// If plane `h` cuts `x` (exactly: vertices strictly on both sides) cleanly — every vertex
-/// exactly on the plane or off it by more than the rounding floor, so that no piece is a
-/// sliver of rounding size — how evenly: the thinner part's thickness over the cell's
-/// diameter.
-fn cut_score(x: &[[f64; 3]; 4], h: &Plane) -> Option<f64> {
-    let s = x.map(|p| orient3d(h[0], h[1], h[2], p));
+/// If plane `h` cuts cell-or-piece `id` of `sp` (coordinates `x`) cleanly — vertices on both
+/// sides ([`Splitter::sides`]), each exactly on the plane or off it by more than the
+/// rounding floor, so that no piece is a sliver of rounding size — how evenly: the thinner
+/// part's thickness over the cell's diameter.
+fn cut_score(sp: &Splitter, id: u32, x: &[[f64; 3]; 4], h: &Plane) -> Option<f64> {
+    let s = sp.sides(id, h);
     if !s.contains(&Orientation::Positive) || !s.contains(&Orientation::Negative) {
         return None;
     }
@@ -379,77 +380,66 @@ fn cut_score(x: &[[f64; 3]; 4], h: &Plane) -> Option<f64> {
     Some(tp.min(tn) / diam)
 }
 
-/// Whether `x` lies outside the positive tetrahedron `r`, up to the rounding floor: on the
-/// closed outer side of one of its face planes.
-fn outside_of(x: &[[f64; 3]; 4], r: &[[f64; 3]; 4]) -> bool {
-    (0..4).any(|f| {
-        let h = face_plane(r, f);
-        if x.iter()
-            .all(|&p| orient3d(h[0], h[1], h[2], p) != Orientation::Negative)
-        {
-            return true;
-        }
-        let (floor, _) = thickness_floor(x, &h);
-        distances(x, &h).is_some_and(|d| d.iter().all(|&di| di >= -floor))
-    })
-}
-
-/// Whether `x` lies inside the positive tetrahedron `r`, up to the rounding floor: no vertex
-/// beyond any of its face planes by more than the floor.
-fn inside_of(x: &[[f64; 3]; 4], r: &[[f64; 3]; 4]) -> bool {
-    (0..4).all(|f| {
-        let h = face_plane(r, f);
-        let s = x.map(|p| orient3d(h[0], h[1], h[2], p));
-        if !s.contains(&Orientation::Positive) {
-            return true;
-        }
-        let (floor, _) = thickness_floor(x, &h);
-        distances(x, &h).is_none_or(|d| d.iter().all(|&di| di <= floor))
-    })
-}
-
-/// Whether plane `h` separates `a` (negative side) from `b` (positive side) up to the
-/// rounding floor of both.
-fn nearly_separates(h: &Plane, a: &[[f64; 3]; 4], b: &[[f64; 3]; 4]) -> bool {
-    let sa = a.map(|p| orient3d(h[0], h[1], h[2], p));
-    let sb = b.map(|p| orient3d(h[0], h[1], h[2], p));
-    if !sa.contains(&Orientation::Positive) && !sb.contains(&Orientation::Negative) {
+/// Whether every vertex of cell-or-piece `id` (coordinates `x`) is on the closed `side` of
+/// plane `h`: by [`Splitter::sides`], or up to the rounding floor.
+fn all_on_side(sp: &Splitter, id: u32, x: &[[f64; 3]; 4], h: &Plane, side: Orientation) -> bool {
+    if !sp.sides(id, h).contains(&side.reversed()) {
         return true;
     }
-    let (Some(da), Some(db)) = (distances(a, h), distances(b, h)) else {
-        return false;
+    let (floor, _) = thickness_floor(x, h);
+    let sign = if side == Orientation::Positive {
+        1.0
+    } else {
+        -1.0
     };
-    let floor = thickness_floor(a, h).0.max(thickness_floor(b, h).0);
-    da.iter().all(|&d| d <= floor) && db.iter().all(|&d| d >= -floor)
+    distances(x, h).is_some_and(|d| d.iter().all(|&di| sign * di >= -floor))
 }
 
-/// The relation of cells `p` and `q` (pieces of input cells `rp` and `rq`) as the geometry
-/// without rounding has it, for a pair that [`occlusion`] found with `p` in front or the two
-/// intersecting: if a face plane of either cell or of its input cell separates them up to
-/// the rounding floor (the mark of a piece poking a few ulps across the plane it was cut
+/// Whether cell-or-piece `id` (coordinates `x`) lies on the closed outer side of a face plane
+/// of the positive tetrahedron `r`.
+fn outside_of(sp: &Splitter, id: u32, x: &[[f64; 3]; 4], r: &[[f64; 3]; 4]) -> bool {
+    (0..4).any(|f| all_on_side(sp, id, x, &face_plane(r, f), Orientation::Positive))
+}
+
+/// Whether cell-or-piece `id` (coordinates `x`) lies in the closed positive tetrahedron `r`.
+fn inside_of(sp: &Splitter, id: u32, x: &[[f64; 3]; 4], r: &[[f64; 3]; 4]) -> bool {
+    (0..4).all(|f| all_on_side(sp, id, x, &face_plane(r, f), Orientation::Negative))
+}
+
+/// The relation of cells-or-pieces `p` and `q` in the geometry without rounding, for a pair
+/// that [`occlusion`] found with `p` in front or the two intersecting: if a face plane of
+/// their input cells, or a plane their vertices were made on, separates them by
+/// [`Splitter::sides`] (the mark of a piece poking a few ulps across the plane it was cut
 /// by), the viewer's side of that plane decides: `Some(true)` when `p` is in front,
-/// `Some(false)` when it is not. `None` when no such plane exists.
-fn nearly_separated(
-    view: &View,
-    p: &[[f64; 3]; 4],
-    rp: &[[f64; 3]; 4],
-    q: &[[f64; 3]; 4],
-    rq: &[[f64; 3]; 4],
-) -> Option<bool> {
-    for (owner, of_p) in [(rp, true), (rq, false), (p, true), (q, false)] {
-        // The owner is on the negative side of its outward face planes.
-        let (neg, pos) = if of_p { (p, q) } else { (q, p) };
-        for f in 0..4 {
-            let h = face_plane(owner, f);
-            if nearly_separates(&h, neg, pos) {
-                let p_side = if of_p {
-                    Orientation::Negative
-                } else {
-                    Orientation::Positive
-                };
-                return Some(view.side(h[0], h[1], h[2]) == p_side);
+/// `Some(false)` when it is not. `None` when no such plane exists. For input cells it
+/// agrees with [`occlusion`] (a separating plane through their own points).
+fn ideally_separated(view: &View, sp: &Splitter, p: u32, q: u32) -> Option<bool> {
+    let mut planes: Vec<Plane> = Vec::new();
+    for r in [sp.parent(p), sp.parent(q)] {
+        let x = sp.cell(r);
+        planes.extend((0..4).map(|f| face_plane(&x, f)));
+    }
+    for v in sp.vertices(p).into_iter().chain(sp.vertices(q)) {
+        for h in sp.planes_of(v) {
+            if !planes.contains(h) {
+                planes.push(*h);
             }
         }
+    }
+    for h in &planes {
+        let (sp_, sq) = (sp.sides(p, h), sp.sides(q, h));
+        let p_neg = !sp_.contains(&Orientation::Positive) && !sq.contains(&Orientation::Negative);
+        let p_pos = !sp_.contains(&Orientation::Negative) && !sq.contains(&Orientation::Positive);
+        if p_neg == p_pos {
+            // Neither, or every vertex on the plane.
+            continue;
+        }
+        let p_side = if p_neg {
+            Orientation::Negative
+        } else {
+            Orientation::Positive
+        };
+        return Some(view.side(h[0], h[1], h[2]) == p_side);
     }
     None
 }
@@ -485,9 +475,9 @@ struct Nns<'s, 'm> {
     split_roots: HashSet<u32>,
     comparisons: u64,
     unordered: usize,
-    /// Intersecting pairs met.
-    intersecting: usize,
     max_splits: usize,
+    /// Whether the bins are in depth order yet.
+    bins_sorted: bool,
 }
 
 impl Nns<'_, '_> {
@@ -539,14 +529,35 @@ impl Nns<'_, '_> {
             self.screen.wide.push(slot as u32);
             return;
         }
+        let key = (self.items[slot].key, slot as u32);
         for (face, (u0, u1, v0, v1)) in ranges {
             let g = &self.screen.grids[face];
             for iv in v0..=v1 {
                 for iu in u0..=u1 {
-                    self.screen.bins[g.base + iv * g.nu + iu].push(slot as u32);
+                    let b = g.base + iv * g.nu + iu;
+                    let bin = &mut self.screen.bins[b];
+                    if self.bins_sorted {
+                        // Keep the bin in depth order (pieces made by splits).
+                        let items = &self.items;
+                        let at = bin.partition_point(|&q| (items[q as usize].key, q) < key);
+                        bin.insert(at, slot as u32);
+                        let start = &mut self.screen.bin_start[b];
+                        *start = (*start).min(at as u32);
+                    } else {
+                        bin.push(slot as u32);
+                    }
                 }
             }
         }
+    }
+
+    /// Sorts every bin by far depth, farthest first (once, after the first registration).
+    fn sort_bins(&mut self) {
+        let items = &self.items;
+        for bin in &mut self.screen.bins {
+            bin.sort_unstable_by_key(|&q| (items[q as usize].key, q));
+        }
+        self.bins_sorted = true;
     }
 
     /// Builds one grid per face from the boxes of the items made so far.
@@ -622,6 +633,7 @@ impl Nns<'_, '_> {
             self.screen.grids.push(grid);
         }
         self.screen.bins = vec![Vec::new(); base];
+        self.screen.bin_start = vec![0; base];
     }
 
     /// The in-list items that head `p` could hide by the prefilters, in list order.
@@ -675,9 +687,20 @@ impl Nns<'_, '_> {
                 let (u0, u1, v0, v1) = g.cell_range(b);
                 for iv in v0..=v1 {
                     for iu in u0..=u1 {
-                        let bin = &mut screen.bins[g.base + iv * g.nu + iu];
-                        bin.retain(|&q| items[q as usize].state == State::InList);
-                        for &q in bin.iter() {
+                        let b = g.base + iv * g.nu + iu;
+                        let bin = &screen.bins[b];
+                        let start = &mut screen.bin_start[b];
+                        while bin
+                            .get(*start as usize)
+                            .is_some_and(|&q| items[q as usize].state != State::InList)
+                        {
+                            *start += 1;
+                        }
+                        for &q in &bin[*start as usize..] {
+                            // Farthest first: the rest cannot be behind p's near end.
+                            if items[q as usize].hi <= p_lo {
+                                break;
+                            }
                             take(q, stamp);
                         }
                     }
@@ -691,6 +714,51 @@ impl Nns<'_, '_> {
             }
         }
         out.sort_unstable_by_key(|&q| (items[q as usize].key, q));
+    }
+
+    /// A cheap exact answer to "does `p` hide part of `q`", from the face planes of the two
+    /// (points shared by id count as on the plane, without a predicate call): `Some(false)`
+    /// when a face plane separates them with the viewer not on `p`'s side; `Some(true)` when
+    /// they share a whole face with the viewer strictly on `p`'s side (a ray through the
+    /// face meets `p`, then `q`); `None` when [`occlusion`] must decide.
+    fn face_test(&self, p: usize, q: usize) -> Option<bool> {
+        let (ip, iq) = (self.items[p].id, self.items[q].id);
+        let (vp, vq) = (self.sp.vertices(ip), self.sp.vertices(iq));
+        let (xp, xq) = (&self.items[p].x, &self.items[q].x);
+        for (owner, ov, other, otv, owner_is_p) in [(xp, vp, xq, vq, true), (xq, vq, xp, vp, false)]
+        {
+            for face in FACE_VERTICES {
+                let fv = face.map(|i| ov[i]);
+                let h = face.map(|i| owner[i]);
+                // The owner is on the negative side of its outward face plane.
+                let mut shared = 0;
+                let mut separated = true;
+                for (x, v) in other.iter().zip(otv) {
+                    if fv.contains(&v) {
+                        shared += 1;
+                    } else if orient3d(h[0], h[1], h[2], *x) == Orientation::Negative {
+                        separated = false;
+                        break;
+                    }
+                }
+                if !separated {
+                    continue;
+                }
+                let p_side = if owner_is_p {
+                    Orientation::Negative
+                } else {
+                    Orientation::Positive
+                };
+                let viewer = self.view.side(h[0], h[1], h[2]);
+                if viewer != p_side {
+                    return Some(false);
+                }
+                if shared == 3 {
+                    return Some(true);
+                }
+            }
+        }
+        None
     }
 
     fn head(&self) -> Option<usize> {
@@ -772,21 +840,21 @@ impl Nns<'_, '_> {
         Ok(true)
     }
 
-    /// Breaks the cycle closed by head `p` hiding the marked `q`.
-    ///
-    /// Candidate planes come in tiers, and the most even cut of the first non-empty tier is
-    /// made:
+    /// Breaks the cycle closed by head `p` hiding the marked `q`, by the most even cut of the
+    /// first non-empty tier of candidate planes:
     /// 0. a face plane of Y's input cell cutting X, with the viewer on that cell's side, or
     ///    of X's input cell cutting Y, with the viewer outside (for an edge X → Y, X hides
-    ///    Y): a piece then provably loses the edge;
-    /// 1. any face plane of an input cell of the cycle cutting a member. Once no such plane
-    ///    cuts any member, every member lies in one cell of the arrangement of those planes,
-    ///    and the cycle cannot exist (the arrangement is acyclic, pieces of one input cell
-    ///    are, and pieces of two input cells sharing an arrangement cell are unordered);
-    ///    each lineage is cut by each plane at most once, so this tier cannot go on
-    ///    forever;
-    /// 2. and 3. the members' own face planes, as in tiers 0 and 1 (reached only through
-    ///    rounding-level effects).
+    ///    Y): one piece then provably loses the edge;
+    /// 1. any face plane of an input cell of the cycle cutting a member.
+    ///
+    /// Only input cells' planes are used: each cuts a lineage at most once (the splitter
+    /// knows which planes its points were made on), so this cannot go on forever. And once
+    /// no such plane cuts a member, every member lies in one cell of the arrangement of
+    /// those planes, and the cycle cannot exist: the arrangement is acyclic, the pieces of
+    /// one input cell are (replacing a cell by a cut of it keeps an order acyclic), and
+    /// pieces of two input cells that share an arrangement cell are left unordered. So
+    /// `Ok(false)` (no plane) means a cycle made by rounding or by the caps on what is
+    /// examined.
     fn split_cycle(&mut self, p: usize, q: usize) -> Result<bool, SortError> {
         let Some(j) = self.stack.iter().rposition(|&s| s as usize == q) else {
             return Ok(false);
@@ -808,22 +876,23 @@ impl Nns<'_, '_> {
                 roots.push(r);
             }
         }
-        let mut tiers: [Choice; 4] = [None; 4];
+        let mut tiers: [Choice; 2] = [None; 2];
         for &(x, y) in &edges {
             let (cx, cy) = (self.items[x].x, self.items[y].x);
             let rx = self.sp.cell(root(self, x));
             let ry = self.sp.cell(root(self, y));
-            for (tier, px, py) in [(0, &rx, &ry), (2, &cx, &cy)] {
+            {
+                let (tier, px, py) = (0, &rx, &ry);
                 for f in 0..4 {
                     // A plane of Y with the viewer on Y's side: X's part beyond it cannot
                     // hide Y. A plane of X with the viewer outside: Y's part there is not
                     // hidden by X.
                     let hy = face_plane(py, f);
-                    let sx = cut_score(&cx, &hy);
+                    let sx = cut_score(self.sp, self.items[x].id, &cx, &hy);
                     let good = self.view.side(hy[0], hy[1], hy[2]) == Orientation::Negative;
                     consider(&mut tiers[tier + usize::from(!good)], sx, x, hy);
                     let hx = face_plane(px, f);
-                    let sy = cut_score(&cy, &hx);
+                    let sy = cut_score(self.sp, self.items[y].id, &cy, &hx);
                     let good = self.view.side(hx[0], hx[1], hx[2]) == Orientation::Positive;
                     consider(&mut tiers[tier + usize::from(!good)], sy, y, hx);
                 }
@@ -836,7 +905,8 @@ impl Nns<'_, '_> {
                     let cr = self.sp.cell(r);
                     for f in 0..4 {
                         let h = face_plane(&cr, f);
-                        consider(&mut tiers[1], cut_score(&self.items[m].x, &h), m, h);
+                        let score = cut_score(self.sp, self.items[m].id, &self.items[m].x, &h);
+                        consider(&mut tiers[1], score, m, h);
                     }
                 }
             }
@@ -855,14 +925,18 @@ impl Nns<'_, '_> {
             self.sp.parent(self.items[q].id),
         );
         rp != rq
-            && inside_of(&self.items[p].x, &self.sp.cell(rq))
-            && inside_of(&self.items[q].x, &self.sp.cell(rp))
-    }
-
-    fn nearly_separated(&self, p: usize, q: usize) -> Option<bool> {
-        let rp = self.sp.cell(self.sp.parent(self.items[p].id));
-        let rq = self.sp.cell(self.sp.parent(self.items[q].id));
-        nearly_separated(&self.view, &self.items[p].x, &rp, &self.items[q].x, &rq)
+            && inside_of(
+                self.sp,
+                self.items[p].id,
+                &self.items[p].x,
+                &self.sp.cell(rq),
+            )
+            && inside_of(
+                self.sp,
+                self.items[q].id,
+                &self.items[q].x,
+                &self.sp.cell(rp),
+            )
     }
 
     /// Separates intersecting items `p` and `q` by face planes of each other's input cell.
@@ -876,17 +950,18 @@ impl Nns<'_, '_> {
         }
         let (xp, xq) = (self.sp.cell(rp), self.sp.cell(rq));
         let (cp, cq) = (self.items[p].x, self.items[q].x);
-        if outside_of(&cp, &xq) || outside_of(&cq, &xp) {
+        let (ip, iq) = (self.items[p].id, self.items[q].id);
+        if outside_of(self.sp, ip, &cp, &xq) || outside_of(self.sp, iq, &cq, &xp) {
             return Ok(false);
         }
         let mut best: Choice = None;
         for f in 0..4 {
             let h = face_plane(&xq, f);
-            consider(&mut best, cut_score(&cp, &h), p, h);
+            consider(&mut best, cut_score(self.sp, ip, &cp, &h), p, h);
         }
         for f in 0..4 {
             let h = face_plane(&xp, f);
-            consider(&mut best, cut_score(&cq, &h), q, h);
+            consider(&mut best, cut_score(self.sp, iq, &cq, &h), q, h);
         }
         match best {
             Some((_, t, h)) => self.split_item(t, h),
@@ -906,10 +981,18 @@ impl Nns<'_, '_> {
                     continue;
                 }
                 self.comparisons += 1;
-                let rel = occlusion(&self.view, &self.items[p].x, &self.items[q as usize].x);
+                let rel = match self.face_test(p, q as usize) {
+                    Some(false) => {
+                        passed.push(q);
+                        continue;
+                    }
+                    Some(true) => Occlusion::FirstInFront,
+                    None => occlusion(&self.view, &self.items[p].x, &self.items[q as usize].x),
+                };
                 let rel = match rel {
                     Occlusion::FirstInFront | Occlusion::Intersecting => {
-                        match self.nearly_separated(p, q as usize) {
+                        let (ip, iq) = (self.items[p].id, self.items[q as usize].id);
+                        match ideally_separated(&self.view, self.sp, ip, iq) {
                             Some(true) => Occlusion::FirstInFront,
                             Some(false) => Occlusion::Disjoint,
                             None => rel,
@@ -923,7 +1006,6 @@ impl Nns<'_, '_> {
                         break;
                     }
                     Occlusion::Intersecting => {
-                        self.intersecting += 1;
                         block = Some((q as usize, true));
                         break;
                     }
@@ -1014,8 +1096,8 @@ pub fn nns(
         split_roots: HashSet::new(),
         comparisons: 0,
         unordered: 0,
-        intersecting: 0,
         max_splits: opts.max_splits,
+        bins_sorted: false,
     };
     for &id in ids {
         s.add_item(id, false);
@@ -1024,6 +1106,7 @@ pub fn nns(
     for slot in 0..s.items.len() {
         s.register(slot);
     }
+    s.sort_bins();
     s.run()?;
     let mut order = std::mem::take(&mut s.order);
     if opts.direction == Direction::FrontToBack {
@@ -1035,7 +1118,6 @@ pub fn nns(
         split_cells: s.split_roots.len(),
         comparisons: s.comparisons,
         unordered_pairs: s.unordered,
-        intersecting_pairs: s.intersecting,
     })
 }
 
@@ -1080,16 +1162,7 @@ mod tests {
 
     type Tet = [[f64; 3]; 4];
 
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
+    use crate::verify::geom::Uniform as Rng;
 
     /// The cells an order refers to, with their input cell.
     fn ordered_cells(mesh: &TetMesh, order: &Order) -> (Vec<Tet>, Vec<u32>) {
@@ -1132,7 +1205,7 @@ mod tests {
     /// each, cells met one after the other must be drawn farthest first. Returns the number
     /// of ordered pairs seen on rays.
     fn ray_check(view: &View, cells: &[Tet], per_cell: usize) -> usize {
-        let mut rng = Rng(99);
+        let mut rng = Rng::new(99);
         let mut seen = 0;
         for c in cells {
             for _ in 0..per_cell {
@@ -1192,7 +1265,7 @@ mod tests {
 
     /// Three long thin tetrahedra, the sides of a triangle extended past its corners, each
     /// rising along its length: seen from above, each lies over the next.
-    fn sticks() -> TetMesh {
+    pub(super) fn sticks() -> TetMesh {
         let c = [[0.0, 0.0], [2.0, 0.0], [1.0, 3f64.sqrt()]];
         let (ext, w) = (0.5, 0.08);
         let mut pts = Vec::new();
@@ -1255,6 +1328,14 @@ mod tests {
             let (cells, _) = ordered_cells(&m, &order);
             assert!(exact_check(&view, &cells).is_empty());
             assert!(ray_check(&view, &cells, 200) > 0);
+            // The crate's verifier agrees (every pair, and sampled rays).
+            let opts = crate::verify::VerifyOptions {
+                pairs: crate::verify::OverlapPairs::All,
+                ..Default::default()
+            };
+            let v = crate::verify::verify_mesh(&split.mesh, &order.cells, &view, &opts)
+                .expect("verify");
+            assert!(v.ok(), "{:?}", v.violation);
             // The pieces fill the sticks.
             let vol: f64 = cells.iter().map(|t| tet_volume(*t)).sum();
             let want: f64 = c.iter().map(|t| tet_volume(*t)).sum();
@@ -1314,7 +1395,7 @@ mod tests {
     #[test]
     fn delaunay_meshes_need_no_split() {
         let m = delaunay(60, 4);
-        let mut rng = Rng(5);
+        let mut rng = Rng::new(5);
         for k in 0..8 {
             let p = [rng.next(), rng.next(), rng.next()];
             let view = match k % 4 {
@@ -1335,6 +1416,9 @@ mod tests {
             if k < 2 {
                 ray_check(&view, &cells, 3);
             }
+            let v = crate::verify::verify_mesh(&m, &order.cells, &view, &Default::default())
+                .expect("verify");
+            assert!(v.ok(), "{:?}", v.violation);
             // Front to back is the reverse.
             let opts = NnsOptions {
                 direction: Direction::FrontToBack,
@@ -1348,34 +1432,91 @@ mod tests {
         }
     }
 
+    #[test]
+    fn non_convex_meshes_with_holes_need_no_split() {
+        // A Delaunay mesh with a hole in the middle and a notch: a subset of an acyclic
+        // complex is acyclic, but the gaps make face-adjacency orders wrong.
+        let full = delaunay(120, 8);
+        let keep: Vec<[u32; 4]> = full
+            .cells()
+            .iter()
+            .filter(|c| {
+                let x = c.map(|v| full.points()[v as usize]);
+                let g: [f64; 3] =
+                    std::array::from_fn(|k| x.iter().map(|p| p[k]).sum::<f64>() / 4.0);
+                let r2 = (g[0] - 0.5).powi(2) + (g[1] - 0.5).powi(2) + (g[2] - 0.5).powi(2);
+                r2 > 0.06 && !(g[0] > 0.65 && g[1] > 0.65)
+            })
+            .copied()
+            .collect();
+        let m = TetMesh::new(full.points().to_vec(), keep).expect("mesh");
+        for view in [
+            View::Perspective {
+                eye: [0.5, 0.5, 0.5],
+            },
+            View::Perspective {
+                eye: [1.6, 1.5, 0.4],
+            },
+            View::Orthographic {
+                direction: [-1.0, -1.0, 0.1],
+            },
+        ] {
+            let (order, res) = nns_mesh(&m, &view, &NnsOptions::default()).expect("nns");
+            assert_eq!((res.splits, res.unordered_pairs), (0, 0), "{view:?}");
+            let v = crate::verify::verify_mesh(&m, &order.cells, &view, &Default::default())
+                .expect("verify");
+            assert!(v.ok(), "{view:?}: {:?}", v.violation);
+            let (cells, _) = ordered_cells(&m, &order);
+            assert!(exact_check(&view, &cells).is_empty());
+        }
+    }
+
+    /// The pieces (input cell, tetrahedron) have the volume of their input cells.
+    fn assert_fills(m: &TetMesh, pieces: &[(u32, Tet)]) {
+        let mut vol = vec![0.0; m.num_cells()];
+        for (p, t) in pieces {
+            vol[*p as usize] += tet_volume(*t);
+        }
+        for (i, v) in vol.iter().enumerate() {
+            let want = m.cell_volume(tetvis_mesh::CellId(i as u32));
+            assert!((v - want).abs() <= 1e-12 * want, "cell {i}: {v} vs {want}");
+        }
+    }
+
     /// Checks an NNS result on overlapping cells: a permutation of the pieces, an exact
     /// back-to-front order except for pairs that occupy the same space (pieces of two input
     /// cells, each inside the other input cell, that no face plane of those can cut), and
     /// pieces that fill their input cells.
-    fn check_overlapping(m: &TetMesh, view: &View, order: &Order, res: &NnsResult) {
-        let (cells, parent) = ordered_cells(m, order);
+    fn check_overlapping(m: &TetMesh, view: &View) -> NnsResult {
+        let mut sp = Splitter::new(m);
+        let ids: Vec<u32> = (0..m.num_cells() as u32).collect();
+        let res = nns(&mut sp, &ids, view, &NnsOptions::default()).expect("nns");
+        let live: Vec<u32> = (0..sp.num_ids() as u32)
+            .filter(|&i| sp.is_live(i))
+            .collect();
+        let mut sorted = res.order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, live, "the order is not a permutation of the pieces");
         let mut bad = 0;
-        for i in 0..cells.len() {
-            for j in i + 1..cells.len() {
-                let rel = occlusion(view, &cells[i], &cells[j]);
+        for (i, &a) in res.order.iter().enumerate() {
+            for &b in &res.order[i + 1..] {
+                let (xa, xb) = (sp.cell(a), sp.cell(b));
+                let rel = occlusion(view, &xa, &xb);
                 if !matches!(rel, Occlusion::FirstInFront | Occlusion::Intersecting) {
                     continue;
                 }
-                let (ri, rj) = (parent[i], parent[j]);
-                let (xi, xj) = (
-                    m.cell_points(tetvis_mesh::CellId(ri)),
-                    m.cell_points(tetvis_mesh::CellId(rj)),
-                );
-                // A rounding-level poke across a cutting plane is no order constraint.
-                if nearly_separated(view, &cells[i], &xi, &cells[j], &xj) == Some(false) {
+                // A poke of a few ulps across the plane a vertex was made on is no order
+                // constraint.
+                if ideally_separated(view, &sp, a, b) == Some(false) {
                     continue;
                 }
                 // Only pieces of two input cells that both lie inside both may be unordered.
                 bad += 1;
-                assert_ne!(ri, rj, "pieces {i} and {j} of one cell: {rel:?}");
+                let (ra, rb) = (sp.parent(a), sp.parent(b));
+                assert_ne!(ra, rb, "pieces {a} and {b} of one cell: {rel:?}");
                 assert!(
-                    inside_of(&cells[i], &xj) && inside_of(&cells[j], &xi),
-                    "{i} ({ri}) and {j} ({rj}) are {rel:?} and not in the common space"
+                    inside_of(&sp, a, &xa, &sp.cell(rb)) && inside_of(&sp, b, &xb, &sp.cell(ra)),
+                    "{a} ({ra}) and {b} ({rb}) are {rel:?} and not in the common space"
                 );
             }
         }
@@ -1384,14 +1525,13 @@ mod tests {
             "{bad} > {}",
             res.unordered_pairs
         );
-        let mut vol = vec![0.0; m.num_cells()];
-        for (c, &p) in cells.iter().zip(&parent) {
-            vol[p as usize] += tet_volume(*c);
-        }
-        for (i, v) in vol.iter().enumerate() {
-            let want = m.cell_volume(tetvis_mesh::CellId(i as u32));
-            assert!((v - want).abs() <= 1e-9 * want, "cell {i}: {v} vs {want}");
-        }
+        let pieces: Vec<(u32, Tet)> = res
+            .order
+            .iter()
+            .map(|&id| (sp.parent(id), sp.cell(id)))
+            .collect();
+        assert_fills(m, &pieces);
+        res
     }
 
     #[test]
@@ -1417,11 +1557,9 @@ mod tests {
             },
         ] {
             assert_eq!(occlusion(&view, &c[0], &c[1]), Occlusion::Intersecting);
-            let (order, res) = nns_mesh(&m, &view, &NnsOptions::default()).expect("nns");
+            let res = check_overlapping(&m, &view);
             assert!(res.splits >= 2, "{res:?}");
-            check_overlapping(&m, &view, &order, &res);
-            let (cells, _) = ordered_cells(&m, &order);
-            assert!(cells.len() > 2);
+            assert!(res.order.len() > 2);
         }
     }
 
@@ -1534,51 +1672,82 @@ mod tests {
             prop_assert_eq!(res.unordered_pairs, 0);
             let (cells, parent) = ordered_cells(&m, &order);
             prop_assert!(exact_check(&view, &cells).is_empty());
-            let mut vol = vec![0.0; m.num_cells()];
-            for (c, &p) in cells.iter().zip(&parent) {
-                vol[p as usize] += tet_volume(*c);
-            }
-            for (i, v) in vol.iter().enumerate() {
-                let want = m.cell_volume(tetvis_mesh::CellId(i as u32));
-                prop_assert!((v - want).abs() <= 1e-12 * want);
-            }
+            let sorted = order.split.as_ref().map_or(&m, |s| &s.mesh);
+            let opts = crate::verify::VerifyOptions {
+                pairs: crate::verify::OverlapPairs::All,
+                rays: 200,
+                ..Default::default()
+            };
+            let v = crate::verify::verify_mesh(sorted, &order.cells, &view, &opts)
+                .expect("verify");
+            prop_assert!(v.ok(), "{:?}", v.violation);
+            let pieces: Vec<(u32, Tet)> = parent.iter().copied().zip(cells).collect();
+            assert_fills(&m, &pieces);
         }
 
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(12))]
-        /// Interpenetrating cells are not yet ordered with a certificate (pieces cut at the
-        /// rounding level can stay misordered): the result must say so, so that the sorter
-        /// reports the order as not exact. Every piece still appears exactly once.
+        #![proptest_config(ProptestConfig::with_cases(24))]
         #[test]
-        fn random_intersecting_tets_are_flagged(
+        fn random_intersecting_tets_are_separated(
             tets in prop::collection::vec(arb_small_tet(), 2..4),
             view in arb_view(),
         ) {
             let m = soup(&tets, false);
-            // Bounded: past the split limit the sort stops with a typed error.
-            let opts = NnsOptions { max_splits: 400, ..NnsOptions::default() };
-            let (order, res) = match nns_mesh(&m, &view, &opts) {
-                Ok(r) => r,
-                Err(SortError::Unresolved(_)) => return Ok(()),
-                Err(e) => return Err(TestCaseError::fail(e.to_string())),
-            };
-            let n = m.num_cells();
-            let intersect = (0..n).any(|i| (i + 1..n).any(|j| {
-                let a = m.cell_points(tetvis_mesh::CellId(i as u32));
-                let b = m.cell_points(tetvis_mesh::CellId(j as u32));
-                occlusion(&view, &a, &b) == Occlusion::Intersecting
-            }));
-            if intersect {
-                prop_assert!(res.intersecting_pairs > 0);
+            check_overlapping(&m, &view);
+        }
+    }
+}
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use tetvis_mesh::delaunay::{samples, triangulate, Options};
+
+    /// Prints timings (run with `--release --ignored --nocapture`); asserts nothing about time.
+    #[test]
+    #[ignore = "timing run"]
+    fn nns_timings() {
+        let m = super::tests::sticks();
+        let view = View::Perspective {
+            eye: [1.0, 0.6, 10.0],
+        };
+        let t = std::time::Instant::now();
+        let (order, res) = nns_mesh(&m, &view, &NnsOptions::default()).expect("nns");
+        eprintln!(
+            "sticks: {:.6} s, splits {}, comparisons {}, pieces {}",
+            t.elapsed().as_secs_f64(),
+            res.splits,
+            res.comparisons,
+            order.cells.len()
+        );
+        for n in [1_600usize, 16_000] {
+            let m = triangulate(&samples::uniform(n, 9), &Options::DEFAULT)
+                .expect("triangulate")
+                .mesh;
+            for view in [
+                View::Perspective {
+                    eye: [0.5, -2.0, 0.7],
+                },
+                View::Perspective {
+                    eye: [0.4, 0.5, 0.6],
+                },
+                View::Orthographic {
+                    direction: [0.3, 1.0, -0.2],
+                },
+            ] {
+                let t = std::time::Instant::now();
+                let (order, res) = nns_mesh(&m, &view, &NnsOptions::default()).expect("nns");
+                eprintln!(
+                    "{} cells {view:?}: {:.3} s, splits {}, comparisons {}, unordered {}, out {}",
+                    m.num_cells(),
+                    t.elapsed().as_secs_f64(),
+                    res.splits,
+                    res.comparisons,
+                    res.unordered_pairs,
+                    order.cells.len()
+                );
             }
-            let cells = order.split.as_ref().map_or(n, |s| s.mesh.num_cells());
-            let mut seen = order.cells.clone();
-            seen.sort_unstable();
-            seen.dedup();
-            prop_assert_eq!(seen.len(), cells);
-            prop_assert_eq!(order.cells.len(), cells);
         }
     }
 }

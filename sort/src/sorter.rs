@@ -239,13 +239,6 @@ impl<'m> Sorter<'m> {
                         res.unordered_pairs
                     ));
                 }
-                if res.intersecting_pairs > 0 {
-                    report.caveat(format!(
-                        "{} pairs of cells intersect (overlapping meshes): they were split, but \
-                         the order of their pieces is not certified",
-                        res.intersecting_pairs
-                    ));
-                }
                 split = order.split;
                 order.cells
             }
@@ -424,7 +417,7 @@ impl<'m> Sorter<'m> {
             if let Some(sp) = splitter.as_mut() {
                 let opts = NnsOptions::for_cells(comp.len());
                 let res = nns(sp, &comp, view, &opts)?;
-                unordered += res.unordered_pairs + res.intersecting_pairs;
+                unordered += res.unordered_pairs;
                 order.extend(res.order);
             } else {
                 // Without splitting, draw the cycle's cells by centroid depth, farthest first.
