@@ -280,11 +280,8 @@ impl<'m> Sorter<'m> {
             .push(("boundary constraints", t.elapsed().as_secs_f64()));
         let t = Instant::now();
         let mask = self.sides.mask();
-        report.constraints = mask
-            .iter()
-            .map(|m| (m & 0x0F).count_ones() as usize)
-            .sum::<usize>()
-            + extra.len();
+        let face_edges: usize = mask.iter().map(|m| (m & 0x0F).count_ones() as usize).sum();
+        report.constraints = face_edges + extra.len();
         report.boundary_constraints = extra.len();
         let mut order = Vec::new();
         let mut repaired = false;
@@ -317,11 +314,7 @@ impl<'m> Sorter<'m> {
                 report.caveats.clear();
                 report.exact = true;
                 extra = Self::boundary_extra(mesh, faces, view, true, report);
-                report.constraints = mask
-                    .iter()
-                    .map(|m| (m & 0x0F).count_ones() as usize)
-                    .sum::<usize>()
-                    + extra.len();
+                report.constraints = face_edges + extra.len();
                 report.boundary_constraints = extra.len();
                 mpvo::kahn(faces, mask, &extra, &mut order);
             }
