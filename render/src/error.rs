@@ -1,0 +1,38 @@
+//! [`RenderError`]: every way a render can fail.
+
+/// Errors of the rendering crate. Each variant's doc says when it occurs.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RenderError {
+    /// A camera that cannot make an image: not finite, eye on the look-at point, up parallel
+    /// to the view direction, a field of view outside (0, 180) degrees, a zero image size.
+    #[error("bad camera: {0}")]
+    BadCamera(String),
+    /// A mapping that names a missing field, a vector field where a scalar is needed, or
+    /// optical constants that are negative or not finite.
+    #[error("bad mapping: {0}")]
+    BadMapping(String),
+    /// A transfer function or colour-map preset that cannot be used (unreadable, no control
+    /// points, control points out of order, values not finite).
+    #[error("bad transfer function: {0}")]
+    BadTransferFunction(String),
+    /// Options that contradict each other or are out of range (a sampling step ≤ 0, a
+    /// transmittance threshold outside [0, 1)).
+    #[error("bad render options: {0}")]
+    BadOptions(String),
+    /// The mesh cannot be rendered by the chosen method (for example non-manifold faces for
+    /// the cell-walking ray caster).
+    #[error("cannot render this mesh: {0}")]
+    Unsupported(String),
+    /// Writing an image failed; nothing was left at the destination.
+    #[error("cannot write {path}: {reason}")]
+    Write {
+        /// The destination.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        reason: String,
+    },
+    /// A mesh-level failure.
+    #[error(transparent)]
+    Mesh(#[from] tetvis_mesh::MeshError),
+}

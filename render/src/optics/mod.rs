@@ -1,0 +1,1 @@
+//! Segment integrals (being written).
