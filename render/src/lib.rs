@@ -6,11 +6,20 @@
 //! | [`optics`] | the density-emitter model and every segment integral |
 //! | [`mapping`] | fields to optics: density, colour and opacity fields; ParaView presets |
 //! | [`image`] | f32 premultiplied RGBA images; PNG and OpenEXR output |
+//! | [`camera`] | perspective and orthographic cameras, pixel-centre rays, auto framing |
+//! | [`raycast`] | the exact cell-walking ray caster (faces or even sampling) |
+//! | [`frame`] | [`render`]: the entry point, [`Scene`], [`RenderOptions`], [`RenderStats`] |
 
+pub mod camera;
 pub mod error;
+pub mod frame;
 pub mod image;
 pub mod mapping;
 pub mod optics;
+pub mod raycast;
 pub mod tf;
 
+pub use camera::{Camera, Projection};
 pub use error::RenderError;
+pub use frame::{render, Method, RenderOptions, RenderStats, Scene};
+pub use raycast::Sampling;

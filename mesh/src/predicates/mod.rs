@@ -32,6 +32,9 @@
 
 mod expansion;
 pub mod filter;
+mod sos;
+
+pub use sos::orient3d_sos;
 
 pub use filter::Exactness;
 

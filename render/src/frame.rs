@@ -1,0 +1,171 @@
+//! The one entry point of every renderer: [`render`] a [`Scene`] through a [`Camera`] with
+//! [`RenderOptions`], giving an [`Image`] and [`RenderStats`].
+
+use std::time::Instant;
+
+use tetvis_mesh::TetMesh;
+
+use crate::camera::Camera;
+use crate::image::Image;
+use crate::mapping::Mapping;
+use crate::optics::{Integration, SegmentIntegrator};
+use crate::raycast::{self, RayStats, Sampling};
+use crate::RenderError;
+
+/// What to draw: a mesh with its fields, how they map to optics, and what lies behind.
+pub struct Scene<'m> {
+    /// The mesh, with the fields the mapping names.
+    pub mesh: &'m TetMesh,
+    /// Fields to optics.
+    pub mapping: Mapping,
+    /// Radiance behind the volume (linear RGB), used when images are written.
+    pub background: [f32; 3],
+}
+
+/// The rendering technique and its settings.
+#[derive(Copy, Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Method {
+    /// Per-pixel rays walking cell to cell through the adjacency (exact with
+    /// [`Sampling::Faces`] and [`Integration::Exact`]).
+    RayCast {
+        /// Where samples are taken.
+        sampling: Sampling,
+        /// Which segment integral is used.
+        integration: Integration,
+    },
+}
+
+impl Method {
+    /// The exact ray caster: face sampling, exact integrals.
+    pub const RAYCAST_EXACT: Method = Method::RayCast {
+        sampling: Sampling::Faces,
+        integration: Integration::Exact,
+    };
+
+    /// A short name for reports (`raycast`).
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::RayCast { .. } => "raycast",
+        }
+    }
+}
+
+/// Options of one frame.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// The technique.
+    pub method: Method,
+    /// Rays stop once their transmittance falls below this (0 turns early termination
+    /// off). The radiance this drops is at most the threshold times the largest luminance
+    /// behind (REFERENCES §2.4).
+    pub min_transmittance: f64,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self {
+            method: Method::RAYCAST_EXACT,
+            min_transmittance: 1e-4,
+        }
+    }
+}
+
+/// What a frame cost and did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderStats {
+    /// The method's name.
+    pub method: &'static str,
+    /// Its settings, in words (`sampling=faces integration=exact`).
+    pub settings: String,
+    /// Cells in the mesh.
+    pub cells: usize,
+    /// Pixels in the image.
+    pub pixels: u64,
+    /// Seconds for the whole frame, after the mesh was loaded (adjacency included if it
+    /// had to be built).
+    pub seconds: f64,
+    /// Seconds spent building the face adjacency (0 when the mesh had it already).
+    pub adjacency_seconds: f64,
+    /// Bytes of the mesh in memory (points, cells, fields, adjacency).
+    pub mesh_bytes: usize,
+    /// Bytes the frame allocated beyond the mesh (tables, image), an estimate.
+    pub frame_bytes: usize,
+    /// The early-termination threshold used.
+    pub min_transmittance: f64,
+    /// Ray-caster counters.
+    pub rays: RayStats,
+}
+
+/// Renders `scene` as seen by `camera`.
+///
+/// # Errors
+/// [`RenderError::BadMapping`] for fields that are missing or unusable,
+/// [`RenderError::BadOptions`] for out-of-range options, and what the method reports.
+pub fn render(
+    scene: &Scene<'_>,
+    camera: &Camera,
+    options: &RenderOptions,
+) -> Result<(Image, RenderStats), RenderError> {
+    let start = Instant::now();
+    let mesh = scene.mesh;
+    let resolved = scene.mapping.resolve(mesh)?;
+    let mut image = Image::new(camera.width(), camera.height())?;
+    let t_adj = Instant::now();
+    let _ = mesh.adjacency();
+    let adjacency_seconds = t_adj.elapsed().as_secs_f64();
+    let diagonal = mesh.bounds().map_or(1.0, |b| {
+        (0..3)
+            .map(|k| (b.max[k] - b.min[k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    });
+    let (rays, settings, integ_bytes) = match options.method {
+        Method::RayCast {
+            sampling,
+            integration,
+        } => {
+            let integ = SegmentIntegrator::new(
+                &resolved.material,
+                integration,
+                resolved.same_scalar,
+                resolved.opacity.range(),
+                diagonal,
+            )?;
+            let rays = raycast::raycast(
+                mesh,
+                &resolved.opacity,
+                &resolved.color,
+                &integ,
+                camera,
+                sampling,
+                options.min_transmittance,
+                image.pixels_mut(),
+            )?;
+            let sampling = match sampling {
+                Sampling::Faces => "faces".to_string(),
+                Sampling::Even { step } => format!("even:{step}"),
+            };
+            (
+                rays,
+                format!("sampling={sampling} integration={integration:?}"),
+                integ.heap_bytes(),
+            )
+        }
+    };
+    let pixels = u64::from(camera.width()) * u64::from(camera.height());
+    let stats = RenderStats {
+        method: options.method.name(),
+        settings,
+        cells: mesh.num_cells(),
+        pixels,
+        seconds: start.elapsed().as_secs_f64(),
+        adjacency_seconds,
+        mesh_bytes: mesh.heap_bytes(),
+        frame_bytes: pixels as usize * 16 + integ_bytes + mesh.num_cells() / 8,
+        min_transmittance: options.min_transmittance,
+        rays,
+    };
+    Ok((image, stats))
+}

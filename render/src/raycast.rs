@@ -1,0 +1,776 @@
+//! The exact cell-walking ray caster (`Method::RayCast`; REFERENCES §2).
+//!
+//! # The walk
+//! A ray is the line through two exactly stored points p and q ([`Camera::ray`]). Where it
+//! passes an edge (a, b) is told by the sign of `orient3d(p, q, a, b)` (the Plücker side
+//! product), decided exactly: a float evaluation certified by a static error bound for the
+//! frame, else [`predicates::orient3d_sos`], which breaks ties by a symbolic perturbation of
+//! all points (p and q ranked first, mesh vertices by id). All signs of one ray therefore
+//! belong to *one* perturbed point set, in which the line meets no vertex and no edge. An
+//! edge shared by two cells gives both the same predicate, so the walk is **watertight**: a
+//! ray aimed exactly at a vertex or along an edge goes through exactly one cell at a time,
+//! never skips one and never loops.
+//!
+//! Inside a cell the walk knows the face it came in through as a triple (a, b, c) ordered so
+//! that the three edge signs are positive, and the vertex v opposite it. In projection along
+//! the ray the entry point lies in triangle abc, and every point of a tetrahedron's shadow
+//! is covered by exactly two of its faces, so exactly one of vbc, vca, vab holds it: the
+//! signs of (v, a), (v, b), (v, c) pick it (Marmitt & Slusallek's scheme). The three float
+//! products of the exit face's edges are its barycentric weights, which give the exit point
+//! (computed from the fixed ray, never accumulated) and the fields there.
+//!
+//! # Entering and re-entering
+//! Rays enter through boundary faces (Bunyk, Kaufman & Silva 1997): each frame bins the
+//! boundary faces that can face the camera into screen tiles, and each pixel tests its
+//! candidates with the same exact edge signs (all positive in the inward order = the line
+//! enters there). A walk from an entry ends at the next boundary crossing along the line,
+//! which is an exit, so walking from every entry in order of depth visits every cell the ray
+//! meets exactly once, however often it leaves and comes back (torus, box with a hole,
+//! hollow shell). No depth comparison decides topology: entries are sorted by their float
+//! depth only for compositing, and two entries at nearly the same depth are separated by a
+//! walk of nearly zero length.
+//!
+//! When the eye (or, for orthographic views, the start plane) is inside the mesh's box, the
+//! line's entries behind the start are walked too and the integral starts at depth 0.
+//!
+//! # Integration
+//! - `faces`: each cell's segment is integrated exactly from the fields at its entry and
+//!   exit (`optics`), since linear fields are linear along the segment.
+//! - `even:H`: samples at depths (k + ½)·H, each standing for a step of length H with the
+//!   glow and extinction at the sample (exact for piecewise-constant fields; O(H) overall).
+//!
+//! Front-to-back compositing stops once the transmittance falls below the threshold. Cells
+//! whose opacity scalar maps to zero extinction everywhere on them are walked through but
+//! not integrated. Work is parallel over 16×16 tiles; every pixel is computed by one thread
+//! in a fixed order, so images are the same bits at any thread count.
+
+use rayon::prelude::*;
+use tetvis_mesh::ids::FACE_VERTICES;
+use tetvis_mesh::predicates::{self, filter::Exactness, Orientation};
+use tetvis_mesh::topology::NO_NEIGHBOR;
+use tetvis_mesh::TetMesh;
+
+use crate::camera::Camera;
+use crate::mapping::Scalar;
+use crate::optics::{self, Segment, SegmentIntegrator};
+use crate::RenderError;
+
+/// Where the ray caster takes its samples.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum Sampling {
+    /// On cell faces only, with the exact integral over each cell (the default).
+    Faces,
+    /// Evenly spaced samples `step` apart along the ray (Riemann sum).
+    Even {
+        /// Distance between samples, > 0.
+        step: f64,
+    },
+}
+
+/// Counters of one ray-cast frame.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RayStats {
+    /// Pixels whose ray meets the mesh.
+    pub rays_hit: u64,
+    /// Boundary entries walked from.
+    pub entries: u64,
+    /// Cells visited (steps of the walk).
+    pub steps: u64,
+    /// Segments integrated (cells with non-zero extinction, in front of the start).
+    pub segments: u64,
+    /// Rays stopped early because the transmittance fell below the threshold.
+    pub terminated_early: u64,
+    /// Rays that met an inconsistent cell (only possible with flat or inverted cells) and
+    /// were stopped there.
+    pub degenerate_rays: u64,
+    /// Edge signs the float filter could not certify (decided exactly).
+    pub exact_fallbacks: u64,
+    /// Boundary faces that could face the camera.
+    pub candidate_faces: u64,
+}
+
+impl RayStats {
+    fn add(&mut self, o: &RayStats) {
+        self.rays_hit += o.rays_hit;
+        self.entries += o.entries;
+        self.steps += o.steps;
+        self.segments += o.segments;
+        self.terminated_early += o.terminated_early;
+        self.degenerate_rays += o.degenerate_rays;
+        self.exact_fallbacks += o.exact_fallbacks;
+        self.candidate_faces += o.candidate_faces;
+    }
+}
+
+const TILE: u32 = 16;
+
+/// Per-frame, read-only state shared by all tiles.
+struct Frame<'a> {
+    points: &'a [[f64; 3]],
+    cells: &'a [[u32; 4]],
+    adj: &'a [u32],
+    so: &'a [f32],
+    sc: &'a [f32],
+    so_cell: bool,
+    sc_cell: bool,
+    integ: &'a SegmentIntegrator,
+    /// Bit c set: cell c has zero extinction and glow (skip its integral).
+    empty: Vec<u64>,
+    bound: f64,
+    camera: &'a Camera,
+    /// Parts of the mesh may lie behind the ray starts.
+    clip: bool,
+    min_t: f64,
+    sampling: Sampling,
+    max_steps: u64,
+}
+
+/// A boundary face that can face the camera: its cell and its vertices in inward order.
+#[derive(Copy, Clone)]
+struct Candidate {
+    cell: u32,
+    tri: [u32; 3],
+    /// Pixel box, inclusive.
+    box_: [u32; 4],
+}
+
+/// Where a ray enters the mesh.
+#[derive(Copy, Clone)]
+struct Entry {
+    t: f64,
+    cell: u32,
+    tri: [u32; 3],
+    dets: [f64; 3],
+}
+
+/// Renders `mesh` with the resolved scalars into RGBA pixels (premultiplied, row-major).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn raycast(
+    mesh: &TetMesh,
+    opacity: &Scalar<'_>,
+    color: &Scalar<'_>,
+    integ: &SegmentIntegrator,
+    camera: &Camera,
+    sampling: Sampling,
+    min_transmittance: f64,
+    pixels: &mut [[f32; 4]],
+) -> Result<RayStats, RenderError> {
+    if let Sampling::Even { step } = sampling {
+        if !(step > 0.0 && step.is_finite()) {
+            return Err(RenderError::BadOptions(format!(
+                "the sampling step must be positive and finite, not {step}"
+            )));
+        }
+    }
+    if !(0.0..1.0).contains(&min_transmittance) {
+        return Err(RenderError::BadOptions(format!(
+            "the transmittance threshold must be in [0, 1), not {min_transmittance}"
+        )));
+    }
+    let (w, h) = (camera.width(), camera.height());
+    let adjacency = mesh.adjacency();
+    if !adjacency.non_manifold_faces().is_empty() {
+        log::warn!(
+            "{} non-manifold faces: rays treat them as boundary",
+            adjacency.non_manifold_faces().len()
+        );
+    }
+    let (so, so_cell) = scalar_parts(opacity);
+    let (sc, sc_cell) = scalar_parts(color);
+    let Some(bounds) = mesh.bounds() else {
+        return Ok(RayStats::default());
+    };
+    let empty = empty_cells(mesh, so, so_cell, integ);
+    let (bound, clip) = frame_bound(camera, &bounds);
+    let frame = Frame {
+        points: mesh.points(),
+        cells: mesh.cells(),
+        adj: adjacency.as_slice(),
+        so,
+        sc,
+        so_cell,
+        sc_cell,
+        integ,
+        empty,
+        bound,
+        camera,
+        clip,
+        min_t: min_transmittance,
+        sampling,
+        max_steps: mesh.num_cells() as u64 + 8,
+    };
+    let candidates = candidates(&frame, mesh);
+    let tiles_x = w.div_ceil(TILE);
+    let tiles_y = h.div_ceil(TILE);
+    let bins = bin(&candidates, tiles_x, tiles_y);
+    let results: Vec<(Vec<[f32; 4]>, RayStats)> = (0..tiles_x * tiles_y)
+        .into_par_iter()
+        .map(|t| {
+            let (tx, ty) = (t % tiles_x, t / tiles_x);
+            let faces = &bins.1[bins.0[t as usize] as usize..bins.0[t as usize + 1] as usize];
+            render_tile(&frame, &candidates, faces, tx * TILE, ty * TILE)
+        })
+        .collect();
+    let mut stats = RayStats {
+        candidate_faces: candidates.len() as u64,
+        ..RayStats::default()
+    };
+    for (t, (px, s)) in results.iter().enumerate() {
+        stats.add(s);
+        let (x0, y0) = ((t as u32 % tiles_x) * TILE, (t as u32 / tiles_x) * TILE);
+        let tw = TILE.min(w - x0);
+        for (k, p) in px.iter().enumerate() {
+            let (i, j) = (x0 + k as u32 % tw, y0 + k as u32 / tw);
+            pixels[(j * w + i) as usize] = *p;
+        }
+    }
+    Ok(stats)
+}
+
+fn scalar_parts<'a>(s: &'a Scalar<'_>) -> (&'a [f32], bool) {
+    match s {
+        Scalar::Point(v) => (v, false),
+        Scalar::Cell(v) => (v, true),
+    }
+}
+
+/// The cells whose opacity scalar range maps to nothing, as a bit set.
+fn empty_cells(mesh: &TetMesh, so: &[f32], cell: bool, integ: &SegmentIntegrator) -> Vec<u64> {
+    let cells = mesh.cells();
+    let words: Vec<u64> = (0..cells.len().div_ceil(64))
+        .into_par_iter()
+        .map(|wi| {
+            let mut word = 0u64;
+            for b in 0..64 {
+                let c = wi * 64 + b;
+                if c >= cells.len() {
+                    break;
+                }
+                let (lo, hi) = if cell {
+                    let v = f64::from(so[c]);
+                    (v, v)
+                } else {
+                    let v = cells[c].map(|i| f64::from(so[i as usize]));
+                    (
+                        v[0].min(v[1]).min(v[2]).min(v[3]),
+                        v[0].max(v[1]).max(v[2]).max(v[3]),
+                    )
+                };
+                if integ.is_empty_over(lo, hi) {
+                    word |= 1 << b;
+                }
+            }
+            word
+        })
+        .collect();
+    words
+}
+
+/// The static orient3d error bound over every point a predicate of this frame can see
+/// (mesh, eye, the rays' second points), and whether the mesh's box reaches behind the
+/// ray starts.
+fn frame_bound(camera: &Camera, b: &tetvis_mesh::Bounds) -> (f64, bool) {
+    let (r, u, f) = camera.basis();
+    let (x0, y0) = camera.pixel_offset(0, 0);
+    let (x1, y1) = camera.pixel_offset(camera.width() - 1, camera.height() - 1);
+    let e = camera.eye();
+    let mut lo = b.min;
+    let mut hi = b.max;
+    let mut grow = |p: [f64; 3]| {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    };
+    grow(e);
+    for (x, y) in [(x0, y0), (x0, y1), (x1, y0), (x1, y1)] {
+        let p: [f64; 3] = std::array::from_fn(|k| e[k] + x * r[k] + y * u[k]);
+        let q: [f64; 3] = std::array::from_fn(|k| p[k] + f[k]);
+        let pq: [f64; 3] = std::array::from_fn(|k| e[k] + f[k] + x * r[k] + y * u[k]);
+        grow(p);
+        grow(q);
+        grow(pq);
+    }
+    // Widen by a relative margin: pixel points are rounded, and may stray past the corners.
+    for k in 0..3 {
+        let m = 1e-6 * (hi[k] - lo[k]).abs().max(lo[k].abs()).max(hi[k].abs());
+        lo[k] -= m;
+        hi[k] += m;
+    }
+    let bound = Exactness::for_points(&[lo, hi]).orient3d_static;
+    // Depth of the box corners along the view direction, from the eye (plane).
+    let mut min_depth = f64::INFINITY;
+    for c in 0..8 {
+        let p = [
+            if c & 1 == 0 { b.min[0] } else { b.max[0] },
+            if c & 2 == 0 { b.min[1] } else { b.max[1] },
+            if c & 4 == 0 { b.min[2] } else { b.max[2] },
+        ];
+        let d = (p[0] - e[0]) * f[0] + (p[1] - e[1]) * f[1] + (p[2] - e[2]) * f[2];
+        min_depth = min_depth.min(d);
+    }
+    let scale = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    let clip = min_depth.partial_cmp(&(1e-9 * scale)) != Some(std::cmp::Ordering::Greater);
+    (bound, clip)
+}
+
+#[inline(always)]
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// d·(v×w), the rounding order of the orient3d filter (so its static bound applies).
+#[inline(always)]
+fn det(d: [f64; 3], v: [f64; 3], w: [f64; 3]) -> f64 {
+    d[0] * (v[1] * w[2] - v[2] * w[1]) + d[1] * (v[2] * w[0] - v[0] * w[2])
+        + d[2] * (v[0] * w[1] - v[1] * w[0])
+}
+
+/// Ranks of the symbolic perturbation: the ray's two points first, then vertices by id.
+#[inline(always)]
+fn rank(v: u32) -> u64 {
+    u64::from(v) + 2
+}
+
+/// The ray of one pixel with what every edge test needs.
+struct Ray {
+    p: [f64; 3],
+    q: [f64; 3],
+    d: [f64; 3],
+    /// Unit direction.
+    dir: [f64; 3],
+}
+
+impl Ray {
+    fn new(p: [f64; 3], q: [f64; 3]) -> Self {
+        let d = sub(q, p);
+        let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        Self {
+            p,
+            q,
+            d,
+            dir: [d[0] / n, d[1] / n, d[2] / n],
+        }
+    }
+
+    /// The certified value of orient3d(p, q, a, b) for vertices a, b with translated
+    /// coordinates va, vb: the float value when the bound certifies it, else a value of
+    /// the exact (perturbed) sign.
+    #[inline(always)]
+    fn side(&self, frame: &Frame<'_>, a: u32, va: [f64; 3], b: u32, vb: [f64; 3], fallbacks: &mut u64) -> f64 {
+        let x = det(self.d, va, vb);
+        if x.abs() > frame.bound {
+            return x;
+        }
+        *fallbacks += 1;
+        self.side_exact(frame, a, b, x)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn side_exact(&self, frame: &Frame<'_>, a: u32, b: u32, x: f64) -> f64 {
+        let pa = frame.points[a as usize];
+        let pb = frame.points[b as usize];
+        let s = predicates::orient3d_sos([self.p, self.q, pa, pb], [0, 1, rank(a), rank(b)]);
+        let positive = s == Orientation::Positive;
+        if (x > 0.0) == positive && x != 0.0 {
+            x
+        } else if positive {
+            f64::MIN_POSITIVE
+        } else {
+            -f64::MIN_POSITIVE
+        }
+    }
+}
+
+/// Boundary faces (and sides of non-manifold faces) that some ray can enter, with their
+/// pixel boxes. A face is dropped only when no ray of the frame can enter it: for a
+/// perspective view with the mesh in front of the eye, when the eye is strictly inside its
+/// plane (exact); for orthographic views, when it clearly faces away from the view
+/// direction.
+fn candidates(frame: &Frame<'_>, mesh: &TetMesh) -> Vec<Candidate> {
+    let adjacency = mesh.adjacency();
+    let cam = frame.camera;
+    let (_, _, fwd) = cam.basis();
+    let eye = cam.eye();
+    let (w, h) = (cam.width(), cam.height());
+    let faces: Vec<_> = adjacency
+        .boundary_faces()
+        .iter()
+        .chain(adjacency.non_manifold_faces())
+        .copied()
+        .collect();
+    faces
+        .par_iter()
+        .filter_map(|f| {
+            let cell = frame.cells[f.cell.index()];
+            let fv = FACE_VERTICES[f.local as usize];
+            // Outward order reversed: inward.
+            let tri = [cell[fv[0]], cell[fv[2]], cell[fv[1]]];
+            let [a, b, c] = tri.map(|v| frame.points[v as usize]);
+            if !frame.clip {
+                if cam.is_perspective() {
+                    // Inward triple: the cell is on the positive side; the eye must not be.
+                    if predicates::orient3d(a, b, c, eye) == Orientation::Positive {
+                        return None;
+                    }
+                } else {
+                    let n = {
+                        let u = sub(b, a);
+                        let v = sub(c, a);
+                        [
+                            u[1] * v[2] - u[2] * v[1],
+                            u[2] * v[0] - u[0] * v[2],
+                            u[0] * v[1] - u[1] * v[0],
+                        ]
+                    };
+                    let nd = n[0] * fwd[0] + n[1] * fwd[1] + n[2] * fwd[2];
+                    let nn = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                    if nd < -1e-9 * nn {
+                        return None;
+                    }
+                }
+            }
+            let pr = [a, b, c].map(|x| cam.project(x));
+            let full = [0, 0, w - 1, h - 1];
+            let box_ = if cam.is_perspective()
+                && !(pr.iter().all(|p| p.2 > 0.0) || pr.iter().all(|p| p.2 < 0.0))
+            {
+                full
+            } else {
+                let (mut c0, mut c1, mut r0, mut r1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+                for p in &pr {
+                    c0 = c0.min(p.0);
+                    c1 = c1.max(p.0);
+                    r0 = r0.min(p.1);
+                    r1 = r1.max(p.1);
+                }
+                if !(c0.is_finite() && c1.is_finite() && r0.is_finite() && r1.is_finite()) {
+                    full
+                } else {
+                    // One pixel of margin against the rounding of the projection.
+                    let lo_c = (c0.floor() - 1.0).max(0.0);
+                    let lo_r = (r0.floor() - 1.0).max(0.0);
+                    let hi_c = (c1.ceil() + 1.0).min(f64::from(w - 1));
+                    let hi_r = (r1.ceil() + 1.0).min(f64::from(h - 1));
+                    if lo_c > hi_c || lo_r > hi_r {
+                        return None;
+                    }
+                    [lo_c as u32, lo_r as u32, hi_c as u32, hi_r as u32]
+                }
+            };
+            Some(Candidate {
+                cell: f.cell.0,
+                tri,
+                box_,
+            })
+        })
+        .collect()
+}
+
+/// The candidates overlapping each tile: CSR offsets and candidate indices.
+fn bin(cands: &[Candidate], tx: u32, ty: u32) -> (Vec<u32>, Vec<u32>) {
+    let n = (tx * ty) as usize;
+    let mut count = vec![0u32; n + 1];
+    let tiles = |c: &Candidate| {
+        let [c0, r0, c1, r1] = c.box_;
+        (c0 / TILE, r0 / TILE, c1 / TILE, r1 / TILE)
+    };
+    for c in cands {
+        let (a, b, x, y) = tiles(c);
+        for j in b..=y {
+            for i in a..=x {
+                count[(j * tx + i) as usize + 1] += 1;
+            }
+        }
+    }
+    for k in 0..n {
+        count[k + 1] += count[k];
+    }
+    let mut next = count.clone();
+    let mut out = vec![0u32; count[n] as usize];
+    for (ci, c) in cands.iter().enumerate() {
+        let (a, b, x, y) = tiles(c);
+        for j in b..=y {
+            for i in a..=x {
+                let t = (j * tx + i) as usize;
+                out[next[t] as usize] = ci as u32;
+                next[t] += 1;
+            }
+        }
+    }
+    (count, out)
+}
+
+fn render_tile(
+    frame: &Frame<'_>,
+    cands: &[Candidate],
+    faces: &[u32],
+    x0: u32,
+    y0: u32,
+) -> (Vec<[f32; 4]>, RayStats) {
+    let cam = frame.camera;
+    let tw = TILE.min(cam.width() - x0);
+    let th = TILE.min(cam.height() - y0);
+    let mut stats = RayStats::default();
+    // Entries of every pixel of the tile: (pixel, entry).
+    let mut hits: Vec<(u32, Entry)> = Vec::new();
+    let rays: Vec<Ray> = (0..tw * th)
+        .map(|k| {
+            let (p, q) = cam.ray(x0 + k % tw, y0 + k / tw);
+            Ray::new(p, q)
+        })
+        .collect();
+    for &fi in faces {
+        let c = &cands[fi as usize];
+        let [bc0, br0, bc1, br1] = c.box_;
+        let (i0, i1) = (bc0.max(x0), bc1.min(x0 + tw - 1));
+        let (j0, j1) = (br0.max(y0), br1.min(y0 + th - 1));
+        if i0 > i1 || j0 > j1 {
+            continue;
+        }
+        let [a, b, cc] = c.tri;
+        let [pa, pb, pc] = c.tri.map(|v| frame.points[v as usize]);
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let k = (j - y0) * tw + (i - x0);
+                let ray = &rays[k as usize];
+                let (va, vb, vc) = (sub(pa, ray.p), sub(pb, ray.p), sub(pc, ray.p));
+                let f = &mut stats.exact_fallbacks;
+                let s_ab = ray.side(frame, a, va, b, vb, f);
+                if s_ab < 0.0 {
+                    continue;
+                }
+                let s_bc = ray.side(frame, b, vb, cc, vc, f);
+                if s_bc < 0.0 {
+                    continue;
+                }
+                let s_ca = ray.side(frame, cc, vc, a, va, f);
+                if s_ca < 0.0 {
+                    continue;
+                }
+                let wsum = s_ab + s_bc + s_ca;
+                let x: [f64; 3] =
+                    std::array::from_fn(|m| (s_bc * va[m] + s_ca * vb[m] + s_ab * vc[m]) / wsum);
+                let t = x[0] * ray.dir[0] + x[1] * ray.dir[1] + x[2] * ray.dir[2];
+                hits.push((
+                    k,
+                    Entry {
+                        t,
+                        cell: c.cell,
+                        tri: c.tri,
+                        dets: [s_ab, s_bc, s_ca],
+                    },
+                ));
+            }
+        }
+    }
+    hits.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.t.total_cmp(&y.1.t)));
+    let mut out = vec![[0.0f32; 4]; (tw * th) as usize];
+    let mut s = 0;
+    while s < hits.len() {
+        let k = hits[s].0;
+        let mut e = s;
+        while e < hits.len() && hits[e].0 == k {
+            e += 1;
+        }
+        let ray = &rays[k as usize];
+        stats.rays_hit += 1;
+        let mut acc = Accum::new();
+        for (_, entry) in &hits[s..e] {
+            stats.entries += 1;
+            walk(frame, ray, entry, &mut acc, &mut stats);
+            if acc.done {
+                break;
+            }
+        }
+        if acc.done && acc.t < frame.min_t {
+            stats.terminated_early += 1;
+        }
+        let a = 1.0 - acc.t;
+        out[k as usize] = [acc.e[0] as f32, acc.e[1] as f32, acc.e[2] as f32, a as f32];
+        s = e;
+    }
+    (out, stats)
+}
+
+/// Front-to-back accumulation of one ray.
+struct Accum {
+    e: [f64; 3],
+    t: f64,
+    done: bool,
+    /// Even sampling: the index of the next sample.
+    next_sample: u64,
+}
+
+impl Accum {
+    fn new() -> Self {
+        Self {
+            e: [0.0; 3],
+            t: 1.0,
+            done: false,
+            next_sample: 0,
+        }
+    }
+
+    #[inline(always)]
+    fn add(&mut self, s: Segment, min_t: f64) {
+        for k in 0..3 {
+            self.e[k] += self.t * s.emitted[k];
+        }
+        self.t *= s.transmittance;
+        if self.t < min_t {
+            self.done = true;
+        }
+    }
+}
+
+/// A vertex of the current entry face: id, coordinates relative to the ray start, scalars.
+#[derive(Copy, Clone)]
+struct V {
+    id: u32,
+    x: [f64; 3],
+    so: f64,
+    sc: f64,
+}
+
+#[inline(always)]
+fn vertex(frame: &Frame<'_>, ray: &Ray, id: u32) -> V {
+    let i = id as usize;
+    V {
+        id,
+        x: sub(frame.points[i], ray.p),
+        so: if frame.so_cell { 0.0 } else { f64::from(frame.so[i]) },
+        sc: if frame.sc_cell { 0.0 } else { f64::from(frame.sc[i]) },
+    }
+}
+
+/// The point with barycentric weights w on (a, b, c): (t, so, sc).
+#[inline(always)]
+fn blend(ray: &Ray, w: [f64; 3], a: &V, b: &V, c: &V) -> (f64, f64, f64) {
+    let s = w[0] + w[1] + w[2];
+    let (wa, wb, wc) = if s > 0.0 {
+        (w[0] / s, w[1] / s, w[2] / s)
+    } else {
+        (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0)
+    };
+    let x: [f64; 3] = std::array::from_fn(|k| wa * a.x[k] + wb * b.x[k] + wc * c.x[k]);
+    let t = x[0] * ray.dir[0] + x[1] * ray.dir[1] + x[2] * ray.dir[2];
+    (t, wa * a.so + wb * b.so + wc * c.so, wa * a.sc + wb * b.sc + wc * c.sc)
+}
+
+/// Walks from one boundary entry until the ray leaves the mesh (or is done).
+fn walk(frame: &Frame<'_>, ray: &Ray, entry: &Entry, acc: &mut Accum, stats: &mut RayStats) {
+    let [ia, ib, ic] = entry.tri;
+    let mut a = vertex(frame, ray, ia);
+    let mut b = vertex(frame, ray, ib);
+    let mut c = vertex(frame, ray, ic);
+    // Edge values of the entry triple: (a,b), (b,c), (c,a).
+    let [mut s_ab, mut s_bc, mut s_ca] = entry.dets;
+    let (mut t_in, mut so_in, mut sc_in) = blend(ray, [s_bc, s_ca, s_ab], &a, &b, &c);
+    let mut cell = entry.cell;
+    let mut steps = 0u64;
+    loop {
+        steps += 1;
+        if steps > frame.max_steps {
+            stats.degenerate_rays += 1;
+            break;
+        }
+        let cv = frame.cells[cell as usize];
+        let vid = cv[0]
+            .wrapping_add(cv[1])
+            .wrapping_add(cv[2])
+            .wrapping_add(cv[3])
+            .wrapping_sub(a.id)
+            .wrapping_sub(b.id)
+            .wrapping_sub(c.id);
+        let v = vertex(frame, ray, vid);
+        let f = &mut stats.exact_fallbacks;
+        let sa = ray.side(frame, vid, v.x, a.id, a.x, f);
+        let sb = ray.side(frame, vid, v.x, b.id, b.x, f);
+        let sc = ray.side(frame, vid, v.x, c.id, c.x, f);
+        // Exit through vbc (opposite a) when sb > 0 > sc; vca (opposite b) when
+        // sc > 0 > sa; vab (opposite c) when sa > 0 > sb.
+        let (opp, tri, dets, w) = if sb > 0.0 && sc < 0.0 {
+            (a.id, [v, b, c], [sb, s_bc, -sc], [s_bc, -sc, sb])
+        } else if sc > 0.0 && sa < 0.0 {
+            (b.id, [v, c, a], [sc, s_ca, -sa], [s_ca, -sa, sc])
+        } else if sa > 0.0 && sb < 0.0 {
+            (c.id, [v, a, b], [sa, s_ab, -sb], [s_ab, -sb, sa])
+        } else {
+            stats.degenerate_rays += 1;
+            break;
+        };
+        let (t_out, mut so_out, mut sc_out) = blend(ray, w, &tri[0], &tri[1], &tri[2]);
+        if frame.so_cell {
+            so_in = f64::from(frame.so[cell as usize]);
+            so_out = so_in;
+        }
+        if frame.sc_cell {
+            sc_in = f64::from(frame.sc[cell as usize]);
+            sc_out = sc_in;
+        }
+        let empty = frame.empty[(cell / 64) as usize] >> (cell % 64) & 1 == 1;
+        if !empty && t_out > 0.0 {
+            integrate(frame, acc, [t_in, t_out], [so_in, so_out], [sc_in, sc_out]);
+            stats.segments += 1;
+            if acc.done {
+                break;
+            }
+        }
+        // The neighbour across the exit face: the local index of the opposite vertex.
+        let k = (0..4).find(|&k| cv[k] == opp).unwrap_or(0);
+        let n = frame.adj[4 * cell as usize + k];
+        if n == NO_NEIGHBOR {
+            break;
+        }
+        cell = n;
+        [a, b, c] = tri;
+        [s_ab, s_bc, s_ca] = dets;
+        t_in = t_out;
+        so_in = so_out;
+        sc_in = sc_out;
+    }
+    stats.steps += steps;
+}
+
+/// Integrates the part of one cell's segment in front of the ray start.
+#[inline(always)]
+fn integrate(frame: &Frame<'_>, acc: &mut Accum, t: [f64; 2], so: [f64; 2], sc: [f64; 2]) {
+    let (mut t0, t1) = (t[0], t[1]);
+    let (mut so0, mut sc0) = (so[0], sc[0]);
+    if t0 < 0.0 {
+        // Only when the mesh reaches behind the start: begin at depth 0.
+        let u = -t0 / (t1 - t0);
+        so0 += u * (so[1] - so0);
+        sc0 += u * (sc[1] - sc0);
+        t0 = 0.0;
+    }
+    let len = (t1 - t0).max(0.0);
+    match frame.sampling {
+        Sampling::Faces => {
+            let s = frame.integ.segment([so0, so[1]], [sc0, sc[1]], len);
+            acc.add(s, frame.min_t);
+        }
+        Sampling::Even { step } => {
+            // Samples at (k + ½)·step in [t0, t1); `next_sample` never goes back, so a
+            // sample on a face is taken once.
+            let first = ((t0 / step) - 0.5).ceil().max(0.0) as u64;
+            let mut k = first.max(acc.next_sample);
+            loop {
+                let tk = (k as f64 + 0.5) * step;
+                if tk >= t1 {
+                    break;
+                }
+                let u = if len > 0.0 { (tk - t0) / len } else { 0.0 };
+                let (g, kappa) = frame.integ.point(so0 + u * (so[1] - so0), sc0 + u * (sc[1] - sc0));
+                acc.add(optics::constant(g, kappa, step), frame.min_t);
+                k += 1;
+                if acc.done {
+                    break;
+                }
+            }
+            acc.next_sample = k;
+        }
+    }
+}
