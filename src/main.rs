@@ -24,6 +24,7 @@ mod delaunay;
 mod info;
 mod load;
 mod progress;
+mod render;
 mod sort;
 mod sort_check;
 mod validate;
@@ -61,6 +62,8 @@ enum Command {
     Sort(sort::Args),
     /// Check exactly that an order of the cells is a visibility order for a view; exits 1 when not.
     SortCheck(sort_check::Args),
+    /// Volume-render a mesh (or, with no file, the embedded default scene) to PNG or EXR.
+    Render(render::Args),
 }
 
 /// How a subcommand failed.
@@ -99,6 +102,7 @@ fn main() -> ExitCode {
         Command::CheckDelaunay(a) => check_delaunay::run(a, cli.quiet),
         Command::Sort(a) => sort::run(a, cli.quiet),
         Command::SortCheck(a) => sort_check::run(a, cli.quiet),
+        Command::Render(a) => render::run(a, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -149,7 +149,7 @@ pub fn render(
             };
             (
                 rays,
-                format!("sampling={sampling} integration={integration:?}"),
+                format!("sampling={sampling} integration={integration}"),
                 integ.heap_bytes(),
             )
         }

@@ -10,3 +10,18 @@ impl Image {
     pub fn pixels_mut(&mut self) -> &mut [[f32; 4]] { &mut self.px }
     pub fn get(&self, i: u32, j: u32) -> [f32; 4] { self.px[(j * self.w + i) as usize] }
 }
+impl Image {
+    pub fn write(&self, path: &std::path::Path, bg: [f32; 3], _exposure: Option<f64>) -> Result<(), RenderError> {
+        let err = |e: String| RenderError::Write { path: path.to_path_buf(), reason: e };
+        let f = std::fs::File::create(path).map_err(|e| err(e.to_string()))?;
+        let mut enc = png::Encoder::new(std::io::BufWriter::new(f), self.w, self.h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut wr = enc.write_header().map_err(|e| err(e.to_string()))?;
+        let data: Vec<u8> = self.px.iter().flat_map(|p| {
+            let t = 1.0 - p[3];
+            [0, 1, 2].map(|k| ((p[k] + t * bg[k]).clamp(0.0, 1.0) * 255.0).round() as u8)
+        }).collect();
+        wr.write_image_data(&data).map_err(|e| err(e.to_string()))
+    }
+}

@@ -8,9 +8,11 @@
 //! | [`image`] | f32 premultiplied RGBA images; PNG and OpenEXR output |
 //! | [`camera`] | perspective and orthographic cameras, pixel-centre rays, auto framing |
 //! | [`raycast`] | the exact cell-walking ray caster (faces or even sampling) |
+//! | [`demo`] | the embedded default scene: a ball with the field of two point charges |
 //! | [`frame`] | [`render`]: the entry point, [`Scene`], [`RenderOptions`], [`RenderStats`] |
 
 pub mod camera;
+pub mod demo;
 pub mod error;
 pub mod frame;
 pub mod image;

@@ -645,29 +645,42 @@ fn vertex(frame: &Frame<'_>, ray: &Ray, id: u32) -> V {
     }
 }
 
-/// The point with barycentric weights w on (a, b, c): (t, so, sc).
+/// The point with barycentric weights w on the triple x: (t, so, sc).
 #[inline(always)]
-fn blend(ray: &Ray, w: [f64; 3], a: &V, b: &V, c: &V) -> (f64, f64, f64) {
+fn blend(ray: &Ray, w: [f64; 3], x: &[V; 3]) -> (f64, f64, f64) {
     let s = w[0] + w[1] + w[2];
     let (wa, wb, wc) = if s > 0.0 {
-        (w[0] / s, w[1] / s, w[2] / s)
+        let inv = 1.0 / s;
+        (w[0] * inv, w[1] * inv, w[2] * inv)
     } else {
         (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0)
     };
-    let x: [f64; 3] = std::array::from_fn(|k| wa * a.x[k] + wb * b.x[k] + wc * c.x[k]);
-    let t = x[0] * ray.dir[0] + x[1] * ray.dir[1] + x[2] * ray.dir[2];
-    (t, wa * a.so + wb * b.so + wc * c.so, wa * a.sc + wb * b.sc + wc * c.sc)
+    let p: [f64; 3] = std::array::from_fn(|k| wa * x[0].x[k] + wb * x[1].x[k] + wc * x[2].x[k]);
+    let t = p[0] * ray.dir[0] + p[1] * ray.dir[1] + p[2] * ray.dir[2];
+    (
+        t,
+        wa * x[0].so + wb * x[1].so + wc * x[2].so,
+        wa * x[0].sc + wb * x[1].sc + wc * x[2].sc,
+    )
 }
 
+/// The exit face for the sign pattern of (v, x0), (v, x1), (v, x2) (bit i set when
+/// positive): 0, 1, 2 = the face opposite x0, x1, x2; 3 = no face (impossible for a
+/// consistent cell). The face opposite x_e is crossed when (v, x_{e+1}) is positive and
+/// (v, x_{e+2}) negative.
+const EXIT: [u8; 8] = [3, 2, 0, 0, 1, 2, 1, 3];
+const NEXT: [usize; 5] = [0, 1, 2, 0, 1];
+
 /// Walks from one boundary entry until the ray leaves the mesh (or is done).
+///
+/// State: the entry face as a triple x (edge signs positive in the order x0 → x1 → x2)
+/// and `tt[i]`, the edge value of the edge *not* containing x_i, which is also the
+/// barycentric weight of x_i at the point where the ray crosses the face.
 fn walk(frame: &Frame<'_>, ray: &Ray, entry: &Entry, acc: &mut Accum, stats: &mut RayStats) {
-    let [ia, ib, ic] = entry.tri;
-    let mut a = vertex(frame, ray, ia);
-    let mut b = vertex(frame, ray, ib);
-    let mut c = vertex(frame, ray, ic);
-    // Edge values of the entry triple: (a,b), (b,c), (c,a).
-    let [mut s_ab, mut s_bc, mut s_ca] = entry.dets;
-    let (mut t_in, mut so_in, mut sc_in) = blend(ray, [s_bc, s_ca, s_ab], &a, &b, &c);
+    let mut x = entry.tri.map(|id| vertex(frame, ray, id));
+    let [s01, s12, s20] = entry.dets;
+    let mut tt = [s12, s20, s01];
+    let (mut t_in, mut so_in, mut sc_in) = blend(ray, tt, &x);
     let mut cell = entry.cell;
     let mut steps = 0u64;
     loop {
@@ -681,27 +694,33 @@ fn walk(frame: &Frame<'_>, ray: &Ray, entry: &Entry, acc: &mut Accum, stats: &mu
             .wrapping_add(cv[1])
             .wrapping_add(cv[2])
             .wrapping_add(cv[3])
-            .wrapping_sub(a.id)
-            .wrapping_sub(b.id)
-            .wrapping_sub(c.id);
+            .wrapping_sub(x[0].id)
+            .wrapping_sub(x[1].id)
+            .wrapping_sub(x[2].id);
         let v = vertex(frame, ray, vid);
         let f = &mut stats.exact_fallbacks;
-        let sa = ray.side(frame, vid, v.x, a.id, a.x, f);
-        let sb = ray.side(frame, vid, v.x, b.id, b.x, f);
-        let sc = ray.side(frame, vid, v.x, c.id, c.x, f);
-        // Exit through vbc (opposite a) when sb > 0 > sc; vca (opposite b) when
-        // sc > 0 > sa; vab (opposite c) when sa > 0 > sb.
-        let (opp, tri, dets, w) = if sb > 0.0 && sc < 0.0 {
-            (a.id, [v, b, c], [sb, s_bc, -sc], [s_bc, -sc, sb])
-        } else if sc > 0.0 && sa < 0.0 {
-            (b.id, [v, c, a], [sc, s_ca, -sa], [s_ca, -sa, sc])
-        } else if sa > 0.0 && sb < 0.0 {
-            (c.id, [v, a, b], [sa, s_ab, -sb], [s_ab, -sb, sa])
-        } else {
+        let sv = [
+            ray.side(frame, vid, v.x, x[0].id, x[0].x, f),
+            ray.side(frame, vid, v.x, x[1].id, x[1].x, f),
+            ray.side(frame, vid, v.x, x[2].id, x[2].x, f),
+        ];
+        let code = usize::from(sv[0] > 0.0)
+            | usize::from(sv[1] > 0.0) << 1
+            | usize::from(sv[2] > 0.0) << 2;
+        let e = EXIT[code] as usize;
+        if e == 3 {
             stats.degenerate_rays += 1;
             break;
-        };
-        let (t_out, mut so_out, mut sc_out) = blend(ray, w, &tri[0], &tri[1], &tri[2]);
+        }
+        let (e1, e2) = (NEXT[e + 1], NEXT[e + 2]);
+        let opp = x[e].id;
+        // The exit face is the triple with x_e replaced by v: read cyclically from e it is
+        // (v, x_e1, x_e2), whose edge values are (v,x_e1) = sv[e1], (x_e1,x_e2) = tt[e]
+        // (unchanged) and (x_e2,v) = −sv[e2].
+        x[e] = v;
+        tt[e1] = -sv[e2];
+        tt[e2] = sv[e1];
+        let (t_out, mut so_out, mut sc_out) = blend(ray, tt, &x);
         if frame.so_cell {
             so_in = f64::from(frame.so[cell as usize]);
             so_out = so_in;
@@ -719,14 +738,12 @@ fn walk(frame: &Frame<'_>, ray: &Ray, entry: &Entry, acc: &mut Accum, stats: &mu
             }
         }
         // The neighbour across the exit face: the local index of the opposite vertex.
-        let k = (0..4).find(|&k| cv[k] == opp).unwrap_or(0);
+        let k = usize::from(cv[1] == opp) | usize::from(cv[2] == opp) * 2 | usize::from(cv[3] == opp) * 3;
         let n = frame.adj[4 * cell as usize + k];
         if n == NO_NEIGHBOR {
             break;
         }
         cell = n;
-        [a, b, c] = tri;
-        [s_ab, s_bc, s_ca] = dets;
         t_in = t_out;
         so_in = so_out;
         sc_in = sc_out;

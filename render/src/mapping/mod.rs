@@ -24,3 +24,9 @@ impl Mapping {
         Ok(Resolved { opacity: Scalar::Point(Cow::Borrowed(f.values())), color: Scalar::Point(Cow::Borrowed(f.values())), material: self.material.clone(), same_scalar: true })
     }
 }
+pub struct Preset;
+pub fn read_presets(_p: &std::path::Path) -> Result<Vec<Preset>, RenderError> { Err(RenderError::BadTransferFunction("presets arrive with wt-mapimg".into())) }
+pub fn choose<'a>(p: &'a [Preset], _n: Option<&str>) -> Result<&'a Preset, RenderError> { p.first().ok_or_else(|| RenderError::BadTransferFunction("none".into())) }
+impl Mapping {
+    pub fn from_preset(_d: &str, _p: &Preset, _a: f64, _c: Option<&str>, _o: Option<&str>) -> Result<Self, RenderError> { Err(RenderError::BadTransferFunction("presets arrive with wt-mapimg".into())) }
+}

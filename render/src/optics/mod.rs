@@ -44,3 +44,12 @@ impl SegmentIntegrator {
     pub fn is_empty_over(&self, _lo: f64, hi: f64) -> bool { hi <= 0.0 }
 }
 impl SegmentIntegrator { pub fn heap_bytes(&self) -> usize { 0 } }
+impl std::str::FromStr for Integration {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s { "exact" => Ok(Self::Exact), "psi-table" => Ok(Self::PsiTable), "preintegrated" => Ok(Self::PreIntegrated), "moreland" => Ok(Self::Moreland), _ => Err(format!("unknown integration {s}")) }
+    }
+}
+impl std::fmt::Display for Integration {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result { write!(f, "{}", match self { Self::Exact => "exact", Self::PsiTable => "psi-table", Self::PreIntegrated => "preintegrated", Self::Moreland => "moreland" }) }
+}

@@ -1,0 +1,380 @@
+//! `tetvis render`: volume-render a mesh (or the embedded default scene) to PNG or EXR.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use serde_json::json;
+use tetvis::mesh::TetMesh;
+use tetvis::render::mapping::{self, Mapping};
+use tetvis::render::optics::Integration;
+use tetvis::render::{
+    demo, render, Camera, Method, Projection, RenderOptions, RenderStats, Sampling, Scene,
+};
+
+use crate::load::{display_name, load, peak_rss_bytes, InputArgs};
+use crate::progress::Stages;
+use crate::view_args::parse_vec3;
+use crate::Failure;
+
+/// Points of the default scene (about 6× as many tetrahedra).
+const DEFAULT_SCENE_POINTS: usize = 12_000;
+
+/// The rendering methods, as named on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MethodArg {
+    /// Rays walk cell to cell through the face adjacency; exact with `--sampling faces`.
+    Raycast,
+}
+
+/// `faces` or `even:STEP`.
+fn parse_sampling(s: &str) -> Result<Sampling, String> {
+    if s == "faces" {
+        return Ok(Sampling::Faces);
+    }
+    if let Some(h) = s.strip_prefix("even:") {
+        let step: f64 = h
+            .parse()
+            .map_err(|_| format!("'{h}' is not a number (expected even:STEP, e.g. even:0.01)"))?;
+        if !(step > 0.0 && step.is_finite()) {
+            return Err(format!("the step must be positive, not {h}"));
+        }
+        return Ok(Sampling::Even { step });
+    }
+    Err(format!("'{s}' is neither 'faces' nor 'even:STEP'"))
+}
+
+/// `WxH`.
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("'{s}' is not WIDTHxHEIGHT (e.g. 512x512)"))?;
+    let p = |v: &str| -> Result<u32, String> {
+        let n: u32 = v
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{v}' is not a pixel count"))?;
+        if n == 0 || n > 16384 {
+            return Err(format!("{n} pixels is outside 1..=16384"));
+        }
+        Ok(n)
+    };
+    Ok((p(w)?, p(h)?))
+}
+
+/// `auto` (the only camera preset).
+fn parse_camera(s: &str) -> Result<String, String> {
+    if s == "auto" {
+        Ok(s.to_string())
+    } else {
+        Err(format!("unknown camera '{s}' (the preset is 'auto')"))
+    }
+}
+
+/// Arguments of `tetvis render`.
+#[derive(clap::Args, Debug)]
+#[command(after_help = "\
+With no MESH, renders the embedded default scene (a ball with the field of two point \
+charges, density = field magnitude) to tetvis.png.
+
+Examples:
+  tetvis render
+  tetvis render ball.vtu --field rho --glow 1,0.8,0.6 --absorb 2 -o ball.png
+  tetvis render ball.vtu --field rho --tf cool-warm.json --size 1024x768 -o ball.exr
+  tetvis render torus.vtu --field rho --eye 0,3,1 --look-at 0,0,0 --fov 35 --sampling even:0.005")]
+pub struct Args {
+    /// The mesh file (any format `tetvis info` reads); none: the embedded default scene.
+    file: Option<PathBuf>,
+    /// PLOT3D only: the Q (solution) file.
+    #[arg(long, value_name = "FILE")]
+    q: Option<PathBuf>,
+    /// The density field (point or cell; a vector field means its magnitude). Required with
+    /// a MESH; the default scene's is `density`.
+    #[arg(long, value_name = "NAME")]
+    field: Option<String>,
+    /// The rendering method.
+    #[arg(long, value_enum, default_value_t = MethodArg::Raycast)]
+    method: MethodArg,
+    /// Samples on cell faces with exact integrals (`faces`), or evenly spaced (`even:STEP`,
+    /// in world units).
+    #[arg(long, value_parser = parse_sampling, default_value = "faces", value_name = "faces|even:STEP")]
+    sampling: Sampling,
+    /// The segment integral: exact, psi-table (partial pre-integration), preintegrated
+    /// (3D table; colour and opacity from one field), moreland (cheap approximation).
+    #[arg(long, default_value = "exact", value_name = "exact|psi-table|preintegrated|moreland")]
+    integration: Integration,
+    /// Eye position (perspective unless --ortho); the default frames the mesh (--camera auto).
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    eye: Option<[f64; 3]>,
+    /// The point looked at (default: the centre of the mesh's bounds).
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    look_at: Option<[f64; 3]>,
+    /// The image's up direction.
+    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true, default_value = "0,1,0")]
+    up: [f64; 3],
+    /// Vertical field of view in degrees (perspective).
+    #[arg(long, value_name = "DEG", default_value_t = 30.0)]
+    fov: f64,
+    /// Orthographic projection with this world height of the image; rays start on the plane
+    /// through the eye perpendicular to the view direction.
+    #[arg(long, value_name = "HEIGHT")]
+    ortho: Option<f64>,
+    /// `auto`: frame the mesh's bounds (the default when --eye is not given).
+    #[arg(long, value_parser = parse_camera, value_name = "auto", conflicts_with_all = ["eye", "look_at"])]
+    camera: Option<String>,
+    /// Image size.
+    #[arg(long, value_parser = parse_size, default_value = "512x512", value_name = "WxH")]
+    size: (u32, u32),
+    /// One material: glow per unit length per unit density (linear RGB).
+    #[arg(long, value_parser = parse_vec3, value_name = "R,G,B", conflicts_with = "tf")]
+    glow: Option<[f64; 3]>,
+    /// Extinction per unit length: per unit density with --glow; with --tf, the factor from
+    /// opacity to extinction (default: 4 / the mesh's bounding-box diagonal).
+    #[arg(long, value_name = "TAU")]
+    absorb: Option<f64>,
+    /// A ParaView colour-map preset (JSON, or the legacy XML), with its opacity points if it
+    /// has them; rescaled to the data range.
+    #[arg(long, value_name = "PRESET.json")]
+    tf: Option<PathBuf>,
+    /// The preset's name, when the file holds several (default: the first).
+    #[arg(long, value_name = "NAME", requires = "tf")]
+    preset: Option<String>,
+    /// Colour from this field instead of the density field (with --tf).
+    #[arg(long, value_name = "F", requires = "tf")]
+    color_field: Option<String>,
+    /// Opacity from this field instead of the density field (with --tf).
+    #[arg(long, value_name = "F", requires = "tf")]
+    opacity_field: Option<String>,
+    /// Radiance behind the volume (linear RGB).
+    #[arg(long, value_parser = parse_vec3, value_name = "R,G,B", default_value = "0,0,0")]
+    background: [f64; 3],
+    /// PNG only: scale by 2^EV and apply the sRGB curve (default: linear values clamped).
+    #[arg(long, value_name = "EV", allow_hyphen_values = true)]
+    exposure: Option<f64>,
+    /// Stop a ray once its transmittance is below this (0: never).
+    #[arg(long, value_name = "T", default_value_t = 1e-4)]
+    min_transmittance: f64,
+    /// Write the frame's statistics as JSON.
+    #[arg(long, value_name = "F")]
+    stats_json: Option<PathBuf>,
+    /// The image: .png (8-bit) or .exr (f32 linear RGBA).
+    #[arg(short, long, value_name = "OUT.png|OUT.exr", default_value = "tetvis.png")]
+    output: PathBuf,
+}
+
+fn finite3(v: [f64; 3], what: &str) -> anyhow::Result<[f64; 3]> {
+    anyhow::ensure!(
+        v.iter().all(|x| x.is_finite()),
+        "{what} {v:?} is not finite"
+    );
+    Ok(v)
+}
+
+fn camera(args: &Args, mesh: &TetMesh) -> anyhow::Result<Camera> {
+    let (w, h) = args.size;
+    let bounds = mesh
+        .bounds()
+        .context("the mesh has no finite points to frame")?;
+    let centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (bounds.min[k] + bounds.max[k]));
+    let cam = match args.eye {
+        None => {
+            let auto = Camera::auto(&bounds, args.ortho.is_none(), w, h)?;
+            match args.ortho {
+                Some(height) => Camera::new(
+                    auto.eye(),
+                    auto.look_at(),
+                    auto.up(),
+                    Projection::Orthographic { height },
+                    w,
+                    h,
+                )?,
+                None => auto,
+            }
+        }
+        Some(eye) => {
+            let projection = match args.ortho {
+                Some(height) => Projection::Orthographic { height },
+                None => Projection::Perspective { fov_deg: args.fov },
+            };
+            Camera::new(
+                finite3(eye, "--eye")?,
+                finite3(args.look_at.unwrap_or(centre), "--look-at")?,
+                finite3(args.up, "--up")?,
+                projection,
+                w,
+                h,
+            )?
+        }
+    };
+    Ok(cam)
+}
+
+fn mapping(args: &Args, mesh: &TetMesh, field: &str) -> anyhow::Result<Mapping> {
+    if let Some(path) = &args.tf {
+        let presets = mapping::read_presets(path)
+            .with_context(|| format!("--tf {}", path.display()))?;
+        let preset = mapping::choose(&presets, args.preset.as_deref())?;
+        let absorb = match args.absorb {
+            Some(a) => a,
+            None => default_absorb(mesh),
+        };
+        return Ok(Mapping::from_preset(
+            field,
+            preset,
+            absorb,
+            args.color_field.as_deref(),
+            args.opacity_field.as_deref(),
+        )?);
+    }
+    let glow = args.glow.unwrap_or([1.0; 3]);
+    let absorb = args.absorb.unwrap_or(1.0);
+    Ok(Mapping::constant(field, glow, absorb)?)
+}
+
+/// 4 / the bounding-box diagonal: a ray through the middle sees an optical depth of a few
+/// units where the opacity is 1, whatever the mesh's size.
+fn default_absorb(mesh: &TetMesh) -> f64 {
+    let d = mesh.bounds().map_or(1.0, |b| {
+        (0..3)
+            .map(|k| (b.max[k] - b.min[k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    });
+    if d > 0.0 && d.is_finite() {
+        4.0 / d
+    } else {
+        1.0
+    }
+}
+
+/// The statistics as JSON (the keys `--stats-json` promises, and more).
+fn stats_json(file: &str, stats: &RenderStats, cam: &Camera, peak: Option<u64>) -> serde_json::Value {
+    let r = &stats.rays;
+    json!({
+        "file": file,
+        "method": stats.method,
+        "settings": stats.settings,
+        "cells": stats.cells,
+        "pixels": stats.pixels,
+        "seconds": stats.seconds,
+        "adjacency_seconds": stats.adjacency_seconds,
+        "peak_bytes": peak,
+        "mesh_bytes": stats.mesh_bytes,
+        "frame_bytes": stats.frame_bytes,
+        "min_transmittance": stats.min_transmittance,
+        "camera": {
+            "eye": cam.eye(),
+            "look_at": cam.look_at(),
+            "up": cam.up(),
+            "projection": match cam.projection() {
+                Projection::Perspective { fov_deg } => json!({"perspective": {"fov_deg": fov_deg}}),
+                Projection::Orthographic { height } => json!({"orthographic": {"height": height}}),
+            },
+            "size": [cam.width(), cam.height()],
+        },
+        "rays": {
+            "hit": r.rays_hit,
+            "entries": r.entries,
+            "steps": r.steps,
+            "segments": r.segments,
+            "terminated_early": r.terminated_early,
+            "degenerate": r.degenerate_rays,
+            "exact_fallbacks": r.exact_fallbacks,
+            "candidate_faces": r.candidate_faces,
+        },
+    })
+}
+
+/// Runs `tetvis render`.
+pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
+    let stages = Stages::new(quiet);
+    let (mesh, file, field, default_scene) = match &args.file {
+        Some(path) => {
+            let input = InputArgs {
+                file: path.clone(),
+                q: args.q.clone(),
+            };
+            let loaded = load(&input, &stages)?;
+            let field = args.field.clone().with_context(|| {
+                let names: Vec<String> = loaded.fields.iter().map(|f| f.name.clone()).collect();
+                format!(
+                    "--field NAME is required with a mesh ({} has: {})",
+                    display_name(path),
+                    if names.is_empty() {
+                        "no fields".to_string()
+                    } else {
+                        names.join(", ")
+                    }
+                )
+            })?;
+            (loaded.mesh, path.display().to_string(), field, false)
+        }
+        None => {
+            stages.stage("building the default scene (two point charges in a ball)");
+            let mesh = demo::charges_ball(DEFAULT_SCENE_POINTS)?;
+            let field = args.field.clone().unwrap_or_else(|| "density".into());
+            (mesh, "default scene".to_string(), field, true)
+        }
+    };
+    let cam = camera(args, &mesh).with_context(|| format!("{file}: cannot render"))?;
+    let use_demo_mapping =
+        default_scene && args.tf.is_none() && args.glow.is_none() && args.absorb.is_none();
+    let mapping = if use_demo_mapping {
+        demo::default_mapping(&mesh)?
+    } else {
+        mapping(args, &mesh, &field).with_context(|| format!("{file}: cannot render"))?
+    };
+    let bg = args.background;
+    if !bg.iter().all(|v| v.is_finite() && *v >= 0.0) {
+        return Err(anyhow::anyhow!("--background {bg:?} must be finite and non-negative").into());
+    }
+    let scene = Scene {
+        mesh: &mesh,
+        mapping,
+        background: bg.map(|v| v as f32),
+    };
+    let options = RenderOptions {
+        method: match args.method {
+            MethodArg::Raycast => Method::RayCast {
+                sampling: args.sampling,
+                integration: args.integration,
+            },
+        },
+        min_transmittance: args.min_transmittance,
+    };
+    stages.stage(format!(
+        "rendering {} cells at {}x{}",
+        mesh.num_cells(),
+        cam.width(),
+        cam.height()
+    ));
+    let t0 = Instant::now();
+    let (image, stats) =
+        render(&scene, &cam, &options).with_context(|| format!("{file}: cannot render"))?;
+    let frame_s = t0.elapsed().as_secs_f64();
+    stages.stage(format!("writing {}", display_name(&args.output)));
+    image
+        .write(&args.output, scene.background, args.exposure)
+        .with_context(|| format!("cannot write {}", args.output.display()))?;
+    stages.finish();
+    let peak = peak_rss_bytes();
+    if let Some(path) = &args.stats_json {
+        let j = stats_json(&file, &stats, &cam, peak);
+        tetvis::mesh::io::write_atomic(path, |w| w.write_all(format!("{j:#}\n").as_bytes()))?;
+    }
+    if !quiet {
+        errln!(
+            "{file}: {} cells, {}x{} ({}; {}), {:.3} s, {} rays hit, {:.1} cells per ray -> {}",
+            stats.cells,
+            cam.width(),
+            cam.height(),
+            stats.method,
+            stats.settings,
+            frame_s,
+            stats.rays.rays_hit,
+            stats.rays.steps as f64 / stats.rays.rays_hit.max(1) as f64,
+            args.output.display()
+        );
+    }
+    Ok(())
+}
