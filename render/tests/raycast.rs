@@ -72,6 +72,12 @@ fn box_with_hole(p: [f64; 3]) -> bool {
     ((p[0] - 0.5).powi(2) + (p[2] - 0.5).powi(2)).sqrt() > 0.25
 }
 
+/// A hollow shell: a ball with a concentric spherical cavity.
+fn hollow_shell(p: [f64; 3]) -> bool {
+    let r = ((p[0] - 0.5).powi(2) + (p[1] - 0.5).powi(2) + (p[2] - 0.5).powi(2)).sqrt();
+    (0.22..0.48).contains(&r)
+}
+
 fn linear_rho(p: [f64; 3]) -> f64 {
     0.3 + p[0] + 2.0 * p[1] + 0.5 * p[2]
 }
@@ -263,8 +269,12 @@ fn constant_density_ball_follows_the_chord() {
 }
 
 #[test]
-fn rays_re_enter_the_torus_and_the_box_with_a_hole() {
-    for (name, keep) in [("torus", torus as fn([f64; 3]) -> bool), ("box with hole", box_with_hole)] {
+fn rays_re_enter_the_torus_the_box_with_a_hole_and_the_hollow_shell() {
+    for (name, keep) in [
+        ("torus", torus as fn([f64; 3]) -> bool),
+        ("box with hole", box_with_hole),
+        ("hollow shell", hollow_shell),
+    ] {
         let mesh = with_field(carved(3000, 11, keep), |p| 0.2 + p[0] + p[1] * p[2]);
         for cam in [
             persp([0.5, 2.6, 0.7], [0.5, 0.5, 0.5], 20),
@@ -422,3 +432,14 @@ fn early_termination_stays_within_its_bound() {
     }
 }
 
+
+#[test]
+fn cells_without_density_are_walked_through_but_not_integrated() {
+    // Density zero in the lower half: those cells add nothing, and the image equals the
+    // oracle's.
+    let mesh = with_field(delaunay_box(600, 12), |p| (p[1] - 0.5).max(0.0) * 2.0);
+    let cam = persp([0.5, 0.2, 3.0], [0.5, 0.5, 0.5], 16);
+    let (img, stats) = draw(&mesh, &cam, Sampling::Faces, 0.0);
+    assert!(stats.rays.segments < stats.rays.steps);
+    assert!(max_err_vs_oracle(&mesh, &cam, &img) < 1e-6);
+}

@@ -1,0 +1,110 @@
+//! Tests of `tetvis render`: the default scene, a mesh file with a constant material, the
+//! stats JSON, the closed-form slab image, and bad input (exit 2, nothing written).
+
+use tetvis::mesh::io::{self, WriteOptions};
+use tetvis::mesh::{Field, Grid, GridGeometry};
+
+mod common;
+
+use common::{stderr, tetvis};
+
+/// A 2×2×2 slab [0,2]×[0,2]×[0,1] of a uniform grid's tetrahedra with a constant density.
+fn slab(dir: &std::path::Path) -> String {
+    let g = Grid::new(
+        [3, 3, 2],
+        GridGeometry::Uniform {
+            origin: [0.0; 3],
+            spacing: [1.0; 3],
+        },
+    )
+    .expect("grid");
+    let (mut mesh, _) = g.to_tet_mesh().expect("tets");
+    let rho = vec![0.5f32; mesh.num_points()];
+    mesh.insert_point_field(Field::scalar("rho", rho).expect("field"))
+        .expect("length");
+    let path = dir.join("slab.vtu");
+    io::write(&mesh, &path, &WriteOptions::DEFAULT).expect("write");
+    path.display().to_string()
+}
+
+fn png_pixels(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
+    let dec = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(path).expect("png exists"),
+    ));
+    let mut r = dec.read_info().expect("png header");
+    let mut buf = vec![0; r.output_buffer_size().expect("size")];
+    let info = r.next_frame(&mut buf).expect("png data");
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+#[test]
+fn the_default_scene_renders_to_tetvis_png() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tetvis"))
+        .current_dir(dir.path())
+        .args(["render", "--size", "64x48", "--stats-json", "stats.json"])
+        .output()
+        .expect("run");
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (w, h, px) = png_pixels(&dir.path().join("tetvis.png"));
+    assert_eq!((w, h), (64, 48));
+    assert!(px.iter().any(|&v| v > 0), "the image is not black");
+    let stats: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("stats.json")).expect("stats"),
+    )
+    .expect("json");
+    for key in ["method", "cells", "pixels", "seconds", "peak_bytes"] {
+        assert!(stats.get(key).is_some(), "{key} missing");
+    }
+    assert_eq!(stats["method"], "raycast");
+    assert_eq!(stats["pixels"], 64 * 48);
+    assert_eq!(stats["rays"]["degenerate"], 0);
+}
+
+#[test]
+fn a_constant_slab_matches_the_closed_form() {
+    // Orthographic view straight down z through the slab of thickness 1: every covered
+    // pixel is (C/τ)(1 − e^{−τρL}) with ρ = 0.5, L = 1.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mesh = slab(dir.path());
+    let out = dir.path().join("slab.png");
+    let o = tetvis(&[
+        "render", &mesh, "--field", "rho", "--glow", "0.6,0.3,0.9", "--absorb", "1.5",
+        "--eye", "1,1,5", "--look-at", "1,1,0", "--ortho", "1.6", "--size", "8x8",
+        "-o", out.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, _, px) = png_pixels(&out);
+    let t = (-1.5f64 * 0.5).exp();
+    for (k, &c) in [0.6f64, 0.3, 0.9].iter().enumerate() {
+        let expect = (c / 1.5 * (1.0 - t) * 255.0).round() as u8;
+        for p in px.chunks(3) {
+            assert!((i32::from(p[k]) - i32::from(expect)).abs() <= 1, "{p:?} vs {expect}");
+        }
+    }
+}
+
+#[test]
+fn bad_input_exits_2_and_writes_nothing() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mesh = slab(dir.path());
+    let out = dir.path().join("x.png");
+    let o_s = out.to_str().expect("utf-8");
+    for args in [
+        vec!["render", &mesh, "-o", o_s],
+        vec!["render", &mesh, "--field", "nope", "-o", o_s],
+        vec!["render", &mesh, "--field", "rho", "--size", "0x5", "-o", o_s],
+        vec!["render", &mesh, "--field", "rho", "--sampling", "even:-1", "-o", o_s],
+        vec!["render", &mesh, "--field", "rho", "--eye", "1,1,1", "--look-at", "1,1,1", "-o", o_s],
+        vec!["render", &mesh, "--field", "rho", "--fov", "200", "--eye", "5,5,5", "-o", o_s],
+        vec!["render", &mesh, "--field", "rho", "--min-transmittance", "2", "-o", o_s],
+        vec!["render", &mesh, "--field", "rho", "--glow", "1,nan,1", "-o", o_s],
+        vec!["render", "/no/such/file.vtu", "--field", "rho", "-o", o_s],
+    ] {
+        let o = tetvis(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).starts_with("error: "), "{args:?}: {}", stderr(&o));
+        assert!(!out.exists(), "{args:?} left a file");
+    }
+}
