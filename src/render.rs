@@ -316,6 +316,12 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
             (mesh, "default scene".to_string(), field, true)
         }
     };
+    // Cell and point ids do not matter to an image: renumber along a Hilbert curve, so the
+    // rays' walks find their next cells in cache.
+    stages.stage(format!("ordering {} cells along a Hilbert curve", mesh.num_cells()));
+    let t_prep = Instant::now();
+    let (mesh, _) = mesh.into_spatial_order();
+    let prepare_seconds = t_prep.elapsed().as_secs_f64();
     let cam = camera(args, &mesh).with_context(|| format!("{file}: cannot render"))?;
     let use_demo_mapping =
         default_scene && args.tf.is_none() && args.glow.is_none() && args.absorb.is_none();
@@ -359,7 +365,8 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     stages.finish();
     let peak = peak_rss_bytes();
     if let Some(path) = &args.stats_json {
-        let j = stats_json(&file, &stats, &cam, peak);
+        let mut j = stats_json(&file, &stats, &cam, peak);
+        j["prepare_seconds"] = json!(prepare_seconds);
         tetvis::mesh::io::write_atomic(path, |w| w.write_all(format!("{j:#}\n").as_bytes()))?;
     }
     if !quiet {

@@ -54,5 +54,5 @@ pub use grid::{Grid, GridGeometry};
 pub use ids::{CellId, FaceId, VertexId};
 pub use io::{Dataset, Format};
 pub use surface::Surface;
-pub use tetmesh::{tet_volume, Bounds, TetMesh};
+pub use tetmesh::{tet_volume, Bounds, Renumbering, TetMesh};
 pub use topology::Adjacency;

@@ -1,5 +1,9 @@
 //! [`TetMesh`]: points (f64), positively oriented tetrahedra, their face adjacency and fields.
 
+mod reorder;
+
+pub use reorder::Renumbering;
+
 use std::sync::OnceLock;
 
 use rayon::prelude::*;

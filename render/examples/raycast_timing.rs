@@ -13,6 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ds = tetvis_mesh::io::read(std::path::Path::new(path))?;
     let (mesh, _) = tetvis_mesh::TetMesh::from_dataset(ds)?;
     eprintln!("load {:.3}s, {} cells", t.elapsed().as_secs_f64(), mesh.num_cells());
+    let mesh = if std::env::var("TETVIS_NO_REORDER").is_ok() { mesh } else { mesh.into_spatial_order().0 };
     let b = mesh.bounds().ok_or("empty")?;
     let cam = Camera::auto(&b, true, 512, 512)?;
     let scene = Scene { mesh: &mesh, mapping: Mapping::constant(field, [1.0; 3], 2.0)?, background: [0.0; 3] };
@@ -22,3 +23,4 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     Ok(())
 }
+

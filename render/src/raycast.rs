@@ -319,6 +319,20 @@ fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
+#[inline(always)]
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[inline(always)]
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
 /// d·(v×w), the rounding order of the orient3d filter (so its static bound applies).
 #[inline(always)]
 fn det(d: [f64; 3], v: [f64; 3], w: [f64; 3]) -> f64 {
@@ -358,7 +372,13 @@ impl Ray {
     /// the exact (perturbed) sign.
     #[inline(always)]
     fn side(&self, frame: &Frame<'_>, a: u32, va: [f64; 3], b: u32, vb: [f64; 3], fallbacks: &mut u64) -> f64 {
-        let x = det(self.d, va, vb);
+        self.certify(frame, a, b, det(self.d, va, vb), fallbacks)
+    }
+
+    /// [`Ray::side`] for a float value `x` of orient3d(p, q, a, b) already computed (in any
+    /// order of the three difference vectors).
+    #[inline(always)]
+    fn certify(&self, frame: &Frame<'_>, a: u32, b: u32, x: f64, fallbacks: &mut u64) -> f64 {
         if x.abs() > frame.bound {
             return x;
         }
@@ -698,11 +718,15 @@ fn walk(frame: &Frame<'_>, ray: &Ray, entry: &Entry, acc: &mut Accum, stats: &mu
             .wrapping_sub(x[1].id)
             .wrapping_sub(x[2].id);
         let v = vertex(frame, ray, vid);
+        // orient3d(p, q, v, x_i) = d·(v × x_i) = x_i·(d × v): one cross product for the
+        // three edges. The static bound covers this order of evaluation too (it is the
+        // same determinant of the same three difference vectors, rows permuted).
+        let dv = cross(ray.d, v.x);
         let f = &mut stats.exact_fallbacks;
         let sv = [
-            ray.side(frame, vid, v.x, x[0].id, x[0].x, f),
-            ray.side(frame, vid, v.x, x[1].id, x[1].x, f),
-            ray.side(frame, vid, v.x, x[2].id, x[2].x, f),
+            ray.certify(frame, vid, x[0].id, dot(dv, x[0].x), f),
+            ray.certify(frame, vid, x[1].id, dot(dv, x[1].x), f),
+            ray.certify(frame, vid, x[2].id, dot(dv, x[2].x), f),
         ];
         let code = usize::from(sv[0] > 0.0)
             | usize::from(sv[1] > 0.0) << 1
