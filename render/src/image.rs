@@ -248,11 +248,9 @@ impl Image {
     /// OpenEXR, tiled, deep or multi-part, compressed, missing R, G or B, UINT channels,
     /// subsampled channels, truncated data.
     pub fn read_exr(path: &Path) -> Result<(u32, u32, Vec<[f32; 4]>), RenderError> {
-        let bytes = std::fs::read(path).map_err(|e| {
-            RenderError::BadOptions(format!("cannot read {}: {e}", path.display()))
-        })?;
-        decode_exr(&bytes)
-            .map_err(|e| RenderError::BadOptions(format!("{}: {e}", path.display())))
+        let bytes = std::fs::read(path)
+            .map_err(|e| RenderError::BadOptions(format!("cannot read {}: {e}", path.display())))?;
+        decode_exr(&bytes).map_err(|e| RenderError::BadOptions(format!("{}: {e}", path.display())))
     }
 
     /// Writes by extension: .png or .exr (case-insensitive); `exposure` applies to PNG only.
@@ -443,7 +441,11 @@ fn parse_chlist(value: &[u8]) -> Result<Vec<Channel>, String> {
         let ys = b.i32("a channel's y sampling")?;
         match pixel_type {
             EXR_HALF | EXR_FLOAT => {}
-            EXR_UINT => return Err(format!("channel {name} is UINT; only HALF and FLOAT are read")),
+            EXR_UINT => {
+                return Err(format!(
+                    "channel {name} is UINT; only HALF and FLOAT are read"
+                ))
+            }
             t => return Err(format!("channel {name} has unknown pixel type {t}")),
         }
         if (xs, ys) != (1, 1) {
@@ -479,7 +481,10 @@ fn decode_exr(data: &[u8]) -> Result<(u32, u32, Vec<[f32; 4]>), String> {
     }
     let version = u32::from_le_bytes(b.array::<4>("the version")?);
     if version & 0xff != 2 {
-        return Err(format!("OpenEXR version {} is not supported", version & 0xff));
+        return Err(format!(
+            "OpenEXR version {} is not supported",
+            version & 0xff
+        ));
     }
     if version & 0x200 != 0 {
         return Err("tiled OpenEXR files are not supported (scanline only)".into());
@@ -519,7 +524,11 @@ fn decode_exr(data: &[u8]) -> Result<(u32, u32, Vec<[f32; 4]>), String> {
     let channels = channels.ok_or("the header has no channels attribute")?;
     match compression {
         Some(0) => {}
-        Some(c) => return Err(format!("compression {c} is not supported (only uncompressed)")),
+        Some(c) => {
+            return Err(format!(
+                "compression {c} is not supported (only uncompressed)"
+            ))
+        }
         None => return Err("the header has no compression attribute".into()),
     }
     let [x0, y0, x1, y1] = window.ok_or("the header has no dataWindow attribute")?;
@@ -564,7 +573,9 @@ fn decode_exr(data: &[u8]) -> Result<(u32, u32, Vec<[f32; 4]>), String> {
             .filter(|&y| y < h)
             .ok_or_else(|| format!("scanline y = {} is outside the data window", y + y0))?;
         if usize::try_from(size).ok() != Some(line_bytes) {
-            return Err(format!("scanline {row} holds {size} bytes, not {line_bytes}"));
+            return Err(format!(
+                "scanline {row} holds {size} bytes, not {line_bytes}"
+            ));
         }
         if std::mem::replace(&mut seen[row], true) {
             return Err(format!("scanline {row} appears twice"));
@@ -752,9 +763,9 @@ mod tests {
     #[test]
     fn png_round_trip_linear_clamps_and_rounds() {
         let px = vec![
-            [0.5, 0.0, 1.0, 1.0],    // opaque: bytes of E
-            [2.0, -1.0, 0.2, 1.0],   // clamped
-            [0.0, 0.0, 0.0, 0.0],    // transparent: the background
+            [0.5, 0.0, 1.0, 1.0],      // opaque: bytes of E
+            [2.0, -1.0, 0.2, 1.0],     // clamped
+            [0.0, 0.0, 0.0, 0.0],      // transparent: the background
             [f32::NAN, 0.1, 0.1, 1.0], // NaN → 0
         ];
         let im = Image::from_pixels(2, 2, px).expect("valid");
@@ -872,7 +883,10 @@ mod tests {
         assert_eq!(&blk[4..8], &32i32.to_le_bytes());
         let f = |k: usize| f32::from_le_bytes(blk[8 + 4 * k..12 + 4 * k].try_into().expect("4"));
         // A A B B G G R R.
-        assert_eq!((0..8).map(f).collect::<Vec<_>>(), [0.5, 1.0, 3.0, 6.0, 2.0, 5.0, 1.0, 4.0]);
+        assert_eq!(
+            (0..8).map(f).collect::<Vec<_>>(),
+            [0.5, 1.0, 3.0, 6.0, 2.0, 5.0, 1.0, 4.0]
+        );
         assert_eq!(blk.len(), 8 + 32);
     }
 
@@ -917,7 +931,13 @@ mod tests {
         tiled[5] |= 0x02;
         assert!(decode_exr(&tiled).expect_err("tiled").contains("tiled"));
         let mut zip = f.clone();
-        let k = zip.windows(12).position(|w| w == b"compression\0").expect("attr") + 12 + 12 + 4;
+        let k = zip
+            .windows(12)
+            .position(|w| w == b"compression\0")
+            .expect("attr")
+            + 12
+            + 12
+            + 4;
         zip[k] = 3;
         assert!(decode_exr(&zip).expect_err("zip").contains("compression"));
         assert!(decode_exr(b"P6 not an exr").is_err());
@@ -955,7 +975,9 @@ mod tests {
         let sub = dir.path().join("sub.exr");
         std::fs::create_dir(&sub).expect("mkdir");
         assert!(im.write_exr(&sub, [0.0; 3]).is_err());
-        assert!(im.write(&dir.path().join("a.tiff"), [0.0; 3], None).is_err());
+        assert!(im
+            .write(&dir.path().join("a.tiff"), [0.0; 3], None)
+            .is_err());
         assert!(im.write(&dir.path().join("noext"), [0.0; 3], None).is_err());
         let names: Vec<_> = std::fs::read_dir(dir.path())
             .expect("dir")
