@@ -234,9 +234,7 @@ impl Image {
     /// # Errors
     /// [`RenderError::Write`] when the file cannot be written.
     pub fn write_exr(&self, path: &Path, background: [f32; 3]) -> Result<(), RenderError> {
-        let rgba = self.composited(background);
-        let bytes = encode_exr(self.width, self.height, &rgba)?;
-        atomic(path, |out| out.write_all(&bytes))
+        atomic(path, |out| write_exr_to(self, background, out))
     }
 
     /// Reads an uncompressed scanline FLOAT (or HALF) RGBA EXR such as
@@ -313,20 +311,15 @@ fn box2i(w: u32, h: u32) -> Vec<u8> {
     v
 }
 
-/// The bytes of a single-part, uncompressed, scanline OpenEXR file with FLOAT channels
-/// A, B, G, R from `rgba` (rows from the top). The size has been checked by [`Image`]
-/// (at most 2^28 pixels, so every i32 below fits).
-fn encode_exr(width: u32, height: u32, rgba: &[[f32; 4]]) -> Result<Vec<u8>, RenderError> {
-    let (w, h) = (width as usize, height as usize);
-    if w * h != rgba.len() || i32::try_from(width).is_err() || i32::try_from(height).is_err() {
-        return Err(RenderError::BadOptions(format!(
-            "cannot encode a {width}×{height} EXR"
-        )));
-    }
+/// Writes a single-part, uncompressed, scanline OpenEXR file with FLOAT channels A, B, G, R
+/// from the pixels of `im` composited over `bg`, one scanline at a time. The size has been
+/// checked by [`Image`] (at most 2^28 pixels, so every i32 and offset below fits).
+fn write_exr_to(im: &Image, bg: [f32; 3], out: &mut dyn Write) -> std::io::Result<()> {
+    let (w, h) = (im.width as usize, im.height as usize);
     let line_bytes = w * 16;
-    let mut out = Vec::with_capacity(400 + h * (16 + line_bytes));
-    out.extend_from_slice(&EXR_MAGIC);
-    out.extend_from_slice(&2u32.to_le_bytes()); // version 2, single-part scanline, short names
+    let mut head = Vec::with_capacity(400);
+    head.extend_from_slice(&EXR_MAGIC);
+    head.extend_from_slice(&2u32.to_le_bytes()); // version 2, single-part scanline, short names
     let mut chlist = Vec::new();
     for name in ["A", "B", "G", "R"] {
         chlist.extend_from_slice(name.as_bytes());
@@ -337,35 +330,41 @@ fn encode_exr(width: u32, height: u32, rgba: &[[f32; 4]]) -> Result<Vec<u8>, Ren
         chlist.extend_from_slice(&1i32.to_le_bytes()); // ySampling
     }
     chlist.push(0);
-    attribute(&mut out, "channels", "chlist", &chlist);
-    attribute(&mut out, "compression", "compression", &[0]); // NO_COMPRESSION
-    let window = box2i(width, height);
-    attribute(&mut out, "dataWindow", "box2i", &window);
-    attribute(&mut out, "displayWindow", "box2i", &window);
-    attribute(&mut out, "lineOrder", "lineOrder", &[0]); // INCREASING_Y
-    attribute(&mut out, "pixelAspectRatio", "float", &1f32.to_le_bytes());
+    attribute(&mut head, "channels", "chlist", &chlist);
+    attribute(&mut head, "compression", "compression", &[0]); // NO_COMPRESSION
+    let window = box2i(im.width, im.height);
+    attribute(&mut head, "dataWindow", "box2i", &window);
+    attribute(&mut head, "displayWindow", "box2i", &window);
+    attribute(&mut head, "lineOrder", "lineOrder", &[0]); // INCREASING_Y
+    attribute(&mut head, "pixelAspectRatio", "float", &1f32.to_le_bytes());
     let mut center = 0f32.to_le_bytes().to_vec();
     center.extend_from_slice(&0f32.to_le_bytes());
-    attribute(&mut out, "screenWindowCenter", "v2f", &center);
-    attribute(&mut out, "screenWindowWidth", "float", &1f32.to_le_bytes());
-    out.push(0); // end of header
-    let table_start = out.len();
-    let first_block = (table_start + 8 * h) as u64;
+    attribute(&mut head, "screenWindowCenter", "v2f", &center);
+    attribute(&mut head, "screenWindowWidth", "float", &1f32.to_le_bytes());
+    head.push(0); // end of header
+    out.write_all(&head)?;
+    let first_block = (head.len() + 8 * h) as u64;
     let block_bytes = (8 + line_bytes) as u64;
+    let mut table = Vec::with_capacity(8 * h);
     for y in 0..h as u64 {
-        out.extend_from_slice(&(first_block + y * block_bytes).to_le_bytes());
+        table.extend_from_slice(&(first_block + y * block_bytes).to_le_bytes());
     }
-    for (y, row) in rgba.chunks_exact(w).enumerate() {
-        out.extend_from_slice(&(y as i32).to_le_bytes());
-        out.extend_from_slice(&(line_bytes as i32).to_le_bytes());
+    out.write_all(&table)?;
+    let mut line = Vec::with_capacity(8 + line_bytes);
+    for (y, row) in im.data.chunks_exact(w).enumerate() {
+        line.clear();
+        line.extend_from_slice(&(y as i32).to_le_bytes());
+        line.extend_from_slice(&(line_bytes as i32).to_le_bytes());
+        let row: Vec<[f32; 4]> = row.iter().map(|&p| composite_pixel(p, bg)).collect();
         // Channels in header order: A, B, G, R = indices 3, 2, 1, 0.
         for c in [3, 2, 1, 0] {
-            for p in row {
-                out.extend_from_slice(&p[c].to_le_bytes());
+            for p in &row {
+                line.extend_from_slice(&p[c].to_le_bytes());
             }
         }
+        out.write_all(&line)?;
     }
-    Ok(out)
+    Ok(())
 }
 
 /// A little reader over a byte slice whose errors say what was being read.
@@ -839,7 +838,8 @@ mod tests {
     fn exr_header_bytes_follow_the_format() {
         let im = Image::from_pixels(2, 1, vec![[1.0, 2.0, 3.0, 0.5], [4.0, 5.0, 6.0, 1.0]])
             .expect("valid");
-        let bytes = encode_exr(2, 1, &im.composited([0.0; 3])).expect("encoded");
+        let mut bytes = Vec::new();
+        write_exr_to(&im, [0.0; 3], &mut bytes).expect("encoded");
         assert_eq!(&bytes[..8], &[0x76, 0x2f, 0x31, 0x01, 2, 0, 0, 0]);
         // Attribute names in order, each followed by its type.
         let find = |needle: &[u8], from: usize| {

@@ -11,8 +11,12 @@
 //! "Diverging" is Moreland's Msh interpolation (Moreland, *Diverging Color Maps for
 //! Scientific Visualization*, ISVC 2009): two saturated end colours whose hues differ by more
 //! than 60° pass through an unsaturated white of magnitude max(M₀, M₁, 88) at the middle, and
-//! an unsaturated end takes a hue spun from the saturated end. Every interpolated colour is
-//! clamped to [0, 1] per channel, as VTK does.
+//! an unsaturated end takes a hue spun from the saturated end. Out-of-gamut Lab and Msh
+//! results are clipped as VTK clips them ([`gamut_clip`]); every interpolated colour is then
+//! clamped to [0, 1] per channel. Checked against VTK 9.7's `vtkColorTransferFunction`
+//! (fixture `presets/vtk_reference.json`): differences ≤ 5e-4 (the rest of the 1e-3 budget is
+//! the RGB approximation; VTK prints its XYZ-to-RGB matrix to 4 digits, tetvis uses the exact
+//! inverse of the forward matrix so that control-point colours come back exactly).
 
 use crate::tf::Pwl;
 use crate::RenderError;
@@ -59,6 +63,10 @@ pub const COLOR_TOLERANCE: f64 = 1e-3;
 
 /// The deepest bisection of one interval (at most 2^14 pieces per preset interval).
 pub(crate) const MAX_DEPTH: u32 = 14;
+
+/// The most points [`refine`] lets a function reach (2^20): past it, pieces are accepted
+/// as they are (with a warning), so no input makes memory grow without bound.
+pub(crate) const MAX_POINTS: usize = 1 << 20;
 
 /// The width of the ramp standing for a step, as a fraction of its interval.
 pub const STEP_WIDTH: f64 = 1e-6;
@@ -181,6 +189,15 @@ pub fn msh_to_rgb([m, s, h]: [f64; 3]) -> [f64; 3] {
     lab_to_rgb([m * s.cos(), m * s.sin() * h.cos(), m * s.sin() * h.sin()])
 }
 
+/// VTK's clip of an out-of-gamut sRGB colour (after `vtkMath::XYZToRGB`): divided by its
+/// largest channel when that exceeds 1, then negative channels set to 0.
+#[must_use]
+pub fn gamut_clip(c: [f64; 3]) -> [f64; 3] {
+    let max = c[0].max(c[1]).max(c[2]);
+    let c = if max > 1.0 { c.map(|v| v / max) } else { c };
+    c.map(|v| v.max(0.0))
+}
+
 /// The hue an unsaturated colour of magnitude `m_unsat` takes next to the saturated `msh`.
 fn adjust_hue([m, s, h]: [f64; 3], m_unsat: f64) -> f64 {
     if m >= m_unsat || m <= 0.0 || s.sin() == 0.0 {
@@ -234,7 +251,7 @@ pub fn interpolate(
             }
             hsv_to_rgb(lerp3(h0, h1, t))
         }
-        ColorSpace::Lab => lab_to_rgb(lerp3(rgb_to_lab(c0), rgb_to_lab(c1), t)),
+        ColorSpace::Lab => gamut_clip(lab_to_rgb(lerp3(rgb_to_lab(c0), rgb_to_lab(c1), t))),
         ColorSpace::Diverging => {
             let (mut m0, mut m1) = (rgb_to_msh(c0), rgb_to_msh(c1));
             let mut t = t;
@@ -256,7 +273,7 @@ pub fn interpolate(
             } else if m1[1] < 0.05 && m0[1] > 0.05 {
                 m1[2] = adjust_hue(m0, m1[0]);
             }
-            msh_to_rgb(lerp3(m0, m1, t))
+            gamut_clip(msh_to_rgb(lerp3(m0, m1, t)))
         }
     };
     c.map(|v| if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) })
@@ -265,7 +282,8 @@ pub fn interpolate(
 /// Appends to `out` the points strictly inside `[x0, x1]` that make the linear pieces
 /// between them and the two ends follow `f` within `tol` in every component, checked at 7
 /// points inside each piece; bisection to depth [`MAX_DEPTH`] at most. `f(x0)` and `f(x1)`
-/// are `y0` and `y1`. Returns whether the depth cap was reached somewhere.
+/// are `y0` and `y1`. Returns whether the depth cap (or the [`MAX_POINTS`] budget of `out`)
+/// was reached somewhere.
 pub(crate) fn refine<const N: usize>(
     (x0, y0): (f64, [f64; N]),
     (x1, y1): (f64, [f64; N]),
@@ -290,7 +308,7 @@ pub(crate) fn refine<const N: usize>(
             }
             continue;
         }
-        if depth >= MAX_DEPTH {
+        if depth >= MAX_DEPTH || out.len() >= MAX_POINTS {
             capped = true;
             if b < x1 {
                 out.push((b, yb));
@@ -352,7 +370,7 @@ pub fn to_rgb_pwl(
     pts.push((xs[xs.len() - 1], end));
     if capped {
         log::warn!(
-            "a {space:?} colour map needed more than 2^{MAX_DEPTH} pieces in an interval; \
+            "a {space:?} colour map reached the subdivision cap (2^{MAX_DEPTH} pieces per interval or {MAX_POINTS} points); \
              its RGB approximation may differ by more than {COLOR_TOLERANCE}"
         );
     }

@@ -154,7 +154,8 @@ impl Mapping {
     /// # Errors
     /// [`RenderError::BadMapping`] naming a missing field (and listing the fields that
     /// exist), a field with NaN or infinite values, a field name given to a constant
-    /// material, or optical constants out of range.
+    /// material, optical constants out of range, or transfer functions with negative
+    /// values.
     pub fn resolve<'m>(&self, mesh: &'m TetMesh) -> Result<Resolved<'m>, RenderError> {
         match &self.material {
             Material::Constant { glow, absorb } => {
@@ -185,6 +186,16 @@ impl Mapping {
                 absorb,
             } => {
                 check_absorb(*absorb)?;
+                if color.ys().iter().flatten().any(|&v| v < 0.0) {
+                    return Err(RenderError::BadMapping(
+                        "the colour transfer function has negative values".into(),
+                    ));
+                }
+                if opacity.ys().iter().any(|v| v[0] < 0.0) {
+                    return Err(RenderError::BadMapping(
+                        "the opacity transfer function has negative values".into(),
+                    ));
+                }
                 let cname = self.color_field.as_deref().unwrap_or(&self.density);
                 let oname = self.opacity_field.as_deref().unwrap_or(&self.density);
                 let cs = lookup(mesh, cname)?;
@@ -544,6 +555,13 @@ mod tests {
         };
         assert_eq!(color.xs(), &[0.0, 1.0]);
         assert!(Mapping::from_preset("t", &grey(), -1.0, None, None).is_err());
+        let mut negative = map.clone();
+        negative.material = Material::Transfer {
+            color: Pwl::constant([0.5; 3]),
+            opacity: Pwl::constant([-1.0]),
+            absorb: 1.0,
+        };
+        assert!(negative.resolve(&m).is_err());
     }
 
     #[test]
@@ -616,10 +634,7 @@ mod tests {
             .expect_err("overflow")
             .to_string();
         assert!(err.contains("non-finite"), "{err}");
-        assert_eq!(
-            Scalar::Point(Cow::Owned(vec![f32::NAN])).range()[0].is_nan(),
-            true
-        );
+        assert!(Scalar::Point(Cow::Owned(vec![f32::NAN])).range()[0].is_nan());
         assert_eq!(
             Scalar::Cell(Cow::Owned(vec![2.0, f32::INFINITY, -1.0])).range(),
             [-1.0, 2.0]
@@ -638,6 +653,71 @@ mod tests {
         assert!(color.xs()[1] > 2.5 && color.xs()[1] < 2.5 + 1e-5);
         assert_eq!(color.eval(2.5), [0.0; 3]);
         assert_eq!(opacity.eval(2.5), [0.0]);
+    }
+
+    /// Largest difference between tetvis's piecewise-linear functions and VTK 9.7's own
+    /// transfer functions sampled by `fixtures/render/presets/make_vtk_reference.py`.
+    #[test]
+    fn agrees_with_vtk() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../fixtures/render/presets/vtk_reference.json"
+        );
+        let text = std::fs::read_to_string(path).expect("fixture");
+        let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+        let num = |x: &serde_json::Value| x.as_f64().expect("number");
+        let rows = |x: &serde_json::Value| -> Vec<Vec<f64>> {
+            x.as_array()
+                .expect("array")
+                .iter()
+                .map(|r| r.as_array().expect("row").iter().map(num).collect())
+                .collect()
+        };
+        for case in v["color"].as_array().expect("colour cases") {
+            let space = ColorSpace::parse(case["space"].as_str().expect("space")).expect("known");
+            let pts = rows(&case["points"]);
+            let xs: Vec<f64> = pts.iter().map(|p| p[0]).collect();
+            let cs: Vec<[f64; 3]> = pts.iter().map(|p| [p[1], p[2], p[3]]).collect();
+            let wrap = case["wrap"].as_bool().expect("wrap");
+            let pwl = colorspace::to_rgb_pwl(&xs, &cs, space, wrap).expect("valid");
+            let pwl = if case["log"].as_bool().expect("log") {
+                fit(&pwl, [xs[0], xs[xs.len() - 1]], Rescale::Fixed, true).expect("log")
+            } else {
+                pwl
+            };
+            let mut worst = 0.0f64;
+            for s in rows(&case["samples"]) {
+                if space == ColorSpace::Step && xs.iter().any(|&x| (s[0] - x).abs() < 1e-3) {
+                    continue; // the near-step ramps sit right after the control points
+                }
+                let got = pwl.eval(s[0]);
+                for k in 0..3 {
+                    worst = worst.max((got[k] - s[k + 1]).abs());
+                }
+            }
+            eprintln!(
+                "{space:?} {} points wrap {wrap}: worst {worst:.2e}, {} pieces",
+                xs.len(),
+                pwl.xs().len() - 1
+            );
+            assert!(worst <= 1e-3, "{space:?} {pts:?}: {worst}");
+        }
+        for case in v["opacity"].as_array().expect("opacity cases") {
+            let pts: Vec<[f64; 4]> = rows(&case["points"])
+                .iter()
+                .map(|p| [p[0], p[1], p[2], p[3]])
+                .collect();
+            let pwl = preset::opacity_pwl(&pts).expect("valid");
+            let mut worst = 0.0f64;
+            for s in rows(&case["samples"]) {
+                worst = worst.max((pwl.eval(s[0])[0] - s[1]).abs());
+            }
+            eprintln!(
+                "opacity {pts:?}: worst {worst:.2e}, {} pieces",
+                pwl.xs().len() - 1
+            );
+            assert!(worst <= 1e-3, "{pts:?}: {worst}");
+        }
     }
 
     #[test]

@@ -24,7 +24,7 @@
 
 use std::path::Path;
 
-use super::colorspace::{refine, to_rgb_pwl, ColorSpace, COLOR_TOLERANCE, STEP_WIDTH};
+use super::colorspace::{refine, to_rgb_pwl, ColorSpace, COLOR_TOLERANCE};
 use crate::tf::Pwl;
 use crate::RenderError;
 
@@ -204,15 +204,17 @@ pub(crate) fn nudge_duplicates<T: Copy>(
 pub type OpacityPoint = [f64; 4];
 
 /// The value of VTK's piecewise function between `p` and the next point `q` at fraction
-/// `s` ∈ [0, 1] of the interval, from our reading of `vtkPiecewiseFunction`:
+/// `s` ∈ [0, 1] of the interval, from our reading of `vtkPiecewiseFunction` (checked
+/// against VTK 9.7, fixture `presets/vtk_reference.json`):
 ///
 /// 1. the midpoint `m` of `p` moves the half-way point: `s' = s/(2m)` for `s < m`, else
 ///    `s' = ½ + (s − m)/(2(1 − m))`;
-/// 2. sharpness `σ` of `p`: σ < 0.01 is linear in `s'` (`y_p + s'(y_q − y_p)`); σ > 0.99 is
-///    a step at `s' = ½` (`y_p` below, `y_q` from there); otherwise `s'` is first pushed
-///    towards the ends, `s'' = ½(2s')^(1+10σ)` below ½ and `1 − ½(2(1 − s'))^(1+10σ)` above,
-///    and the value is the cubic Hermite curve from `y_p` to `y_q` at `s''` with both
-///    end slopes `(1 − σ)(y_q − y_p)`, clamped to the range of `y_p` and `y_q`.
+/// 2. sharpness `σ` of `p`: σ < 0.01 is linear in `s'` (`y_p + s'(y_q − y_p)`); otherwise
+///    `s'` is first pushed towards the ends, `s'' = ½(2s')^(1+10σ)` below ½ and
+///    `1 − ½(2(1 − s'))^(1+10σ)` above, and the value is the cubic Hermite curve from `y_p`
+///    to `y_q` at `s''` with both end slopes `(1 − σ)(y_q − y_p)`, clamped to the range of
+///    `y_p` and `y_q`. (σ = 1 is thus a steep but continuous S-curve with flat ends, not a
+///    jump.)
 #[must_use]
 pub fn piecewise_value(p: OpacityPoint, q: OpacityPoint, s: f64) -> f64 {
     let (y1, y2, m, sharp) = (p[1], q[1], p[2], p[3]);
@@ -222,9 +224,6 @@ pub fn piecewise_value(p: OpacityPoint, q: OpacityPoint, s: f64) -> f64 {
     } else {
         0.5 + 0.5 * (s - m) / (1.0 - m)
     };
-    if sharp > 0.99 {
-        return if s < 0.5 { y1 } else { y2 };
-    }
     if sharp < 0.01 {
         return y1 + s * (y2 - y1);
     }
@@ -248,7 +247,6 @@ pub fn piecewise_value(p: OpacityPoint, q: OpacityPoint, s: f64) -> f64 {
 /// - midpoint ½ and sharpness < 0.01 (ParaView's default 0.5, 0): the points, exactly;
 /// - sharpness < 0.01 with another midpoint: one extra point at the midpoint with the mean
 ///   value (exact: the curve is two linear pieces);
-/// - sharpness > 0.99: a near-step at the midpoint, a ramp of [`STEP_WIDTH`] of the interval;
 /// - otherwise bisection points until the linear pieces follow [`piecewise_value`] within
 ///   half of [`COLOR_TOLERANCE`].
 ///
@@ -284,12 +282,6 @@ pub fn opacity_pwl(points: &[OpacityPoint]) -> Result<Pwl<1>, RenderError> {
         if sharp < 0.01 {
             if m != 0.5 && xm > x1 && xm < x2 {
                 out.push((xm, [0.5 * (y1 + y2)]));
-            }
-        } else if sharp > 0.99 {
-            let xr = xm + STEP_WIDTH * dx;
-            if xm > x1 && xr < x2 && y1 != y2 {
-                out.push((xm, [y1]));
-                out.push((xr, [y2]));
             }
         } else {
             let (p, q) = ([x1, y1, m, sharp], [x2, y2, 0.5, 0.0]);
@@ -339,7 +331,7 @@ fn tuples<const K: usize>(
     key: &str,
     name: &str,
 ) -> Result<Vec<[f64; K]>, RenderError> {
-    if flat.is_empty() || flat.len() % K != 0 {
+    if flat.is_empty() || !flat.len().is_multiple_of(K) {
         return Err(bad(format!(
             "preset {name:?}: {key} holds {} numbers, not a positive multiple of {K}",
             flat.len()
@@ -758,13 +750,16 @@ mod tests {
         assert!((piecewise_value(pm, q, 0.25) - 0.5).abs() < 1e-15);
         let pw = opacity_pwl(&[pm, q]).expect("valid");
         assert_eq!(pw.xs(), &[0.0, 0.25, 1.0]);
-        // Sharpness 1: a step at the midpoint.
+        // Sharpness 1: flat ends, a steep S through the mean at the midpoint.
         let ps = [0.0, 0.2, 0.5, 1.0];
-        assert_eq!(piecewise_value(ps, q, 0.49), 0.2);
-        assert_eq!(piecewise_value(ps, q, 0.51), 0.8);
+        assert!((piecewise_value(ps, q, 0.25) - 0.2).abs() < 1e-6);
+        assert!((piecewise_value(ps, q, 0.5) - 0.5).abs() < 1e-12);
+        assert!((piecewise_value(ps, q, 0.75) - 0.8).abs() < 1e-6);
         let st = opacity_pwl(&[ps, q]).expect("valid");
-        assert_eq!(st.eval(0.49999), [0.2]);
-        assert_eq!(st.eval(0.5001), [0.8]);
+        for j in 0..=1000 {
+            let s = f64::from(j) / 1000.0;
+            assert!((st.eval(s)[0] - piecewise_value(ps, q, s)).abs() <= 1e-3);
+        }
         // Sharpness in between: symmetric about the midpoint, ends kept, within range.
         let pc = [0.0, 0.2, 0.5, 0.6];
         assert!((piecewise_value(pc, q, 0.5) - 0.5).abs() < 1e-12);
