@@ -161,7 +161,7 @@ impl Image {
             .collect()
     }
 
-    /// PNG, 8-bit RGB of I = E + T·bg: linear values clamped to [0,1] and rounded (no tone
+    /// PNG, 8-bit RGB of I = E + T·bg: linear values clamped to [0, 1] and rounded (no tone
     /// curve) when `exposure` is None; with Some(ev): scaled by 2^ev then encoded with the
     /// sRGB transfer curve. Atomic write (temp file in the same directory, then rename;
     /// nothing left behind on failure).
@@ -532,7 +532,13 @@ fn decode_exr(data: &[u8]) -> Result<(u32, u32, Vec<[f32; 4]>), String> {
     }
     let [x0, y0, x1, y1] = window.ok_or("the header has no dataWindow attribute")?;
     let (w, h) = (x1 - x0 + 1, y1 - y0 + 1);
-    if w < 1 || h < 1 || (w * h) as u64 > MAX_PIXELS {
+    // Each side is below 2^33, so the product cannot overflow once both are checked.
+    if w < 1
+        || h < 1
+        || w as u64 > MAX_PIXELS
+        || h as u64 > MAX_PIXELS
+        || (w * h) as u64 > MAX_PIXELS
+    {
         return Err(format!("data window {w}×{h} is empty or too large"));
     }
     let find = |n: &str| channels.iter().position(|c| c.name == n);
@@ -547,10 +553,10 @@ fn decode_exr(data: &[u8]) -> Result<(u32, u32, Vec<[f32; 4]>), String> {
     let mut line_bytes = 0usize;
     for c in &channels {
         starts.push(line_bytes);
-        line_bytes += c.bytes() * w;
+        line_bytes = line_bytes.saturating_add(c.bytes() * w);
     }
     // The offset table and the data must fit in the file before anything is allocated.
-    if h.saturating_mul(8 + line_bytes.saturating_add(8)) > data.len() {
+    if h.saturating_mul(line_bytes.saturating_add(16)) > data.len() {
         return Err(format!(
             "file of {} bytes is too short for {w}×{h} pixels",
             data.len()
@@ -943,6 +949,48 @@ mod tests {
         assert!(decode_exr(b"P6 not an exr").is_err());
         let dir = tempfile::tempdir().expect("tempdir");
         assert!(Image::read_exr(&dir.path().join("missing.exr")).is_err());
+    }
+
+    #[test]
+    fn exr_reader_survives_corrupted_files() {
+        let im = sample();
+        let mut good = Vec::new();
+        write_exr_to(&im, [0.0; 3], &mut good).expect("encoded");
+        // A fixed-seed generator: flip, set or smash bytes; the reader must only ever fail
+        // cleanly or read a same-sized image.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for _ in 0..3000 {
+            let mut f = good.clone();
+            for _ in 0..1 + next() % 4 {
+                let k = (next() % f.len() as u64) as usize;
+                f[k] = match next() % 3 {
+                    0 => f[k] ^ (1 << (next() % 8)),
+                    1 => 0xff,
+                    _ => 0x7f,
+                };
+            }
+            if let Ok((w, h, px)) = decode_exr(&f) {
+                assert_eq!(px.len(), (w * h) as usize);
+            }
+        }
+        // Huge windows are refused before anything is allocated.
+        let k = good
+            .windows(11)
+            .position(|w| w == b"dataWindow\0")
+            .expect("attr")
+            + 11
+            + 6
+            + 4;
+        let mut huge = good.clone();
+        huge[k + 8..k + 16].copy_from_slice(&[0xff, 0xff, 0xff, 0x7f, 0xff, 0xff, 0xff, 0x7f]);
+        huge[k..k + 8].copy_from_slice(&[0, 0, 0, 0x80, 0, 0, 0, 0x80]);
+        assert!(decode_exr(&huge).is_err());
     }
 
     #[test]
