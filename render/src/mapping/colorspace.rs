@@ -61,6 +61,11 @@ impl ColorSpace {
 /// the true colour-space interpolation it stands for.
 pub const COLOR_TOLERANCE: f64 = 1e-3;
 
+/// The target of one bisection stage (0.45·[`COLOR_TOLERANCE`]): the checks at 7 points per
+/// piece can miss a little (measured up to 5% over on random colours), and a log-scale map
+/// stacks two stages, so two stages stay within [`COLOR_TOLERANCE`].
+pub const STAGE_TOLERANCE: f64 = 0.45 * COLOR_TOLERANCE;
+
 /// The deepest bisection of one interval (at most 2^14 pieces per preset interval).
 pub(crate) const MAX_DEPTH: u32 = 14;
 
@@ -363,7 +368,7 @@ pub fn to_rgb_pwl(
         if let Some(last) = pts.last_mut() {
             last.1 = y0;
         }
-        capped |= refine((x0, y0), (x1, y1), &f, 0.5 * COLOR_TOLERANCE, &mut pts);
+        capped |= refine((x0, y0), (x1, y1), &f, STAGE_TOLERANCE, &mut pts);
         // The next interval starts at x1 with its own value (equal up to rounding).
         end = y1;
     }
@@ -514,6 +519,33 @@ mod tests {
         }
         let rgb = to_rgb_pwl(&xs, &cs, ColorSpace::Rgb, true).expect("valid");
         assert_eq!((rgb.xs(), rgb.ys()), (&xs[..], &cs[..]));
+    }
+
+    #[test]
+    fn the_bound_holds_for_random_colours() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut unit = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut worst = [0.0f64; 3];
+        for case in 0..90 {
+            let space = [ColorSpace::Hsv, ColorSpace::Lab, ColorSpace::Diverging][case % 3];
+            let cs = [[unit(), unit(), unit()], [unit(), unit(), unit()]];
+            let xs = [0.0, 0.5 + unit()];
+            let pwl = to_rgb_pwl(&xs, &cs, space, case % 2 == 0).expect("valid");
+            for j in 0..=1500 {
+                let t = f64::from(j) / 1500.0;
+                let want = interpolate(space, cs[0], cs[1], t, case % 2 == 0);
+                let got = pwl.eval(xs[0] + t * (xs[1] - xs[0]));
+                for c in 0..3 {
+                    worst[case % 3] = worst[case % 3].max((got[c] - want[c]).abs());
+                }
+            }
+        }
+        assert!(worst.iter().all(|&w| w <= COLOR_TOLERANCE), "{worst:?}");
     }
 
     #[test]

@@ -17,8 +17,8 @@
 //!   so v meets the functions' first control point.
 //! - **Log scale** (`UseLogScale`): ParaView interpolates in log10 of the scalar. That is
 //!   not piecewise linear in the scalar, so each piece is re-made piecewise linear by
-//!   bisection within half of [`colorspace::COLOR_TOLERANCE`] (the colour-space conversion
-//!   takes the other half). With [`Rescale::ToDataRange`] the function's abscissae are first
+//!   bisection within [`colorspace::STAGE_TOLERANCE`] (the colour-space conversion is the
+//!   other stage; together within [`colorspace::COLOR_TOLERANCE`]). With [`Rescale::ToDataRange`] the function's abscissae are first
 //!   normalised linearly to [0, 1] and placed at 10^(log d₀ + t·(log d₁ − log d₀)); with
 //!   [`Rescale::Fixed`] they stay where they are and each piece is linear in log10 of the
 //!   scalar between its ends (for HSV, Lab and Diverging presets, where bisection already
@@ -408,8 +408,7 @@ fn fit<const N: usize>(
     }
 }
 
-/// A piecewise-linear function following, within half of
-/// [`colorspace::COLOR_TOLERANCE`], the function that is linear in log10 of the scalar
+/// A piecewise-linear function following, within [`colorspace::STAGE_TOLERANCE`], the function that is linear in log10 of the scalar
 /// between the points `(xs, ys)` (`xs` positive and increasing).
 fn log_linear<const N: usize>(xs: &[f64], ys: &[[f64; N]]) -> Result<Pwl<N>, RenderError> {
     let mut pts = Vec::with_capacity(xs.len() * 8);
@@ -440,7 +439,7 @@ fn log_linear<const N: usize>(xs: &[f64], ys: &[[f64; N]]) -> Result<Pwl<N>, Ren
             if hi.0 <= lo.0 {
                 continue;
             }
-            capped |= colorspace::refine(lo, hi, &f, 0.5 * colorspace::COLOR_TOLERANCE, &mut pts);
+            capped |= colorspace::refine(lo, hi, &f, colorspace::STAGE_TOLERANCE, &mut pts);
             if j < n {
                 pts.push(hi);
             }
@@ -741,7 +740,7 @@ mod tests {
             let want = (l + 2.0) / 4.0;
             worst = worst.max((color.eval(10f64.powf(l))[0] - want).abs());
         }
-        assert!(worst <= 0.5e-3 + 1e-7, "log bound {worst}");
+        assert!(worst <= 0.5e-3, "log bound {worst}");
         assert!((color.eval(1.0)[0] - 0.5).abs() < 1e-7);
         // A range reaching 0 falls back to linear.
         let lin = Mapping::from_preset("t", &g, 1.0, None, None).expect("valid");

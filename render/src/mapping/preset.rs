@@ -24,7 +24,7 @@
 
 use std::path::Path;
 
-use super::colorspace::{refine, to_rgb_pwl, ColorSpace, COLOR_TOLERANCE};
+use super::colorspace::{refine, to_rgb_pwl, ColorSpace, STAGE_TOLERANCE};
 use crate::tf::Pwl;
 use crate::RenderError;
 
@@ -51,7 +51,7 @@ pub struct Preset {
 
 impl Preset {
     /// The colour as an RGB piecewise-linear function ([`super::colorspace::to_rgb_pwl`]):
-    /// exact for [`ColorSpace::Rgb`], within [`COLOR_TOLERANCE`] for HSV, Lab and Diverging,
+    /// exact for [`ColorSpace::Rgb`], within [`super::colorspace::COLOR_TOLERANCE`] for HSV, Lab and Diverging,
     /// a near-step for Step.
     ///
     /// # Errors
@@ -248,7 +248,7 @@ pub fn piecewise_value(p: OpacityPoint, q: OpacityPoint, s: f64) -> f64 {
 /// - sharpness < 0.01 with another midpoint: one extra point at the midpoint with the mean
 ///   value (exact: the curve is two linear pieces);
 /// - otherwise bisection points until the linear pieces follow [`piecewise_value`] within
-///   half of [`COLOR_TOLERANCE`].
+///   [`STAGE_TOLERANCE`] (so within [`super::colorspace::COLOR_TOLERANCE`]).
 ///
 /// # Errors
 /// [`RenderError::BadTransferFunction`] for no points, non-finite values or decreasing x.
@@ -286,7 +286,7 @@ pub fn opacity_pwl(points: &[OpacityPoint]) -> Result<Pwl<1>, RenderError> {
         } else {
             let (p, q) = ([x1, y1, m, sharp], [x2, y2, 0.5, 0.0]);
             let f = |x: f64| [piecewise_value(p, q, (x - x1) / dx)];
-            if refine((x1, [y1]), (x2, [y2]), &f, 0.5 * COLOR_TOLERANCE, &mut out) {
+            if refine((x1, [y1]), (x2, [y2]), &f, STAGE_TOLERANCE, &mut out) {
                 log::warn!("an opacity curve needed more than 2^14 pieces in an interval");
             }
         }
