@@ -109,5 +109,7 @@ pub fn default_mapping(mesh: &TetMesh) -> Result<Mapping, RenderError> {
         opacity,
         absorb: 2.5,
     };
+    // The control points above are data values already.
+    m.rescale = crate::mapping::Rescale::Fixed;
     Ok(m)
 }
