@@ -108,3 +108,26 @@ fn bad_input_exits_2_and_writes_nothing() {
         assert!(!out.exists(), "{args:?} left a file");
     }
 }
+
+#[test]
+fn exr_holds_radiance_with_the_background_and_one_minus_transmittance() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mesh = slab(dir.path());
+    let out = dir.path().join("slab.exr");
+    let o = tetvis(&[
+        "render", &mesh, "--field", "rho", "--glow", "0.6,0.3,0.9", "--absorb", "1.5",
+        "--eye", "1,1,5", "--look-at", "1,1,0", "--ortho", "1.6", "--size", "4x3",
+        "--background", "0.1,0.2,0.3", "-o", out.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (w, h, px) = tetvis::render::image::Image::read_exr(&out).expect("our EXR reads back");
+    assert_eq!((w, h), (4, 3));
+    let t = (-1.5f64 * 0.5).exp();
+    for p in &px {
+        for (k, (c, bg)) in [(0.6, 0.1), (0.3, 0.2), (0.9, 0.3)].iter().enumerate() {
+            let i = c / 1.5 * (1.0 - t) + t * bg;
+            assert!((f64::from(p[k]) - i).abs() < 1e-6, "{p:?}");
+        }
+        assert!((f64::from(p[3]) - (1.0 - t)).abs() < 1e-6);
+    }
+}
