@@ -316,9 +316,9 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
             (mesh, "default scene".to_string(), field, true)
         }
     };
-    // Cell and point ids do not matter to an image: renumber along a Hilbert curve, so the
+    // Cell and point ids do not matter to an image: renumber along a space-filling curve, so the
     // rays' walks find their next cells in cache.
-    stages.stage(format!("ordering {} cells along a Hilbert curve", mesh.num_cells()));
+    stages.stage(format!("ordering {} cells along a space-filling curve", mesh.num_cells()));
     let t_prep = Instant::now();
     let (mesh, _) = mesh.into_spatial_order();
     let prepare_seconds = t_prep.elapsed().as_secs_f64();

@@ -1,11 +1,10 @@
-//! [`TetMesh::into_spatial_order`]: points and cells renumbered along a Hilbert curve, so
+//! [`TetMesh::into_spatial_order`]: points and cells renumbered along a space-filling curve, so
 //! that neighbours in space are neighbours in memory (a walk through the mesh then finds
 //! its next cell, vertex and field values in cache).
 
 use rayon::prelude::*;
 
 use super::TetMesh;
-use crate::delaunay::order::hilbert_key;
 use crate::field::FieldSet;
 use crate::ids::CellId;
 
@@ -18,9 +17,10 @@ pub struct Renumbering {
     pub cells: Vec<u32>,
 }
 
-/// Quantises a point of the box to the 21-bit Hilbert grid.
-fn quantise(b: &crate::Bounds) -> impl Fn([f64; 3]) -> [u32; 3] + Sync + '_ {
-    let top = f64::from((1u32 << 21) - 1);
+/// Quantises the box to a 1024³ grid and returns the Morton (Z-order) index of a point:
+/// neighbours in space get nearby keys, which is all a memory layout needs.
+fn morton(b: &crate::Bounds) -> impl Fn([f64; 3]) -> u64 + Sync + '_ {
+    let top = 1023.0;
     let scale: [f64; 3] = std::array::from_fn(|k| {
         let w = b.max[k] - b.min[k];
         if w > 0.0 && w.is_finite() {
@@ -29,18 +29,51 @@ fn quantise(b: &crate::Bounds) -> impl Fn([f64; 3]) -> [u32; 3] + Sync + '_ {
             0.0
         }
     });
-    move |p| std::array::from_fn(|k| ((p[k] - b.min[k]) * scale[k]).clamp(0.0, top) as u32)
+    // Spreads the 10 low bits of v to every third bit.
+    let spread = |v: u64| {
+        let mut x = v & 0x3ff;
+        x = (x | (x << 16)) & 0x0300_00ff;
+        x = (x | (x << 8)) & 0x0300_f00f;
+        x = (x | (x << 4)) & 0x030c_30c3;
+        (x | (x << 2)) & 0x0924_9249
+    };
+    move |p| {
+        let q: [u64; 3] =
+            std::array::from_fn(|k| ((p[k] - b.min[k]) * scale[k]).clamp(0.0, top) as u64);
+        spread(q[0]) | spread(q[1]) << 1 | spread(q[2]) << 2
+    }
 }
 
-/// The indices 0..n sorted by key (ties by index).
-fn sorted_by_key(keys: Vec<u64>) -> Vec<u32> {
-    let mut k: Vec<(u64, u32)> = keys
-        .into_iter()
+/// The indices 0..n sorted by key (ties by index): one u64 per item, key above index.
+fn sorted_by_key(keys: impl IndexedParallelIterator<Item = u64>) -> Vec<u32> {
+    let mut k: Vec<u64> = keys
         .enumerate()
-        .map(|(i, key)| (key, i as u32))
+        .map(|(i, key)| key << 32 | i as u64)
         .collect();
     k.par_sort_unstable();
-    k.into_iter().map(|(_, i)| i).collect()
+    k.into_iter().map(|x| x as u32).collect()
+}
+
+/// Puts `v[order[n]]` at position n, in place (following the permutation's cycles).
+fn permute_in_place<T: Copy>(v: &mut [T], order: &[u32]) {
+    let mut done = vec![false; v.len()];
+    for start in 0..v.len() {
+        if done[start] {
+            continue;
+        }
+        let first = v[start];
+        let mut n = start;
+        loop {
+            done[n] = true;
+            let o = order[n] as usize;
+            if o == start {
+                v[n] = first;
+                break;
+            }
+            v[n] = v[o];
+            n = o;
+        }
+    }
 }
 
 fn gather_all(set: &FieldSet, ids: &[u32]) -> FieldSet {
@@ -52,8 +85,8 @@ fn gather_all(set: &FieldSet, ids: &[u32]) -> FieldSet {
 }
 
 impl TetMesh {
-    /// The same mesh with its points sorted along a Hilbert curve and its cells along the
-    /// curve through their centroids (ties by old id), fields, parent ids and the list of
+    /// The same mesh with its points sorted along a space-filling (Morton) curve and its
+    /// cells along the curve through their centroids (ties by old id), fields, parent ids and the list of
     /// flat cells carried along. The geometry, the cells' vertex order (hence orientation)
     /// and every field value are unchanged; only the numbering differs, as
     /// [`Renumbering`] records. The adjacency is rebuilt on next use.
@@ -61,7 +94,8 @@ impl TetMesh {
     /// Rendering and sorting walk the face adjacency; meshes as written by mesh generators
     /// often place face neighbours far apart in memory, and this renumbering makes such
     /// walks 1.3–1.5× faster on 1M-cell meshes. The old arrays are freed as the new ones
-    /// are made, so the peak is about one extra copy of the points or of the cells.
+    /// permuted in place, so the peak adds only 8 bytes per cell and per point (the sort
+    /// keys) and the fields' new copies.
     #[must_use]
     pub fn into_spatial_order(self) -> (TetMesh, Renumbering) {
         let Some(b) = self.bounds() else {
@@ -75,10 +109,10 @@ impl TetMesh {
                 },
             );
         };
-        let q = quantise(&b);
+        let key = morton(&b);
         let TetMesh {
-            points,
-            cells,
+            mut points,
+            mut cells,
             point_data,
             cell_data,
             parent,
@@ -86,33 +120,21 @@ impl TetMesh {
             degenerate,
             ..
         } = self;
-        let point_order = sorted_by_key(points.par_iter().map(|&p| hilbert_key(q(p))).collect());
+        let point_order = sorted_by_key(points.par_iter().map(|&p| key(p)));
+        let cell_order = sorted_by_key(cells.as_chunks::<4>().0.par_iter().map(|c| {
+            let m: [f64; 3] = std::array::from_fn(|k| {
+                c.iter().map(|&v| points[v as usize][k]).sum::<f64>() * 0.25
+            });
+            key(m)
+        }));
         let mut new_id = vec![0u32; points.len()];
         for (n, &o) in point_order.iter().enumerate() {
             new_id[o as usize] = n as u32;
         }
-        let new_points: Vec<[f64; 3]> = point_order.iter().map(|&o| points[o as usize]).collect();
-        drop(points);
-        let old_cells = cells.as_chunks::<4>().0;
-        let cell_order = sorted_by_key(
-            old_cells
-                .par_iter()
-                .map(|c| {
-                    let m: [f64; 3] = std::array::from_fn(|k| {
-                        c.iter()
-                            .map(|&v| new_points[new_id[v as usize] as usize][k])
-                            .sum::<f64>()
-                            * 0.25
-                    });
-                    hilbert_key(q(m))
-                })
-                .collect(),
-        );
-        let mut new_cells = Vec::with_capacity(cells.len());
-        for &o in &cell_order {
-            new_cells.extend(old_cells[o as usize].map(|v| new_id[v as usize]));
-        }
-        drop(cells);
+        permute_in_place(&mut points, &point_order);
+        cells.par_iter_mut().for_each(|v| *v = new_id[*v as usize]);
+        drop(new_id);
+        permute_in_place(cells.as_chunks_mut::<4>().0, &cell_order);
         let mut cell_new = vec![0u32; cell_order.len()];
         for (n, &o) in cell_order.iter().enumerate() {
             cell_new[o as usize] = n as u32;
@@ -123,8 +145,8 @@ impl TetMesh {
             .collect();
         degenerate.sort_unstable_by_key(|c| c.0);
         let mesh = TetMesh {
-            points: new_points,
-            cells: new_cells,
+            points,
+            cells,
             point_data: gather_all(&point_data, &point_order),
             cell_data: gather_all(&cell_data, &cell_order),
             parent: parent.map(|p| cell_order.iter().map(|&o| p[o as usize]).collect()),
