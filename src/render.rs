@@ -54,8 +54,8 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
             .trim()
             .parse()
             .map_err(|_| format!("'{v}' is not a pixel count"))?;
-        if n == 0 || n > 16384 {
-            return Err(format!("{n} pixels is outside 1..=16384"));
+        if n == 0 || n > 8192 {
+            return Err(format!("{n} pixels is outside 1..=8192"));
         }
         Ok(n)
     };

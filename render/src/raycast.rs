@@ -203,26 +203,34 @@ pub(crate) fn raycast(
     let tiles_x = w.div_ceil(TILE);
     let tiles_y = h.div_ceil(TILE);
     let bins = bin(&candidates, tiles_x, tiles_y);
-    let results: Vec<(Vec<[f32; 4]>, RayStats)> = (0..tiles_x * tiles_y)
-        .into_par_iter()
-        .map(|t| {
-            let (tx, ty) = (t % tiles_x, t / tiles_x);
-            let faces = &bins.1[bins.0[t as usize] as usize..bins.0[t as usize + 1] as usize];
-            render_tile(&frame, &candidates, faces, tx * TILE, ty * TILE)
+    // One task per row of tiles, writing straight into its rows of the image.
+    let row_stats: Vec<RayStats> = pixels
+        .par_chunks_mut((TILE * w) as usize)
+        .enumerate()
+        .map(|(ty, rows)| {
+            let ty = ty as u32;
+            let mut s = RayStats::default();
+            for tx in 0..tiles_x {
+                let t = (ty * tiles_x + tx) as usize;
+                let faces = &bins.1[bins.0[t] as usize..bins.0[t + 1] as usize];
+                let (x0, y0) = (tx * TILE, ty * TILE);
+                let (px, st) = render_tile(&frame, &candidates, faces, x0, y0);
+                s.add(&st);
+                let tw = TILE.min(w - x0);
+                for (k, p) in px.iter().enumerate() {
+                    let (i, j) = (x0 + k as u32 % tw, k as u32 / tw);
+                    rows[(j * w + i) as usize] = *p;
+                }
+            }
+            s
         })
         .collect();
     let mut stats = RayStats {
         candidate_faces: candidates.len() as u64,
         ..RayStats::default()
     };
-    for (t, (px, s)) in results.iter().enumerate() {
+    for s in &row_stats {
         stats.add(s);
-        let (x0, y0) = ((t as u32 % tiles_x) * TILE, (t as u32 / tiles_x) * TILE);
-        let tw = TILE.min(w - x0);
-        for (k, p) in px.iter().enumerate() {
-            let (i, j) = (x0 + k as u32 % tw, y0 + k as u32 / tw);
-            pixels[(j * w + i) as usize] = *p;
-        }
     }
     Ok(stats)
 }
