@@ -1,0 +1,300 @@
+//! Ψ(a, b) = ∫₀¹ exp(−(a u + b u²)) du and the two differences the colour needs
+//! (REFERENCES §1.3).
+//!
+//! Branches of [`psi`] (the rule of §1.3 point 3, which covers every row of its pitfalls
+//! table):
+//! - b = 0 exactly: Ψ = φ1(a).
+//! - |b| ≤ 1e-3·max(1, a): the series Ψ = Σ_k (−b)^k/k!·M_{2k}(a) with
+//!   M_n(a) = ∫₀¹ uⁿ e^{−au} du. There the closed forms cancel (they lose about
+//!   log10(1/√|b|) digits when a and |b| are both small), while the series' term ratio is about
+//!   2|b|(2k+1)/a² and converges in a few terms. The moments come from the upward recurrence
+//!   M_n = (n·M_{n−1} − e^{−a})/a when a > n (stable there), otherwise from the
+//!   incomplete-gamma series M_N = e^{−a}·Σ_j a^j/((N+1)…(N+1+j)) (positive terms) followed by
+//!   the downward recurrence M_{n−1} = (a·M_n + e^{−a})/n (positive terms, so relative errors
+//!   do not grow). The number of terms is chosen from a bound on the next term, ≤ 20.
+//! - b > 0: `Ψ = √π/(2√b)·[erfcx(z0) − e^{−(a+b)}·erfcx(z1)]`, z0 = a/(2√b), z1 = z0 + √b.
+//!   Never the erf difference (it overflows for a²/4b > 709 and cancels for large z0).
+//! - b < 0: `Ψ = [F(w0) − e^{−(a+b)}·F(w1)]/√β`, β = −b, w0 = a/(2√β), w1 = w0 − √β, with
+//!   Dawson's F; the exponential factor is ≤ 1 on the physical domain, so this is stable.
+//!   The series is never used for large |b| (it diverges at (3, 50) and is 4e-4 wrong at (5, −2)).
+//!
+//! In both closed forms the second term is skipped when it is below 1e-17 of the first (the
+//! erfcx call is saved when a + b > 39), and e^{−(a+b)} underflowing to 0 is harmless:
+//! erfcx of large arguments is its continued fraction, ≈ 1/(√π·z).
+//!
+//! [`PsiParts`] adds 1 − Ψ and Ψ − ζ, ζ = e^{−(a+b)}. For an optically thin segment
+//! (max(a, a+2b) ≤ 1 and |b| ≤ 0.1) both are small and `1 − Ψ` from Ψ would lose all digits
+//! (10⁻¹² optical depth loses 12), so there they come from the same b-series written for
+//! 1 − Ψ, with 1 − M_0 = 1 − φ1(a) from its own series, and Ψ − ζ = (1 − ζ) − (1 − Ψ) with
+//! 1 − ζ = −expm1(−(a+b)) (at most a factor 3 cancels: b ≥ −a/2).
+//!
+//! Measured against 40-digit values (`fixtures/render/optics_reference.txt`, 550 (a, b) pairs:
+//! a ∈ {0, 1e-12 … 1e4}, b ∈ {0, ±1e-14 … ±1e4}, both extinctions ≥ 0, and every stress point
+//! of the pitfalls table): worst relative error of Ψ, 1 − Ψ and Ψ − ζ below 1e-14 (the test
+//! asserts 1e-12); erfcx and Dawson are those of the `errorfunctions` 0.2 crate (a port of the
+//! Faddeeva package), pinned by that test.
+//!
+//! Domain: a ≥ 0 and a + 2b ≥ 0 (the extinctions at both ends are ≥ 0). Outside it the
+//! closed forms are still evaluated (no panic; the value may be inaccurate or infinite). A NaN
+//! gives NaN; a = +∞ or b = +∞ gives Ψ = 0.
+
+use errorfunctions::RealErrorFunctions;
+
+use super::homogeneous::phi1;
+
+/// √π / 2.
+const SQRT_PI_2: f64 = 0.886_226_925_452_758;
+/// Largest number of b-series terms (moments up to M_40).
+const KMAX: usize = 20;
+/// Series target: the first neglected term is below this fraction of the result.
+const SERIES_EPS: f64 = 1e-17;
+/// max F(x) = F(0.9241…) (Dawson's function).
+const DAWSON_MAX: f64 = 0.541_044_248_977_480_5;
+
+/// Ψ(a, b) = ∫₀¹ exp(−(a u + b u²)) du: the mean transmittance along a segment whose
+/// extinction is linear, with a = D·κ_f and b = D·(κ_b − κ_f)/2 (REFERENCES §1.3). See the
+/// module documentation for the branches, the domain and the error (≤ 1e-14 measured).
+#[inline]
+#[must_use]
+pub fn psi(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        return f64::NAN;
+    }
+    if a == f64::INFINITY || b == f64::INFINITY {
+        return 0.0;
+    }
+    if b == 0.0 {
+        return phi1(a);
+    }
+    if b.abs() <= 1e-3 * a.max(1.0) {
+        return series_psi(a, b);
+    }
+    if b > 0.0 {
+        erfcx_form(a, b)
+    } else {
+        dawson_form(a, b)
+    }
+}
+
+/// Ψ, 1 − Ψ, Ψ − ζ and ζ = exp(−(a+b)) for one segment, each to full relative precision.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct PsiParts {
+    /// Ψ(a, b).
+    pub psi: f64,
+    /// 1 − Ψ: the weight of the front luminance.
+    pub one_minus_psi: f64,
+    /// Ψ − ζ: the weight of the back luminance.
+    pub psi_minus_zeta: f64,
+    /// ζ = exp(−(a+b)): the transmittance.
+    pub zeta: f64,
+}
+
+impl PsiParts {
+    /// The parts for (a, b); same domain as [`psi`]. a = +∞ or b = +∞ gives Ψ = 0, ζ = 0.
+    #[inline]
+    #[must_use]
+    pub fn new(a: f64, b: f64) -> Self {
+        if a == f64::INFINITY || b == f64::INFINITY {
+            return Self {
+                psi: 0.0,
+                one_minus_psi: 1.0,
+                psi_minus_zeta: 0.0,
+                zeta: 0.0,
+            };
+        }
+        let depth = a + b;
+        let zeta = (-depth).exp();
+        if a.max(a + 2.0 * b) <= 1.0 && b.abs() <= 0.1 {
+            let one_minus_psi = series_one_minus_psi(a, b);
+            let one_minus_zeta = -(-depth).exp_m1();
+            return Self {
+                psi: 1.0 - one_minus_psi,
+                one_minus_psi,
+                psi_minus_zeta: (one_minus_zeta - one_minus_psi).max(0.0),
+                zeta,
+            };
+        }
+        let p = psi(a, b);
+        Self {
+            psi: p,
+            one_minus_psi: 1.0 - p,
+            psi_minus_zeta: (p - zeta).max(0.0),
+            zeta,
+        }
+    }
+}
+
+/// The closed form for b > 0 (erfcx).
+#[inline]
+fn erfcx_form(a: f64, b: f64) -> f64 {
+    let sb = b.sqrt();
+    let z0 = a / (2.0 * sb);
+    let first = z0.erfcx();
+    let e = (-(a + b)).exp();
+    // erfcx decreases, z1 ≥ z0, so the second term is at most e·first.
+    let second = if e < SERIES_EPS {
+        0.0
+    } else {
+        e * (z0 + sb).erfcx()
+    };
+    SQRT_PI_2 / sb * (first - second)
+}
+
+/// The closed form for b < 0 (Dawson).
+#[inline]
+fn dawson_form(a: f64, b: f64) -> f64 {
+    let sb = (-b).sqrt();
+    let w0 = a / (2.0 * sb);
+    let first = w0.dawson();
+    let e = (-(a + b)).exp();
+    let second = if e * DAWSON_MAX < SERIES_EPS * first.abs() {
+        0.0
+    } else {
+        e * (w0 - sb).dawson()
+    };
+    (first - second) / sb
+}
+
+/// How many terms k = 1..=K of Σ (−b)^k/k!·M_{2k}(a) bring the next one below
+/// `SERIES_EPS·reference`, from M_{2k} ≤ min(1/(2k+1), (2k)!/a^{2k+1}).
+fn series_terms(a: f64, b: f64, reference: f64) -> usize {
+    let bb = b.abs();
+    let mut t = 1.0; // |b|^k / k!
+    let mut r = 1.0 / a; // (2k)! / a^(2k+1); +∞ for a = 0
+    for k in 1..=KMAX {
+        let kf = k as f64;
+        t *= bb / kf;
+        r *= (2.0 * kf - 1.0) * (2.0 * kf) / (a * a);
+        let bound = t * r.min(1.0 / (2.0 * kf + 1.0));
+        if bound <= SERIES_EPS * reference {
+            return k.saturating_sub(1).max(1);
+        }
+    }
+    KMAX
+}
+
+/// M_0 … M_n (n ≤ 2·KMAX) of a ≥ 0 into `m`.
+fn moments(a: f64, n: usize, m: &mut [f64; 2 * KMAX + 1]) {
+    let ea = (-a).exp();
+    if a > n as f64 {
+        m[0] = phi1(a);
+        for i in 1..=n {
+            m[i] = (i as f64 * m[i - 1] - ea) / a;
+        }
+        return;
+    }
+    let mut term = 1.0 / (n as f64 + 1.0);
+    let mut sum = term;
+    for j in 1..400 {
+        term *= a / (n + 1 + j) as f64;
+        sum += term;
+        if term <= SERIES_EPS * sum {
+            break;
+        }
+    }
+    m[n] = ea * sum;
+    for i in (0..n).rev() {
+        m[i] = (a * m[i + 1] + ea) / (i as f64 + 1.0);
+    }
+}
+
+/// Σ_{k=1}^{K} (−b)^k/k!·M_{2k}(a).
+fn series_tail(a: f64, b: f64, k_terms: usize) -> f64 {
+    let mut m = [0.0; 2 * KMAX + 1];
+    moments(a, 2 * k_terms, &mut m);
+    let mut c = 1.0;
+    let mut sum = 0.0;
+    for k in 1..=k_terms {
+        c *= -b / k as f64;
+        sum += c * m[2 * k];
+    }
+    sum
+}
+
+/// Ψ by the b-series (|b| small against max(1, a)).
+fn series_psi(a: f64, b: f64) -> f64 {
+    let m0 = phi1(a);
+    let k = series_terms(a, b, 0.5 * m0);
+    m0 + series_tail(a, b, k)
+}
+
+/// 1 − Ψ by the b-series, for a ≤ 1 and |b| ≤ 0.1.
+fn series_one_minus_psi(a: f64, b: f64) -> f64 {
+    // 1 − M_0 = 1 − φ1(a) = a/2 − a²/6 + a³/24 − … (alternating, a ≤ 1).
+    let mut term = 1.0;
+    let mut q0 = 0.0;
+    for j in 1..40 {
+        term *= -a / (j as f64 + 1.0);
+        q0 -= term;
+        if term.abs() <= SERIES_EPS * q0.abs() {
+            break;
+        }
+    }
+    if b == 0.0 {
+        return q0;
+    }
+    // 1 − Ψ ≥ (a/2 + b/3)/2 on this branch (1 − e^{−K} ≥ K/2 for K ≤ 1).
+    let reference = 0.5 * (0.5 * a + b / 3.0);
+    let k = series_terms(a, b, reference.max(f64::MIN_POSITIVE));
+    q0 - series_tail(a, b, k)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testutil::{reference_rows, rel};
+    use super::*;
+
+    #[test]
+    fn psi_and_parts_match_40_digit_values() {
+        let rows = reference_rows("psi");
+        assert!(rows.len() > 500, "fixture has the (a, b) sweep");
+        let mut worst = [0.0_f64; 3];
+        let mut at = [(0.0, 0.0); 3];
+        for r in rows {
+            let (a, b) = (r[0], r[1]);
+            let p = PsiParts::new(a, b);
+            let errs = [
+                rel(psi(a, b), r[2]).max(rel(p.psi, r[2])),
+                rel(p.one_minus_psi, r[3]),
+                rel(p.psi_minus_zeta, r[4]),
+            ];
+            for i in 0..3 {
+                if errs[i] > worst[i] {
+                    worst[i] = errs[i];
+                    at[i] = (a, b);
+                }
+            }
+            assert!(rel(p.zeta, (-(a + b)).exp()) < 1e-15);
+        }
+        eprintln!("psi worst relative errors (Ψ, 1−Ψ, Ψ−ζ): {worst:?} at {at:?}");
+        for i in 0..3 {
+            assert!(
+                worst[i] <= 1e-12,
+                "part {i}: worst relative error {:e} at {:?}",
+                worst[i],
+                at[i]
+            );
+        }
+    }
+
+    #[test]
+    fn psi_edge_inputs_never_panic() {
+        assert_eq!(psi(0.0, 0.0), 1.0);
+        assert!(psi(f64::NAN, 1.0).is_nan());
+        assert!(psi(1.0, f64::NAN).is_nan());
+        assert_eq!(psi(f64::INFINITY, 1.0), 0.0);
+        assert_eq!(psi(1.0, f64::INFINITY), 0.0);
+        assert_eq!(psi(f64::INFINITY, 0.0), 0.0);
+        for (a, b) in [(1e300, 1e300), (0.0, 1e300), (1e300, -4e299), (800.0, 1.0)] {
+            let v = psi(a, b);
+            assert!(v.is_finite() && v >= 0.0, "psi({a}, {b}) = {v}");
+            let p = PsiParts::new(a, b);
+            assert!(p.one_minus_psi.is_finite() && p.psi_minus_zeta >= 0.0);
+        }
+        // Outside the domain: evaluated, no panic.
+        let _ = psi(-1.0, 0.2);
+        let _ = psi(1.0, -3.0);
+        let _ = psi(1.0, f64::NEG_INFINITY);
+        let _ = PsiParts::new(-1.0, -1.0);
+    }
+}
