@@ -6,10 +6,12 @@
 //! ρ replaced by its mean, because E = (C/τ)(1 − T) depends on ∫ρ only; with ρ linear along
 //! the segment ∫ρ = D(ρ_f + ρ_b)/2.
 //!
-//! Numerics: `1 − T` is always `−expm1(−x)`; φ1 uses its Taylor series below x = 1e-4, which
-//! gives the pure-emission limit E = g·D (κ = 0) without 0/0. For x > 1 the form
-//! `g·(−expm1(−x))/κ` is used instead of `g·D·φ1(x)`, so that an enormous D times a vanishing
-//! φ1 never makes ∞·0.
+//! Numerics (one transcendental call at most): for x = κD < 1e-4, φ1's Taylor series and
+//! T = 1 − x·φ1(x), which gives the pure-emission limit E = g·D (κ = 0) without 0/0; for
+//! x ≤ 1/2, `1 − T = −expm1(−x)` (never `1 − exp(−x)`) and E = g·(1 − T)/κ; above, T = exp(−x)
+//! and 1 − T from it (T ≤ e^{−1/2}, so at most a factor 1.6 of rounding is lost). Writing
+//! E = g·(1 − T)/κ rather than g·D·φ1(x) for x ≥ 1e-4 also means that an enormous D times a
+//! vanishing φ1 never makes ∞·0.
 
 use super::Segment;
 
@@ -66,15 +68,21 @@ pub fn constant(glow: [f64; 3], kappa: f64, len: f64) -> Segment {
     };
     let kappa = nonneg(kappa);
     let x = kappa * len;
-    // Effective emitting length: ∫₀ᴰ exp(−κs) ds.
-    let w = if x > 1.0 {
-        -(-x).exp_m1() / kappa
+    // w = ∫₀ᴰ exp(−κs) ds and T, with one transcendental call at most.
+    let (w, transmittance) = if x < PHI1_SERIES_BELOW {
+        let p = phi1(x);
+        (len * p, 1.0 - x * p)
+    } else if x <= 0.5 {
+        let one_minus_t = -(-x).exp_m1();
+        (one_minus_t / kappa, 1.0 - one_minus_t)
     } else {
-        len * phi1(x)
+        // 1 − T loses at most a factor 1.6 here (T ≤ e^{−1/2}).
+        let t = (-x).exp();
+        ((1.0 - t) / kappa, t)
     };
     Segment {
         emitted: [glow[0] * w, glow[1] * w, glow[2] * w],
-        transmittance: (-x).exp(),
+        transmittance,
     }
 }
 

@@ -70,6 +70,7 @@ pub fn linear_f32(
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // channels index several arrays at once
 mod tests {
     use super::super::testutil::{reference_rows, rel};
     use super::*;

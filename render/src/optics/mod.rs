@@ -276,13 +276,13 @@ impl SegmentIntegrator {
         match &self.model {
             Model::Constant { glow, absorb } => one_material(*glow, *absorb, so[0], so[1], len),
             Model::Exact(t) => t.integrate(so, sc, len, linear),
-            Model::Psi(t, table) => {
-                t.integrate(so, sc, len, |lf, lb, kf, kb, d| table.linear(lf, lb, kf, kb, d))
-            }
+            Model::Psi(t, table) => t.integrate(so, sc, len, |lf, lb, kf, kb, d| {
+                table.linear(lf, lb, kf, kb, d)
+            }),
             Model::Pre(_, table) => table.segment(so, len),
-            Model::Moreland(t, unit) => {
-                t.integrate(so, sc, len, |lf, lb, kf, kb, d| moreland(lf, lb, kf, kb, d, *unit))
-            }
+            Model::Moreland(t, unit) => t.integrate(so, sc, len, |lf, lb, kf, kb, d| {
+                moreland(lf, lb, kf, kb, d, *unit)
+            }),
         }
     }
 
@@ -330,6 +330,289 @@ impl SegmentIntegrator {
             Model::Exact(t) | Model::Moreland(t, _) => t.heap_bytes(),
             Model::Psi(t, table) => t.heap_bytes() + table.heap_bytes(),
             Model::Pre(t, table) => t.heap_bytes() + table.heap_bytes(),
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::needless_range_loop)] // channels index several arrays at once
+mod tests {
+    use super::testutil::rel;
+    use super::*;
+    use crate::tf::Pwl;
+
+    fn transfer(absorb: f64) -> Material {
+        Material::Transfer {
+            color: Pwl::new(
+                vec![0.0, 0.2, 0.45, 0.7, 1.0],
+                vec![
+                    [0.1, 0.0, 1.0],
+                    [0.9, 0.3, 0.2],
+                    [0.2, 1.0, 0.0],
+                    [1.0, 1.0, 1.0],
+                    [0.0, 0.5, 0.3],
+                ],
+            )
+            .expect("valid colour TF"),
+            opacity: Pwl::new(
+                vec![0.1, 0.3, 0.35, 0.6, 0.8, 0.9],
+                vec![[0.0], [2.0], [0.5], [0.5], [4.0], [0.0]],
+            )
+            .expect("valid opacity TF"),
+            absorb,
+        }
+    }
+
+    /// Max and RMS of a list of errors.
+    fn stats(v: &[f64]) -> (f64, f64) {
+        let max = v.iter().fold(0.0_f64, |m, &x| m.max(x));
+        let rms = (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
+        (max, rms)
+    }
+
+    /// Errors of one integrator against `exact` over the sweep: s_f, s_b on a 21 × 21 grid over
+    /// [0, 1] (the TF's range), 11 lengths log-spaced from 1e-3 to `max_len` (4851 segments).
+    /// Returns (max, RMS) of: the absolute error of E (luminances ≤ 1) and of α = 1 − T over
+    /// every segment, and the relative error of E (per channel) and of α over the segments
+    /// with exact α ≥ 0.01.
+    fn sweep(
+        approx: &SegmentIntegrator,
+        exact: &SegmentIntegrator,
+        max_len: f64,
+    ) -> [(f64, f64); 4] {
+        let (mut ea, mut aa, mut er, mut ar) = (vec![], vec![], vec![], vec![]);
+        for i in 0..=20 {
+            for j in 0..=20 {
+                for k in 0..=10 {
+                    let s = [i as f64 / 20.0, j as f64 / 20.0];
+                    let len = 1e-3 * (max_len / 1e-3).powf(k as f64 / 10.0);
+                    let x = exact.segment(s, s, len);
+                    let y = approx.segment(s, s, len);
+                    let alpha = 1.0 - x.transmittance;
+                    aa.push((y.transmittance - x.transmittance).abs());
+                    for c in 0..3 {
+                        ea.push((y.emitted[c] - x.emitted[c]).abs());
+                        if alpha >= 0.01 && x.emitted[c] > 0.0 {
+                            er.push(rel(y.emitted[c], x.emitted[c]));
+                        }
+                    }
+                    if alpha >= 0.01 {
+                        ar.push(rel(1.0 - y.transmittance, alpha));
+                    }
+                }
+            }
+        }
+        [stats(&ea), stats(&aa), stats(&er), stats(&ar)]
+    }
+
+    /// The sweep of [`sweep`] with the TF of [`transfer`] (absorb 1.5: κ ≤ 6 per unit length),
+    /// lengths to 1 (optical depth ≤ 6: cells) and to 100 (≤ 600: long segments). The bounds
+    /// asserted are those stated in the docs of [`Integration`].
+    #[test]
+    fn approximations_against_exact() {
+        let m = transfer(1.5);
+        let exact = SegmentIntegrator::new(&m, Integration::Exact, true, [0.0, 1.0], 1.0)
+            .expect("exact integrator");
+        for (integration, bounds) in [
+            (
+                Integration::PsiTable,
+                [[1e-6, 1e-15, 1e-4, 1e-13], [2e-3, 1e-15, 5e-3, 1e-13]],
+            ),
+            (
+                Integration::PreIntegrated,
+                [[0.06, 0.1, 0.1, 0.1], [0.7, 1.0, 10.0, 0.1]],
+            ),
+            (
+                Integration::Moreland,
+                [[0.25, 0.3, 1.01, 0.6], [0.25, 0.3, 1.01, 0.6]],
+            ),
+        ] {
+            let approx = SegmentIntegrator::new(&m, integration, true, [0.0, 1.0], 1.0)
+                .expect("approximate integrator");
+            for (r, max_len) in [1.0, 100.0].into_iter().enumerate() {
+                let e = sweep(&approx, &exact, max_len);
+                eprintln!(
+                    "{integration} (len ≤ {max_len}): |ΔE| max {:.2e} rms {:.2e}; |Δα| max {:.2e} \
+                     rms {:.2e}; rel E max {:.2e} rms {:.2e}; rel α max {:.2e} rms {:.2e}; \
+                     {} bytes",
+                    e[0].0,
+                    e[0].1,
+                    e[1].0,
+                    e[1].1,
+                    e[2].0,
+                    e[2].1,
+                    e[3].0,
+                    e[3].1,
+                    approx.heap_bytes()
+                );
+                for q in 0..4 {
+                    assert!(
+                        e[q].0 <= bounds[r][q],
+                        "{integration} len ≤ {max_len}: measure {q}: {:?}",
+                        e[q]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn integration_names_round_trip() {
+        for i in Integration::ALL {
+            assert_eq!(
+                i.to_string()
+                    .parse::<Integration>()
+                    .expect("own name parses"),
+                i
+            );
+        }
+        assert!("Exact".parse::<Integration>().is_err());
+        assert!("".parse::<Integration>().is_err());
+    }
+
+    #[test]
+    fn integrator_is_sync_and_send() {
+        fn check<T: Sync + Send>() {}
+        check::<SegmentIntegrator>();
+    }
+
+    #[test]
+    fn constant_material_wiring() {
+        let m = Material::Constant {
+            glow: [1.0, 2.0, 0.5],
+            absorb: 0.7,
+        };
+        for i in Integration::ALL {
+            let s = SegmentIntegrator::new(&m, i, false, [f64::NAN; 2], f64::NAN)
+                .expect("constant accepts any integration");
+            assert_eq!(s.integration(), i);
+            assert_eq!(
+                s.segment([0.5, 1.5], [9.0, 9.0], 2.0),
+                one_material([1.0, 2.0, 0.5], 0.7, 0.5, 1.5, 2.0)
+            );
+            assert_eq!(s.point(2.0, 0.0), ([2.0, 4.0, 1.0], 1.4));
+            assert_eq!(s.point(-1.0, 0.0), ([0.0; 3], 0.0));
+            assert!(s.is_empty_over(-3.0, 0.0));
+            assert!(!s.is_empty_over(-3.0, 0.1));
+            assert_eq!(s.heap_bytes(), 0);
+        }
+        let dark = Material::Constant {
+            glow: [0.0; 3],
+            absorb: 0.0,
+        };
+        let s = SegmentIntegrator::new(&dark, Integration::Exact, true, [0.0, 1.0], 1.0)
+            .expect("valid");
+        assert!(s.is_empty_over(0.0, 10.0));
+        for bad in [
+            Material::Constant {
+                glow: [f64::NAN, 0.0, 0.0],
+                absorb: 1.0,
+            },
+            Material::Constant {
+                glow: [1.0; 3],
+                absorb: -1.0,
+            },
+            Material::Constant {
+                glow: [1.0; 3],
+                absorb: f64::INFINITY,
+            },
+        ] {
+            assert!(matches!(
+                SegmentIntegrator::new(&bad, Integration::Exact, true, [0.0, 1.0], 1.0),
+                Err(RenderError::BadMapping(_))
+            ));
+        }
+    }
+
+    #[test]
+    fn transfer_wiring_and_errors() {
+        let m = transfer(1.5);
+        let exact = SegmentIntegrator::new(&m, Integration::Exact, false, [0.0, 1.0], 1.0)
+            .expect("exact works with two fields");
+        let (c, o) = match &m {
+            Material::Transfer { color, opacity, .. } => (color.clone(), opacity.clone()),
+            Material::Constant { .. } => unreachable!("transfer() makes a Transfer"),
+        };
+        let (e, t) = testutil::brute_force(&c, &o, 1.5, [0.9, 0.05], [0.2, 0.8], 0.8, 20, 64);
+        let s = exact.segment([0.9, 0.05], [0.2, 0.8], 0.8);
+        for ch in 0..3 {
+            assert!(rel(s.emitted[ch], e[ch]) < 1e-11);
+        }
+        assert!(rel(s.transmittance, t) < 1e-12);
+        let (g, k) = exact.point(0.3, 0.2);
+        assert_eq!((g, k), ([0.9 * 3.0, 0.3 * 3.0, 0.2 * 3.0], 3.0));
+        assert!(exact.is_empty_over(0.0, 0.1) && !exact.is_empty_over(0.0, 0.2));
+        assert!(matches!(
+            SegmentIntegrator::new(&m, Integration::PreIntegrated, false, [0.0, 1.0], 1.0),
+            Err(RenderError::BadOptions(_))
+        ));
+        for range in [[1.0, 0.0], [0.0, f64::NAN], [f64::NEG_INFINITY, 0.0]] {
+            assert!(matches!(
+                SegmentIntegrator::new(&m, Integration::PreIntegrated, true, range, 1.0),
+                Err(RenderError::BadOptions(_))
+            ));
+        }
+        // A one-value range is widened, not refused.
+        let flat = SegmentIntegrator::new(&m, Integration::PreIntegrated, true, [0.5, 0.5], 1.0)
+            .expect("degenerate range");
+        assert!(flat.segment([0.5, 0.5], [0.5, 0.5], 1.0).transmittance < 1.0);
+        for i in Integration::ALL {
+            let s = SegmentIntegrator::new(&m, i, true, [0.0, 1.0], 1.0).expect("valid");
+            assert!(s.heap_bytes() <= 4 << 20, "{i}: {} bytes", s.heap_bytes());
+            for (so, len) in [
+                ([f64::NAN, 0.5], 1.0),
+                ([0.2, 0.7], f64::NAN),
+                ([0.2, 0.7], -1.0),
+            ] {
+                let r = s.segment(so, so, len);
+                assert!(r.transmittance.is_finite() && r.emitted.iter().all(|v| v.is_finite()));
+            }
+            assert_eq!(s.segment([0.2, 0.7], [0.2, 0.7], 0.0), Segment::EMPTY);
+        }
+        let bad = Material::Transfer {
+            color: c,
+            opacity: o,
+            absorb: f64::NAN,
+        };
+        assert!(SegmentIntegrator::new(&bad, Integration::Exact, true, [0.0, 1.0], 1.0).is_err());
+    }
+
+    /// At table nodes (scalars and optical depth) the pre-integrated table reproduces the
+    /// exact integral up to its f32 storage: this pins the axes' orientation (front / back).
+    #[test]
+    fn preintegrated_is_exact_at_nodes() {
+        let m = transfer(1.5);
+        let Material::Transfer {
+            color,
+            opacity,
+            absorb,
+        } = &m
+        else {
+            unreachable!("transfer() makes a Transfer")
+        };
+        let tf = TransferTables::new(color, opacity, *absorb);
+        let table = PreIntegratedTable::new(&tf, [0.0, 1.0], 11, 5).expect("valid range");
+        for (i, j) in [(2, 8), (8, 2), (3, 3), (0, 10), (7, 4)] {
+            let s = [i as f64 / 10.0, j as f64 / 10.0];
+            let (k, _) = tf.mean_kappa_and_glow(s, s);
+            for m in 1..4 {
+                let t = m as f64 / 4.0;
+                let len = t / (1.0 - t) / k;
+                let x = tf.integrate(s, s, len, linear);
+                let y = table.segment(s, len);
+                assert!(
+                    rel(y.transmittance, x.transmittance) < 1e-6,
+                    "T at {s:?}, {len}"
+                );
+                for c in 0..3 {
+                    assert!(
+                        (y.emitted[c] - x.emitted[c]).abs() < 1e-6,
+                        "E at {s:?}, {len}: {:?} vs {:?}",
+                        y.emitted,
+                        x.emitted
+                    );
+                }
+            }
         }
     }
 }

@@ -72,7 +72,10 @@ mod tests {
             assert!(rel(m.emitted[c], e.emitted[c]) < 1e-14);
         }
         assert!(rel(m.transmittance, e.transmittance) < 1e-14);
-        assert_eq!(moreland([1.0; 3], [1.0; 3], 1.0, 1.0, f64::NAN, 1.0), Segment::EMPTY);
+        assert_eq!(
+            moreland([1.0; 3], [1.0; 3], 1.0, 1.0, f64::NAN, 1.0),
+            Segment::EMPTY
+        );
         let s = moreland([1.0; 3], [1.0; 3], f64::INFINITY, 1.0, 1.0, 1.0);
         assert!(s.transmittance >= 0.0 && s.transmittance < 1.0 && s.emitted[0].is_finite());
     }

@@ -29,15 +29,26 @@ use crate::tf::Pwl;
 pub(crate) struct Table<const N: usize> {
     pub xs: Vec<f64>,
     pub ys: Vec<[f64; N]>,
+    /// slope[j] = (ys[j] − ys[j−1]) / (xs[j] − xs[j−1]) (slope[0] unused).
+    slope: Vec<[f64; N]>,
 }
 
 impl<const N: usize> Table<N> {
     /// The table of `f` with every value mapped by `map`.
     pub fn from_pwl(f: &Pwl<N>, map: impl Fn([f64; N]) -> [f64; N]) -> Self {
-        Self {
-            xs: f.xs().to_vec(),
-            ys: f.ys().iter().map(|&y| map(y)).collect(),
-        }
+        let xs = f.xs().to_vec();
+        let ys: Vec<[f64; N]> = f.ys().iter().map(|&y| map(y)).collect();
+        let slope = (0..xs.len())
+            .map(|j| {
+                if j == 0 {
+                    [0.0; N]
+                } else {
+                    let inv = 1.0 / (xs[j] - xs[j - 1]);
+                    std::array::from_fn(|c| (ys[j][c] - ys[j - 1][c]) * inv)
+                }
+            })
+            .collect();
+        Self { xs, ys, slope }
     }
 
     /// The value at `s` on interval `j` (between xs[j−1] and xs[j]; 0 and n are the
@@ -51,10 +62,9 @@ impl<const N: usize> Table<N> {
         if j >= n {
             return self.ys[n - 1];
         }
-        let (x0, x1) = (self.xs[j - 1], self.xs[j]);
-        let w = (s - x0) / (x1 - x0);
-        let (y0, y1) = (self.ys[j - 1], self.ys[j]);
-        std::array::from_fn(|c| y0[c] + w * (y1[c] - y0[c]))
+        let d = s - self.xs[j - 1];
+        let (y0, k) = (self.ys[j - 1], self.slope[j]);
+        std::array::from_fn(|c| y0[c] + d * k[c])
     }
 
     /// The value at `s` (a NaN gives the first value, as [`Pwl::eval`]).
@@ -66,7 +76,7 @@ impl<const N: usize> Table<N> {
     /// Bytes held on the heap.
     pub fn heap_bytes(&self) -> usize {
         self.xs.capacity() * std::mem::size_of::<f64>()
-            + self.ys.capacity() * std::mem::size_of::<[f64; N]>()
+            + (self.ys.capacity() + self.slope.capacity()) * std::mem::size_of::<[f64; N]>()
     }
 }
 
@@ -74,6 +84,8 @@ impl<const N: usize> Table<N> {
 struct Walk {
     s0: f64,
     ds: f64,
+    /// 1/ds (only computed when something is crossed).
+    inv_ds: f64,
     /// The interval the walk is in (see [`Table::value_in`]).
     interval: usize,
     /// The interval of the back end.
@@ -92,6 +104,7 @@ impl Walk {
             Self {
                 s0,
                 ds,
+                inv_ds: if hi > lo { 1.0 / ds } else { 0.0 },
                 interval: lo,
                 end_interval: hi,
                 remaining: hi.saturating_sub(lo),
@@ -103,6 +116,7 @@ impl Walk {
             Self {
                 s0,
                 ds,
+                inv_ds: if hi > lo { 1.0 / ds } else { 0.0 },
                 interval: hi,
                 end_interval: lo,
                 remaining: hi.saturating_sub(lo),
@@ -112,6 +126,7 @@ impl Walk {
             Self {
                 s0,
                 ds,
+                inv_ds: 0.0,
                 interval: xs.partition_point(|&x| x <= s0),
                 end_interval: xs.partition_point(|&x| x <= s1),
                 remaining: 0,
@@ -136,7 +151,8 @@ impl Walk {
         if self.remaining == 0 {
             f64::INFINITY
         } else {
-            (xs[self.next_index()] - self.s0) / self.ds
+            // Multiplying by a positive (negative) constant keeps the order: u is monotone.
+            (xs[self.next_index()] - self.s0) * self.inv_ds
         }
     }
 
@@ -281,6 +297,7 @@ impl TransferTables {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // channels index several arrays at once
 mod tests {
     use super::super::linear::linear;
     use super::super::testutil::{brute_force, rel};
@@ -318,7 +335,11 @@ mod tests {
                 e[ch]
             );
         }
-        assert!(rel(s.transmittance, tr) < 1e-12, "T {} vs {tr}", s.transmittance);
+        assert!(
+            rel(s.transmittance, tr) < 1e-12,
+            "T {} vs {tr}",
+            s.transmittance
+        );
     }
 
     #[test]
@@ -354,7 +375,12 @@ mod tests {
     fn walk_handles_nan_and_infinite_scalars() {
         let (c, o) = kinked();
         let t = TransferTables::new(&c, &o, 1.0);
-        for so in [[f64::NAN, 0.5], [0.5, f64::NAN], [f64::NEG_INFINITY, 0.5], [0.2, f64::INFINITY]] {
+        for so in [
+            [f64::NAN, 0.5],
+            [0.5, f64::NAN],
+            [f64::NEG_INFINITY, 0.5],
+            [0.2, f64::INFINITY],
+        ] {
             let s = t.integrate(so, [0.3, f64::NAN], 1.0, linear);
             assert!(s.transmittance.is_finite() && s.emitted.iter().all(|v| v.is_finite()));
         }

@@ -48,6 +48,30 @@ const SQRT_PI_2: f64 = 0.886_226_925_452_758;
 const KMAX: usize = 20;
 /// Series target: the first neglected term is below this fraction of the result.
 const SERIES_EPS: f64 = 1e-17;
+/// 1/n for n < 512 (index 0 unused): the series avoid divisions.
+static RECIP: [f64; 512] = {
+    let mut r = [0.0; 512];
+    let mut i = 1;
+    while i < 512 {
+        r[i] = 1.0 / i as f64;
+        i += 1;
+    }
+    r
+};
+/// 1/(j+1)! for j = 1..=11: the Taylor coefficients of (1 − φ1(a))/a up to a¹⁰.
+const Q0_COEFFS: [f64; 11] = [
+    1.0 / 2.0,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5040.0,
+    1.0 / 40320.0,
+    1.0 / 362_880.0,
+    1.0 / 3_628_800.0,
+    1.0 / 39_916_800.0,
+    1.0 / 479_001_600.0,
+];
 /// max F(x) = F(0.9241…) (Dawson's function).
 const DAWSON_MAX: f64 = 0.541_044_248_977_480_5;
 
@@ -63,16 +87,22 @@ pub fn psi(a: f64, b: f64) -> f64 {
     if a == f64::INFINITY || b == f64::INFINITY {
         return 0.0;
     }
+    psi_finite(a, b, (-(a + b)).exp())
+}
+
+/// Ψ for finite a, b, given e = exp(−(a+b)).
+#[inline]
+fn psi_finite(a: f64, b: f64, e: f64) -> f64 {
     if b == 0.0 {
-        return phi1(a);
+        return if a > 1.0 { (1.0 - e) / a } else { phi1(a) };
     }
     if b.abs() <= 1e-3 * a.max(1.0) {
         return series_psi(a, b);
     }
     if b > 0.0 {
-        erfcx_form(a, b)
+        erfcx_form(a, b, e)
     } else {
-        dawson_form(a, b)
+        dawson_form(a, b, e)
     }
 }
 
@@ -103,7 +133,6 @@ impl PsiParts {
             };
         }
         let depth = a + b;
-        let zeta = (-depth).exp();
         if a.max(a + 2.0 * b) <= 1.0 && b.abs() <= 0.1 {
             let one_minus_psi = series_one_minus_psi(a, b);
             let one_minus_zeta = -(-depth).exp_m1();
@@ -111,10 +140,15 @@ impl PsiParts {
                 psi: 1.0 - one_minus_psi,
                 one_minus_psi,
                 psi_minus_zeta: (one_minus_zeta - one_minus_psi).max(0.0),
-                zeta,
+                zeta: 1.0 - one_minus_zeta,
             };
         }
-        let p = psi(a, b);
+        let zeta = (-depth).exp();
+        let p = if a.is_nan() || b.is_nan() {
+            f64::NAN
+        } else {
+            psi_finite(a, b, zeta)
+        };
         Self {
             psi: p,
             one_minus_psi: 1.0 - p,
@@ -126,11 +160,10 @@ impl PsiParts {
 
 /// The closed form for b > 0 (erfcx).
 #[inline]
-fn erfcx_form(a: f64, b: f64) -> f64 {
+fn erfcx_form(a: f64, b: f64, e: f64) -> f64 {
     let sb = b.sqrt();
     let z0 = a / (2.0 * sb);
     let first = z0.erfcx();
-    let e = (-(a + b)).exp();
     // erfcx decreases, z1 ≥ z0, so the second term is at most e·first.
     let second = if e < SERIES_EPS {
         0.0
@@ -142,11 +175,10 @@ fn erfcx_form(a: f64, b: f64) -> f64 {
 
 /// The closed form for b < 0 (Dawson).
 #[inline]
-fn dawson_form(a: f64, b: f64) -> f64 {
+fn dawson_form(a: f64, b: f64, e: f64) -> f64 {
     let sb = (-b).sqrt();
     let w0 = a / (2.0 * sb);
     let first = w0.dawson();
-    let e = (-(a + b)).exp();
     let second = if e * DAWSON_MAX < SERIES_EPS * first.abs() {
         0.0
     } else {
@@ -159,14 +191,14 @@ fn dawson_form(a: f64, b: f64) -> f64 {
 /// `SERIES_EPS·reference`, from M_{2k} ≤ min(1/(2k+1), (2k)!/a^{2k+1}).
 fn series_terms(a: f64, b: f64, reference: f64) -> usize {
     let bb = b.abs();
+    let inv_a2 = 1.0 / (a * a); // +∞ for a = 0
+    let target = SERIES_EPS * reference;
     let mut t = 1.0; // |b|^k / k!
     let mut r = 1.0 / a; // (2k)! / a^(2k+1); +∞ for a = 0
     for k in 1..=KMAX {
-        let kf = k as f64;
-        t *= bb / kf;
-        r *= (2.0 * kf - 1.0) * (2.0 * kf) / (a * a);
-        let bound = t * r.min(1.0 / (2.0 * kf + 1.0));
-        if bound <= SERIES_EPS * reference {
+        t *= bb * RECIP[k];
+        r *= ((2 * k - 1) * (2 * k)) as f64 * inv_a2;
+        if t * r.min(RECIP[2 * k + 1]) <= target {
             return k.saturating_sub(1).max(1);
         }
     }
@@ -183,10 +215,11 @@ fn moments(a: f64, n: usize, m: &mut [f64; 2 * KMAX + 1]) {
         }
         return;
     }
-    let mut term = 1.0 / (n as f64 + 1.0);
+    // a ≤ n ≤ 40: the terms fall below 1e-17 of the sum well before n + 1 + j reaches 511.
+    let mut term = RECIP[n + 1];
     let mut sum = term;
-    for j in 1..400 {
-        term *= a / (n + 1 + j) as f64;
+    for j in 1..(RECIP.len() - n - 1) {
+        term *= a * RECIP[n + 1 + j];
         sum += term;
         if term <= SERIES_EPS * sum {
             break;
@@ -194,7 +227,7 @@ fn moments(a: f64, n: usize, m: &mut [f64; 2 * KMAX + 1]) {
     }
     m[n] = ea * sum;
     for i in (0..n).rev() {
-        m[i] = (a * m[i + 1] + ea) / (i as f64 + 1.0);
+        m[i] = (a * m[i + 1] + ea) * RECIP[i + 1];
     }
 }
 
@@ -205,7 +238,7 @@ fn series_tail(a: f64, b: f64, k_terms: usize) -> f64 {
     let mut c = 1.0;
     let mut sum = 0.0;
     for k in 1..=k_terms {
-        c *= -b / k as f64;
+        c *= -b * RECIP[k];
         sum += c * m[2 * k];
     }
     sum
@@ -220,16 +253,17 @@ fn series_psi(a: f64, b: f64) -> f64 {
 
 /// 1 − Ψ by the b-series, for a ≤ 1 and |b| ≤ 0.1.
 fn series_one_minus_psi(a: f64, b: f64) -> f64 {
-    // 1 − M_0 = 1 − φ1(a) = a/2 − a²/6 + a³/24 − … (alternating, a ≤ 1).
-    let mut term = 1.0;
-    let mut q0 = 0.0;
-    for j in 1..40 {
-        term *= -a / (j as f64 + 1.0);
-        q0 -= term;
-        if term.abs() <= SERIES_EPS * q0.abs() {
-            break;
+    // 1 − M_0 = 1 − φ1(a) = a/2 − a²/6 + a³/24 − …: Horner to a¹¹ (truncation < 1e-17
+    // relative) for a ≤ 0.1; above, 1 − φ1(a) directly loses at most a factor 20 (≤ 3e-15).
+    let q0 = if a <= 0.1 {
+        let mut h = 0.0;
+        for &c in Q0_COEFFS.iter().rev() {
+            h = c - a * h;
         }
-    }
+        a * h
+    } else {
+        1.0 - phi1(a)
+    };
     if b == 0.0 {
         return q0;
     }

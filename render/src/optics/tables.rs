@@ -76,7 +76,11 @@ impl PsiTable {
     pub fn psi(&self, tau_f: f64, tau_b: f64) -> f64 {
         let coord = |tau: f64| {
             let t = nonneg(tau);
-            let g = if t == f64::INFINITY { 1.0 } else { t / (1.0 + t) };
+            let g = if t == f64::INFINITY {
+                1.0
+            } else {
+                t / (1.0 + t)
+            };
             let x = g * self.scale;
             let i = (x as usize).min(self.n - 2);
             (i, x - i as f64)
@@ -226,7 +230,11 @@ impl PreIntegratedTable {
             return Segment::EMPTY;
         };
         let coord = |v: f64| {
-            let v = if v >= self.lo { v.min(self.hi) } else { self.lo };
+            let v = if v >= self.lo {
+                v.min(self.hi)
+            } else {
+                self.lo
+            };
             let x = (v - self.lo) * self.inv_h;
             let i = (x as usize).min(self.ns - 2);
             (i, x - i as f64)
@@ -241,7 +249,11 @@ impl PreIntegratedTable {
         let x = kbar * len;
         let transmittance = (-x).exp();
         let opacity = -(-x).exp_m1();
-        let t = if x == f64::INFINITY { 1.0 } else { x / (1.0 + x) };
+        let t = if x == f64::INFINITY {
+            1.0
+        } else {
+            x / (1.0 + x)
+        };
         let tm = t * (self.nt - 1) as f64;
         let m = (tm as usize).min(self.nt - 2);
         let wm = tm - m as f64;
