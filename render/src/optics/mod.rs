@@ -10,7 +10,7 @@
 //! |---|---|---|
 //! | constant g, κ | `E = g·D·φ1(κD)`, `T = e^{−κD}`, φ1(x) = −expm1(−x)/x | [`constant`] |
 //! | one material, linear ρ (§1.2) | `E = C·D·ρ̄·φ1(τDρ̄)` = (C/τ)(1 − T), ρ̄ = (ρ_f+ρ_b)/2 | [`one_material`] |
-//! | Ψ (§1.3) | `Ψ = ∫₀¹ e^{−(au+bu²)} du`, a = Dκ_f, b = D(κ_b−κ_f)/2 | [`psi`] |
+//! | Ψ (§1.3) | `Ψ = ∫₀¹ e^{−(au+bu²)} du`, a = Dκ_f, b = D(κ_b−κ_f)/2 | [`psi()`] |
 //! | linear L and κ (§1.3) | `E = L_f(1−Ψ) + L_b(Ψ−ζ)`, `T = ζ = e^{−(a+b)}` | [`linear`] |
 //! | piecewise-linear TFs (§1.4) | split at every crossed control point, [`linear`] per piece | [`SegmentIntegrator`] |
 //! | Ψ table (§1.5) | Ψ bilinear over γ = τ/(1+τ), colour exact | [`PsiTable`] |
@@ -25,20 +25,38 @@
 //! reasons in [`psi`](mod@psi).
 //!
 //! **Errors measured** (the tests assert each bound):
-//! - f64 paths ([`phi1`], [`constant`], [`one_material`], [`psi`], [`linear`]) against 40-digit
+//! - f64 paths ([`phi1`], [`constant`], [`one_material`], [`psi()`], [`linear`]) against 40-digit
 //!   mpmath values (`fixtures/render/optics_reference.txt`, made by
 //!   `scripts/optics_reference.py`; optical depths 1e-12 … 1e4, the (a, b) sweep of
 //!   REFERENCES §11.2 case 4 and every row of the §1.3 pitfalls table): relative error
-//!   ≤ 1e-12 asserted; the worst seen is MEASURED_F64.
+//!   ≤ 1e-12 asserted. Worst seen: Ψ 2.1e-14 (at a = 1e-12, b = 1.1e-3, just above the
+//!   series threshold, where the erfcx bracket cancels), 1 − Ψ 6.9e-15, Ψ − ζ 4.2e-15,
+//!   [`linear`]'s E and T 1.4e-14, φ1 / [`one_material`] / [`constant`] 4.1e-14 (the
+//!   conditioning of e^{−x} at x = 100 for a rounded x).
 //! - Piecewise integration against composite 20-point Gauss–Legendre quadrature of the true
 //!   integral (kinked TFs, reversed scalars, s_f = s_b, breakpoints at an end): ≤ 1e-11.
 //! - f32 paths ([`one_material_f32`], [`linear_f32`]): computed in f64, rounded once
 //!   (REFERENCES §1.7: Ψ, erfcx and expm1 always in f64; the per-pixel accumulators may be
-//!   f32): ≤ 1e-5 asserted, MEASURED_F32 seen.
+//!   f32): ≤ 1e-5 asserted, 5.8e-8 seen.
 //! - Approximations against [`Integration::Exact`]: see [`Integration`].
 //!
-//! **Speed** (ns per [`SegmentIntegrator::segment`] call, release, `benches/optics.rs`):
-//! SPEED_TABLE
+//! **Speed** (ns per [`SegmentIntegrator::segment`] call, release, `benches/optics.rs`:
+//! segments shaped like a 1M-tet mesh's cells, optical depth ≲ 4; a 2-core machine shared
+//! with two other builds, load average ≈ 3, so these are upper bounds):
+//!
+//! | case | ns/call |
+//! |---|---:|
+//! | `Constant` (any integration) | 12 |
+//! | `Transfer`, exact, 2 TF points | 105 |
+//! | `Transfer`, exact, 8 TF points | 130 |
+//! | `Transfer`, psi-table, 8 points | 65 |
+//! | `Transfer`, preintegrated, 8 points | 40 |
+//! | `Transfer`, moreland, 8 points | 100 |
+//! | [`psi()`] alone / [`linear`] alone | 95 / 65 |
+//!
+//! The exact path costs one Ψ per piece: two erfcx (or Dawson) evaluations, one when the
+//! back term is below 1e-17 of the front one; on thin pieces the b-series instead (no
+//! special function). The walk allocates nothing and does two binary searches per TF.
 //!
 //! **Bad inputs never panic.** Lengths that are NaN or ≤ 0 give [`Segment::EMPTY`]; negative or
 //! NaN extinctions and densities are clamped to 0; NaN scalars evaluate a TF at its first
@@ -109,8 +127,29 @@ impl Segment {
 /// Which integral the renderer uses per segment. For [`Material::Constant`] every choice uses
 /// the exact §1.2 formula (it is exact and cheaper than any approximation).
 ///
-/// Errors against [`Integration::Exact`] (max / RMS over the sweeps in the tests):
-/// APPROX_TABLE
+/// Errors against [`Integration::Exact`] over the sweep of the `approximations_against_exact`
+/// test, which asserts these bounds: a TF with 6 opacity points (κ up to 6 per unit length)
+/// and 5 colour points (luminance ≤ 1) on [0, 1], front and back scalars on a 21 × 21 grid,
+/// 11 lengths log-spaced from 1e-3 to 1 (optical depth ≤ 6) or to 100 (≤ 600). ΔE is the
+/// absolute error of the emitted radiance per channel and Δα that of α = 1 − T, over all 4851
+/// segments; "rel" is the relative error over the segments with exact α ≥ 0.01.
+///
+/// | integration | lengths | ΔE max / RMS | Δα max / RMS | rel E max / RMS | rel α max | memory |
+/// |---|---|---|---|---|---|---|
+/// | psi-table | ≤ 1 | 7.6e-7 / 1.2e-7 | 2e-16 / 3e-17 | 8.6e-5 / 7.1e-6 | 1e-14 | 1 MiB |
+/// | psi-table | ≤ 100 | 1.3e-3 / 1.7e-5 | 2e-16 / 2e-17 | 3.8e-3 / 4.7e-5 | 3e-15 | |
+/// | preintegrated | ≤ 1 | 5.0e-2 / 8.1e-4 | 7.5e-2 / 1.5e-3 | 8.8e-2 / 4.4e-3 | 8.7e-2 | 3 MiB |
+/// | preintegrated | ≤ 100 | 0.67 / 1.7e-2 | 1.0 / 2.6e-2 | 8.2 / 0.11 | 8.7e-2 | |
+/// | moreland | ≤ 1 | 0.22 / 2.6e-2 | 0.28 / 3.0e-2 | 1.0 / 0.21 | 0.55 | 0 |
+/// | moreland | ≤ 100 | 0.22 / 3.2e-2 | 0.28 / 2.4e-2 | 1.0 / 0.18 | 0.55 | |
+///
+/// Reading: the Ψ table's transmittance is exact (ζ is computed) and its colour error is the
+/// bilinear interpolation of Ψ, largest in the last γ cell (τ from 510 to ∞, where Ψ ~ τ^{−1/2}).
+/// The pre-integrated table interpolates K̄ and C̄ between scalar nodes 1/127 of the range
+/// apart; next to a sharp TF peak a small error in K̄ times a long segment turns transparent
+/// into opaque (|Δα| = 1 at length 100). Moreland's fit gives all the colour to the front
+/// luminance when the opacity is constant (C = C_f·α) and its α is poor for per-unit
+/// opacities near 1 (here up to 1 − e^{−4}).
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum Integration {
     /// `exact`: split at every TF control point, §1.3 per piece (erfcx / Dawson / series).
@@ -339,26 +378,12 @@ impl SegmentIntegrator {
 mod tests {
     use super::testutil::rel;
     use super::*;
-    use crate::tf::Pwl;
 
     fn transfer(absorb: f64) -> Material {
+        let (color, opacity) = testutil::kinked();
         Material::Transfer {
-            color: Pwl::new(
-                vec![0.0, 0.2, 0.45, 0.7, 1.0],
-                vec![
-                    [0.1, 0.0, 1.0],
-                    [0.9, 0.3, 0.2],
-                    [0.2, 1.0, 0.0],
-                    [1.0, 1.0, 1.0],
-                    [0.0, 0.5, 0.3],
-                ],
-            )
-            .expect("valid colour TF"),
-            opacity: Pwl::new(
-                vec![0.1, 0.3, 0.35, 0.6, 0.8, 0.9],
-                vec![[0.0], [2.0], [0.5], [0.5], [4.0], [0.0]],
-            )
-            .expect("valid opacity TF"),
+            color,
+            opacity,
             absorb,
         }
     }

@@ -300,28 +300,8 @@ impl TransferTables {
 #[allow(clippy::needless_range_loop)] // channels index several arrays at once
 mod tests {
     use super::super::linear::linear;
-    use super::super::testutil::{brute_force, rel};
+    use super::super::testutil::{brute_force, kinked, rel};
     use super::*;
-
-    fn kinked() -> (Pwl<3>, Pwl<1>) {
-        let color = Pwl::new(
-            vec![0.0, 0.2, 0.45, 0.7, 1.0],
-            vec![
-                [0.1, 0.0, 1.0],
-                [0.9, 0.3, 0.2],
-                [0.2, 1.0, 0.0],
-                [1.0, 1.0, 1.0],
-                [0.0, 0.5, 0.3],
-            ],
-        )
-        .expect("valid colour TF");
-        let opacity = Pwl::new(
-            vec![0.1, 0.3, 0.35, 0.6, 0.8, 0.9],
-            vec![[0.0], [2.0], [0.5], [0.5], [4.0], [0.0]],
-        )
-        .expect("valid opacity TF");
-        (color, opacity)
-    }
 
     fn check(t: &TransferTables, c: &Pwl<3>, o: &Pwl<1>, so: [f64; 2], sc: [f64; 2], len: f64) {
         let s = t.integrate(so, sc, len, linear);

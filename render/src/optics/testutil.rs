@@ -112,3 +112,24 @@ pub(crate) fn brute_force(
     }
     (e, (-depth).exp())
 }
+
+/// A colour TF with 5 points and an opacity TF with 6 (kinks, a peak, flat parts, zero ends).
+pub(crate) fn kinked() -> (Pwl<3>, Pwl<1>) {
+    let color = Pwl::new(
+        vec![0.0, 0.2, 0.45, 0.7, 1.0],
+        vec![
+            [0.1, 0.0, 1.0],
+            [0.9, 0.3, 0.2],
+            [0.2, 1.0, 0.0],
+            [1.0, 1.0, 1.0],
+            [0.0, 0.5, 0.3],
+        ],
+    )
+    .expect("valid colour TF");
+    let opacity = Pwl::new(
+        vec![0.1, 0.3, 0.35, 0.6, 0.8, 0.9],
+        vec![[0.0], [2.0], [0.5], [0.5], [4.0], [0.0]],
+    )
+    .expect("valid opacity TF");
+    (color, opacity)
+}
