@@ -138,16 +138,18 @@ impl Segment {
 /// |---|---|---|---|---|---|---|
 /// | psi-table | ≤ 1 | 7.6e-7 / 1.2e-7 | 2e-16 / 3e-17 | 8.6e-5 / 7.1e-6 | 1e-14 | 1 MiB |
 /// | psi-table | ≤ 100 | 1.3e-3 / 1.7e-5 | 2e-16 / 2e-17 | 3.8e-3 / 4.7e-5 | 3e-15 | |
-/// | preintegrated | ≤ 1 | 5.0e-2 / 8.1e-4 | 7.5e-2 / 1.5e-3 | 8.8e-2 / 4.4e-3 | 8.7e-2 | 3 MiB |
-/// | preintegrated | ≤ 100 | 0.67 / 1.7e-2 | 1.0 / 2.6e-2 | 8.2 / 0.11 | 8.7e-2 | |
+/// | preintegrated | ≤ 1 | 7.7e-3 / 1.8e-4 | 1e-15 / 1e-16 | 2.6e-2 / 1.3e-3 | 2e-14 | 3 MiB |
+/// | preintegrated | ≤ 100 | 0.14 / 1.1e-2 | 1e-15 / 8e-17 | 8.2 / 0.11 | 2e-14 | |
 /// | moreland | ≤ 1 | 0.22 / 2.6e-2 | 0.28 / 3.0e-2 | 1.0 / 0.21 | 0.55 | 0 |
 /// | moreland | ≤ 100 | 0.22 / 3.2e-2 | 0.28 / 2.4e-2 | 1.0 / 0.18 | 0.55 | |
 ///
 /// Reading: the Ψ table's transmittance is exact (ζ is computed) and its colour error is the
 /// bilinear interpolation of Ψ, largest in the last γ cell (τ from 510 to ∞, where Ψ ~ τ^{−1/2}).
-/// The pre-integrated table interpolates K̄ and C̄ between scalar nodes 1/127 of the range
-/// apart; next to a sharp TF peak a small error in K̄ times a long segment turns transparent
-/// into opaque (|Δα| = 1 at length 100). Moreland's fit gives all the colour to the front
+/// The pre-integrated table's transmittance is exact too (K̄ from the running integral); its
+/// colour C̄ is interpolated between scalar nodes 1/127 of the range apart, which is poor for
+/// long, opaque segments whose colour is that of the first absorbing point, when that point
+/// moves across a TF kink between nodes (rel E up to 8 at length 100, on a channel the exact
+/// result has nearly dark). Moreland's fit gives all the colour to the front
 /// luminance when the opacity is constant (C = C_f·α) and its α is poor for per-unit
 /// opacities near 1 (here up to 1 − e^{−4}).
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -157,8 +159,9 @@ pub enum Integration {
     /// `psi-table`: as `exact`, with Ψ from the 512² Moreland–Angel table (bilinear in
     /// γ = τ/(1+τ)) and the colour exact through §1.3.
     PsiTable,
-    /// `preintegrated`: one lookup in a 3D table over (front scalar, back scalar, optical
-    /// depth) built for the TF; needs colour and opacity from the same scalar.
+    /// `preintegrated`: the colour from one lookup in a 3D table over (front scalar, back
+    /// scalar, optical depth) built for the TF, the transmittance exact from the running
+    /// integral of κ; needs colour and opacity from the same scalar.
     PreIntegrated,
     /// `moreland`: as `exact`, with Moreland's erf-free approximation per piece (§1.6).
     Moreland,
@@ -445,7 +448,7 @@ mod tests {
             ),
             (
                 Integration::PreIntegrated,
-                [[0.06, 0.1, 0.1, 0.1], [0.7, 1.0, 10.0, 0.1]],
+                [[1e-2, 1e-14, 3e-2, 1e-13], [0.2, 1e-14, 10.0, 1e-13]],
             ),
             (
                 Integration::Moreland,

@@ -80,6 +80,69 @@ impl<const N: usize> Table<N> {
     }
 }
 
+/// ∫₀¹ κ du along a segment whose scalar is linear, exactly, from the running integral
+/// I(s) = ∫_{x_0}^{s} κ of a piecewise-linear κ (constant beyond its ends).
+#[derive(Clone, Debug)]
+pub(crate) struct MeanKappa {
+    kappa: Table<1>,
+    /// I at the control points.
+    cum: Vec<f64>,
+}
+
+impl MeanKappa {
+    pub fn new(kappa: &Table<1>) -> Self {
+        let mut cum = Vec::with_capacity(kappa.xs.len());
+        let mut acc = 0.0;
+        for k in 0..kappa.xs.len() {
+            if k > 0 {
+                acc +=
+                    0.5 * (kappa.xs[k] - kappa.xs[k - 1]) * (kappa.ys[k][0] + kappa.ys[k - 1][0]);
+            }
+            cum.push(acc);
+        }
+        Self {
+            kappa: kappa.clone(),
+            cum,
+        }
+    }
+
+    /// I(s) with s on interval j.
+    #[inline]
+    fn running(&self, j: usize, s: f64) -> f64 {
+        let xs = &self.kappa.xs;
+        let n = xs.len();
+        if j == 0 {
+            return (s - xs[0]) * self.kappa.ys[0][0];
+        }
+        let (x0, k0) = (xs[j - 1], self.kappa.ys[j - 1][0]);
+        let d = s - x0;
+        if j >= n {
+            return self.cum[n - 1] + d * k0;
+        }
+        self.cum[j - 1] + 0.5 * d * (k0 + self.kappa.value_in(j, s)[0])
+    }
+
+    /// The mean extinction along a segment whose scalar goes linearly from s[0] to s[1]
+    /// (finite). Within one TF interval it is the mean of the end values (no cancellation);
+    /// across control points, (I(s_b) − I(s_f))/(s_b − s_f).
+    #[inline]
+    pub fn mean(&self, s: [f64; 2]) -> f64 {
+        let xs = &self.kappa.xs;
+        let (jf, jb) = (
+            xs.partition_point(|&x| x <= s[0]),
+            xs.partition_point(|&x| x <= s[1]),
+        );
+        if jf == jb {
+            return 0.5 * (self.kappa.value_in(jf, s[0])[0] + self.kappa.value_in(jb, s[1])[0]);
+        }
+        ((self.running(jb, s[1]) - self.running(jf, s[0])) / (s[1] - s[0])).max(0.0)
+    }
+
+    pub fn heap_bytes(&self) -> usize {
+        self.kappa.heap_bytes() + self.cum.capacity() * std::mem::size_of::<f64>()
+    }
+}
+
 /// The crossings of one TF by a scalar going from `s0` to `s1`, in walking order.
 struct Walk {
     s0: f64,
@@ -366,6 +429,31 @@ mod tests {
         }
         // NaN scalars take the first control point's value, as Pwl::eval.
         assert_eq!(t.point(f64::NAN, f64::NAN), ([0.0; 3], 0.0));
+    }
+
+    #[test]
+    fn running_integral_matches_the_walk() {
+        let (c, o) = kinked();
+        let t = TransferTables::new(&c, &o, 1.5);
+        let m = MeanKappa::new(&t.kappa);
+        for s in [
+            [0.0, 1.0],
+            [1.0, 0.0],
+            [0.32, 0.33],
+            [0.3, 0.35],
+            [0.5, 0.5],
+            [0.3, 0.3],
+            [-2.0, 0.95],
+            [1.4, 0.05],
+            [0.85, 0.85 + 1e-12],
+        ] {
+            let (walk, _) = t.mean_kappa_and_glow(s, s);
+            let run = m.mean(s);
+            assert!(
+                (run - walk).abs() <= 1e-13 * walk.abs().max(1e-3),
+                "{s:?}: {run} vs {walk}"
+            );
+        }
     }
 
     #[test]

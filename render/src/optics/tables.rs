@@ -12,22 +12,28 @@
 //!
 //! **Pre-integrated table** ([`PreIntegratedTable`], like VTK's
 //! `vtkUnstructuredGridPreIntegration`, for colour and opacity from the same scalar): over the
-//! front scalar s_f and back scalar s_b (n_s nodes each over the scalar range) it stores the
-//! mean extinction K̄(s_f, s_b) = ∫₀¹ κ du, so that T = exp(−D·K̄) is exact at the nodes; and
-//! over (s_f, s_b, t) the colour per unit opacity C̄ = E/(1 − T), RGB f32. The length axis is
-//! the optical depth X = D·K̄ mapped to t = X/(1 + X) ∈ [0, 1), with n_t uniform nodes in t
-//! (t = 0 holds the thin limit ∫Lκ/∫κ, the last node X = 10⁶ stands for an opaque segment). So
-//! the axis needs no maximum length, is fine where the colour changes fastest (X ≲ 1) and
-//! covers every length. A lookup is bilinear for K̄, trilinear for C̄, then
-//! `T = exp(−D·K̃)`, `E = C̃·(1 − T)`. Every entry is an exact piecewise integral
-//! ([`super::piecewise`]); no incremental build. Default 128 × 128 × 16: 3 MiB. Scalars are
+//! front scalar s_f, the back scalar s_b (n_s nodes each over the scalar range) and a length
+//! axis it stores the colour per unit opacity C̄ = E/(1 − T), RGB f32. The opacity needs no
+//! table: the mean extinction K̄(s_f, s_b) = ∫₀¹ κ du is exact from the running integral
+//! I(s) = ∫κ ds of the piecewise-linear κ (as Röttger and Engel build their tables),
+//! K̄ = (I(s_b) − I(s_f))/(s_b − s_f), or the mean of the two end values when no control
+//! point lies between them (no 0/0, no cancellation); so T = exp(−D·K̄) is exact.
+//!
+//! Length axis: the optical depth X = D·K̄ mapped to t = X/(1 + X) ∈ [0, 1), n_t uniform
+//! nodes in t (t = 0 holds the thin limit ∫Lκ/∫κ; the last node, X = 10⁶, stands for an opaque
+//! segment). This axis needs no maximum length, covers every length, and is finest where the
+//! colour changes fastest (X ≲ 1).
+//!
+//! A lookup: K̄ (two binary searches in the opacity TF), `T = exp(−D·K̄)`, C̄ trilinear,
+//! `E = C̃·(1 − T)`. Every entry is an exact piecewise integral ([`super::piecewise`]; no
+//! incremental build), built in parallel. Default 128 × 128 × 16 nodes: 3 MiB. Scalars are
 //! clamped to the table's range (a NaN scalar counts as the range's low end).
 
 use rayon::prelude::*;
 
 use super::homogeneous::{nonneg, usable_len};
 use super::linear::linear;
-use super::piecewise::TransferTables;
+use super::piecewise::{MeanKappa, TransferTables};
 use super::Segment;
 use crate::RenderError;
 
@@ -142,8 +148,8 @@ pub struct PreIntegratedTable {
     inv_h: f64,
     ns: usize,
     nt: usize,
-    /// K̄ at (s_f = node i, s_b = node j).
-    kbar: Vec<f32>,
+    /// The exact mean extinction K̄(s_f, s_b).
+    mean_kappa: MeanKappa,
     /// C̄ at (i, j, m), m the optical-depth node.
     cbar: Vec<[f32; 3]>,
 }
@@ -179,17 +185,14 @@ impl PreIntegratedTable {
         let nt = nt.clamp(2, 1024).min((64 << 20) / (ns * ns)).max(2);
         let h = (hi - lo) / (ns - 1) as f64;
         let node = |i: usize| if i + 1 == ns { hi } else { lo + i as f64 * h };
-        let mut kbar = vec![0.0_f32; ns * ns];
         let mut cbar = vec![[0.0_f32; 3]; ns * ns * nt];
-        kbar.par_chunks_mut(ns)
-            .zip(cbar.par_chunks_mut(ns * nt))
+        cbar.par_chunks_mut(ns * nt)
             .enumerate()
-            .for_each(|(i, (krow, crow))| {
+            .for_each(|(i, crow)| {
                 let sf = node(i);
                 for j in 0..ns {
                     let s = [sf, node(j)];
                     let (k, glow) = tf.mean_kappa_and_glow(s, s);
-                    krow[j] = k as f32;
                     let cells = &mut crow[j * nt..(j + 1) * nt];
                     if k <= 0.0 {
                         // Transparent: any colour (weighted by 1 − T = 0); the mean luminance.
@@ -217,7 +220,7 @@ impl PreIntegratedTable {
             inv_h: 1.0 / h,
             ns,
             nt,
-            kbar,
+            mean_kappa: MeanKappa::new(&tf.kappa),
             cbar,
         })
     }
@@ -229,12 +232,15 @@ impl PreIntegratedTable {
         let Some(len) = usable_len(len) else {
             return Segment::EMPTY;
         };
-        let coord = |v: f64| {
-            let v = if v >= self.lo {
+        let clamp = |v: f64| {
+            if v >= self.lo {
                 v.min(self.hi)
             } else {
                 self.lo
-            };
+            }
+        };
+        let s = [clamp(s[0]), clamp(s[1])];
+        let coord = |v: f64| {
             let x = (v - self.lo) * self.inv_h;
             let i = (x as usize).min(self.ns - 2);
             (i, x - i as f64)
@@ -242,11 +248,7 @@ impl PreIntegratedTable {
         let (i, wi) = coord(s[0]);
         let (j, wj) = coord(s[1]);
         let ns = self.ns;
-        let k = |i: usize, j: usize| f64::from(self.kbar[i * ns + j]);
-        let k_lo = k(i, j) + wj * (k(i, j + 1) - k(i, j));
-        let k_hi = k(i + 1, j) + wj * (k(i + 1, j + 1) - k(i + 1, j));
-        let kbar = k_lo + wi * (k_hi - k_lo);
-        let x = kbar * len;
+        let x = self.mean_kappa.mean(s) * len;
         let transmittance = (-x).exp();
         let opacity = -(-x).exp_m1();
         let t = if x == f64::INFINITY {
@@ -279,7 +281,6 @@ impl PreIntegratedTable {
     /// Bytes held on the heap.
     #[must_use]
     pub fn heap_bytes(&self) -> usize {
-        self.kbar.capacity() * std::mem::size_of::<f32>()
-            + self.cbar.capacity() * std::mem::size_of::<[f32; 3]>()
+        self.mean_kappa.heap_bytes() + self.cbar.capacity() * std::mem::size_of::<[f32; 3]>()
     }
 }
