@@ -13,7 +13,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use tetvis_render::optics::{linear, psi, Integration, SegmentIntegrator};
+use tetvis_render::optics::{linear, psi, Integration, PsiParts, SegmentIntegrator};
 use tetvis_render::tf::{Material, Pwl};
 
 /// Deterministic uniform numbers in [0, 1) (xorshift64*).
@@ -119,6 +119,31 @@ fn bench(c: &mut Criterion) {
                     black_box(len),
                 );
                 acc += r.emitted[0];
+            }
+            acc
+        })
+    });
+    // Thin pieces (a ∈ [0, 1], |b| ∈ [0.01, 0.1]): Ψ by erfcx/Dawson, and the weights by the
+    // b-series that linear() uses there.
+    let thin: Vec<(f64, f64)> = segs
+        .iter()
+        .map(|&(so, len)| (so[0], (0.01 + 1.8 * len) * (so[1] - so[0]).signum()))
+        .map(|(a, b)| (a, b.max(-0.5 * a)))
+        .collect();
+    g.bench_function("psi_thin_closed_form", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for &(x, y) in &thin {
+                acc += psi(black_box(x), black_box(y));
+            }
+            acc
+        })
+    });
+    g.bench_function("parts_thin_series", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for &(x, y) in &thin {
+                acc += PsiParts::new(black_box(x), black_box(y)).one_minus_psi;
             }
             acc
         })

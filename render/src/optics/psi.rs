@@ -24,8 +24,8 @@
 //!
 //! [`PsiParts`] adds 1 − Ψ and Ψ − ζ, ζ = e^{−(a+b)}. For an optically thin segment
 //! (max(a, a+2b) ≤ 1 and |b| ≤ 0.1) both are small and `1 − Ψ` from Ψ would lose all digits
-//! (10⁻¹² optical depth loses 12), so there they come from the same b-series written for
-//! 1 − Ψ, with 1 − M_0 = 1 − φ1(a) from its own series, and Ψ − ζ = (1 − ζ) − (1 − Ψ) with
+//! (10⁻¹² optical depth loses 12; even at |b| = 0.05 the closed forms leave only 3e-13), so
+//! there they come from the same b-series written for 1 − Ψ, with 1 − M_0 = 1 − φ1(a) from its own series, and Ψ − ζ = (1 − ζ) − (1 − Ψ) with
 //! 1 − ζ = −expm1(−(a+b)) (at most a factor 3 cancels: b ≥ −a/2).
 //!
 //! Measured against 40-digit values (`fixtures/render/optics_reference.txt`, 550 (a, b) pairs:
