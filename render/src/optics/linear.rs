@@ -27,6 +27,9 @@ pub fn linear(l_f: [f64; 3], l_b: [f64; 3], kappa_f: f64, kappa_b: f64, len: f64
         return Segment::EMPTY;
     };
     let (kf, kb) = (nonneg(kappa_f), nonneg(kappa_b));
+    if kf == 0.0 && kb == 0.0 {
+        return Segment::EMPTY;
+    }
     let a = len * kf;
     let b = 0.5 * len * (kb - kf);
     weighted(l_f, l_b, &PsiParts::new(a, b))

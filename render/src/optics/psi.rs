@@ -11,7 +11,8 @@
 //!   M_n = (n·M_{n−1} − e^{−a})/a when a > n (stable there), otherwise from the
 //!   incomplete-gamma series M_N = e^{−a}·Σ_j a^j/((N+1)…(N+1+j)) (positive terms) followed by
 //!   the downward recurrence M_{n−1} = (a·M_n + e^{−a})/n (positive terms, so relative errors
-//!   do not grow). The number of terms is chosen from a bound on the next term, ≤ 20.
+//!   do not grow); both taken two steps at a time, as only even moments are needed. The
+//!   number of terms is chosen from a bound on the next term, ≤ 20.
 //! - b > 0: `Ψ = √π/(2√b)·[erfcx(z0) − e^{−(a+b)}·erfcx(z1)]`, z0 = a/(2√b), z1 = z0 + √b.
 //!   Never the erf difference (it overflows for a²/4b > 709 and cancels for large z0).
 //! - b < 0: `Ψ = [F(w0) − e^{−(a+b)}·F(w1)]/√β`, β = −b, w0 = a/(2√β), w1 = w0 − √β, with
@@ -205,43 +206,51 @@ fn series_terms(a: f64, b: f64, reference: f64) -> usize {
     KMAX
 }
 
-/// M_0 … M_n (n ≤ 2·KMAX) of a ≥ 0 into `m`.
-fn moments(a: f64, n: usize, m: &mut [f64; 2 * KMAX + 1]) {
+/// Σ_{k=1}^{K} (−b)^k/k!·M_{2k}(a), a ≥ 0, K ≤ KMAX.
+///
+/// Only even moments are needed, so the recurrences take two steps at a time (one dependent
+/// multiply-add per term instead of two):
+/// upward (a > 2K) `M_n = [n(n−1)·M_{n−2} − e^{−a}(n + a)]/a²` from M_0 = φ1(a);
+/// downward (a ≤ 2K) `M_{n−2} = [a²·M_n + e^{−a}(n + a)]/(n(n−1))` from the series value of
+/// M_{2K}, with the sum taken by Horner in (−b)/k alongside.
+fn series_tail(a: f64, b: f64, k_terms: usize) -> f64 {
     let ea = (-a).exp();
-    if a > n as f64 {
-        m[0] = phi1(a);
-        for i in 1..=n {
-            m[i] = (i as f64 * m[i - 1] - ea) / a;
+    let nb = -b;
+    let n_max = 2 * k_terms;
+    if a > n_max as f64 {
+        let inv_a2 = 1.0 / (a * a);
+        let mut m = phi1(a);
+        let mut c = 1.0;
+        let mut sum = 0.0;
+        for k in 1..=k_terms {
+            let n = (2 * k) as f64;
+            m = (n * (n - 1.0) * m - ea * (n + a)) * inv_a2;
+            c *= nb * RECIP[k];
+            sum += c * m;
         }
-        return;
+        return sum;
     }
-    // a ≤ n ≤ 40: the terms fall below 1e-17 of the sum well before n + 1 + j reaches 511.
-    let mut term = RECIP[n + 1];
+    // M_N = e^{−a}·Σ_j a^j/((N+1)…(N+1+j)); a ≤ N ≤ 40, so the terms fall below 1e-17 of
+    // the sum well before N + 1 + j reaches 511.
+    let mut term = RECIP[n_max + 1];
     let mut sum = term;
-    for j in 1..(RECIP.len() - n - 1) {
-        term *= a * RECIP[n + 1 + j];
+    for j in 1..(RECIP.len() - n_max - 1) {
+        term *= a * RECIP[n_max + 1 + j];
         sum += term;
         if term <= SERIES_EPS * sum {
             break;
         }
     }
-    m[n] = ea * sum;
-    for i in (0..n).rev() {
-        m[i] = (a * m[i + 1] + ea) * RECIP[i + 1];
+    let a2 = a * a;
+    let mut m = ea * sum;
+    let mut h = m;
+    for k in (1..k_terms).rev() {
+        // From M_{2k+2} to M_{2k}.
+        let n = 2 * k + 2;
+        m = (a2 * m + ea * (a + n as f64)) * (RECIP[n] * RECIP[n - 1]);
+        h = m + nb * RECIP[k + 1] * h;
     }
-}
-
-/// Σ_{k=1}^{K} (−b)^k/k!·M_{2k}(a).
-fn series_tail(a: f64, b: f64, k_terms: usize) -> f64 {
-    let mut m = [0.0; 2 * KMAX + 1];
-    moments(a, 2 * k_terms, &mut m);
-    let mut c = 1.0;
-    let mut sum = 0.0;
-    for k in 1..=k_terms {
-        c *= -b * RECIP[k];
-        sum += c * m[2 * k];
-    }
-    sum
+    nb * h
 }
 
 /// Ψ by the b-series (|b| small against max(1, a)).
