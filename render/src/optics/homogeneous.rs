@@ -8,8 +8,9 @@
 //!
 //! Numerics (one transcendental call at most): for x = κD < 1e-4, φ1's Taylor series and
 //! T = 1 − x·φ1(x), which gives the pure-emission limit E = g·D (κ = 0) without 0/0; for
-//! x ≤ 1/2, `1 − T = −expm1(−x)` (never `1 − exp(−x)`) and E = g·(1 − T)/κ; above, T = exp(−x)
-//! and 1 − T from it (T ≤ e^{−1/2}, so at most a factor 1.6 of rounding is lost). Writing
+//! x ≤ 0.05, `1 − T = −expm1(−x)` (never `1 − exp(−x)` there) and E = g·(1 − T)/κ; above,
+//! T = exp(−x) (cheaper than expm1) and 1 − T from it, which loses at most a factor
+//! T/(1 − T) < 20 of rounding (≤ 3e-15). Writing
 //! E = g·(1 − T)/κ rather than g·D·φ1(x) for x ≥ 1e-4 also means that an enormous D times a
 //! vanishing φ1 never makes ∞·0.
 
@@ -17,6 +18,9 @@ use super::Segment;
 
 /// Below this argument φ1 uses its Taylor series (4 terms: truncation < 1e-20 relative).
 const PHI1_SERIES_BELOW: f64 = 1e-4;
+
+/// Above this optical depth [`constant`] takes 1 − T from exp(−x) instead of expm1.
+const EXPM1_BELOW: f64 = 0.05;
 
 /// `x` when it is > 0, else 0 (NaN becomes 0).
 #[inline]
@@ -72,11 +76,11 @@ pub fn constant(glow: [f64; 3], kappa: f64, len: f64) -> Segment {
     let (w, transmittance) = if x < PHI1_SERIES_BELOW {
         let p = phi1(x);
         (len * p, 1.0 - x * p)
-    } else if x <= 0.5 {
+    } else if x <= EXPM1_BELOW {
         let one_minus_t = -(-x).exp_m1();
         (one_minus_t / kappa, 1.0 - one_minus_t)
     } else {
-        // 1 − T loses at most a factor 1.6 here (T ≤ e^{−1/2}).
+        // 1 − T from exp (cheaper than expm1) loses at most a factor T/(1 − T) < 20 here.
         let t = (-x).exp();
         ((1.0 - t) / kappa, t)
     };
@@ -103,6 +107,38 @@ pub fn one_material(glow: [f64; 3], absorb: f64, rho_f: f64, rho_b: f64, len: f6
         nonneg(absorb) * rho,
         len,
     )
+}
+
+/// [`one_material`] for `absorb > 0` with the luminance `lum = glow/absorb` precomputed:
+/// `E = lum·(1 − T)`, no division and one transcendental call (the integrator's hot path).
+/// Same results as [`one_material`] up to rounding.
+#[inline]
+pub(crate) fn one_material_luminous(
+    lum: [f64; 3],
+    absorb: f64,
+    rho_f: f64,
+    rho_b: f64,
+    len: f64,
+) -> Segment {
+    let Some(len) = usable_len(len) else {
+        return Segment::EMPTY;
+    };
+    let x = absorb * (0.5 * (nonneg(rho_f) + nonneg(rho_b))) * len;
+    let (one_minus_t, transmittance) = if x <= EXPM1_BELOW {
+        let w = -(-x).exp_m1();
+        (w, 1.0 - w)
+    } else {
+        let t = (-x).exp();
+        (1.0 - t, t)
+    };
+    Segment {
+        emitted: [
+            lum[0] * one_minus_t,
+            lum[1] * one_minus_t,
+            lum[2] * one_minus_t,
+        ],
+        transmittance,
+    }
 }
 
 /// [`one_material`] with f32 inputs and outputs: `(emitted, transmittance)`. Computed in f64
@@ -148,6 +184,11 @@ mod tests {
             worst = worst.max(rel(s.emitted[1], 0.5 * e));
             assert_eq!(s.emitted[2], 0.0);
             worst = worst.max(rel(s.transmittance, t));
+            // The integrator's division-free path: lum = glow/absorb = [0.5, 0.25, 0].
+            let l = one_material_luminous([0.5, 0.25, 0.0], 2.0, 0.25 * x, 0.75 * x, 1.0);
+            worst = worst.max(rel(l.emitted[0], e));
+            worst = worst.max(rel(l.emitted[1], 0.5 * e));
+            worst = worst.max(rel(l.transmittance, t));
             // The same through constant(): g = 1, κ = x/l with l = 3.
             let c = constant([1.0; 3], x / 3.0, 3.0);
             worst = worst.max(rel(c.emitted[0], 3.0 * p));

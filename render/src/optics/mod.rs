@@ -212,7 +212,12 @@ impl FromStr for Integration {
 /// What [`SegmentIntegrator`] evaluates.
 #[derive(Clone, Debug)]
 enum Model {
-    Constant { glow: [f64; 3], absorb: f64 },
+    Constant {
+        glow: [f64; 3],
+        absorb: f64,
+        /// glow/absorb when absorb > 0 (the division-free path), else `None`.
+        lum: Option<[f64; 3]>,
+    },
     Exact(TransferTables),
     Psi(TransferTables, PsiTable),
     Pre(TransferTables, PreIntegratedTable),
@@ -269,6 +274,7 @@ impl SegmentIntegrator {
                 Model::Constant {
                     glow: *glow,
                     absorb: *absorb,
+                    lum: (*absorb > 0.0).then(|| glow.map(|g| g / absorb)),
                 }
             }
             Material::Transfer {
@@ -316,7 +322,12 @@ impl SegmentIntegrator {
     #[must_use]
     pub fn segment(&self, so: [f64; 2], sc: [f64; 2], len: f64) -> Segment {
         match &self.model {
-            Model::Constant { glow, absorb } => one_material(*glow, *absorb, so[0], so[1], len),
+            Model::Constant {
+                lum: Some(lum),
+                absorb,
+                ..
+            } => homogeneous::one_material_luminous(*lum, *absorb, so[0], so[1], len),
+            Model::Constant { glow, absorb, .. } => one_material(*glow, *absorb, so[0], so[1], len),
             Model::Exact(t) => t.integrate(so, sc, len, linear),
             Model::Psi(t, table) => t.integrate(so, sc, len, |lf, lb, kf, kb, d| {
                 table.linear(lf, lb, kf, kb, d)
@@ -333,7 +344,7 @@ impl SegmentIntegrator {
     #[must_use]
     pub fn point(&self, so: f64, sc: f64) -> ([f64; 3], f64) {
         match &self.model {
-            Model::Constant { glow, absorb } => {
+            Model::Constant { glow, absorb, .. } => {
                 let rho = homogeneous::nonneg(so);
                 (glow.map(|g| g * rho), absorb * rho)
             }
@@ -349,7 +360,7 @@ impl SegmentIntegrator {
     #[must_use]
     pub fn is_empty_over(&self, lo: f64, hi: f64) -> bool {
         match &self.model {
-            Model::Constant { glow, absorb } => {
+            Model::Constant { glow, absorb, .. } => {
                 (*absorb == 0.0 && glow.iter().all(|&g| g == 0.0)) || (lo <= 0.0 && hi <= 0.0)
             }
             Model::Exact(t) | Model::Psi(t, _) | Model::Pre(t, _) | Model::Moreland(t, _) => {
@@ -514,10 +525,14 @@ mod tests {
             let s = SegmentIntegrator::new(&m, i, false, [f64::NAN; 2], f64::NAN)
                 .expect("constant accepts any integration");
             assert_eq!(s.integration(), i);
-            assert_eq!(
-                s.segment([0.5, 1.5], [9.0, 9.0], 2.0),
-                one_material([1.0, 2.0, 0.5], 0.7, 0.5, 1.5, 2.0)
-            );
+            for (rho, len) in [([0.5, 1.5], 2.0), ([1e-9, 0.0], 1e-6), ([3.0, 40.0], 9.0)] {
+                let x = s.segment(rho, [9.0, 9.0], len);
+                let y = one_material([1.0, 2.0, 0.5], 0.7, rho[0], rho[1], len);
+                for c in 0..3 {
+                    assert!(rel(x.emitted[c], y.emitted[c]) < 1e-14);
+                }
+                assert!(rel(x.transmittance, y.transmittance) < 1e-14);
+            }
             assert_eq!(s.point(2.0, 0.0), ([2.0, 4.0, 1.0], 1.4));
             assert_eq!(s.point(-1.0, 0.0), ([0.0; 3], 0.0));
             assert!(s.is_empty_over(-3.0, 0.0));
