@@ -41,18 +41,19 @@
 //! - Approximations against [`Integration::Exact`]: see [`Integration`].
 //!
 //! **Speed** (ns per [`SegmentIntegrator::segment`] call, release, `benches/optics.rs`:
-//! segments shaped like a 1M-tet mesh's cells, optical depth ≲ 4; a 2-core machine shared
-//! with two other builds, load average ≈ 3, so these are upper bounds):
+//! segments shaped like a 1M-tet mesh's cells, optical depth ≲ 4; measured on a 2-core
+//! machine shared with other builds, load average ≈ 1):
 //!
 //! | case | ns/call |
 //! |---|---:|
-//! | `Constant` (any integration) | 12 |
-//! | `Transfer`, exact, 2 TF points | 105 |
-//! | `Transfer`, exact, 8 TF points | 130 |
-//! | `Transfer`, psi-table, 8 points | 65 |
-//! | `Transfer`, preintegrated, 8 points | 40 |
-//! | `Transfer`, moreland, 8 points | 100 |
-//! | [`psi()`] alone / [`linear`] alone | 95 / 65 |
+//! | `Constant` (any integration) | 8 |
+//! | `Transfer`, exact, 2 TF points | 85 |
+//! | `Transfer`, exact, 8 TF points | 97 |
+//! | `Transfer`, psi-table, 8 points | 59 |
+//! | `Transfer`, preintegrated, 8 points | 45 |
+//! | `Transfer`, moreland, 8 points | 112 |
+//! | [`psi()`] alone / [`linear`] alone | 54 / 45 |
+//! | thin pieces: Ψ by erfcx/Dawson / weights by the b-series | 60 / 51 |
 //!
 //! The exact path costs one Ψ per piece: two erfcx (or Dawson) evaluations, one when the
 //! back term is below 1e-17 of the front one; on thin pieces the b-series instead (no

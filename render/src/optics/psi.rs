@@ -222,10 +222,10 @@ fn series_tail(a: f64, b: f64, k_terms: usize) -> f64 {
         let mut m = phi1(a);
         let mut c = 1.0;
         let mut sum = 0.0;
-        for k in 1..=k_terms {
-            let n = (2 * k) as f64;
+        for (i, &recip_k) in RECIP[1..=k_terms].iter().enumerate() {
+            let n = (2 * i + 2) as f64;
             m = (n * (n - 1.0) * m - ea * (n + a)) * inv_a2;
-            c *= nb * RECIP[k];
+            c *= nb * recip_k;
             sum += c * m;
         }
         return sum;
