@@ -152,7 +152,8 @@ impl Segment {
 /// moves across a TF kink between nodes (rel E up to 8 at length 100, on a channel the exact
 /// result has nearly dark). Moreland's fit gives all the colour to the front
 /// luminance when the opacity is constant (C = C_f·α) and its α is poor for per-unit
-/// opacities near 1 (here up to 1 − e^{−4}).
+/// opacities near 1 (here up to 1 − e^{−4}). On a CPU it is not even faster than the exact
+/// path (six exp/log calls per piece against one Ψ); it is kept as the GPU-era baseline.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum Integration {
     /// `exact`: split at every TF control point, §1.3 per piece (erfcx / Dawson / series).
