@@ -93,21 +93,25 @@ pub fn default_mapping(mesh: &TetMesh) -> Result<Mapping, RenderError> {
         .map_or([0.0, 1.0], tetvis_mesh::Field::range);
     let hi = if r[1] > 0.0 { r[1] } else { 1.0 };
     let color = Pwl::new(
-        vec![0.0, 0.08 * hi, 0.2 * hi, 0.45 * hi, hi],
+        vec![0.0, 0.02 * hi, 0.06 * hi, 0.15 * hi, 0.4 * hi, hi],
         vec![
-            [0.05, 0.1, 0.6],
-            [0.2, 0.5, 1.0],
-            [1.0, 0.55, 0.1],
-            [1.0, 0.9, 0.4],
+            [0.1, 0.2, 0.9],
+            [0.2, 0.7, 1.0],
+            [0.9, 0.9, 1.0],
+            [1.0, 0.6, 0.1],
+            [1.0, 0.95, 0.5],
             [1.0, 1.0, 1.0],
         ],
     )?;
-    let opacity = Pwl::new(vec![0.0, 0.3 * hi, hi], vec![[0.0], [0.8], [1.0]])?;
+    let opacity = Pwl::new(
+        vec![0.0, 0.03 * hi, 0.15 * hi, hi],
+        vec![[0.0], [0.06], [0.7], [1.0]],
+    )?;
     let mut m = Mapping::constant("density", [1.0; 3], 1.0)?;
     m.material = Material::Transfer {
         color,
         opacity,
-        absorb: 2.5,
+        absorb: 3.0,
     };
     // The control points above are data values already.
     m.rescale = crate::mapping::Rescale::Fixed;
