@@ -16,7 +16,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mesh = if std::env::var("TETVIS_NO_REORDER").is_ok() { mesh } else { mesh.into_spatial_order().0 };
     let b = mesh.bounds().ok_or("empty")?;
     let cam = Camera::auto(&b, true, 512, 512)?;
-    let scene = Scene { mesh: &mesh, mapping: Mapping::constant(field, [1.0; 3], 2.0)?, background: [0.0; 3] };
+    // The peers' transfer function (vtk_render.py): grey ramp and opacity ramp 0 → 1 over the
+    // field's range, unit distance 0.5 (absorb 2).
+    let mut mapping = Mapping::constant(field, [1.0; 3], 2.0)?;
+    if std::env::var("TETVIS_CONSTANT").is_err() {
+        mapping.material = tetvis_render::tf::Material::Transfer {
+            color: tetvis_render::tf::Pwl::new(vec![0.0, 1.0], vec![[0.0; 3], [1.0; 3]])?,
+            opacity: tetvis_render::tf::Pwl::new(vec![0.0, 1.0], vec![[0.0], [1.0]])?,
+            absorb: 2.0,
+        };
+    }
+    let scene = Scene { mesh: &mesh, mapping, background: [0.0; 3] };
     for _ in 0..repeat {
         let (_, s) = render(&scene, &cam, &RenderOptions::default())?;
         eprintln!("{:.4}s (adjacency {:.4}s) {:?}", s.seconds, s.adjacency_seconds, s.rays);

@@ -114,6 +114,8 @@ struct Frame<'a> {
     so_cell: bool,
     sc_cell: bool,
     integ: &'a SegmentIntegrator,
+    /// Interpolate κ and L (not only scalars) and integrate one-piece cells directly.
+    fast: bool,
     /// Bit c set: cell c has zero extinction and glow (skip its integral).
     empty: Vec<u64>,
     bound: f64,
@@ -191,6 +193,10 @@ pub(crate) fn raycast(
         so_cell,
         sc_cell,
         integ,
+        fast: integ.has_vertex_optics()
+            && !so_cell
+            && !sc_cell
+            && matches!(sampling, Sampling::Faces),
         empty,
         bound,
         camera,
@@ -653,29 +659,60 @@ impl Accum {
     }
 }
 
-/// A vertex of the current entry face: id, coordinates relative to the ray start, scalars.
+/// What is interpolated along a ray: the opacity and colour scalars and, on the fast path
+/// of transfer functions, the extinction and luminance themselves.
+#[derive(Copy, Clone, Default)]
+struct P {
+    so: f64,
+    sc: f64,
+    k: f64,
+    l: [f64; 3],
+}
+
+impl P {
+    #[inline(always)]
+    fn lerp(&self, o: &P, u: f64) -> P {
+        P {
+            so: self.so + u * (o.so - self.so),
+            sc: self.sc + u * (o.sc - self.sc),
+            k: self.k + u * (o.k - self.k),
+            l: std::array::from_fn(|c| self.l[c] + u * (o.l[c] - self.l[c])),
+        }
+    }
+}
+
+/// A vertex of the current entry face: id, coordinates relative to the ray start, field
+/// values, and the transfer-function piece its scalars lie in (0 off the fast path).
 #[derive(Copy, Clone)]
 struct V {
     id: u32,
+    piece: u32,
     x: [f64; 3],
-    so: f64,
-    sc: f64,
+    f: P,
 }
 
 #[inline(always)]
 fn vertex(frame: &Frame<'_>, ray: &Ray, id: u32) -> V {
     let i = id as usize;
+    let so = if frame.so_cell { 0.0 } else { f64::from(frame.so[i]) };
+    let sc = if frame.sc_cell { 0.0 } else { f64::from(frame.sc[i]) };
+    let (k, l, piece) = if frame.fast {
+        let o = frame.integ.vertex_optics(so, sc).unwrap_or_default();
+        (o.kappa, o.lum, o.piece)
+    } else {
+        (0.0, [0.0; 3], 0)
+    };
     V {
         id,
+        piece,
         x: sub(frame.points[i], ray.p),
-        so: if frame.so_cell { 0.0 } else { f64::from(frame.so[i]) },
-        sc: if frame.sc_cell { 0.0 } else { f64::from(frame.sc[i]) },
+        f: P { so, sc, k, l },
     }
 }
 
-/// The point with barycentric weights w on the triple x: (t, so, sc).
+/// The point with barycentric weights w on the triple x: its depth and field values.
 #[inline(always)]
-fn blend(ray: &Ray, w: [f64; 3], x: &[V; 3]) -> (f64, f64, f64) {
+fn blend(frame: &Frame<'_>, ray: &Ray, w: [f64; 3], x: &[V; 3]) -> (f64, P) {
     let s = w[0] + w[1] + w[2];
     let (wa, wb, wc) = if s > 0.0 {
         let inv = 1.0 / s;
@@ -685,11 +722,17 @@ fn blend(ray: &Ray, w: [f64; 3], x: &[V; 3]) -> (f64, f64, f64) {
     };
     let p: [f64; 3] = std::array::from_fn(|k| wa * x[0].x[k] + wb * x[1].x[k] + wc * x[2].x[k]);
     let t = p[0] * ray.dir[0] + p[1] * ray.dir[1] + p[2] * ray.dir[2];
-    (
-        t,
-        wa * x[0].so + wb * x[1].so + wc * x[2].so,
-        wa * x[0].sc + wb * x[1].sc + wc * x[2].sc,
-    )
+    let mix = |f: fn(&P) -> f64| wa * f(&x[0].f) + wb * f(&x[1].f) + wc * f(&x[2].f);
+    let mut out = P {
+        so: mix(|p| p.so),
+        sc: mix(|p| p.sc),
+        ..P::default()
+    };
+    if frame.fast {
+        out.k = mix(|p| p.k);
+        out.l = std::array::from_fn(|c| wa * x[0].f.l[c] + wb * x[1].f.l[c] + wc * x[2].f.l[c]);
+    }
+    (t, out)
 }
 
 /// The exit face for the sign pattern of (v, x0), (v, x1), (v, x2) (bit i set when
@@ -708,7 +751,7 @@ fn walk(frame: &Frame<'_>, ray: &Ray, entry: &Entry, acc: &mut Accum, stats: &mu
     let mut x = entry.tri.map(|id| vertex(frame, ray, id));
     let [s01, s12, s20] = entry.dets;
     let mut tt = [s12, s20, s01];
-    let (mut t_in, mut so_in, mut sc_in) = blend(ray, tt, &x);
+    let (mut t_in, mut f_in) = blend(frame, ray, tt, &x);
     let mut cell = entry.cell;
     let mut steps = 0u64;
     loop {
@@ -746,24 +789,29 @@ fn walk(frame: &Frame<'_>, ray: &Ray, entry: &Entry, acc: &mut Accum, stats: &mu
         }
         let (e1, e2) = (NEXT[e + 1], NEXT[e + 2]);
         let opp = x[e].id;
+        // One transfer-function piece over the whole cell: κ and L blend exactly.
+        let one_piece = frame.fast
+            && x[0].piece == v.piece
+            && x[1].piece == v.piece
+            && x[2].piece == v.piece;
         // The exit face is the triple with x_e replaced by v: read cyclically from e it is
         // (v, x_e1, x_e2), whose edge values are (v,x_e1) = sv[e1], (x_e1,x_e2) = tt[e]
         // (unchanged) and (x_e2,v) = −sv[e2].
         x[e] = v;
         tt[e1] = -sv[e2];
         tt[e2] = sv[e1];
-        let (t_out, mut so_out, mut sc_out) = blend(ray, tt, &x);
+        let (t_out, mut f_out) = blend(frame, ray, tt, &x);
         if frame.so_cell {
-            so_in = f64::from(frame.so[cell as usize]);
-            so_out = so_in;
+            f_in.so = f64::from(frame.so[cell as usize]);
+            f_out.so = f_in.so;
         }
         if frame.sc_cell {
-            sc_in = f64::from(frame.sc[cell as usize]);
-            sc_out = sc_in;
+            f_in.sc = f64::from(frame.sc[cell as usize]);
+            f_out.sc = f_in.sc;
         }
         let empty = frame.empty[(cell / 64) as usize] >> (cell % 64) & 1 == 1;
         if !empty && t_out > 0.0 {
-            integrate(frame, acc, [t_in, t_out], [so_in, so_out], [sc_in, sc_out]);
+            integrate(frame, acc, [t_in, t_out], [f_in, f_out], one_piece);
             stats.segments += 1;
             if acc.done {
                 break;
@@ -777,28 +825,31 @@ fn walk(frame: &Frame<'_>, ray: &Ray, entry: &Entry, acc: &mut Accum, stats: &mu
         }
         cell = n;
         t_in = t_out;
-        so_in = so_out;
-        sc_in = sc_out;
+        f_in = f_out;
     }
     stats.steps += steps;
 }
 
-/// Integrates the part of one cell's segment in front of the ray start.
+/// Integrates the part of one cell's segment in front of the ray start. `one_piece`: the
+/// cell lies in one piece of the transfer functions, so the blended κ and L are exact.
 #[inline(always)]
-fn integrate(frame: &Frame<'_>, acc: &mut Accum, t: [f64; 2], so: [f64; 2], sc: [f64; 2]) {
+fn integrate(frame: &Frame<'_>, acc: &mut Accum, t: [f64; 2], f: [P; 2], one_piece: bool) {
     let (mut t0, t1) = (t[0], t[1]);
-    let (mut so0, mut sc0) = (so[0], sc[0]);
+    let mut f0 = f[0];
     if t0 < 0.0 {
         // Only when the mesh reaches behind the start: begin at depth 0.
-        let u = -t0 / (t1 - t0);
-        so0 += u * (so[1] - so0);
-        sc0 += u * (sc[1] - sc0);
+        f0 = f0.lerp(&f[1], -t0 / (t1 - t0));
         t0 = 0.0;
     }
     let len = (t1 - t0).max(0.0);
+    let f1 = &f[1];
     match frame.sampling {
         Sampling::Faces => {
-            let s = frame.integ.segment([so0, so[1]], [sc0, sc[1]], len);
+            let s = if one_piece {
+                frame.integ.linear_piece(f0.l, f1.l, f0.k, f1.k, len)
+            } else {
+                frame.integ.segment([f0.so, f1.so], [f0.sc, f1.sc], len)
+            };
             acc.add(s, frame.min_t);
         }
         Sampling::Even { step } => {
@@ -812,7 +863,9 @@ fn integrate(frame: &Frame<'_>, acc: &mut Accum, t: [f64; 2], so: [f64; 2], sc: 
                     break;
                 }
                 let u = if len > 0.0 { (tk - t0) / len } else { 0.0 };
-                let (g, kappa) = frame.integ.point(so0 + u * (so[1] - so0), sc0 + u * (sc[1] - sc0));
+                let (g, kappa) = frame
+                    .integ
+                    .point(f0.so + u * (f1.so - f0.so), f0.sc + u * (f1.sc - f0.sc));
                 acc.add(optics::constant(g, kappa, step), frame.min_t);
                 k += 1;
                 if acc.done {

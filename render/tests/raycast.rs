@@ -443,3 +443,99 @@ fn cells_without_density_are_walked_through_but_not_integrated() {
     assert!(stats.rays.segments < stats.rays.steps);
     assert!(max_err_vs_oracle(&mesh, &cam, &img) < 1e-6);
 }
+
+/// The cells a ray meets (t ≥ 0), clipped one by one, sorted by depth: (t0, t1, values at
+/// both ends of the named point fields).
+fn oracle_segments(mesh: &TetMesh, cam: &Camera, i: u32, j: u32, fields: &[&str]) -> Vec<(f64, f64, Vec<[f64; 2]>)> {
+    let (p, q) = cam.ray(i, j);
+    let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+    let p = [p[0] + 0.7e-9, p[1] + 0.3e-9, p[2] + 0.1e-9];
+    let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let dir = d.map(|x| x / n);
+    let mut out = Vec::new();
+    for c in mesh.cells() {
+        let x = c.map(|v| mesh.points()[v as usize]);
+        let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+        for f in tetvis_mesh::ids::FACE_VERTICES {
+            let [a, b, cc] = f.map(|k| x[k]);
+            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let v = [cc[0] - a[0], cc[1] - a[1], cc[2] - a[2]];
+            let nrm = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+            let num = -(nrm[0] * (p[0] - a[0]) + nrm[1] * (p[1] - a[1]) + nrm[2] * (p[2] - a[2]));
+            let den = nrm[0] * dir[0] + nrm[1] * dir[1] + nrm[2] * dir[2];
+            if den == 0.0 {
+                if num < 0.0 {
+                    t1 = -1.0;
+                }
+            } else if den > 0.0 {
+                t1 = t1.min(num / den);
+            } else {
+                t0 = t0.max(num / den);
+            }
+        }
+        if t1 <= t0 {
+            continue;
+        }
+        let vol = tetvis_mesh::tet_volume(x);
+        let at = |t: f64, name: &str| {
+            let f = mesh.point_data().get(name).expect("field");
+            let y: [f64; 3] = std::array::from_fn(|k| p[k] + t * dir[k]);
+            (0..4)
+                .map(|k| {
+                    let mut xx = x;
+                    xx[k] = y;
+                    tetvis_mesh::tet_volume(xx) / vol * f.scalar_at(c[k] as usize)
+                })
+                .sum::<f64>()
+        };
+        out.push((t0, t1, fields.iter().map(|n| [at(t0, n), at(t1, n)]).collect()));
+    }
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out
+}
+
+#[test]
+fn transfer_functions_with_a_colour_field_match_a_cellwise_front_to_back_oracle() {
+    use tetvis_render::optics::{Segment, SegmentIntegrator};
+    use tetvis_render::tf::{Material, Pwl};
+    let mut mesh = with_field(carved(1200, 21, torus), |p| p[0] + 0.5 * p[2]);
+    let col: Vec<f32> = mesh.points().iter().map(|p| (p[1] * 2.0 - 0.3) as f32).collect();
+    mesh.insert_point_field(Field::scalar("t", col).expect("field")).expect("length");
+    let color = Pwl::new(
+        vec![0.0, 0.4, 0.7, 1.5],
+        vec![[0.1, 0.2, 0.9], [0.9, 0.9, 0.2], [1.0, 0.3, 0.1], [0.2, 1.0, 0.4]],
+    )
+    .expect("tf");
+    let opacity = Pwl::new(vec![0.2, 0.5, 0.8, 1.1], vec![[0.0], [1.0], [0.3], [0.9]]).expect("tf");
+    let material = Material::Transfer { color, opacity, absorb: 6.0 };
+    let mut mapping = Mapping::constant("rho", [1.0; 3], 1.0).expect("mapping");
+    mapping.material = material.clone();
+    mapping.color_field = Some("t".into());
+    mapping.rescale = tetvis_render::mapping::Rescale::Fixed;
+    let scene = Scene { mesh: &mesh, mapping, background: [0.0; 3] };
+    let cam = persp([0.5, 2.2, 1.6], [0.5, 0.5, 0.5], 14);
+    for integration in [Integration::Exact, Integration::PsiTable] {
+        let opts = RenderOptions {
+            method: Method::RayCast { sampling: Sampling::Faces, integration },
+            min_transmittance: 0.0,
+        };
+        let (img, stats) = render(&scene, &cam, &opts).expect("render");
+        assert_eq!(stats.rays.degenerate_rays, 0);
+        let integ = SegmentIntegrator::new(&material, integration, false, [0.0, 1.0], 2.0).expect("integrator");
+        let mut worst = 0.0f64;
+        for j in 0..14 {
+            for i in 0..14 {
+                let mut acc = Segment::EMPTY;
+                for (t0, t1, v) in oracle_segments(&mesh, &cam, i, j, &["rho", "t"]) {
+                    acc = acc.then(integ.segment(v[0], v[1], t1 - t0));
+                }
+                let px = img.pixels()[(j * 14 + i) as usize];
+                for k in 0..3 {
+                    worst = worst.max((f64::from(px[k]) - acc.emitted[k]).abs());
+                }
+                worst = worst.max((f64::from(px[3]) - (1.0 - acc.transmittance)).abs());
+            }
+        }
+        assert!(worst < 2e-6, "{integration}: {worst}");
+    }
+}

@@ -211,6 +211,17 @@ impl FromStr for Integration {
     }
 }
 
+/// The optics at a vertex ([`SegmentIntegrator::vertex_optics`]).
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct VertexOptics {
+    /// Extinction per unit length.
+    pub kappa: f64,
+    /// Luminance (RGB).
+    pub lum: [f64; 3],
+    /// The pair of transfer-function intervals the vertex's scalars lie in.
+    pub piece: u32,
+}
+
 /// What [`SegmentIntegrator`] evaluates.
 #[derive(Clone, Debug)]
 enum Model {
@@ -338,6 +349,55 @@ impl SegmentIntegrator {
             Model::Moreland(t, unit) => t.integrate(so, sc, len, |lf, lb, kf, kb, d| {
                 moreland(lf, lb, kf, kb, d, *unit)
             }),
+        }
+    }
+
+    /// The optics at one vertex, for renderers that interpolate optics instead of scalars
+    /// inside a cell: extinction κ, luminance L and `piece`, which names the intervals of the
+    /// opacity and colour functions that hold the vertex's scalars. Where all vertices of a
+    /// cell share a piece, κ and L are linear over the cell (the functions are linear on
+    /// each interval), so their barycentric blends are exact and [`Self::linear_piece`]
+    /// integrates a segment with no function evaluation at all. `None` for models without
+    /// that path (`Constant`, which is cheaper still, and `PreIntegrated`).
+    #[inline]
+    #[must_use]
+    pub fn vertex_optics(&self, so: f64, sc: f64) -> Option<VertexOptics> {
+        let t = match &self.model {
+            Model::Exact(t) | Model::Psi(t, _) | Model::Moreland(t, _) => t,
+            Model::Constant { .. } | Model::Pre(..) => return None,
+        };
+        let jo = t.kappa.xs.partition_point(|&x| x <= so);
+        let jc = t.color.xs.partition_point(|&x| x <= sc);
+        Some(VertexOptics {
+            kappa: t.kappa.value_in(jo, so)[0],
+            lum: t.color.value_in(jc, sc),
+            piece: (jo * (t.color.xs.len() + 1) + jc) as u32,
+        })
+    }
+
+    /// Whether [`Self::vertex_optics`] gives values.
+    #[must_use]
+    pub fn has_vertex_optics(&self) -> bool {
+        matches!(self.model, Model::Exact(_) | Model::Psi(..) | Model::Moreland(..))
+    }
+
+    /// The integral of one piece along which κ and L are linear, from (`l_f`, `kappa_f`) at
+    /// the front to (`l_b`, `kappa_b`) at the back, with this integrator's rule (exact,
+    /// Ψ table or Moreland's approximation; [`linear`] for the others).
+    #[inline]
+    #[must_use]
+    pub fn linear_piece(
+        &self,
+        l_f: [f64; 3],
+        l_b: [f64; 3],
+        kappa_f: f64,
+        kappa_b: f64,
+        len: f64,
+    ) -> Segment {
+        match &self.model {
+            Model::Psi(_, table) => table.linear(l_f, l_b, kappa_f, kappa_b, len),
+            Model::Moreland(_, unit) => moreland(l_f, l_b, kappa_f, kappa_b, len, *unit),
+            _ => linear(l_f, l_b, kappa_f, kappa_b, len),
         }
     }
 

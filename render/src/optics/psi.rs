@@ -23,11 +23,17 @@
 //! erfcx call is saved when a + b > 39), and e^{−(a+b)} underflowing to 0 is harmless:
 //! erfcx of large arguments is its continued fraction, ≈ 1/(√π·z).
 //!
-//! [`PsiParts`] adds 1 − Ψ and Ψ − ζ, ζ = e^{−(a+b)}. For an optically thin segment
-//! (max(a, a+2b) ≤ 1 and |b| ≤ 0.1) both are small and `1 − Ψ` from Ψ would lose all digits
-//! (10⁻¹² optical depth loses 12; even at |b| = 0.05 the closed forms leave only 3e-13), so
-//! there they come from the same b-series written for 1 − Ψ, with 1 − M_0 = 1 − φ1(a) from its own series, and Ψ − ζ = (1 − ζ) − (1 − Ψ) with
-//! 1 − ζ = −expm1(−(a+b)) (at most a factor 3 cancels: b ≥ −a/2).
+//! [`PsiParts`] adds 1 − Ψ and Ψ − ζ, ζ = e^{−(a+b)}. For an optically thin segment both
+//! are small and `1 − Ψ` from Ψ would lose all digits (10⁻¹² optical depth loses 12; even
+//! at |b| = 0.05 the closed forms leave only 3e-13), so there 1 − Ψ comes from a series and
+//! Ψ − ζ = (1 − ζ) − (1 − Ψ) with 1 − ζ = −expm1(−(a+b)) (at most a factor 3 cancels:
+//! b ≥ −a/2):
+//! - s = max(a, a + 2b) ≤ 1 (the common case in fine meshes): the double Taylor series
+//!   1 − Ψ = −Σ_{(j,k)≠(0,0)} (−a)^j(−b)^k/(j!·k!·(j+2k+1)), truncated at total degree 7,
+//!   8, 9, 11 or 17 by s (the bound is at `thin_one_minus_psi`): straight-line Horner code with
+//!   tabulated coefficients, no loop bound to find and no transcendental call;
+//! - otherwise, when still |b| ≤ 0.1 and s ≤ 1 fails only through rounding: the b-series
+//!   written for 1 − Ψ, with 1 − M_0 = 1 − φ1(a) from its own series.
 //!
 //! Measured against 40-digit values (`fixtures/render/optics_reference.txt`, 550 (a, b) pairs:
 //! a ∈ {0, 1e-12 … 1e4}, b ∈ {0, ±1e-14 … ±1e4}, both extinctions ≥ 0, and every stress point
@@ -134,6 +140,15 @@ impl PsiParts {
             };
         }
         let depth = a + b;
+        if let Some(one_minus_psi) = thin_one_minus_psi(a, b) {
+            let one_minus_zeta = -(-depth).exp_m1();
+            return Self {
+                psi: 1.0 - one_minus_psi,
+                one_minus_psi,
+                psi_minus_zeta: (one_minus_zeta - one_minus_psi).max(0.0),
+                zeta: 1.0 - one_minus_zeta,
+            };
+        }
         if a.max(a + 2.0 * b) <= 1.0 && b.abs() <= 0.1 {
             let one_minus_psi = series_one_minus_psi(a, b);
             let one_minus_zeta = -(-depth).exp_m1();
@@ -156,6 +171,86 @@ impl PsiParts {
             psi_minus_zeta: (p - zeta).max(0.0),
             zeta,
         }
+    }
+}
+
+/// Largest total degree of the thin-piece double series.
+const THIN_DEGREE: usize = 17;
+
+/// e[k][j] = 1/(j!·k!·(j+2k+1)) for j + k ≤ [`THIN_DEGREE`], with e[0][0] = 0: the
+/// coefficients of −(1 − Ψ) = Σ_{(j,k)≠(0,0)} (−a)^j (−b)^k / (j!·k!·(j+2k+1)) (expand
+/// exp(−au)·exp(−bu²) and integrate u^{j+2k} over [0, 1]).
+static THIN: [[f64; THIN_DEGREE + 1]; THIN_DEGREE + 1] = {
+    let mut e = [[0.0; THIN_DEGREE + 1]; THIN_DEGREE + 1];
+    let mut fact = [1.0f64; THIN_DEGREE + 1];
+    let mut i = 1;
+    while i <= THIN_DEGREE {
+        fact[i] = fact[i - 1] * i as f64;
+        i += 1;
+    }
+    let mut k = 0;
+    while k <= THIN_DEGREE {
+        let mut j = 0;
+        while j + k <= THIN_DEGREE {
+            if j + k > 0 {
+                e[k][j] = 1.0 / (fact[j] * fact[k] * (j + 2 * k + 1) as f64);
+            }
+            j += 1;
+        }
+        k += 1;
+    }
+    e
+};
+
+/// 1 − Ψ by the double series truncated at total degree N (Horner in −a inside, in −b
+/// outside): straight-line code, no division, no transcendental call.
+#[inline(always)]
+fn thin_series<const N: usize>(a: f64, b: f64) -> f64 {
+    let (x, y) = (-a, -b);
+    let mut outer = 0.0;
+    let mut k = N;
+    loop {
+        let row = &THIN[k];
+        let mut inner = 0.0;
+        let mut j = N - k;
+        loop {
+            inner = inner * x + row[j];
+            if j == 0 {
+                break;
+            }
+            j -= 1;
+        }
+        outer = outer * y + inner;
+        if k == 0 {
+            break;
+        }
+        k -= 1;
+    }
+    -outer
+}
+
+/// 1 − Ψ for a thin piece, s = max(a, a + 2b) ≤ 1 (a ≥ 0, a + 2b ≥ 0), or `None` above.
+///
+/// Truncation: with t = a + |b| ≤ 1.5·s the neglected terms sum to at most
+/// t^{N+1}/((N+1)!·(N+2)), and 1 − Ψ ≥ ∫₀¹ g(u)/2 du ≥ s/12 (g(u) = au + bu² ≤ 1 is the
+/// optical depth to u, and 1 − e^{−g} ≥ g/2): relative error ≤ 18·(1.5 s)^N/((N+1)!(N+2)),
+/// which is below 2e-14 for N = 7 at s ≤ 0.02, N = 8 at s ≤ 0.05, N = 9 at s ≤ 0.1,
+/// N = 11 at s ≤ 0.25 and N = 17 at s ≤ 1.
+#[inline]
+fn thin_one_minus_psi(a: f64, b: f64) -> Option<f64> {
+    let s = a.max(a + 2.0 * b);
+    if s <= 0.02 {
+        Some(thin_series::<7>(a, b))
+    } else if s <= 0.05 {
+        Some(thin_series::<8>(a, b))
+    } else if s <= 0.1 {
+        Some(thin_series::<9>(a, b))
+    } else if s <= 0.25 {
+        Some(thin_series::<11>(a, b))
+    } else if s <= 1.0 {
+        Some(thin_series::<THIN_DEGREE>(a, b))
+    } else {
+        None
     }
 }
 
@@ -340,4 +435,53 @@ mod tests {
         let _ = psi(1.0, f64::NEG_INFINITY);
         let _ = PsiParts::new(-1.0, -1.0);
     }
+    #[test]
+    fn thin_series_agrees_with_the_b_series_and_quadrature() {
+        // Random thin pieces across the three degree tiers and their boundaries.
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut worst = 0.0f64;
+        for i in 0..20_000 {
+            let s = match i % 4 {
+                0 => 10f64.powf(-14.0 * next()),
+                1 => [0.02, 0.05, 0.1, 0.25][(next() * 4.0) as usize % 4] * (1.0 + 1e-9 * (next() - 0.5)),
+                2 => 0.3 * next(),
+                _ => next(),
+            };
+            // κ_f, κ_b ≥ 0 with max(a, a + 2b) = s.
+            let (kf, kb) = if next() < 0.5 { (s, s * next()) } else { (s * next(), s) };
+            let (a, b) = (kf, 0.5 * (kb - kf));
+            let Some(t) = thin_one_minus_psi(a, b) else {
+                panic!("({a}, {b}) is thin");
+            };
+            let r = if a.max(a + 2.0 * b) <= 1.0 && b.abs() <= 0.1 {
+                series_one_minus_psi(a, b)
+            } else {
+                // 40-point Gauss–Legendre of 1 − e^{−g}, with expm1: ample for g ≤ 1.
+                gauss_one_minus_psi(a, b)
+            };
+            worst = worst.max(((t - r) / r).abs());
+        }
+        assert!(worst < 1e-13, "worst relative difference {worst:e}");
+    }
+
+    /// ∫₀¹ −expm1(−(au + bu²)) du by composite 8-point Gauss–Legendre on 8 panels.
+    fn gauss_one_minus_psi(a: f64, b: f64) -> f64 {
+        const X: [f64; 4] = [0.183_434_642_495_649_8, 0.525_532_409_916_329, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
+        const W: [f64; 4] = [0.362_683_783_378_362, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
+        let mut sum = 0.0;
+        for p in 0..8 {
+            let (lo, h) = (p as f64 / 8.0, 1.0 / 8.0);
+            for (x, w) in X.iter().zip(&W) {
+                for u in [lo + h * (1.0 - x) / 2.0, lo + h * (1.0 + x) / 2.0] {
+                    sum += w * h / 2.0 * -(-(a * u + b * u * u)).exp_m1();
+                }
+            }
+        }
+        sum
+    }
+
 }
