@@ -10,7 +10,9 @@
 //! | [`raycast`] | the exact cell-walking ray caster (faces or even sampling) |
 //! | [`demo`] | the embedded default scene: a ball with the field of two point charges |
 //! | [`frame`] | [`render`]: the entry point, [`Scene`], [`RenderOptions`], [`RenderStats`] |
+//! | [`bench`] | run time against error for every setting (`tetvis bench`): meshes, reports, plot |
 
+pub mod bench;
 pub mod camera;
 pub mod demo;
 pub mod error;
