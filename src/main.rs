@@ -18,6 +18,7 @@ macro_rules! errln {
     }};
 }
 
+mod bench;
 mod check_delaunay;
 mod convert;
 mod delaunay;
@@ -64,6 +65,8 @@ enum Command {
     SortCheck(sort_check::Args),
     /// Volume-render a mesh (or, with no file, the embedded default scene) to PNG or EXR.
     Render(render::Args),
+    /// Time every ray-casting setting against its error on seeded meshes; JSON, markdown and SVG.
+    Bench(bench::Args),
 }
 
 /// How a subcommand failed.
@@ -103,6 +106,7 @@ fn main() -> ExitCode {
         Command::Sort(a) => sort::run(a, cli.quiet),
         Command::SortCheck(a) => sort_check::run(a, cli.quiet),
         Command::Render(a) => render::run(a, cli.quiet),
+        Command::Bench(a) => bench::run(a, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

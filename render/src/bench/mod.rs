@@ -7,7 +7,10 @@
 //! use [`Camera::auto`] with perspective, the fixed camera of the VTK peer
 //! (`../shared/peers/vtk_render.py`), and by default the peer's transfer function
 //! ([`peer_mapping`]): grey ramp black → white and opacity 0 → 1 over the range of `rho`,
-//! opacity unit distance 0.5 (VTK's extinction is opacity / unit distance).
+//! opacity unit distance 0.5 (VTK's extinction is opacity / unit distance). The one-material
+//! alternative renders ρ + 0.1 ≥ 0 (the field [`CONSTANT_FIELD`], added to the mesh), so that
+//! no segment crosses zero density, where clamping would make the exact segment integrals
+//! and the point samples of even sampling converge to different images.
 //!
 //! Timing: before each setting the mesh's adjacency is dropped, so that its **first** frame
 //! is a cold one (adjacency built, as VTK's first frame builds its structures); then
@@ -49,6 +52,39 @@ pub const CONSTANT_GLOW: [f64; 3] = [1.0; 3];
 
 /// Extinction per unit density of [`MaterialChoice::Constant`].
 pub const CONSTANT_ABSORB: f64 = 2.0;
+
+/// The point field the constant material renders: [`FIELD`] + [`CONSTANT_SHIFT`].
+pub const CONSTANT_FIELD: &str = "rho_pos";
+
+/// The shift making [`FIELD`] non-negative (its sine term is ≥ −0.1 and its Gaussian > 0).
+pub const CONSTANT_SHIFT: f64 = 0.1;
+
+/// Adds [`CONSTANT_FIELD`] to `mesh` from its point field `field` (values below 0 after the
+/// shift, and NaNs, become 0), unless it is there already.
+///
+/// # Errors
+/// [`RenderError::BadMapping`] when the mesh has no point field `field`.
+pub fn add_constant_field(mesh: &mut TetMesh, field: &str) -> Result<(), RenderError> {
+    if mesh.point_data().get(CONSTANT_FIELD).is_some() {
+        return Ok(());
+    }
+    let f = mesh
+        .point_data()
+        .get(field)
+        .ok_or_else(|| RenderError::BadMapping(format!("the mesh has no point field '{field}'")))?;
+    let v: Vec<f32> = (0..f.num_tuples())
+        .map(|i| {
+            let x = f.scalar_at(i) + CONSTANT_SHIFT;
+            if x > 0.0 {
+                x as f32
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    mesh.insert_point_field(tetvis_mesh::Field::scalar(CONSTANT_FIELD, v)?)?;
+    Ok(())
+}
 
 /// The early-termination threshold of the timed settings (the renderer's default).
 pub const DEFAULT_MIN_TRANSMITTANCE: f64 = 1e-4;
@@ -93,7 +129,9 @@ impl FromStr for MaterialChoice {
 }
 
 /// The mapping of `material` on the point field `field` of `mesh`. The transfer function
-/// spans the field's range (a constant field gets the range [v, v + 1]).
+/// spans the field's range (a constant field gets the range [v, v + 1]). For
+/// [`MaterialChoice::Constant`], `field` is the density itself (the benchmark passes
+/// [`CONSTANT_FIELD`]).
 ///
 /// # Errors
 /// [`RenderError::BadMapping`] when the mesh has no such point field or its range is not
@@ -539,6 +577,17 @@ fn frames(
     (scene.mapping, out)
 }
 
+/// The benchmark's mapping of `material` (adding [`CONSTANT_FIELD`] for the constant one).
+fn material_mapping(mesh: &mut TetMesh, material: MaterialChoice) -> Result<Mapping, RenderError> {
+    match material {
+        MaterialChoice::Transfer => peer_mapping(mesh, FIELD, material),
+        MaterialChoice::Constant => {
+            add_constant_field(mesh, FIELD)?;
+            peer_mapping(mesh, CONSTANT_FIELD, material)
+        }
+    }
+}
+
 fn median(v: &[f64]) -> Option<f64> {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
@@ -608,7 +657,7 @@ pub fn run_mesh(
     // The reference frame, falling back to the constant material if allowed.
     let mut material = config.material.unwrap_or(MaterialChoice::Transfer);
     let mut note = None;
-    let mut mapping = peer_mapping(mesh, FIELD, material)?;
+    let mut mapping = material_mapping(mesh, material)?;
     observer.setting_started(&info, Setting::Reference);
     let (m, mut first) = frames(mesh, mapping, &camera, &ref_opts, ref_repeat);
     mapping = m;
@@ -620,13 +669,8 @@ pub fn run_mesh(
         observer.note(&info, &text);
         note = Some(text);
         material = MaterialChoice::Constant;
-        let (m, again) = frames(
-            mesh,
-            peer_mapping(mesh, FIELD, material)?,
-            &camera,
-            &ref_opts,
-            ref_repeat,
-        );
+        let constant = material_mapping(mesh, material)?;
+        let (m, again) = frames(mesh, constant, &camera, &ref_opts, ref_repeat);
         mapping = m;
         first = again;
     }
@@ -745,6 +789,25 @@ mod tests {
         assert!(compare(&a, &b[..5], 3).is_err());
         assert!(compare(&a, &b, 4).is_err());
         assert!(compare(&a, &b, 0).is_err());
+    }
+
+    #[test]
+    fn the_constant_field_is_shifted_and_non_negative() {
+        let mut mesh = generate(Shape::Torus, 500, 2).expect("mesh");
+        add_constant_field(&mut mesh, FIELD).expect("rho");
+        let rho = mesh.point_data().get(FIELD).expect("rho").values().to_vec();
+        let pos = mesh
+            .point_data()
+            .get(CONSTANT_FIELD)
+            .expect("added")
+            .values();
+        for (a, b) in rho.iter().zip(pos) {
+            assert!(*b >= 0.0);
+            assert!((f64::from(*b) - (f64::from(*a) + CONSTANT_SHIFT).max(0.0)).abs() < 1e-6);
+        }
+        add_constant_field(&mut mesh, FIELD).expect("already there");
+        let mut bare = generate(Shape::Ball, 200, 2).expect("mesh");
+        assert!(add_constant_field(&mut bare, "nothing").is_err());
     }
 
     #[test]

@@ -1,0 +1,140 @@
+#!/usr/bin/env python3
+"""Side-by-side volume-rendering benchmark: tetvis's exact ray caster (faces, exact
+integrals) against VTK 9.7's Bunyk ray caster (vtkUnstructuredGridVolumeRayCastMapper with
+partial pre-integration), on the same meshes, the same camera and the same transfer function.
+
+For each mesh, runs interleaved rounds (round-robin, fresh processes, so both see the same
+machine load) of
+  tetvis:  tetvis bench --meshes DIR --shapes S --sizes N --settings faces-exact
+           --size SIZE --repeat R --out TMP   (reads TMP/bench.json: first_s = the cold first
+           frame, adjacency built; median_s = the median of R more), and
+  VTK:     PEERS/.data/venv/bin/python ../shared/peers/vtk_render.py MESH.vtu --mapper bunyk
+           --size SIZE --repeat R   (one JSON line: first_s, median_s),
+then prints a markdown table of medians over the rounds and the ratios VTK / tetvis (> 1
+means tetvis is faster), with tetvis's peak memory over the mesh's bytes.
+
+Both read the same .vtu (the peers' gmsh meshes with point field rho). tetvis's reported
+material is shown: "transfer" is the peer's ramp (grey, opacity 0 -> 1, unit distance 0.5);
+"constant" means the integrator refused the transfer function and tetvis fell back to one
+material, which makes its images (not its walk) differ from VTK's.
+
+usage: bench_render_vs_vtk.py [--peers ~/tetvis-peers] [--meshes DIR] [--sizes 10k,100k,1m]
+                              [--shapes ball,boxhole,torus] [--size 512] [--repeat 3]
+                              [--rounds 3] [--tetvis target/release/tetvis]
+Build first: cargo build --release --bin tetvis
+"""
+import argparse, json, os, statistics, subprocess, sys, tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+DEFAULT_VTK_RENDER = os.path.normpath(os.path.join(HERE, "..", "..", "shared", "peers", "vtk_render.py"))
+
+
+def run(cmd):
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit(f"failed ({p.returncode}): {' '.join(cmd)}\n{p.stderr}")
+    return p.stdout
+
+
+def tetvis_round(a, meshes, shape, size_label, tmp):
+    out = os.path.join(tmp, f"{shape}_{size_label}")
+    run([a.tetvis, "-q", "bench", "--meshes", meshes, "--shapes", shape, "--sizes", size_label,
+         "--settings", "faces-exact", "--size", str(a.size), "--repeat", str(a.repeat),
+         "--out", out])
+    with open(os.path.join(out, "bench.json")) as f:
+        j = json.load(f)
+    m = j["meshes"][0]
+    r = m["rows"][0]
+    if "skipped" in r:
+        sys.exit(f"tetvis skipped faces-exact on {m['mesh']}: {r['skipped']}")
+    return j, m, r
+
+
+def vtk_round(a, py, vtk_render, mesh):
+    lines = run([py, vtk_render, mesh, "--mapper", "bunyk", "--size", str(a.size),
+                 "--repeat", str(a.repeat)]).strip().splitlines()
+    v = json.loads(lines[-1])
+    if v.get("error"):
+        sys.exit(f"VTK failed on {mesh}: {v['error']}")
+    return v
+
+
+def fmt_mib(b):
+    return f"{b / 2**20:.1f}" if b else "?"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--peers", default=os.path.expanduser("~/tetvis-peers"))
+    ap.add_argument("--meshes", default=None, help="default: PEERS/.data/meshes")
+    ap.add_argument("--vtk-render", default=DEFAULT_VTK_RENDER)
+    ap.add_argument("--tetvis", default="target/release/tetvis")
+    ap.add_argument("--sizes", default="10k,100k,1m")
+    ap.add_argument("--shapes", default="ball,boxhole,torus")
+    ap.add_argument("--size", type=int, default=512)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=3)
+    a = ap.parse_args()
+    meshes = a.meshes or os.path.join(a.peers, ".data", "meshes")
+    py = os.path.join(a.peers, ".data", "venv", "bin", "python")
+    for p, what in [(a.tetvis, "tetvis binary"), (py, "peers' venv python"),
+                    (a.vtk_render, "vtk_render.py")]:
+        if not os.path.exists(p):
+            sys.exit(f"no {what} at {p}")
+    rows = []
+    machine = None
+    with tempfile.TemporaryDirectory(prefix="tetvis-bench-") as tmp:
+        for size_label in a.sizes.split(","):
+            for shape in a.shapes.split(","):
+                name = f"{shape}_{size_label}"
+                mesh = os.path.join(meshes, name + ".vtu")
+                if not os.path.exists(mesh):
+                    sys.exit(f"no {mesh} (make it with the peers' make_meshes.py)")
+                vf, vm, tf, tm = [], [], [], []
+                info = None
+                for k in range(a.rounds):
+                    # Alternate which goes first, so neither always runs on a cold cache.
+                    order = ["tetvis", "vtk"] if k % 2 == 0 else ["vtk", "tetvis"]
+                    for who in order:
+                        if who == "vtk":
+                            v = vtk_round(a, py, a.vtk_render, mesh)
+                            vf.append(v["first_s"])
+                            if v["median_s"] is not None:
+                                vm.append(v["median_s"])
+                            vinfo = v
+                        else:
+                            j, m, r = tetvis_round(a, meshes, shape, size_label, tmp)
+                            machine = j["machine"]
+                            tf.append(r["first_s"])
+                            tm.append(r["median_s"])
+                            info = (m, r)
+                    print(f"{name} round {k + 1}: VTK first {vf[-1]:.3f} median "
+                          f"{vm[-1] if vm else float('nan'):.3f} s; tetvis first {tf[-1]:.3f} "
+                          f"median {tm[-1]:.3f} s", file=sys.stderr, flush=True)
+                med = statistics.median
+                rows.append((name, info, vinfo, med(vf), med(vm) if vm else None, med(tf), med(tm),
+                             vf, vm, tf, tm))
+    print(f"Side by side, {a.size}x{a.size}, medians over {a.rounds} interleaved rounds of "
+          f"(first frame + median of {a.repeat}); tetvis {machine['threads']} threads "
+          f"({machine.get('cpu') or '?'}), VTK Bunyk with partial pre-integration "
+          f"({rows[0][2].get('threads', '?')} threads). Ratios are VTK / tetvis (> 1: tetvis faster).")
+    print()
+    print("| mesh | tets | tetvis material | VTK first s | VTK median s | tetvis first s | "
+          "tetvis median s | VTK/tetvis median | VTK/tetvis first | tetvis hit frac | "
+          "tetvis steps/ray | tetvis peak RSS MiB | mesh MiB | memory/mesh | VTK non-bg frac |")
+    print("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for name, (m, r), v, vf, vm, tf, tm, *_ in rows:
+        steps_ray = r["rays"]["steps"] / max(1, r["rays"]["hit"])
+        mpm = r.get("memory_per_mesh")
+        print(f"| {name} | {m['cells']} | {m['material']} | {vf:.3f} | "
+              f"{vm if vm is None else f'{vm:.3f}'} | {tf:.3f} | {tm:.3f} | "
+              f"{'?' if vm is None else f'{vm / tm:.2f}'} | {vf / tf:.2f} | {r['rays']['hit'] / max(1, r['pixels']):.4f} | "
+              f"{steps_ray:.1f} | {fmt_mib(r.get('peak_rss_bytes'))} | {fmt_mib(r['mesh_bytes'])} | "
+              f"{'?' if mpm is None else f'{mpm:.1f}'} | {v.get('nonbg_frac', '?')} |")
+    print()
+    for name, _, _, _, _, _, _, vf, vm, tf, tm in rows:
+        print(f"{name}: VTK first {vf} median {vm}; tetvis first {tf} median {tm}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,188 @@
+//! `tetvis bench` on tiny meshes: the outputs, the exactness of the reference rows, the
+//! convergence of even sampling, and bad arguments.
+
+use std::path::Path;
+
+mod common;
+
+use common::{stderr, tetvis};
+use serde_json::Value;
+
+const SETTINGS: [&str; 10] = [
+    "reference",
+    "faces-exact",
+    "faces-psi-table",
+    "faces-preintegrated",
+    "faces-moreland",
+    "faces-exact-t0",
+    "even-50",
+    "even-100",
+    "even-200",
+    "even-400",
+];
+
+fn run_bench(out: &Path, extra: &[&str]) -> Value {
+    let out_s = out.to_string_lossy().into_owned();
+    let mut args = vec!["bench", "--size", "16", "--repeat", "1", "--out", &out_s];
+    if !extra.contains(&"--sizes") {
+        args.extend_from_slice(&["--sizes", "2k"]);
+    }
+    args.extend_from_slice(extra);
+    let o = tetvis(&args);
+    assert_eq!(o.status.code(), Some(0), "bench failed: {}", stderr(&o));
+    let text = std::fs::read_to_string(out.join("bench.json")).expect("bench.json written");
+    serde_json::from_str(&text).expect("bench.json is JSON")
+}
+
+fn rows(mesh: &Value) -> &[Value] {
+    mesh["rows"]
+        .as_array()
+        .map(Vec::as_slice)
+        .unwrap_or_default()
+}
+
+fn row<'a>(mesh: &'a Value, setting: &str) -> &'a Value {
+    match rows(mesh).iter().find(|r| r["setting"] == setting) {
+        Some(r) => r,
+        None => panic!("no row {setting} in {}", mesh["mesh"]),
+    }
+}
+
+fn rmse(r: &Value) -> f64 {
+    match r["error"]["rmse"].as_f64() {
+        Some(e) => e,
+        None => panic!("no RMSE in {r}"),
+    }
+}
+
+#[test]
+fn bench_writes_every_setting_for_every_mesh_with_exact_reference_rows() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let v = run_bench(dir.path(), &["--material", "constant"]);
+    let meshes = v["meshes"].as_array().expect("meshes");
+    let names: Vec<&str> = meshes.iter().filter_map(|m| m["mesh"].as_str()).collect();
+    assert_eq!(names, ["ball_2k", "torus_2k", "boxhole_2k"]);
+    assert!(v["machine"]["threads"].as_u64().is_some_and(|t| t >= 1));
+    assert!(v["date"].as_str().is_some_and(|d| d.ends_with('Z')));
+    let md = std::fs::read_to_string(dir.path().join("bench.md")).expect("bench.md");
+    let svg = std::fs::read_to_string(dir.path().join("bench.svg")).expect("bench.svg");
+    assert!(svg.starts_with("<?xml") && svg.trim_end().ends_with("</svg>"));
+    let mut done = 0;
+    for m in meshes {
+        let cells = m["cells"].as_u64().expect("cells");
+        assert!(
+            (1000..4000).contains(&cells),
+            "{}: {cells} cells",
+            m["mesh"]
+        );
+        assert_eq!(m["material"], "constant");
+        let got: Vec<&str> = rows(m)
+            .iter()
+            .filter_map(|r| r["setting"].as_str())
+            .collect();
+        assert_eq!(got, SETTINGS, "{}", m["mesh"]);
+        assert!(md.contains(&format!("## {}", m["mesh"].as_str().unwrap_or_default())));
+        for r in rows(m) {
+            if let Some(reason) = r["skipped"].as_str() {
+                assert!(!reason.is_empty());
+                assert!(md.contains(&format!(
+                    "| {} | skipped",
+                    r["setting"].as_str().unwrap_or_default()
+                )));
+                continue;
+            }
+            done += 1;
+            assert_eq!(r["repeats_identical"], true, "{r}");
+            assert!(r["first_s"].as_f64().is_some_and(|s| s > 0.0));
+            assert!(r["median_s"].as_f64().is_some_and(|s| s > 0.0));
+            assert!(r["rays"]["hit"].as_u64().is_some_and(|h| h > 0), "{r}");
+            assert!(r["mesh_bytes"].as_u64().is_some_and(|b| b > 0));
+        }
+        for exact in ["reference", "faces-exact-t0"] {
+            let r = row(m, exact);
+            assert_eq!(r["error"]["max_abs"].as_f64(), Some(0.0), "{exact}: {r}");
+            assert_eq!(rmse(r), 0.0);
+            assert!(r["error"]["psnr_db"].is_null());
+        }
+        // Even sampling converges: each halving of the step lowers the error.
+        let e: Vec<f64> = ["even-50", "even-100", "even-200", "even-400"]
+            .iter()
+            .map(|s| rmse(row(m, s)))
+            .collect();
+        assert!(e.windows(2).all(|w| w[1] < w[0]), "{}: {e:?}", m["mesh"]);
+        assert!(e[0] > 0.0);
+    }
+    assert_eq!(svg.matches("class=\"point\"").count(), done);
+}
+
+#[test]
+fn bench_reads_meshes_from_a_directory_and_picks_settings() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mesh = tetvis::render::bench::generate(tetvis::render::bench::Shape::Torus, 1500, 9)
+        .expect("mesh");
+    tetvis::mesh::io::write(
+        &mesh,
+        &dir.path().join("torus_1.5k.vtu"),
+        &tetvis::mesh::io::WriteOptions::DEFAULT,
+    )
+    .expect("written");
+    let out = dir.path().join("out");
+    let dir_s = dir.path().to_string_lossy().into_owned();
+    let v = run_bench(
+        &out,
+        &[
+            "--meshes",
+            &dir_s,
+            "--sizes",
+            "1.5k",
+            "--shapes",
+            "torus",
+            "--settings",
+            "faces-exact,even-100,faces-exact",
+            "-q",
+        ],
+    );
+    let meshes = v["meshes"].as_array().expect("meshes");
+    assert_eq!(meshes.len(), 1);
+    let m = &meshes[0];
+    assert_eq!(m["mesh"], "torus_1.5k");
+    assert_eq!(m["cells"].as_u64(), Some(mesh.num_cells() as u64));
+    let got: Vec<&str> = rows(m)
+        .iter()
+        .filter_map(|r| r["setting"].as_str())
+        .collect();
+    assert_eq!(got, ["faces-exact", "even-100"]);
+    // The default material is the transfer function, or the constant one with a note.
+    match m["material"].as_str() {
+        Some("transfer") => assert!(m["note"].is_null()),
+        Some("constant") => assert!(m["note"].as_str().is_some_and(|n| n.contains("transfer"))),
+        other => panic!("material {other:?}"),
+    }
+    assert!(rmse(row(m, "even-100")) > 0.0);
+}
+
+#[test]
+fn bad_bench_arguments_exit_2_with_a_message() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().to_string_lossy().into_owned();
+    let missing = dir.path().join("nothing").to_string_lossy().into_owned();
+    let cases: [&[&str]; 9] = [
+        &["--sizes", "10x"],
+        &["--sizes", "5"],
+        &["--shapes", "cube"],
+        &["--settings", "faces-fast"],
+        &["--settings", "even-0"],
+        &["--size", "0"],
+        &["--repeat", "0"],
+        &["--material", "glass"],
+        &["--meshes", &missing, "--sizes", "2k"],
+    ];
+    for extra in cases {
+        let mut args = vec!["bench", "--out", &out, "--size", "8", "--repeat", "1"];
+        args.extend_from_slice(extra);
+        let o = tetvis(&args);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains("error"), "{extra:?}: {e}");
+    }
+}
