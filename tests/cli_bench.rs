@@ -5,7 +5,7 @@ use std::path::Path;
 
 mod common;
 
-use common::{stderr, tetvis};
+use common::{fixture, stderr, stdout, tetvis};
 use serde_json::Value;
 
 const SETTINGS: [&str; 10] = [
@@ -30,6 +30,7 @@ fn run_bench(out: &Path, extra: &[&str]) -> Value {
     args.extend_from_slice(extra);
     let o = tetvis(&args);
     assert_eq!(o.status.code(), Some(0), "bench failed: {}", stderr(&o));
+    assert_eq!(stdout(&o), "", "the results go to files only");
     let text = std::fs::read_to_string(out.join("bench.json")).expect("bench.json written");
     serde_json::from_str(&text).expect("bench.json is JSON")
 }
@@ -166,7 +167,9 @@ fn bad_bench_arguments_exit_2_with_a_message() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = dir.path().to_string_lossy().into_owned();
     let missing = dir.path().join("nothing").to_string_lossy().into_owned();
-    let cases: [&[&str]; 9] = [
+    // A directory without the {shape}_{size}.vtu files.
+    let no_meshes = fixture("core").to_string_lossy().into_owned();
+    let cases: [&[&str]; 10] = [
         &["--sizes", "10x"],
         &["--sizes", "5"],
         &["--shapes", "cube"],
@@ -176,6 +179,7 @@ fn bad_bench_arguments_exit_2_with_a_message() {
         &["--repeat", "0"],
         &["--material", "glass"],
         &["--meshes", &missing, "--sizes", "2k"],
+        &["--meshes", &no_meshes, "--sizes", "2k", "--shapes", "ball"],
     ];
     for extra in cases {
         let mut args = vec!["bench", "--out", &out, "--size", "8", "--repeat", "1"];

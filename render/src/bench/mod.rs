@@ -352,7 +352,7 @@ pub fn compare(
     width: u32,
 ) -> Result<ImageError, RenderError> {
     let w = width as usize;
-    if reference.len() != image.len() || w == 0 || reference.len() % w != 0 {
+    if reference.len() != image.len() || w == 0 || !reference.len().is_multiple_of(w) {
         return Err(RenderError::BadOptions(format!(
             "cannot compare images of {} and {} pixels, {width} wide",
             reference.len(),
