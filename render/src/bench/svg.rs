@@ -63,22 +63,11 @@ const TOP: f64 = 50.0;
 const BOTTOM: f64 = 50.0;
 const LEGEND_ROW: f64 = 20.0;
 
-/// Text with the five XML special characters escaped.
+/// Text with the five XML special characters escaped and control characters (not allowed
+/// in XML 1.0) replaced by spaces.
 #[must_use]
 pub fn escape(s: &str) -> String {
-    let mut o = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => o.push_str("&amp;"),
-            '<' => o.push_str("&lt;"),
-            '>' => o.push_str("&gt;"),
-            '"' => o.push_str("&quot;"),
-            '\'' => o.push_str("&apos;"),
-            c if c.is_control() => o.push(' '),
-            c => o.push(c),
-        }
-    }
-    o
+    quick_xml::escape::escape(s.replace(char::is_control, " ")).into_owned()
 }
 
 /// The decades `[lo, hi]` (as exponents) covering positive `values`, at least one wide.
