@@ -64,7 +64,7 @@ enum Command {
     /// Check exactly that an order of the cells is a visibility order for a view; exits 1 when not.
     SortCheck(sort_check::Args),
     /// Volume-render a mesh (or, with no file, the embedded default scene) to PNG or EXR.
-    Render(render::Args),
+    Render(Box<render::Args>),
     /// Time every ray-casting setting against its error on seeded meshes; JSON, markdown and SVG.
     Bench(bench::Args),
 }

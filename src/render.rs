@@ -101,7 +101,11 @@ pub struct Args {
     sampling: Sampling,
     /// The segment integral: exact, psi-table (partial pre-integration), preintegrated
     /// (3D table; colour and opacity from one field), moreland (cheap approximation).
-    #[arg(long, default_value = "exact", value_name = "exact|psi-table|preintegrated|moreland")]
+    #[arg(
+        long,
+        default_value = "exact",
+        value_name = "exact|psi-table|preintegrated|moreland"
+    )]
     integration: Integration,
     /// Eye position (perspective unless --ortho); the default frames the mesh (--camera auto).
     #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
@@ -158,7 +162,12 @@ pub struct Args {
     #[arg(long, value_name = "F")]
     stats_json: Option<PathBuf>,
     /// The image: .png (8-bit) or .exr (f32 linear RGBA).
-    #[arg(short, long, value_name = "OUT.png|OUT.exr", default_value = "tetvis.png")]
+    #[arg(
+        short,
+        long,
+        value_name = "OUT.png|OUT.exr",
+        default_value = "tetvis.png"
+    )]
     output: PathBuf,
 }
 
@@ -211,8 +220,8 @@ fn camera(args: &Args, mesh: &TetMesh) -> anyhow::Result<Camera> {
 
 fn mapping(args: &Args, mesh: &TetMesh, field: &str) -> anyhow::Result<Mapping> {
     if let Some(path) = &args.tf {
-        let presets = mapping::read_presets(path)
-            .with_context(|| format!("--tf {}", path.display()))?;
+        let presets =
+            mapping::read_presets(path).with_context(|| format!("--tf {}", path.display()))?;
         let preset = mapping::choose(&presets, args.preset.as_deref())?;
         let absorb = match args.absorb {
             Some(a) => a,
@@ -248,7 +257,12 @@ fn default_absorb(mesh: &TetMesh) -> f64 {
 }
 
 /// The statistics as JSON (the keys `--stats-json` promises, and more).
-fn stats_json(file: &str, stats: &RenderStats, cam: &Camera, peak: Option<u64>) -> serde_json::Value {
+fn stats_json(
+    file: &str,
+    stats: &RenderStats,
+    cam: &Camera,
+    peak: Option<u64>,
+) -> serde_json::Value {
     let r = &stats.rays;
     json!({
         "file": file,
@@ -318,7 +332,10 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     };
     // Cell and point ids do not matter to an image: renumber along a space-filling curve, so the
     // rays' walks find their next cells in cache.
-    stages.stage(format!("ordering {} cells along a space-filling curve", mesh.num_cells()));
+    stages.stage(format!(
+        "ordering {} cells along a space-filling curve",
+        mesh.num_cells()
+    ));
     let t_prep = Instant::now();
     let (mesh, _) = mesh.into_spatial_order();
     let prepare_seconds = t_prep.elapsed().as_secs_f64();

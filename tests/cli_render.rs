@@ -6,7 +6,7 @@ use tetvis::mesh::{Field, Grid, GridGeometry};
 
 mod common;
 
-use common::{stderr, tetvis};
+use common::{fixture, stderr, stdout, tetvis};
 
 /// A 2×2×2 slab [0,2]×[0,2]×[0,1] of a uniform grid's tetrahedra with a constant density.
 fn slab(dir: &std::path::Path) -> String {
@@ -70,9 +70,24 @@ fn a_constant_slab_matches_the_closed_form() {
     let mesh = slab(dir.path());
     let out = dir.path().join("slab.png");
     let o = tetvis(&[
-        "render", &mesh, "--field", "rho", "--glow", "0.6,0.3,0.9", "--absorb", "1.5",
-        "--eye", "1,1,5", "--look-at", "1,1,0", "--ortho", "1.6", "--size", "8x8",
-        "-o", out.to_str().expect("utf-8"),
+        "render",
+        &mesh,
+        "--field",
+        "rho",
+        "--glow",
+        "0.6,0.3,0.9",
+        "--absorb",
+        "1.5",
+        "--eye",
+        "1,1,5",
+        "--look-at",
+        "1,1,0",
+        "--ortho",
+        "1.6",
+        "--size",
+        "8x8",
+        "-o",
+        out.to_str().expect("utf-8"),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (_, _, px) = png_pixels(&out);
@@ -80,7 +95,10 @@ fn a_constant_slab_matches_the_closed_form() {
     for (k, &c) in [0.6f64, 0.3, 0.9].iter().enumerate() {
         let expect = (c / 1.5 * (1.0 - t) * 255.0).round() as u8;
         for p in px.chunks(3) {
-            assert!((i32::from(p[k]) - i32::from(expect)).abs() <= 1, "{p:?} vs {expect}");
+            assert!(
+                (i32::from(p[k]) - i32::from(expect)).abs() <= 1,
+                "{p:?} vs {expect}"
+            );
         }
     }
 }
@@ -94,17 +112,56 @@ fn bad_input_exits_2_and_writes_nothing() {
     for args in [
         vec!["render", &mesh, "-o", o_s],
         vec!["render", &mesh, "--field", "nope", "-o", o_s],
-        vec!["render", &mesh, "--field", "rho", "--size", "0x5", "-o", o_s],
-        vec!["render", &mesh, "--field", "rho", "--sampling", "even:-1", "-o", o_s],
-        vec!["render", &mesh, "--field", "rho", "--eye", "1,1,1", "--look-at", "1,1,1", "-o", o_s],
-        vec!["render", &mesh, "--field", "rho", "--fov", "200", "--eye", "5,5,5", "-o", o_s],
-        vec!["render", &mesh, "--field", "rho", "--min-transmittance", "2", "-o", o_s],
-        vec!["render", &mesh, "--field", "rho", "--glow", "1,nan,1", "-o", o_s],
+        vec![
+            "render", &mesh, "--field", "rho", "--size", "0x5", "-o", o_s,
+        ],
+        vec![
+            "render",
+            &mesh,
+            "--field",
+            "rho",
+            "--sampling",
+            "even:-1",
+            "-o",
+            o_s,
+        ],
+        vec![
+            "render",
+            &mesh,
+            "--field",
+            "rho",
+            "--eye",
+            "1,1,1",
+            "--look-at",
+            "1,1,1",
+            "-o",
+            o_s,
+        ],
+        vec![
+            "render", &mesh, "--field", "rho", "--fov", "200", "--eye", "5,5,5", "-o", o_s,
+        ],
+        vec![
+            "render",
+            &mesh,
+            "--field",
+            "rho",
+            "--min-transmittance",
+            "2",
+            "-o",
+            o_s,
+        ],
+        vec![
+            "render", &mesh, "--field", "rho", "--glow", "1,nan,1", "-o", o_s,
+        ],
         vec!["render", "/no/such/file.vtu", "--field", "rho", "-o", o_s],
     ] {
         let o = tetvis(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
-        assert!(stderr(&o).starts_with("error: "), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).starts_with("error: "),
+            "{args:?}: {}",
+            stderr(&o)
+        );
         assert!(!out.exists(), "{args:?} left a file");
     }
 }
@@ -115,9 +172,26 @@ fn exr_holds_radiance_with_the_background_and_one_minus_transmittance() {
     let mesh = slab(dir.path());
     let out = dir.path().join("slab.exr");
     let o = tetvis(&[
-        "render", &mesh, "--field", "rho", "--glow", "0.6,0.3,0.9", "--absorb", "1.5",
-        "--eye", "1,1,5", "--look-at", "1,1,0", "--ortho", "1.6", "--size", "4x3",
-        "--background", "0.1,0.2,0.3", "-o", out.to_str().expect("utf-8"),
+        "render",
+        &mesh,
+        "--field",
+        "rho",
+        "--glow",
+        "0.6,0.3,0.9",
+        "--absorb",
+        "1.5",
+        "--eye",
+        "1,1,5",
+        "--look-at",
+        "1,1,0",
+        "--ortho",
+        "1.6",
+        "--size",
+        "4x3",
+        "--background",
+        "0.1,0.2,0.3",
+        "-o",
+        out.to_str().expect("utf-8"),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (w, h, px) = tetvis::render::image::Image::read_exr(&out).expect("our EXR reads back");
@@ -129,5 +203,43 @@ fn exr_holds_radiance_with_the_background_and_one_minus_transmittance() {
             assert!((f64::from(p[k]) - i).abs() < 1e-6, "{p:?}");
         }
         assert!((f64::from(p[3]) - (1.0 - t)).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn a_paraview_preset_renders_and_stdout_stays_empty() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mesh = slab(dir.path());
+    let out = dir.path().join("tf.png");
+    let preset = fixture("render/presets/rgb_with_opacity.json");
+    let o = tetvis(&[
+        "render",
+        &mesh,
+        "--field",
+        "rho",
+        "--tf",
+        preset.to_str().expect("utf-8"),
+        "--size",
+        "16x16",
+        "-o",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).is_empty());
+    let (w, _, _) = png_pixels(&out);
+    assert_eq!(w, 16);
+    // A preset that is not there, or not a preset, is bad input.
+    for bad in ["/no/such.json", mesh.as_str()] {
+        let o = tetvis(&[
+            "render",
+            &mesh,
+            "--field",
+            "rho",
+            "--tf",
+            bad,
+            "-o",
+            out.to_str().expect("utf-8"),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     }
 }

@@ -80,7 +80,12 @@ impl Camera {
         height: u32,
     ) -> Result<Self, RenderError> {
         let bad = |m: String| Err(RenderError::BadCamera(m));
-        if eye.iter().chain(&look_at).chain(&up).any(|v| !v.is_finite()) {
+        if eye
+            .iter()
+            .chain(&look_at)
+            .chain(&up)
+            .any(|v| !v.is_finite())
+        {
             return bad("eye, look-at and up must be finite".into());
         }
         if width == 0 || height == 0 {
@@ -102,7 +107,9 @@ impl Camera {
         let pixel = match projection {
             Projection::Perspective { fov_deg } => {
                 if !(fov_deg > 0.0 && fov_deg < 180.0) {
-                    return bad(format!("field of view {fov_deg} is not in (0, 180) degrees"));
+                    return bad(format!(
+                        "field of view {fov_deg} is not in (0, 180) degrees"
+                    ));
                 }
                 2.0 * (fov_deg.to_radians() / 2.0).tan() / f64::from(height)
             }
@@ -146,7 +153,11 @@ impl Camera {
         let dir = scale(AUTO_VIEW_FROM, 1.0 / norm(AUTO_VIEW_FROM));
         let fov: f64 = 30.0;
         let dist = r / (fov.to_radians() / 2.0).sin();
-        let eye = [c[0] + dist * dir[0], c[1] + dist * dir[1], c[2] + dist * dir[2]];
+        let eye = [
+            c[0] + dist * dir[0],
+            c[1] + dist * dir[1],
+            c[2] + dist * dir[2],
+        ];
         let projection = if perspective {
             Projection::Perspective { fov_deg: fov }
         } else {
@@ -305,9 +316,25 @@ mod tests {
         assert!(Camera::new(o, o, up, persp, 8, 8).is_err());
         assert!(Camera::new([0.0, 5.0, 0.0], o, up, persp, 8, 8).is_err());
         assert!(Camera::new([0.0, 0.0, 5.0], o, up, persp, 0, 8).is_err());
-        assert!(Camera::new([0.0, 0.0, 5.0], o, up, Projection::Perspective { fov_deg: 180.0 }, 8, 8).is_err());
+        assert!(Camera::new(
+            [0.0, 0.0, 5.0],
+            o,
+            up,
+            Projection::Perspective { fov_deg: 180.0 },
+            8,
+            8
+        )
+        .is_err());
         assert!(Camera::new([f64::NAN, 0.0, 5.0], o, up, persp, 8, 8).is_err());
-        assert!(Camera::new([0.0, 0.0, 5.0], o, up, Projection::Orthographic { height: 0.0 }, 8, 8).is_err());
+        assert!(Camera::new(
+            [0.0, 0.0, 5.0],
+            o,
+            up,
+            Projection::Orthographic { height: 0.0 },
+            8,
+            8
+        )
+        .is_err());
     }
 
     #[test]

@@ -350,7 +350,8 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// d·(v×w), the rounding order of the orient3d filter (so its static bound applies).
 #[inline(always)]
 fn det(d: [f64; 3], v: [f64; 3], w: [f64; 3]) -> f64 {
-    d[0] * (v[1] * w[2] - v[2] * w[1]) + d[1] * (v[2] * w[0] - v[0] * w[2])
+    d[0] * (v[1] * w[2] - v[2] * w[1])
+        + d[1] * (v[2] * w[0] - v[0] * w[2])
         + d[2] * (v[0] * w[1] - v[1] * w[0])
 }
 
@@ -385,7 +386,15 @@ impl Ray {
     /// coordinates va, vb: the float value when the bound certifies it, else a value of
     /// the exact (perturbed) sign.
     #[inline(always)]
-    fn side(&self, frame: &Frame<'_>, a: u32, va: [f64; 3], b: u32, vb: [f64; 3], fallbacks: &mut u64) -> f64 {
+    fn side(
+        &self,
+        frame: &Frame<'_>,
+        a: u32,
+        va: [f64; 3],
+        b: u32,
+        vb: [f64; 3],
+        fallbacks: &mut u64,
+    ) -> f64 {
         self.certify(frame, a, b, det(self.d, va, vb), fallbacks)
     }
 
@@ -694,8 +703,16 @@ struct V {
 #[inline(always)]
 fn vertex(frame: &Frame<'_>, ray: &Ray, id: u32) -> V {
     let i = id as usize;
-    let so = if frame.so_cell { 0.0 } else { f64::from(frame.so[i]) };
-    let sc = if frame.sc_cell { 0.0 } else { f64::from(frame.sc[i]) };
+    let so = if frame.so_cell {
+        0.0
+    } else {
+        f64::from(frame.so[i])
+    };
+    let sc = if frame.sc_cell {
+        0.0
+    } else {
+        f64::from(frame.sc[i])
+    };
     let (k, l, piece) = if frame.fast {
         let o = frame.integ.vertex_optics(so, sc).unwrap_or_default();
         (o.kappa, o.lum, o.piece)
@@ -790,10 +807,8 @@ fn walk(frame: &Frame<'_>, ray: &Ray, entry: &Entry, acc: &mut Accum, stats: &mu
         let (e1, e2) = (NEXT[e + 1], NEXT[e + 2]);
         let opp = x[e].id;
         // One transfer-function piece over the whole cell: κ and L blend exactly.
-        let one_piece = frame.fast
-            && x[0].piece == v.piece
-            && x[1].piece == v.piece
-            && x[2].piece == v.piece;
+        let one_piece =
+            frame.fast && x[0].piece == v.piece && x[1].piece == v.piece && x[2].piece == v.piece;
         // The exit face is the triple with x_e replaced by v: read cyclically from e it is
         // (v, x_e1, x_e2), whose edge values are (v,x_e1) = sv[e1], (x_e1,x_e2) = tt[e]
         // (unchanged) and (x_e2,v) = −sv[e2].
@@ -818,7 +833,9 @@ fn walk(frame: &Frame<'_>, ray: &Ray, entry: &Entry, acc: &mut Accum, stats: &mu
             }
         }
         // The neighbour across the exit face: the local index of the opposite vertex.
-        let k = usize::from(cv[1] == opp) | usize::from(cv[2] == opp) * 2 | usize::from(cv[3] == opp) * 3;
+        let k = usize::from(cv[1] == opp)
+            + 2 * usize::from(cv[2] == opp)
+            + 3 * usize::from(cv[3] == opp);
         let n = frame.adj[4 * cell as usize + k];
         if n == NO_NEIGHBOR {
             break;

@@ -82,7 +82,12 @@ fn linear_rho(p: [f64; 3]) -> f64 {
     0.3 + p[0] + 2.0 * p[1] + 0.5 * p[2]
 }
 
-fn draw(mesh: &TetMesh, cam: &Camera, sampling: Sampling, min_t: f64) -> (Vec<[f32; 4]>, tetvis_render::RenderStats) {
+fn draw(
+    mesh: &TetMesh,
+    cam: &Camera,
+    sampling: Sampling,
+    min_t: f64,
+) -> (Vec<[f32; 4]>, tetvis_render::RenderStats) {
     let scene = Scene {
         mesh,
         mapping: Mapping::constant("rho", GLOW, ABSORB).expect("mapping"),
@@ -210,7 +215,12 @@ fn globally_linear_density_gives_one_image_for_every_tetrahedralization() {
         assert!(e < 1e-6, "against the cellwise oracle: {e}");
     }
     let mut worst = 0.0f64;
-    for (a, b) in imgs[0].0.iter().zip(&imgs[1].0).chain(imgs[0].0.iter().zip(&imgs[2].0)) {
+    for (a, b) in imgs[0]
+        .0
+        .iter()
+        .zip(&imgs[1].0)
+        .chain(imgs[0].0.iter().zip(&imgs[2].0))
+    {
         for k in 0..4 {
             worst = worst.max((a[k] - b[k]).abs().into());
         }
@@ -238,7 +248,10 @@ fn constant_density_ball_follows_the_chord() {
         pts.push([0.5 * r * th.cos(), 0.5 * y, 0.5 * r * th.sin()]);
     }
     let pts: Vec<[f64; 3]> = pts.into_iter().map(|p| p.map(|x| x + 0.5)).collect();
-    let mesh = with_field(triangulate(&pts, &Options::DEFAULT).expect("points").mesh, |_| 1.0);
+    let mesh = with_field(
+        triangulate(&pts, &Options::DEFAULT).expect("points").mesh,
+        |_| 1.0,
+    );
     let cam = Camera::new(
         [0.5, 0.5, 3.0],
         [0.5, 0.5, 0.5],
@@ -263,7 +276,12 @@ fn constant_density_ball_follows_the_chord() {
             let chord = 2.0 * (0.25 - d2).sqrt();
             let o = oracle_pixel(chord);
             let px = img[(j * 24 + i) as usize];
-            assert!((f64::from(px[3]) - o[3]).abs() < 0.02, "{i},{j}: {} vs {}", px[3], o[3]);
+            assert!(
+                (f64::from(px[3]) - o[3]).abs() < 0.02,
+                "{i},{j}: {} vs {}",
+                px[3],
+                o[3]
+            );
         }
     }
 }
@@ -326,7 +344,10 @@ fn rays_along_edges_and_through_vertices_never_leak_or_loop() {
     for cam in [axis, diag] {
         let (img, stats) = draw(&mesh, &cam, Sampling::Faces, 0.0);
         assert_eq!(stats.rays.degenerate_rays, 0);
-        assert!(stats.rays.exact_fallbacks > 0, "the test must reach the ties");
+        assert!(
+            stats.rays.exact_fallbacks > 0,
+            "the test must reach the ties"
+        );
         // A ray along the box's boundary belongs to the inside or the outside, as the
         // perturbation decides: it must equal the oracle for a ray moved off one way or
         // the other. Every other ray equals both.
@@ -395,7 +416,10 @@ fn even_sampling_converges_at_first_order_or_better() {
     let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
     let mean = orders.iter().sum::<f64>() / orders.len() as f64;
     assert!(errs[4] < errs[0] / 8.0, "{errs:?}");
-    assert!(mean > 0.9, "observed order {mean} ({orders:?}, errors {errs:?})");
+    assert!(
+        mean > 0.9,
+        "observed order {mean} ({orders:?}, errors {errs:?})"
+    );
 }
 
 #[test]
@@ -412,7 +436,11 @@ fn images_are_the_same_bits_at_any_thread_count() {
         .build()
         .expect("pool")
         .install(|| draw(&mesh, &cam, Sampling::Faces, 1e-4).0);
-    let bits = |v: &[[f32; 4]]| v.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+    let bits = |v: &[[f32; 4]]| {
+        v.iter()
+            .flat_map(|p| p.map(f32::to_bits))
+            .collect::<Vec<_>>()
+    };
     assert_eq!(bits(&one), bits(&three));
 }
 
@@ -432,7 +460,6 @@ fn early_termination_stays_within_its_bound() {
     }
 }
 
-
 #[test]
 fn cells_without_density_are_walked_through_but_not_integrated() {
     // Density zero in the lower half: those cells add nothing, and the image equals the
@@ -446,7 +473,13 @@ fn cells_without_density_are_walked_through_but_not_integrated() {
 
 /// The cells a ray meets (t ≥ 0), clipped one by one, sorted by depth: (t0, t1, values at
 /// both ends of the named point fields).
-fn oracle_segments(mesh: &TetMesh, cam: &Camera, i: u32, j: u32, fields: &[&str]) -> Vec<(f64, f64, Vec<[f64; 2]>)> {
+fn oracle_segments(
+    mesh: &TetMesh,
+    cam: &Camera,
+    i: u32,
+    j: u32,
+    fields: &[&str],
+) -> Vec<(f64, f64, Vec<[f64; 2]>)> {
     let (p, q) = cam.ray(i, j);
     let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
     let p = [p[0] + 0.7e-9, p[1] + 0.3e-9, p[2] + 0.1e-9];
@@ -460,7 +493,11 @@ fn oracle_segments(mesh: &TetMesh, cam: &Camera, i: u32, j: u32, fields: &[&str]
             let [a, b, cc] = f.map(|k| x[k]);
             let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
             let v = [cc[0] - a[0], cc[1] - a[1], cc[2] - a[2]];
-            let nrm = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+            let nrm = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
             let num = -(nrm[0] * (p[0] - a[0]) + nrm[1] * (p[1] - a[1]) + nrm[2] * (p[2] - a[2]));
             let den = nrm[0] * dir[0] + nrm[1] * dir[1] + nrm[2] * dir[2];
             if den == 0.0 {
@@ -488,7 +525,11 @@ fn oracle_segments(mesh: &TetMesh, cam: &Camera, i: u32, j: u32, fields: &[&str]
                 })
                 .sum::<f64>()
         };
-        out.push((t0, t1, fields.iter().map(|n| [at(t0, n), at(t1, n)]).collect()));
+        out.push((
+            t0,
+            t1,
+            fields.iter().map(|n| [at(t0, n), at(t1, n)]).collect(),
+        ));
     }
     out.sort_by(|a, b| a.0.total_cmp(&b.0));
     out
@@ -499,29 +540,51 @@ fn transfer_functions_with_a_colour_field_match_a_cellwise_front_to_back_oracle(
     use tetvis_render::optics::{Segment, SegmentIntegrator};
     use tetvis_render::tf::{Material, Pwl};
     let mut mesh = with_field(carved(1200, 21, torus), |p| p[0] + 0.5 * p[2]);
-    let col: Vec<f32> = mesh.points().iter().map(|p| (p[1] * 2.0 - 0.3) as f32).collect();
-    mesh.insert_point_field(Field::scalar("t", col).expect("field")).expect("length");
+    let col: Vec<f32> = mesh
+        .points()
+        .iter()
+        .map(|p| (p[1] * 2.0 - 0.3) as f32)
+        .collect();
+    mesh.insert_point_field(Field::scalar("t", col).expect("field"))
+        .expect("length");
     let color = Pwl::new(
         vec![0.0, 0.4, 0.7, 1.5],
-        vec![[0.1, 0.2, 0.9], [0.9, 0.9, 0.2], [1.0, 0.3, 0.1], [0.2, 1.0, 0.4]],
+        vec![
+            [0.1, 0.2, 0.9],
+            [0.9, 0.9, 0.2],
+            [1.0, 0.3, 0.1],
+            [0.2, 1.0, 0.4],
+        ],
     )
     .expect("tf");
     let opacity = Pwl::new(vec![0.2, 0.5, 0.8, 1.1], vec![[0.0], [1.0], [0.3], [0.9]]).expect("tf");
-    let material = Material::Transfer { color, opacity, absorb: 6.0 };
+    let material = Material::Transfer {
+        color,
+        opacity,
+        absorb: 6.0,
+    };
     let mut mapping = Mapping::constant("rho", [1.0; 3], 1.0).expect("mapping");
     mapping.material = material.clone();
     mapping.color_field = Some("t".into());
     mapping.rescale = tetvis_render::mapping::Rescale::Fixed;
-    let scene = Scene { mesh: &mesh, mapping, background: [0.0; 3] };
+    let scene = Scene {
+        mesh: &mesh,
+        mapping,
+        background: [0.0; 3],
+    };
     let cam = persp([0.5, 2.2, 1.6], [0.5, 0.5, 0.5], 14);
     for integration in [Integration::Exact, Integration::PsiTable] {
         let opts = RenderOptions {
-            method: Method::RayCast { sampling: Sampling::Faces, integration },
+            method: Method::RayCast {
+                sampling: Sampling::Faces,
+                integration,
+            },
             min_transmittance: 0.0,
         };
         let (img, stats) = render(&scene, &cam, &opts).expect("render");
         assert_eq!(stats.rays.degenerate_rays, 0);
-        let integ = SegmentIntegrator::new(&material, integration, false, [0.0, 1.0], 2.0).expect("integrator");
+        let integ = SegmentIntegrator::new(&material, integration, false, [0.0, 1.0], 2.0)
+            .expect("integrator");
         let mut worst = 0.0f64;
         for j in 0..14 {
             for i in 0..14 {
@@ -530,8 +593,8 @@ fn transfer_functions_with_a_colour_field_match_a_cellwise_front_to_back_oracle(
                     acc = acc.then(integ.segment(v[0], v[1], t1 - t0));
                 }
                 let px = img.pixels()[(j * 14 + i) as usize];
-                for k in 0..3 {
-                    worst = worst.max((f64::from(px[k]) - acc.emitted[k]).abs());
+                for (p, e) in px.iter().zip(acc.emitted) {
+                    worst = worst.max((f64::from(*p) - e).abs());
                 }
                 worst = worst.max((f64::from(px[3]) - (1.0 - acc.transmittance)).abs());
             }

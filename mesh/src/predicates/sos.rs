@@ -131,7 +131,9 @@ fn coefficient_sign(q: &[[f64; 3]; 4], t: &Term) -> i32 {
     for &(r, k) in &t.entries[..n] {
         target[r as usize] = 1 + k as usize;
     }
-    let free: Vec<usize> = std::iter::once(0).chain(cols.iter().map(|k| 1 + k)).collect();
+    let free: Vec<usize> = std::iter::once(0)
+        .chain(cols.iter().map(|k| 1 + k))
+        .collect();
     for (r, c) in rows.iter().zip(&free) {
         target[*r] = *c;
     }
@@ -206,7 +208,9 @@ mod tests {
         (0..n)
             .map(|_| {
                 std::array::from_fn(|_| {
-                    s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    s = s
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
                     ((s >> 33) % 3) as f64
                 })
             })
@@ -264,7 +268,8 @@ mod tests {
                                 .map(|i| {
                                     let rest: Vec<usize> =
                                         ids.iter().copied().filter(|&x| x != ids[i]).collect();
-                                    let p = [pts[rest[0]], pts[rest[1]], pts[rest[2]], pts[rest[3]]];
+                                    let p =
+                                        [pts[rest[0]], pts[rest[1]], pts[rest[2]], pts[rest[3]]];
                                     let r = [rest[0], rest[1], rest[2], rest[3]].map(|x| x as u64);
                                     let v = sign(orient3d_sos(p, r));
                                     if i % 2 == 0 {

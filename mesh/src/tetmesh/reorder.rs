@@ -175,7 +175,11 @@ mod tests {
         let mut mesh = triangulate(&samples::uniform(500, 3), &Options::DEFAULT)
             .expect("points")
             .mesh;
-        let f: Vec<f32> = mesh.points().iter().map(|p| (p[0] + 2.0 * p[1]) as f32).collect();
+        let f: Vec<f32> = mesh
+            .points()
+            .iter()
+            .map(|p| (p[0] + 2.0 * p[1]) as f32)
+            .collect();
         mesh.insert_point_field(Field::scalar("f", f).expect("field"))
             .expect("length");
         let g: Vec<f32> = (0..mesh.num_cells()).map(|c| c as f32).collect();
@@ -188,7 +192,11 @@ mod tests {
             assert_eq!(after.points()[n], before.points()[o as usize]);
             assert_eq!(
                 after.point_data().get("f").expect("f").scalar_at(n),
-                before.point_data().get("f").expect("f").scalar_at(o as usize)
+                before
+                    .point_data()
+                    .get("f")
+                    .expect("f")
+                    .scalar_at(o as usize)
             );
         }
         for (n, &o) in r.cells.iter().enumerate() {

@@ -378,7 +378,10 @@ impl SegmentIntegrator {
     /// Whether [`Self::vertex_optics`] gives values.
     #[must_use]
     pub fn has_vertex_optics(&self) -> bool {
-        matches!(self.model, Model::Exact(_) | Model::Psi(..) | Model::Moreland(..))
+        matches!(
+            self.model,
+            Model::Exact(_) | Model::Psi(..) | Model::Moreland(..)
+        )
     }
 
     /// The integral of one piece along which κ and L are linear, from (`l_f`, `kappa_f`) at

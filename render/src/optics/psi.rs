@@ -440,19 +440,28 @@ mod tests {
         // Random thin pieces across the three degree tiers and their boundaries.
         let mut seed = 7u64;
         let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
         let mut worst = 0.0f64;
         for i in 0..20_000 {
             let s = match i % 4 {
                 0 => 10f64.powf(-14.0 * next()),
-                1 => [0.02, 0.05, 0.1, 0.25][(next() * 4.0) as usize % 4] * (1.0 + 1e-9 * (next() - 0.5)),
+                1 => {
+                    [0.02, 0.05, 0.1, 0.25][(next() * 4.0) as usize % 4]
+                        * (1.0 + 1e-9 * (next() - 0.5))
+                }
                 2 => 0.3 * next(),
                 _ => next(),
             };
             // κ_f, κ_b ≥ 0 with max(a, a + 2b) = s.
-            let (kf, kb) = if next() < 0.5 { (s, s * next()) } else { (s * next(), s) };
+            let (kf, kb) = if next() < 0.5 {
+                (s, s * next())
+            } else {
+                (s * next(), s)
+            };
             let (a, b) = (kf, 0.5 * (kb - kf));
             let Some(t) = thin_one_minus_psi(a, b) else {
                 panic!("({a}, {b}) is thin");
@@ -470,8 +479,18 @@ mod tests {
 
     /// ∫₀¹ −expm1(−(au + bu²)) du by composite 8-point Gauss–Legendre on 8 panels.
     fn gauss_one_minus_psi(a: f64, b: f64) -> f64 {
-        const X: [f64; 4] = [0.183_434_642_495_649_8, 0.525_532_409_916_329, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
-        const W: [f64; 4] = [0.362_683_783_378_362, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
+        const X: [f64; 4] = [
+            0.183_434_642_495_649_8,
+            0.525_532_409_916_329,
+            0.796_666_477_413_626_7,
+            0.960_289_856_497_536_3,
+        ];
+        const W: [f64; 4] = [
+            0.362_683_783_378_362,
+            0.313_706_645_877_887_3,
+            0.222_381_034_453_374_5,
+            0.101_228_536_290_376_3,
+        ];
         let mut sum = 0.0;
         for p in 0..8 {
             let (lo, h) = (p as f64 / 8.0, 1.0 / 8.0);
@@ -483,5 +502,4 @@ mod tests {
         }
         sum
     }
-
 }
