@@ -116,6 +116,11 @@ struct Frame<'a> {
     integ: &'a SegmentIntegrator,
     /// Interpolate κ and L (not only scalars) and integrate one-piece cells directly.
     fast: bool,
+    /// The colour scalar is the opacity scalar (one field read, not two).
+    same_scalar: bool,
+    /// On the fast path: each vertex's extinction and luminance (f32, like the fields they
+    /// come from) and its transfer-function piece.
+    vopt: Vec<([f32; 4], u32)>,
     /// Bit c set: cell c has zero extinction and glow (skip its integral).
     empty: Vec<u64>,
     bound: f64,
@@ -183,6 +188,24 @@ pub(crate) fn raycast(
         return Ok(RayStats::default());
     };
     let empty = empty_cells(mesh, so, so_cell, integ);
+    let fast = integ.has_vertex_optics()
+        && !so_cell
+        && !sc_cell
+        && matches!(sampling, Sampling::Faces);
+    let vopt: Vec<([f32; 4], u32)> = if fast {
+        so.par_iter()
+            .zip(sc.par_iter())
+            .map(|(&o, &c)| {
+                let v = integ
+                    .vertex_optics(f64::from(o), f64::from(c))
+                    .unwrap_or_default();
+                let f = |x: f64| x as f32;
+                ([f(v.kappa), f(v.lum[0]), f(v.lum[1]), f(v.lum[2])], v.piece)
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     let (bound, clip) = frame_bound(camera, &bounds);
     let frame = Frame {
         points: mesh.points(),
@@ -193,10 +216,12 @@ pub(crate) fn raycast(
         so_cell,
         sc_cell,
         integ,
-        fast: integ.has_vertex_optics()
-            && !so_cell
+        fast,
+        same_scalar: !so_cell
             && !sc_cell
-            && matches!(sampling, Sampling::Faces),
+            && std::ptr::eq(so.as_ptr(), sc.as_ptr())
+            && so.len() == sc.len(),
+        vopt,
         empty,
         bound,
         camera,
@@ -610,6 +635,8 @@ fn render_tile(
     }
     hits.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.t.total_cmp(&y.1.t)));
     let mut out = vec![[0.0f32; 4]; (tw * th) as usize];
+    // The pixels' runs of entries.
+    let mut runs: Vec<(u32, usize, usize)> = Vec::new();
     let mut s = 0;
     while s < hits.len() {
         let k = hits[s].0;
@@ -617,22 +644,44 @@ fn render_tile(
         while e < hits.len() && hits[e].0 == k {
             e += 1;
         }
-        let ray = &rays[k as usize];
-        stats.rays_hit += 1;
-        let mut acc = Accum::new();
-        for (_, entry) in &hits[s..e] {
-            stats.entries += 1;
-            walk(frame, ray, entry, &mut acc, &mut stats);
-            if acc.done {
-                break;
+        runs.push((k, s, e));
+        s = e;
+    }
+    stats.rays_hit += runs.len() as u64;
+    // Interleave a few rays, one cell each in turn: their walks are independent chains of
+    // dependent loads, which the processor then overlaps.
+    const LANES: usize = 4;
+    let mut lanes: [Option<Tracer<'_>>; LANES] = [None, None, None, None];
+    let mut queue = runs.iter();
+    loop {
+        let mut active = false;
+        for lane in &mut lanes {
+            if lane.is_none() {
+                if let Some(&(k, s, e)) = queue.next() {
+                    *lane = Some(Tracer {
+                        pixel: k,
+                        entries: &hits[s..e],
+                        next: 0,
+                        walk: None,
+                        acc: Accum::new(),
+                    });
+                }
+            }
+            let Some(t) = lane else { continue };
+            active = true;
+            if !t.advance(frame, &rays[t.pixel as usize], &mut stats) {
+                let acc = &t.acc;
+                if acc.done && acc.t < frame.min_t {
+                    stats.terminated_early += 1;
+                }
+                let a = 1.0 - acc.t;
+                out[t.pixel as usize] = [acc.e[0] as f32, acc.e[1] as f32, acc.e[2] as f32, a as f32];
+                *lane = None;
             }
         }
-        if acc.done && acc.t < frame.min_t {
-            stats.terminated_early += 1;
+        if !active {
+            break;
         }
-        let a = 1.0 - acc.t;
-        out[k as usize] = [acc.e[0] as f32, acc.e[1] as f32, acc.e[2] as f32, a as f32];
-        s = e;
     }
     (out, stats)
 }
@@ -690,66 +739,76 @@ impl P {
     }
 }
 
-/// A vertex of the current entry face: id, coordinates relative to the ray start, field
-/// values, and the transfer-function piece its scalars lie in (0 off the fast path).
+/// A vertex of the current entry face: id, coordinates relative to the ray start, depth
+/// along the ray, field values, and the transfer-function piece its scalars lie in (0 off
+/// the fast path).
 #[derive(Copy, Clone)]
 struct V {
     id: u32,
     piece: u32,
     x: [f64; 3],
+    t: f64,
     f: P,
 }
 
 #[inline(always)]
 fn vertex(frame: &Frame<'_>, ray: &Ray, id: u32) -> V {
     let i = id as usize;
-    let so = if frame.so_cell {
-        0.0
-    } else {
-        f64::from(frame.so[i])
-    };
-    let sc = if frame.sc_cell {
+    let so = if frame.so_cell { 0.0 } else { f64::from(frame.so[i]) };
+    let sc = if frame.same_scalar {
+        so
+    } else if frame.sc_cell {
         0.0
     } else {
         f64::from(frame.sc[i])
     };
     let (k, l, piece) = if frame.fast {
-        let o = frame.integ.vertex_optics(so, sc).unwrap_or_default();
-        (o.kappa, o.lum, o.piece)
+        let ([k, r, g, b], piece) = frame.vopt[i];
+        (f64::from(k), [f64::from(r), f64::from(g), f64::from(b)], piece)
     } else {
         (0.0, [0.0; 3], 0)
     };
+    let x = sub(frame.points[i], ray.p);
     V {
         id,
         piece,
-        x: sub(frame.points[i], ray.p),
+        x,
+        t: dot(x, ray.dir),
         f: P { so, sc, k, l },
     }
 }
 
-/// The point with barycentric weights w on the triple x: its depth and field values.
+/// Barycentric weights w normalised (a zero sum, only for a degenerate face, gives the
+/// centroid).
 #[inline(always)]
-fn blend(frame: &Frame<'_>, ray: &Ray, w: [f64; 3], x: &[V; 3]) -> (f64, P) {
+fn normalise(w: [f64; 3]) -> [f64; 3] {
     let s = w[0] + w[1] + w[2];
-    let (wa, wb, wc) = if s > 0.0 {
+    if s > 0.0 {
         let inv = 1.0 / s;
-        (w[0] * inv, w[1] * inv, w[2] * inv)
+        [w[0] * inv, w[1] * inv, w[2] * inv]
     } else {
-        (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0)
-    };
-    let p: [f64; 3] = std::array::from_fn(|k| wa * x[0].x[k] + wb * x[1].x[k] + wc * x[2].x[k]);
-    let t = p[0] * ray.dir[0] + p[1] * ray.dir[1] + p[2] * ray.dir[2];
-    let mix = |f: fn(&P) -> f64| wa * f(&x[0].f) + wb * f(&x[1].f) + wc * f(&x[2].f);
-    let mut out = P {
-        so: mix(|p| p.so),
-        sc: mix(|p| p.sc),
-        ..P::default()
-    };
-    if frame.fast {
-        out.k = mix(|p| p.k);
-        out.l = std::array::from_fn(|c| wa * x[0].f.l[c] + wb * x[1].f.l[c] + wc * x[2].f.l[c]);
+        [1.0 / 3.0; 3]
     }
-    (t, out)
+}
+
+/// The depth of the point with normalised weights w on the triple x.
+#[inline(always)]
+fn depth(w: &[f64; 3], x: &[V; 3]) -> f64 {
+    w[0] * x[0].t + w[1] * x[1].t + w[2] * x[2].t
+}
+
+/// The scalars at the point with normalised weights w on the triple x (into `f`).
+#[inline(always)]
+fn blend_scalars(w: &[f64; 3], x: &[V; 3], f: &mut P) {
+    f.so = w[0] * x[0].f.so + w[1] * x[1].f.so + w[2] * x[2].f.so;
+    f.sc = w[0] * x[0].f.sc + w[1] * x[1].f.sc + w[2] * x[2].f.sc;
+}
+
+/// Extinction and luminance at the point with normalised weights w on the triple x.
+#[inline(always)]
+fn blend_optics(w: &[f64; 3], x: &[V; 3], f: &mut P) {
+    f.k = w[0] * x[0].f.k + w[1] * x[1].f.k + w[2] * x[2].f.k;
+    f.l = std::array::from_fn(|c| w[0] * x[0].f.l[c] + w[1] * x[1].f.l[c] + w[2] * x[2].f.l[c]);
 }
 
 /// The exit face for the sign pattern of (v, x0), (v, x1), (v, x2) (bit i set when
@@ -759,38 +818,77 @@ fn blend(frame: &Frame<'_>, ray: &Ray, w: [f64; 3], x: &[V; 3]) -> (f64, P) {
 const EXIT: [u8; 8] = [3, 2, 0, 0, 1, 2, 1, 3];
 const NEXT: [usize; 5] = [0, 1, 2, 0, 1];
 
-/// Walks from one boundary entry until the ray leaves the mesh (or is done).
+/// One walk in progress: from a boundary entry until the ray leaves the mesh (or is done).
 ///
 /// State: the entry face as a triple x (edge signs positive in the order x0 → x1 → x2)
 /// and `tt[i]`, the edge value of the edge *not* containing x_i, which is also the
-/// barycentric weight of x_i at the point where the ray crosses the face.
-fn walk(frame: &Frame<'_>, ray: &Ray, entry: &Entry, acc: &mut Accum, stats: &mut RayStats) {
-    let mut x = entry.tri.map(|id| vertex(frame, ray, id));
-    let [s01, s12, s20] = entry.dets;
-    let mut tt = [s12, s20, s01];
-    let (mut t_in, mut f_in) = blend(frame, ray, tt, &x);
-    let mut cell = entry.cell;
-    let mut steps = 0u64;
-    loop {
-        steps += 1;
-        if steps > frame.max_steps {
-            stats.degenerate_rays += 1;
-            break;
+/// barycentric weight of x_i at the point where the ray crosses the face. A walk is
+/// advanced one cell at a time ([`Walk::step`]) so that a thread can interleave several
+/// rays and overlap their memory latencies; each ray's arithmetic is the same in any
+/// interleaving, so the image does not depend on it.
+struct Walk {
+    x: [V; 3],
+    tt: [f64; 3],
+    t_in: f64,
+    f_in: P,
+    /// Whether `f_in` holds the scalars (so, sc) and the optics (κ, L) at the entry point:
+    /// each is blended only when a cell needs it (cells within one transfer-function piece
+    /// need only the optics, the others only the scalars).
+    scalars_in: bool,
+    optics_in: bool,
+    cell: u32,
+    steps: u64,
+}
+
+impl Walk {
+    fn new(frame: &Frame<'_>, ray: &Ray, entry: &Entry) -> Self {
+        let x = entry.tri.map(|id| vertex(frame, ray, id));
+        let [s01, s12, s20] = entry.dets;
+        let tt = [s12, s20, s01];
+        let w = normalise(tt);
+        let mut f_in = P::default();
+        blend_scalars(&w, &x, &mut f_in);
+        if frame.fast {
+            blend_optics(&w, &x, &mut f_in);
         }
+        Self {
+            t_in: depth(&w, &x),
+            x,
+            tt,
+            f_in,
+            scalars_in: true,
+            optics_in: frame.fast,
+            cell: entry.cell,
+            steps: 0,
+        }
+    }
+
+    /// Crosses one cell; `false` once the walk is over (the ray left the mesh, is done, or
+    /// met an inconsistent cell).
+    #[inline(always)]
+    fn step(&mut self, frame: &Frame<'_>, ray: &Ray, acc: &mut Accum, stats: &mut RayStats) -> bool {
+        self.steps += 1;
+        stats.steps += 1;
+        if self.steps > frame.max_steps {
+            stats.degenerate_rays += 1;
+            return false;
+        }
+        let cell = self.cell;
         let cv = frame.cells[cell as usize];
         let vid = cv[0]
             .wrapping_add(cv[1])
             .wrapping_add(cv[2])
             .wrapping_add(cv[3])
-            .wrapping_sub(x[0].id)
-            .wrapping_sub(x[1].id)
-            .wrapping_sub(x[2].id);
+            .wrapping_sub(self.x[0].id)
+            .wrapping_sub(self.x[1].id)
+            .wrapping_sub(self.x[2].id);
         let v = vertex(frame, ray, vid);
         // orient3d(p, q, v, x_i) = d·(v × x_i) = x_i·(d × v): one cross product for the
         // three edges. The static bound covers this order of evaluation too (it is the
         // same determinant of the same three difference vectors, rows permuted).
         let dv = cross(ray.d, v.x);
         let f = &mut stats.exact_fallbacks;
+        let x = &self.x;
         let sv = [
             ray.certify(frame, vid, x[0].id, dot(dv, x[0].x), f),
             ray.certify(frame, vid, x[1].id, dot(dv, x[1].x), f),
@@ -802,34 +900,48 @@ fn walk(frame: &Frame<'_>, ray: &Ray, entry: &Entry, acc: &mut Accum, stats: &mu
         let e = EXIT[code] as usize;
         if e == 3 {
             stats.degenerate_rays += 1;
-            break;
+            return false;
         }
         let (e1, e2) = (NEXT[e + 1], NEXT[e + 2]);
         let opp = x[e].id;
         // One transfer-function piece over the whole cell: κ and L blend exactly.
         let one_piece =
             frame.fast && x[0].piece == v.piece && x[1].piece == v.piece && x[2].piece == v.piece;
+        // Values at the entry that this cell needs and the previous one did not make.
+        if one_piece && !self.optics_in {
+            blend_optics(&normalise(self.tt), &self.x, &mut self.f_in);
+        }
+        if !one_piece && !self.scalars_in {
+            blend_scalars(&normalise(self.tt), &self.x, &mut self.f_in);
+        }
         // The exit face is the triple with x_e replaced by v: read cyclically from e it is
         // (v, x_e1, x_e2), whose edge values are (v,x_e1) = sv[e1], (x_e1,x_e2) = tt[e]
         // (unchanged) and (x_e2,v) = −sv[e2].
-        x[e] = v;
-        tt[e1] = -sv[e2];
-        tt[e2] = sv[e1];
-        let (t_out, mut f_out) = blend(frame, ray, tt, &x);
+        self.x[e] = v;
+        self.tt[e1] = -sv[e2];
+        self.tt[e2] = sv[e1];
+        let w = normalise(self.tt);
+        let t_out = depth(&w, &self.x);
+        let mut f_out = P::default();
+        if one_piece {
+            blend_optics(&w, &self.x, &mut f_out);
+        } else {
+            blend_scalars(&w, &self.x, &mut f_out);
+        }
         if frame.so_cell {
-            f_in.so = f64::from(frame.so[cell as usize]);
-            f_out.so = f_in.so;
+            self.f_in.so = f64::from(frame.so[cell as usize]);
+            f_out.so = self.f_in.so;
         }
         if frame.sc_cell {
-            f_in.sc = f64::from(frame.sc[cell as usize]);
-            f_out.sc = f_in.sc;
+            self.f_in.sc = f64::from(frame.sc[cell as usize]);
+            f_out.sc = self.f_in.sc;
         }
         let empty = frame.empty[(cell / 64) as usize] >> (cell % 64) & 1 == 1;
         if !empty && t_out > 0.0 {
-            integrate(frame, acc, [t_in, t_out], [f_in, f_out], one_piece);
+            integrate(frame, acc, [self.t_in, t_out], [self.f_in, f_out], one_piece);
             stats.segments += 1;
             if acc.done {
-                break;
+                return false;
             }
         }
         // The neighbour across the exit face: the local index of the opposite vertex.
@@ -838,13 +950,50 @@ fn walk(frame: &Frame<'_>, ray: &Ray, entry: &Entry, acc: &mut Accum, stats: &mu
             + 3 * usize::from(cv[3] == opp);
         let n = frame.adj[4 * cell as usize + k];
         if n == NO_NEIGHBOR {
-            break;
+            return false;
         }
-        cell = n;
-        t_in = t_out;
-        f_in = f_out;
+        self.cell = n;
+        self.t_in = t_out;
+        self.f_in = f_out;
+        self.scalars_in = !one_piece;
+        self.optics_in = one_piece;
+        true
     }
-    stats.steps += steps;
+}
+
+/// One pixel's ray in progress: its entries (sorted by depth), the walk under way, the
+/// accumulated radiance.
+struct Tracer<'h> {
+    pixel: u32,
+    entries: &'h [(u32, Entry)],
+    next: usize,
+    walk: Option<Walk>,
+    acc: Accum,
+}
+
+impl Tracer<'_> {
+    /// Advances by one cell (starting the next walk when one ends); `false` when the ray is
+    /// finished.
+    #[inline(always)]
+    fn advance(&mut self, frame: &Frame<'_>, ray: &Ray, stats: &mut RayStats) -> bool {
+        loop {
+            if let Some(w) = &mut self.walk {
+                if w.step(frame, ray, &mut self.acc, stats) {
+                    return true;
+                }
+                self.walk = None;
+                if self.acc.done {
+                    return false;
+                }
+            }
+            let Some((_, entry)) = self.entries.get(self.next) else {
+                return false;
+            };
+            self.next += 1;
+            stats.entries += 1;
+            self.walk = Some(Walk::new(frame, ray, entry));
+        }
+    }
 }
 
 /// Integrates the part of one cell's segment in front of the ray start. `one_piece`: the
