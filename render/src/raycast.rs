@@ -838,6 +838,7 @@ struct Walk {
     optics_in: bool,
     cell: u32,
     steps: u64,
+    segments: u64,
 }
 
 impl Walk {
@@ -860,6 +861,7 @@ impl Walk {
             optics_in: frame.fast,
             cell: entry.cell,
             steps: 0,
+            segments: 0,
         }
     }
 
@@ -868,7 +870,6 @@ impl Walk {
     #[inline(always)]
     fn step(&mut self, frame: &Frame<'_>, ray: &Ray, acc: &mut Accum, stats: &mut RayStats) -> bool {
         self.steps += 1;
-        stats.steps += 1;
         if self.steps > frame.max_steps {
             stats.degenerate_rays += 1;
             return false;
@@ -938,8 +939,8 @@ impl Walk {
         }
         let empty = frame.empty[(cell / 64) as usize] >> (cell % 64) & 1 == 1;
         if !empty && t_out > 0.0 {
-            integrate(frame, acc, [self.t_in, t_out], [self.f_in, f_out], one_piece);
-            stats.segments += 1;
+            integrate(frame, acc, [self.t_in, t_out], &self.f_in, &f_out, one_piece);
+            self.segments += 1;
             if acc.done {
                 return false;
             }
@@ -981,6 +982,8 @@ impl Tracer<'_> {
                 if w.step(frame, ray, &mut self.acc, stats) {
                     return true;
                 }
+                stats.steps += w.steps;
+                stats.segments += w.segments;
                 self.walk = None;
                 if self.acc.done {
                     return false;
@@ -999,16 +1002,17 @@ impl Tracer<'_> {
 /// Integrates the part of one cell's segment in front of the ray start. `one_piece`: the
 /// cell lies in one piece of the transfer functions, so the blended κ and L are exact.
 #[inline(always)]
-fn integrate(frame: &Frame<'_>, acc: &mut Accum, t: [f64; 2], f: [P; 2], one_piece: bool) {
+fn integrate(frame: &Frame<'_>, acc: &mut Accum, t: [f64; 2], f0: &P, f1: &P, one_piece: bool) {
     let (mut t0, t1) = (t[0], t[1]);
-    let mut f0 = f[0];
+    let clipped;
+    let mut f0 = f0;
     if t0 < 0.0 {
         // Only when the mesh reaches behind the start: begin at depth 0.
-        f0 = f0.lerp(&f[1], -t0 / (t1 - t0));
+        clipped = f0.lerp(f1, -t0 / (t1 - t0));
+        f0 = &clipped;
         t0 = 0.0;
     }
     let len = (t1 - t0).max(0.0);
-    let f1 = &f[1];
     match frame.sampling {
         Sampling::Faces => {
             let s = if one_piece {
