@@ -201,6 +201,8 @@ fn mesh_for(
             (mesh, format!("generated, seed {}", args.seed))
         }
     };
+    // As `tetvis render` does: ids do not matter to an image, locality does.
+    let (mesh, _) = mesh.into_spatial_order();
     let info = MeshInfo {
         name,
         shape: Some(shape),
