@@ -383,6 +383,9 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     let peak = peak_rss_bytes();
     if let Some(path) = &args.stats_json {
         let mut j = stats_json(&file, &stats, &cam, peak);
+        // The whole frame after loading: the renumbering and the render.
+        j["seconds"] = json!(prepare_seconds + stats.seconds);
+        j["render_seconds"] = json!(stats.seconds);
         j["prepare_seconds"] = json!(prepare_seconds);
         tetvis::mesh::io::write_atomic(path, |w| w.write_all(format!("{j:#}\n").as_bytes()))?;
     }

@@ -243,3 +243,34 @@ fn a_paraview_preset_renders_and_stdout_stays_empty() {
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     }
 }
+
+#[test]
+fn a_rectilinear_grid_renders_through_its_tetrahedralization() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("grid.png");
+    let grid = fixture("legacy/rg_ascii.vtk");
+    let stats = dir.path().join("s.json");
+    let o = tetvis(&[
+        "render",
+        grid.to_str().expect("utf-8"),
+        "--field",
+        "pid",
+        "--glow",
+        "0.05,0.05,0.05",
+        "--absorb",
+        "0.02",
+        "--size",
+        "24x24",
+        "--stats-json",
+        stats.to_str().expect("utf-8"),
+        "-o",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).expect("stats")).expect("json");
+    // 6 hexahedra, 6 tetrahedra each.
+    assert_eq!(j["cells"], 36);
+    assert!(j["rays"]["hit"].as_u64().expect("count") > 0);
+    assert_eq!(j["rays"]["degenerate"], 0);
+}

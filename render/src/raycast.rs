@@ -188,10 +188,8 @@ pub(crate) fn raycast(
         return Ok(RayStats::default());
     };
     let empty = empty_cells(mesh, so, so_cell, integ);
-    let fast = integ.has_vertex_optics()
-        && !so_cell
-        && !sc_cell
-        && matches!(sampling, Sampling::Faces);
+    let fast =
+        integ.has_vertex_optics() && !so_cell && !sc_cell && matches!(sampling, Sampling::Faces);
     let vopt: Vec<([f32; 4], u32)> = if fast {
         so.par_iter()
             .zip(sc.par_iter())
@@ -675,7 +673,8 @@ fn render_tile(
                     stats.terminated_early += 1;
                 }
                 let a = 1.0 - acc.t;
-                out[t.pixel as usize] = [acc.e[0] as f32, acc.e[1] as f32, acc.e[2] as f32, a as f32];
+                out[t.pixel as usize] =
+                    [acc.e[0] as f32, acc.e[1] as f32, acc.e[2] as f32, a as f32];
                 *lane = None;
             }
         }
@@ -754,7 +753,11 @@ struct V {
 #[inline(always)]
 fn vertex(frame: &Frame<'_>, ray: &Ray, id: u32) -> V {
     let i = id as usize;
-    let so = if frame.so_cell { 0.0 } else { f64::from(frame.so[i]) };
+    let so = if frame.so_cell {
+        0.0
+    } else {
+        f64::from(frame.so[i])
+    };
     let sc = if frame.same_scalar {
         so
     } else if frame.sc_cell {
@@ -764,7 +767,11 @@ fn vertex(frame: &Frame<'_>, ray: &Ray, id: u32) -> V {
     };
     let (k, l, piece) = if frame.fast {
         let ([k, r, g, b], piece) = frame.vopt[i];
-        (f64::from(k), [f64::from(r), f64::from(g), f64::from(b)], piece)
+        (
+            f64::from(k),
+            [f64::from(r), f64::from(g), f64::from(b)],
+            piece,
+        )
     } else {
         (0.0, [0.0; 3], 0)
     };
@@ -868,7 +875,13 @@ impl Walk {
     /// Crosses one cell; `false` once the walk is over (the ray left the mesh, is done, or
     /// met an inconsistent cell).
     #[inline(always)]
-    fn step(&mut self, frame: &Frame<'_>, ray: &Ray, acc: &mut Accum, stats: &mut RayStats) -> bool {
+    fn step(
+        &mut self,
+        frame: &Frame<'_>,
+        ray: &Ray,
+        acc: &mut Accum,
+        stats: &mut RayStats,
+    ) -> bool {
         self.steps += 1;
         if self.steps > frame.max_steps {
             stats.degenerate_rays += 1;
@@ -939,7 +952,14 @@ impl Walk {
         }
         let empty = frame.empty[(cell / 64) as usize] >> (cell % 64) & 1 == 1;
         if !empty && t_out > 0.0 {
-            integrate(frame, acc, [self.t_in, t_out], &self.f_in, &f_out, one_piece);
+            integrate(
+                frame,
+                acc,
+                [self.t_in, t_out],
+                &self.f_in,
+                &f_out,
+                one_piece,
+            );
             self.segments += 1;
             if acc.done {
                 return false;

@@ -602,3 +602,61 @@ fn transfer_functions_with_a_colour_field_match_a_cellwise_front_to_back_oracle(
         assert!(worst < 2e-6, "{integration}: {worst}");
     }
 }
+
+#[test]
+fn cell_densities_integrate_as_constants_per_cell() {
+    // A cell field: ρ constant in each cell, so ∫ρ = Σ length·ρ_cell.
+    let mut mesh = carved(900, 31, box_with_hole);
+    let rho: Vec<f32> = (0..mesh.num_cells())
+        .map(|c| 0.2 + (c % 7) as f32 * 0.3)
+        .collect();
+    mesh.insert_cell_field(Field::scalar("rho", rho.clone()).expect("field"))
+        .expect("length");
+    let cam = persp([0.5, 0.4, 2.8], [0.5, 0.5, 0.5], 12);
+    let (img, stats) = draw(&mesh, &cam, Sampling::Faces, 0.0);
+    assert_eq!(stats.rays.degenerate_rays, 0);
+    let mut worst = 0.0f64;
+    for j in 0..12 {
+        for i in 0..12 {
+            let (p, q) = cam.ray(i, j);
+            let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+            let p = [p[0] + 0.7e-9, p[1] + 0.3e-9, p[2] + 0.1e-9];
+            let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let dir = d.map(|x| x / n);
+            let mut depth = 0.0;
+            for (c, cell) in mesh.cells().iter().enumerate() {
+                let x = cell.map(|v| mesh.points()[v as usize]);
+                let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+                for f in tetvis_mesh::ids::FACE_VERTICES {
+                    let [a, b, cc] = f.map(|k| x[k]);
+                    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                    let v = [cc[0] - a[0], cc[1] - a[1], cc[2] - a[2]];
+                    let nrm = [
+                        u[1] * v[2] - u[2] * v[1],
+                        u[2] * v[0] - u[0] * v[2],
+                        u[0] * v[1] - u[1] * v[0],
+                    ];
+                    let num =
+                        -(nrm[0] * (p[0] - a[0]) + nrm[1] * (p[1] - a[1]) + nrm[2] * (p[2] - a[2]));
+                    let den = nrm[0] * dir[0] + nrm[1] * dir[1] + nrm[2] * dir[2];
+                    if den > 0.0 {
+                        t1 = t1.min(num / den);
+                    } else if den < 0.0 {
+                        t0 = t0.max(num / den);
+                    } else if num < 0.0 {
+                        t1 = -1.0;
+                    }
+                }
+                if t1 > t0 {
+                    depth += (t1 - t0) * f64::from(rho[c]);
+                }
+            }
+            let o = oracle_pixel(depth);
+            let px = img[(j * 12 + i) as usize];
+            for k in 0..4 {
+                worst = worst.max((f64::from(px[k]) - o[k]).abs());
+            }
+        }
+    }
+    assert!(worst < 1e-6, "{worst}");
+}
