@@ -1,5 +1,21 @@
 //! tetvis-render: volume rendering of tetrahedral meshes with exact segment integrals.
 //!
+//! ```
+//! use tetvis_render::{demo, render, Camera, RenderOptions, Scene};
+//!
+//! // The default scene: a ball with the field of two point charges.
+//! let mesh = demo::charges_ball(2000)?;
+//! let scene = Scene { mesh: &mesh, mapping: demo::default_mapping(&mesh)?, background: [0.0; 3] };
+//! let bounds = mesh.bounds().expect("the mesh has points");
+//! let camera = Camera::auto(&bounds, true, 64, 48)?;
+//! // The exact ray caster: face sampling, exact integrals, early termination at 1e-4.
+//! let (image, stats) = render(&scene, &camera, &RenderOptions::default())?;
+//! assert_eq!(stats.rays.degenerate_rays, 0);
+//! assert!(image.pixels().iter().any(|p| p[3] > 0.0));
+//! image.write(&std::env::temp_dir().join("charges.png"), [0.0; 3], None)?;
+//! # Ok::<(), tetvis_render::RenderError>(())
+//! ```
+//!
 //! | module | holds |
 //! |---|---|
 //! | [`tf`] | piecewise-linear functions ([`tf::Pwl`]) and the optical [`tf::Material`] |
