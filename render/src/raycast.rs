@@ -646,41 +646,18 @@ fn render_tile(
         s = e;
     }
     stats.rays_hit += runs.len() as u64;
-    // Interleave a few rays, one cell each in turn: their walks are independent chains of
-    // dependent loads, which the processor then overlaps.
-    const LANES: usize = 4;
-    let mut lanes: [Option<Tracer<'_>>; LANES] = [None, None, None, None];
-    let mut queue = runs.iter();
-    loop {
-        let mut active = false;
-        for lane in &mut lanes {
-            if lane.is_none() {
-                if let Some(&(k, s, e)) = queue.next() {
-                    *lane = Some(Tracer {
-                        pixel: k,
-                        entries: &hits[s..e],
-                        next: 0,
-                        walk: None,
-                        acc: Accum::new(),
-                    });
-                }
-            }
-            let Some(t) = lane else { continue };
-            active = true;
-            if !t.advance(frame, &rays[t.pixel as usize], &mut stats) {
-                let acc = &t.acc;
-                if acc.done && acc.t < frame.min_t {
-                    stats.terminated_early += 1;
-                }
-                let a = 1.0 - acc.t;
-                out[t.pixel as usize] =
-                    [acc.e[0] as f32, acc.e[1] as f32, acc.e[2] as f32, a as f32];
-                *lane = None;
-            }
+    for &(k, s, e) in &runs {
+        let ray = &rays[k as usize];
+        let acc = if frame.fast {
+            trace::<true>(frame, ray, &hits[s..e], &mut stats)
+        } else {
+            trace::<false>(frame, ray, &hits[s..e], &mut stats)
+        };
+        if acc.done && acc.t < frame.min_t {
+            stats.terminated_early += 1;
         }
-        if !active {
-            break;
-        }
+        let a = 1.0 - acc.t;
+        out[k as usize] = [acc.e[0] as f32, acc.e[1] as f32, acc.e[2] as f32, a as f32];
     }
     (out, stats)
 }
@@ -751,7 +728,7 @@ struct V {
 }
 
 #[inline(always)]
-fn vertex(frame: &Frame<'_>, ray: &Ray, id: u32) -> V {
+fn vertex<const FAST: bool>(frame: &Frame<'_>, ray: &Ray, id: u32) -> V {
     let i = id as usize;
     let so = if frame.so_cell {
         0.0
@@ -760,12 +737,12 @@ fn vertex(frame: &Frame<'_>, ray: &Ray, id: u32) -> V {
     };
     let sc = if frame.same_scalar {
         so
-    } else if frame.sc_cell {
+    } else if !FAST && frame.sc_cell {
         0.0
     } else {
         f64::from(frame.sc[i])
     };
-    let (k, l, piece) = if frame.fast {
+    let (k, l, piece) = if FAST {
         let ([k, r, g, b], piece) = frame.vopt[i];
         (
             f64::from(k),
@@ -849,14 +826,14 @@ struct Walk {
 }
 
 impl Walk {
-    fn new(frame: &Frame<'_>, ray: &Ray, entry: &Entry) -> Self {
-        let x = entry.tri.map(|id| vertex(frame, ray, id));
+    fn new<const FAST: bool>(frame: &Frame<'_>, ray: &Ray, entry: &Entry) -> Self {
+        let x = entry.tri.map(|id| vertex::<FAST>(frame, ray, id));
         let [s01, s12, s20] = entry.dets;
         let tt = [s12, s20, s01];
         let w = normalise(tt);
         let mut f_in = P::default();
         blend_scalars(&w, &x, &mut f_in);
-        if frame.fast {
+        if FAST {
             blend_optics(&w, &x, &mut f_in);
         }
         Self {
@@ -865,7 +842,7 @@ impl Walk {
             tt,
             f_in,
             scalars_in: true,
-            optics_in: frame.fast,
+            optics_in: FAST,
             cell: entry.cell,
             steps: 0,
             segments: 0,
@@ -875,7 +852,7 @@ impl Walk {
     /// Crosses one cell; `false` once the walk is over (the ray left the mesh, is done, or
     /// met an inconsistent cell).
     #[inline(always)]
-    fn step(
+    fn step<const FAST: bool>(
         &mut self,
         frame: &Frame<'_>,
         ray: &Ray,
@@ -896,7 +873,7 @@ impl Walk {
             .wrapping_sub(self.x[0].id)
             .wrapping_sub(self.x[1].id)
             .wrapping_sub(self.x[2].id);
-        let v = vertex(frame, ray, vid);
+        let v = vertex::<FAST>(frame, ray, vid);
         // orient3d(p, q, v, x_i) = d·(v × x_i) = x_i·(d × v): one cross product for the
         // three edges. The static bound covers this order of evaluation too (it is the
         // same determinant of the same three difference vectors, rows permuted).
@@ -920,7 +897,7 @@ impl Walk {
         let opp = x[e].id;
         // One transfer-function piece over the whole cell: κ and L blend exactly.
         let one_piece =
-            frame.fast && x[0].piece == v.piece && x[1].piece == v.piece && x[2].piece == v.piece;
+            FAST && x[0].piece == v.piece && x[1].piece == v.piece && x[2].piece == v.piece;
         // Values at the entry that this cell needs and the previous one did not make.
         if one_piece && !self.optics_in {
             blend_optics(&normalise(self.tt), &self.x, &mut self.f_in);
@@ -942,11 +919,11 @@ impl Walk {
         } else {
             blend_scalars(&w, &self.x, &mut f_out);
         }
-        if frame.so_cell {
+        if !FAST && frame.so_cell {
             self.f_in.so = f64::from(frame.so[cell as usize]);
             f_out.so = self.f_in.so;
         }
-        if frame.sc_cell {
+        if !FAST && frame.sc_cell {
             self.f_in.sc = f64::from(frame.sc[cell as usize]);
             f_out.sc = self.f_in.sc;
         }
@@ -982,41 +959,27 @@ impl Walk {
     }
 }
 
-/// One pixel's ray in progress: its entries (sorted by depth), the walk under way, the
-/// accumulated radiance.
-struct Tracer<'h> {
-    pixel: u32,
-    entries: &'h [(u32, Entry)],
-    next: usize,
-    walk: Option<Walk>,
-    acc: Accum,
-}
-
-impl Tracer<'_> {
-    /// Advances by one cell (starting the next walk when one ends); `false` when the ray is
-    /// finished.
-    #[inline(always)]
-    fn advance(&mut self, frame: &Frame<'_>, ray: &Ray, stats: &mut RayStats) -> bool {
-        loop {
-            if let Some(w) = &mut self.walk {
-                if w.step(frame, ray, &mut self.acc, stats) {
-                    return true;
-                }
-                stats.steps += w.steps;
-                stats.segments += w.segments;
-                self.walk = None;
-                if self.acc.done {
-                    return false;
-                }
-            }
-            let Some((_, entry)) = self.entries.get(self.next) else {
-                return false;
-            };
-            self.next += 1;
-            stats.entries += 1;
-            self.walk = Some(Walk::new(frame, ray, entry));
+/// One pixel's ray: the walks from its entries (sorted by depth), front to back.
+/// `FAST`: the frame interpolates κ and L ([`Frame::fast`]), known at compile time so the
+/// walk's inner loop carries no test of it.
+fn trace<const FAST: bool>(
+    frame: &Frame<'_>,
+    ray: &Ray,
+    entries: &[(u32, Entry)],
+    stats: &mut RayStats,
+) -> Accum {
+    let mut acc = Accum::new();
+    for (_, entry) in entries {
+        stats.entries += 1;
+        let mut w = Walk::new::<FAST>(frame, ray, entry);
+        while w.step::<FAST>(frame, ray, &mut acc, stats) {}
+        stats.steps += w.steps;
+        stats.segments += w.segments;
+        if acc.done {
+            break;
         }
     }
+    acc
 }
 
 /// Integrates the part of one cell's segment in front of the ray start. `one_piece`: the
