@@ -28,10 +28,12 @@
 //! at |b| = 0.05 the closed forms leave only 3e-13), so there 1 − Ψ comes from a series and
 //! Ψ − ζ = (1 − ζ) − (1 − Ψ) with 1 − ζ = −expm1(−(a+b)) (at most a factor 3 cancels:
 //! b ≥ −a/2):
-//! - s = max(a, a + 2b) ≤ 1 (the common case in fine meshes): the double Taylor series
-//!   1 − Ψ = −Σ_{(j,k)≠(0,0)} (−a)^j(−b)^k/(j!·k!·(j+2k+1)), truncated at total degree 7,
-//!   8, 9, 11 or 17 by s (the bound is at `thin_one_minus_psi`): straight-line Horner code with
-//!   tabulated coefficients, no loop bound to find and no transcendental call;
+//! - s = max(a, a + 2b) ≤ 1 (the common case in fine meshes): the expansion about the
+//!   segment's midpoint, Ψ = e^{−m}·J with m = a/2 + b/4 and
+//!   J = ∫_{−½}^{½} e^{−(a+b)v − bv²} dv, whose series has only even powers of (a+b)/2 and
+//!   so needs about half the terms of the series about u = 0; 1 − Ψ = (1 − e^{−m}) −
+//!   e^{−m}(J − 1), and 1 − e^{−m} and 1 − ζ come from short Horner series. Degrees by
+//!   tier of s at `thin_parts`: straight-line code, no division, no transcendental call;
 //! - otherwise, when still |b| ≤ 0.1 and s ≤ 1 fails only through rounding: the b-series
 //!   written for 1 − Ψ, with 1 − M_0 = 1 − φ1(a) from its own series.
 //!
@@ -140,8 +142,7 @@ impl PsiParts {
             };
         }
         let depth = a + b;
-        if let Some(one_minus_psi) = thin_one_minus_psi(a, b) {
-            let one_minus_zeta = -(-depth).exp_m1();
+        if let Some((one_minus_psi, one_minus_zeta)) = thin_parts(a, b) {
             return Self {
                 psi: 1.0 - one_minus_psi,
                 one_minus_psi,
@@ -174,51 +175,99 @@ impl PsiParts {
     }
 }
 
-/// Largest total degree of the thin-piece double series.
-const THIN_DEGREE: usize = 17;
+/// (1 − Ψ, 1 − ζ) for a thin piece, s = max(a, a + 2b) ≤ 1 (a ≥ 0, a + 2b ≥ 0), or `None`
+/// above, by the midpoint expansion ([`mid_parts`]) truncated by tier. The degrees were
+/// chosen from a sweep (`midpoint_series_error_by_tier`: 200 000 random pieces per tier
+/// against composite Gauss–Legendre of 1 − e^{−g} with expm1): worst relative error of
+/// 1 − Ψ 2e-14 at s ≤ 0.02 (D = 5), 2e-15 at s ≤ 0.05 (D = 6), 2e-15 at s ≤ 0.1 (D = 7),
+/// 4e-15 at s ≤ 0.25 (D = 8), 1e-15 at s ≤ 1 (D = 14); 1 − ζ within 4e-16.
+#[inline]
+fn thin_parts(a: f64, b: f64) -> Option<(f64, f64)> {
+    let s = a.max(a + 2.0 * b);
+    if s <= 0.02 {
+        Some(mid_parts::<5, 8>(a, b))
+    } else if s <= 0.05 {
+        Some(mid_parts::<6, 9>(a, b))
+    } else if s <= 0.1 {
+        Some(mid_parts::<7, 10>(a, b))
+    } else if s <= 0.25 {
+        Some(mid_parts::<8, 12>(a, b))
+    } else if s <= 1.0 {
+        Some(mid_parts::<14, 18>(a, b))
+    } else {
+        None
+    }
+}
 
-/// e[k][j] = 1/(j!·k!·(j+2k+1)) for j + k ≤ [`THIN_DEGREE`], with e[0][0] = 0: the
-/// coefficients of −(1 − Ψ) = Σ_{(j,k)≠(0,0)} (−a)^j (−b)^k / (j!·k!·(j+2k+1)) (expand
-/// exp(−au)·exp(−bu²) and integrate u^{j+2k} over [0, 1]).
-static THIN: [[f64; THIN_DEGREE + 1]; THIN_DEGREE + 1] = {
-    let mut e = [[0.0; THIN_DEGREE + 1]; THIN_DEGREE + 1];
-    let mut fact = [1.0f64; THIN_DEGREE + 1];
+/// Largest "degree" 2p + k of the midpoint series.
+const MID_DEGREE: usize = 24;
+
+/// m[k][p] = 1/((2p)!·k!·(2p+2k+1)) for 2p + k ≤ [`MID_DEGREE`], with m[0][0] = 0: the
+/// coefficients of J − 1 = Σ_{(p,k)≠(0,0)} X^p Y^k m[k][p], X = c²/4, Y = −b/4, where
+/// J = ∫_{−½}^{½} exp(−c v − b v²) dv (odd powers of v integrate to zero).
+static MID: [[f64; MID_DEGREE / 2 + 1]; MID_DEGREE + 1] = {
+    let mut m = [[0.0; MID_DEGREE / 2 + 1]; MID_DEGREE + 1];
+    let mut fact = [1.0f64; MID_DEGREE + 1];
     let mut i = 1;
-    while i <= THIN_DEGREE {
+    while i <= MID_DEGREE {
         fact[i] = fact[i - 1] * i as f64;
         i += 1;
     }
     let mut k = 0;
-    while k <= THIN_DEGREE {
-        let mut j = 0;
-        while j + k <= THIN_DEGREE {
-            if j + k > 0 {
-                e[k][j] = 1.0 / (fact[j] * fact[k] * (j + 2 * k + 1) as f64);
+    while k <= MID_DEGREE {
+        let mut p = 0;
+        while 2 * p + k <= MID_DEGREE {
+            if p + k > 0 {
+                m[k][p] = 1.0 / (fact[2 * p] * fact[k] * (2 * p + 2 * k + 1) as f64);
             }
-            j += 1;
+            p += 1;
         }
         k += 1;
     }
-    e
+    m
 };
 
-/// 1 − Ψ by the double series truncated at total degree N (Horner in −a inside, in −b
-/// outside): straight-line code, no division, no transcendental call.
+/// (−1)^{n+1}/n! for n = 1..: 1 − e^{−x} = Σ_n EXPC[n−1]·xⁿ.
+static EXPC: [f64; 24] = {
+    let mut c = [0.0; 24];
+    let mut f = 1.0f64;
+    let mut n = 1;
+    while n <= 24 {
+        f *= n as f64;
+        c[n - 1] = if n % 2 == 1 { 1.0 / f } else { -1.0 / f };
+        n += 1;
+    }
+    c
+};
+
+/// 1 − e^{−x} to the xᴺ term by Horner (one multiply-add per term), for 0 ≤ x ≤ 1
+/// (truncation below xᴺ/(N+1)! relative: no cancellation, every digit kept for tiny x).
 #[inline(always)]
-fn thin_series<const N: usize>(a: f64, b: f64) -> f64 {
-    let (x, y) = (-a, -b);
+fn one_minus_exp<const N: usize>(x: f64) -> f64 {
+    let mut h = 0.0;
+    let mut n = N;
+    while n >= 1 {
+        h = h * x + EXPC[n - 1];
+        n -= 1;
+    }
+    x * h
+}
+
+/// J − 1 by the midpoint series, terms with 2p + k ≤ D.
+#[inline(always)]
+fn mid_series<const D: usize>(x: f64, y: f64) -> f64 {
     let mut outer = 0.0;
-    let mut k = N;
+    let mut k = D;
     loop {
-        let row = &THIN[k];
+        let row = &MID[k];
         let mut inner = 0.0;
-        let mut j = N - k;
+        let mut p = (D - k) / 2;
         loop {
-            inner = inner * x + row[j];
-            if j == 0 {
+            inner = inner * x + row[p];
+            if p == 0 {
                 break;
             }
-            j -= 1;
+            p -= 1;
         }
         outer = outer * y + inner;
         if k == 0 {
@@ -226,32 +275,22 @@ fn thin_series<const N: usize>(a: f64, b: f64) -> f64 {
         }
         k -= 1;
     }
-    -outer
+    outer
 }
 
-/// 1 − Ψ for a thin piece, s = max(a, a + 2b) ≤ 1 (a ≥ 0, a + 2b ≥ 0), or `None` above.
-///
-/// Truncation: with t = a + |b| ≤ 1.5·s the neglected terms sum to at most
-/// t^{N+1}/((N+1)!·(N+2)), and 1 − Ψ ≥ ∫₀¹ g(u)/2 du ≥ s/12 (g(u) = au + bu² ≤ 1 is the
-/// optical depth to u, and 1 − e^{−g} ≥ g/2): relative error ≤ 18·(1.5 s)^N/((N+1)!(N+2)),
-/// which is below 2e-14 for N = 7 at s ≤ 0.02, N = 8 at s ≤ 0.05, N = 9 at s ≤ 0.1,
-/// N = 11 at s ≤ 0.25 and N = 17 at s ≤ 1.
-#[inline]
-fn thin_one_minus_psi(a: f64, b: f64) -> Option<f64> {
-    let s = a.max(a + 2.0 * b);
-    if s <= 0.02 {
-        Some(thin_series::<7>(a, b))
-    } else if s <= 0.05 {
-        Some(thin_series::<8>(a, b))
-    } else if s <= 0.1 {
-        Some(thin_series::<9>(a, b))
-    } else if s <= 0.25 {
-        Some(thin_series::<11>(a, b))
-    } else if s <= 1.0 {
-        Some(thin_series::<THIN_DEGREE>(a, b))
-    } else {
-        None
-    }
+/// (1 − Ψ, 1 − ζ) for a thin piece by the expansion about the segment's midpoint:
+/// with u = ½ + v, au + bu² = m + cv + bv² (m = a/2 + b/4, c = a + b), so
+/// Ψ = e^{−m}·J and 1 − Ψ = (1 − e^{−m}) − e^{−m}(J − 1). J has only even powers of c,
+/// so its series in (c/2)² and b/4 needs about half the terms of the series about u = 0;
+/// 1 − e^{−m} and 1 − ζ = 1 − e^{−c} come from their own short series. `D`: the degree
+/// of J, `N`: of the exponentials.
+#[inline(always)]
+fn mid_parts<const D: usize, const N: usize>(a: f64, b: f64) -> (f64, f64) {
+    let m = 0.5 * a + 0.25 * b;
+    let c = a + b;
+    let em = one_minus_exp::<N>(m);
+    let j1 = mid_series::<D>(0.25 * c * c, -0.25 * b);
+    (em - (1.0 - em) * j1, one_minus_exp::<N>(c))
 }
 
 /// The closed form for b > 0 (erfcx).
@@ -436,7 +475,7 @@ mod tests {
         let _ = PsiParts::new(-1.0, -1.0);
     }
     #[test]
-    fn thin_series_agrees_with_the_b_series_and_quadrature() {
+    fn thin_parts_agree_with_the_b_series_and_quadrature() {
         // Random thin pieces across the three degree tiers and their boundaries.
         let mut seed = 7u64;
         let mut next = || {
@@ -463,9 +502,11 @@ mod tests {
                 (s * next(), s)
             };
             let (a, b) = (kf, 0.5 * (kb - kf));
-            let Some(t) = thin_one_minus_psi(a, b) else {
+            let Some((t, z)) = thin_parts(a, b) else {
                 panic!("({a}, {b}) is thin");
             };
+            let rz = -(-(a + b)).exp_m1();
+            worst = worst.max(((z - rz) / rz).abs());
             let r = if a.max(a + 2.0 * b) <= 1.0 && b.abs() <= 0.1 {
                 series_one_minus_psi(a, b)
             } else {
@@ -502,4 +543,41 @@ mod tests {
         }
         sum
     }
+    #[test]
+    #[ignore = "measures the midpoint series' error per tier (prints)"]
+    fn midpoint_series_error_by_tier() {
+        let mut seed = 11u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        macro_rules! tier {
+            ($smax:expr, $d:literal, $n:literal) => {{
+                let mut worst = 0.0f64;
+                let mut worst_z = 0.0f64;
+                for _ in 0..200_000 {
+                    let s = $smax * (1.0 - 0.9 * next()).max(1e-12_f64.max(next().powi(8)));
+                    let (kf, kb) = if next() < 0.5 { (s, s * next()) } else { (s * next(), s) };
+                    let (a, b) = (kf, 0.5 * (kb - kf));
+                    let r = gauss_one_minus_psi(a, b);
+                    let (t, z) = mid_parts::<$d, $n>(a, b);
+                    worst = worst.max(((t - r) / r).abs());
+                    let rz = -(-(a + b)).exp_m1();
+                    worst_z = worst_z.max(((z - rz) / rz).abs());
+                }
+                eprintln!("s ≤ {}: D = {}, N = {}: worst {:e} (1 − ζ {:e})", $smax, $d, $n, worst, worst_z);
+            }};
+        }
+        tier!(0.02, 4, 7);
+        tier!(0.02, 5, 8);
+        tier!(0.05, 5, 8);
+        tier!(0.05, 6, 9);
+        tier!(0.1, 6, 10);
+        tier!(0.1, 7, 10);
+        tier!(0.25, 8, 12);
+        tier!(0.25, 9, 13);
+        tier!(1.0, 14, 18);
+        tier!(1.0, 16, 19);
+    }
+
 }
