@@ -821,6 +821,12 @@ struct Walk {
     scalars_in: bool,
     optics_in: bool,
     cell: u32,
+    /// The current cell's vertices and neighbours, and its vertex opposite the entry face,
+    /// loaded one step ahead (before the previous cell's integral, so that the loads and
+    /// the integral overlap).
+    cv: [u32; 4],
+    nb: [u32; 4],
+    v: V,
     steps: u64,
     segments: u64,
 }
@@ -836,17 +842,45 @@ impl Walk {
         if FAST {
             blend_optics(&w, &x, &mut f_in);
         }
-        Self {
+        let mut walk = Self {
             t_in: depth(&w, &x),
+            v: x[0],
             x,
             tt,
             f_in,
             scalars_in: true,
             optics_in: FAST,
             cell: entry.cell,
+            cv: [0; 4],
+            nb: [0; 4],
             steps: 0,
             segments: 0,
-        }
+        };
+        walk.load::<FAST>(frame, ray, entry.cell);
+        walk
+    }
+
+    /// Loads cell `c` (vertices, neighbours, and the vertex not on the current triple).
+    #[inline(always)]
+    fn load<const FAST: bool>(&mut self, frame: &Frame<'_>, ray: &Ray, c: u32) {
+        let cv = frame.cells[c as usize];
+        let i = 4 * c as usize;
+        self.nb = [
+            frame.adj[i],
+            frame.adj[i + 1],
+            frame.adj[i + 2],
+            frame.adj[i + 3],
+        ];
+        let vid = cv[0]
+            .wrapping_add(cv[1])
+            .wrapping_add(cv[2])
+            .wrapping_add(cv[3])
+            .wrapping_sub(self.x[0].id)
+            .wrapping_sub(self.x[1].id)
+            .wrapping_sub(self.x[2].id);
+        self.cv = cv;
+        self.cell = c;
+        self.v = vertex::<FAST>(frame, ray, vid);
     }
 
     /// Crosses one cell; `false` once the walk is over (the ray left the mesh, is done, or
@@ -865,15 +899,9 @@ impl Walk {
             return false;
         }
         let cell = self.cell;
-        let cv = frame.cells[cell as usize];
-        let vid = cv[0]
-            .wrapping_add(cv[1])
-            .wrapping_add(cv[2])
-            .wrapping_add(cv[3])
-            .wrapping_sub(self.x[0].id)
-            .wrapping_sub(self.x[1].id)
-            .wrapping_sub(self.x[2].id);
-        let v = vertex::<FAST>(frame, ray, vid);
+        let cv = self.cv;
+        let v = self.v;
+        let vid = v.id;
         // orient3d(p, q, v, x_i) = d·(v × x_i) = x_i·(d × v): one cross product for the
         // three edges. The static bound covers this order of evaluation too (it is the
         // same determinant of the same three difference vectors, rows permuted).
@@ -927,6 +955,16 @@ impl Walk {
             self.f_in.sc = f64::from(frame.sc[cell as usize]);
             f_out.sc = self.f_in.sc;
         }
+        // The neighbour across the exit face (the local index of the opposite vertex),
+        // loaded now, before this cell's integral.
+        let k = usize::from(cv[1] == opp)
+            + 2 * usize::from(cv[2] == opp)
+            + 3 * usize::from(cv[3] == opp);
+        let n = self.nb[k];
+        let more = n != NO_NEIGHBOR;
+        if more {
+            self.load::<FAST>(frame, ray, n);
+        }
         let empty = frame.empty[(cell / 64) as usize] >> (cell % 64) & 1 == 1;
         if !empty && t_out > 0.0 {
             integrate(
@@ -942,20 +980,11 @@ impl Walk {
                 return false;
             }
         }
-        // The neighbour across the exit face: the local index of the opposite vertex.
-        let k = usize::from(cv[1] == opp)
-            + 2 * usize::from(cv[2] == opp)
-            + 3 * usize::from(cv[3] == opp);
-        let n = frame.adj[4 * cell as usize + k];
-        if n == NO_NEIGHBOR {
-            return false;
-        }
-        self.cell = n;
         self.t_in = t_out;
         self.f_in = f_out;
         self.scalars_in = !one_piece;
         self.optics_in = one_piece;
-        true
+        more
     }
 }
 

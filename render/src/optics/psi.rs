@@ -548,7 +548,9 @@ mod tests {
     fn midpoint_series_error_by_tier() {
         let mut seed = 11u64;
         let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
         macro_rules! tier {
@@ -557,7 +559,11 @@ mod tests {
                 let mut worst_z = 0.0f64;
                 for _ in 0..200_000 {
                     let s = $smax * (1.0 - 0.9 * next()).max(1e-12_f64.max(next().powi(8)));
-                    let (kf, kb) = if next() < 0.5 { (s, s * next()) } else { (s * next(), s) };
+                    let (kf, kb) = if next() < 0.5 {
+                        (s, s * next())
+                    } else {
+                        (s * next(), s)
+                    };
                     let (a, b) = (kf, 0.5 * (kb - kf));
                     let r = gauss_one_minus_psi(a, b);
                     let (t, z) = mid_parts::<$d, $n>(a, b);
@@ -565,7 +571,10 @@ mod tests {
                     let rz = -(-(a + b)).exp_m1();
                     worst_z = worst_z.max(((z - rz) / rz).abs());
                 }
-                eprintln!("s ≤ {}: D = {}, N = {}: worst {:e} (1 − ζ {:e})", $smax, $d, $n, worst, worst_z);
+                eprintln!(
+                    "s ≤ {}: D = {}, N = {}: worst {:e} (1 − ζ {:e})",
+                    $smax, $d, $n, worst, worst_z
+                );
             }};
         }
         tier!(0.02, 4, 7);
@@ -579,5 +588,4 @@ mod tests {
         tier!(1.0, 14, 18);
         tier!(1.0, 16, 19);
     }
-
 }
