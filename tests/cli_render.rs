@@ -274,3 +274,39 @@ fn a_rectilinear_grid_renders_through_its_tetrahedralization() {
     assert!(j["rays"]["hit"].as_u64().expect("count") > 0);
     assert_eq!(j["rays"]["degenerate"], 0);
 }
+
+#[test]
+fn meshes_with_unusable_coordinates_are_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("x.png");
+    for (name, p4) in [("nan", "nan 1 1"), ("huge", "1e300 1 1")] {
+        let path = dir.path().join(format!("{name}.vtk"));
+        std::fs::write(
+            &path,
+            format!(
+                "# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 5 double\n\
+                 0 0 0\n1 0 0\n0 1 0\n0 0 1\n{p4}\nCELLS 2 10\n4 0 1 2 3\n4 1 2 3 4\n\
+                 CELL_TYPES 2\n10\n10\nPOINT_DATA 5\nSCALARS rho double 1\nLOOKUP_TABLE default\n\
+                 1 1 1 1 1\n"
+            ),
+        )
+        .expect("write");
+        let o = tetvis(&[
+            "render",
+            path.to_str().expect("utf-8"),
+            "--field",
+            "rho",
+            "--eye",
+            "3,3,3",
+            "--look-at",
+            "0,0,0",
+            "--size",
+            "8x8",
+            "-o",
+            out.to_str().expect("utf-8"),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains("point 4"), "{name}: {}", stderr(&o));
+        assert!(!out.exists());
+    }
+}

@@ -175,6 +175,7 @@ pub(crate) fn raycast(
         )));
     }
     let (w, h) = (camera.width(), camera.height());
+    check_points(mesh.points())?;
     let adjacency = mesh.adjacency();
     if !adjacency.non_manifold_faces().is_empty() {
         log::warn!(
@@ -262,6 +263,24 @@ pub(crate) fn raycast(
         stats.add(s);
     }
     Ok(stats)
+}
+
+/// Refuses points the exact predicates cannot decide for: non-finite coordinates, or
+/// magnitudes outside [2⁻¹⁴², 2²⁰⁰] (other than 0), where their evaluation could
+/// overflow or underflow.
+fn check_points(points: &[[f64; 3]]) -> Result<(), RenderError> {
+    let (lo, hi) = (2f64.powi(-142), 2f64.powi(200));
+    let bad = points.par_iter().position_first(|p| {
+        p.iter()
+            .any(|&x| !x.is_finite() || (x != 0.0 && !(lo..=hi).contains(&x.abs())))
+    });
+    match bad {
+        None => Ok(()),
+        Some(i) => Err(RenderError::Unsupported(format!(
+            "point {i} is {:?}: coordinates must be finite, and 0 or of magnitude in [2^-142, 2^200], for the exact ray tests",
+            points[i]
+        ))),
+    }
 }
 
 fn scalar_parts<'a>(s: &'a Scalar<'_>) -> (&'a [f32], bool) {
