@@ -206,6 +206,24 @@ pub(crate) fn raycast(
         Vec::new()
     };
     let (bound, clip) = frame_bound(camera, &bounds);
+    if !bound.is_finite() {
+        return Err(RenderError::BadCamera(
+            "the camera is too far from the mesh for the exact ray tests (coordinates overflow)"
+                .into(),
+        ));
+    }
+    if let Sampling::Even { step } = sampling {
+        let diagonal = (0..3)
+            .map(|k| (bounds.max[k] - bounds.min[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if step < diagonal * 1e-5 {
+            return Err(RenderError::BadOptions(format!(
+                "the sampling step {step} is below 1e-5 of the mesh's diagonal ({diagonal}): \
+                 at most 100 000 samples per ray"
+            )));
+        }
+    }
     let frame = Frame {
         points: mesh.points(),
         cells: mesh.cells(),
