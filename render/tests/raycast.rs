@@ -104,23 +104,24 @@ fn draw(
     (img.pixels().to_vec(), stats)
 }
 
-/// ∫ρ along the ray of pixel (i, j) for t ≥ 0, cell by cell.
-fn oracle_depth(mesh: &TetMesh, cam: &Camera, i: u32, j: u32) -> f64 {
-    oracle_depth_shifted(mesh, cam, i, j, [0.7e-9, 0.3e-9, 0.1e-9])
-}
-
-/// [`oracle_depth`] with the ray moved by `shift`.
-fn oracle_depth_shifted(mesh: &TetMesh, cam: &Camera, i: u32, j: u32, shift: [f64; 3]) -> f64 {
-    // A ray exactly in a face plane would count for the cells on both sides; move it off
-    // by a generic 1e-9 (the integral is continuous in the ray, so this costs ~1e-9).
+/// The ray of pixel (i, j) moved by `shift` (a ray exactly in a face plane would count for
+/// the cells on both sides; a generic 1e-9 moves it off, and the integral is continuous in
+/// the ray, so this costs ~1e-9): start point and unit direction.
+fn oracle_ray(cam: &Camera, i: u32, j: u32, shift: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     let (p, q) = cam.ray(i, j);
     let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-    let p = [p[0] + shift[0], p[1] + shift[1], p[2] + shift[2]];
     let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-    let dir = d.map(|x| x / n);
-    let rho = mesh.point_data().get("rho").expect("rho");
-    let mut total = 0.0;
-    for c in mesh.cells() {
+    (
+        [p[0] + shift[0], p[1] + shift[1], p[2] + shift[2]],
+        d.map(|x| x / n),
+    )
+}
+
+/// Every cell the ray (p, dir) meets for t ≥ 0, clipped against each cell's four planes
+/// separately (no adjacency, no predicates): (cell, t0, t1).
+fn clip_cells(mesh: &TetMesh, p: [f64; 3], dir: [f64; 3]) -> Vec<(usize, f64, f64)> {
+    let mut out = Vec::new();
+    for (ci, c) in mesh.cells().iter().enumerate() {
         let x = c.map(|v| mesh.points()[v as usize]);
         let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
         for f in tetvis_mesh::ids::FACE_VERTICES {
@@ -145,24 +146,45 @@ fn oracle_depth_shifted(mesh: &TetMesh, cam: &Camera, i: u32, j: u32, shift: [f6
                 t0 = t0.max(num / den);
             }
         }
-        if t1 <= t0 {
-            continue;
+        if t1 > t0 {
+            out.push((ci, t0, t1));
         }
-        let at = |t: f64| {
-            let y: [f64; 3] = std::array::from_fn(|k| p[k] + t * dir[k]);
-            // Barycentric interpolation in this cell.
-            let vol = tetvis_mesh::tet_volume(x);
-            let mut s = 0.0;
-            for k in 0..4 {
-                let mut xx = x;
-                xx[k] = y;
-                s += tetvis_mesh::tet_volume(xx) / vol * rho.scalar_at(c[k] as usize);
-            }
-            s
-        };
-        total += (t1 - t0) * 0.5 * (at(t0) + at(t1));
     }
-    total
+    out
+}
+
+/// The point field `name` at p + t·dir, interpolated barycentrically in cell `ci`.
+fn field_at(mesh: &TetMesh, ci: usize, name: &str, p: [f64; 3], dir: [f64; 3], t: f64) -> f64 {
+    let c = mesh.cells()[ci];
+    let x = c.map(|v| mesh.points()[v as usize]);
+    let f = mesh.point_data().get(name).expect("field");
+    let y: [f64; 3] = std::array::from_fn(|k| p[k] + t * dir[k]);
+    let vol = tetvis_mesh::tet_volume(x);
+    (0..4)
+        .map(|k| {
+            let mut xx = x;
+            xx[k] = y;
+            tetvis_mesh::tet_volume(xx) / vol * f.scalar_at(c[k] as usize)
+        })
+        .sum()
+}
+
+/// ∫ρ along the ray of pixel (i, j) for t ≥ 0, cell by cell.
+fn oracle_depth(mesh: &TetMesh, cam: &Camera, i: u32, j: u32) -> f64 {
+    oracle_depth_shifted(mesh, cam, i, j, [0.7e-9, 0.3e-9, 0.1e-9])
+}
+
+/// [`oracle_depth`] with the ray moved by `shift`.
+fn oracle_depth_shifted(mesh: &TetMesh, cam: &Camera, i: u32, j: u32, shift: [f64; 3]) -> f64 {
+    let (p, dir) = oracle_ray(cam, i, j, shift);
+    clip_cells(mesh, p, dir)
+        .into_iter()
+        .map(|(c, t0, t1)| {
+            (t1 - t0)
+                * 0.5
+                * (field_at(mesh, c, "rho", p, dir, t0) + field_at(mesh, c, "rho", p, dir, t1))
+        })
+        .sum()
 }
 
 fn oracle_pixel(depth: f64) -> [f64; 4] {
@@ -480,57 +502,22 @@ fn oracle_segments(
     j: u32,
     fields: &[&str],
 ) -> Vec<(f64, f64, Vec<[f64; 2]>)> {
-    let (p, q) = cam.ray(i, j);
-    let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-    let p = [p[0] + 0.7e-9, p[1] + 0.3e-9, p[2] + 0.1e-9];
-    let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-    let dir = d.map(|x| x / n);
-    let mut out = Vec::new();
-    for c in mesh.cells() {
-        let x = c.map(|v| mesh.points()[v as usize]);
-        let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
-        for f in tetvis_mesh::ids::FACE_VERTICES {
-            let [a, b, cc] = f.map(|k| x[k]);
-            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-            let v = [cc[0] - a[0], cc[1] - a[1], cc[2] - a[2]];
-            let nrm = [
-                u[1] * v[2] - u[2] * v[1],
-                u[2] * v[0] - u[0] * v[2],
-                u[0] * v[1] - u[1] * v[0],
-            ];
-            let num = -(nrm[0] * (p[0] - a[0]) + nrm[1] * (p[1] - a[1]) + nrm[2] * (p[2] - a[2]));
-            let den = nrm[0] * dir[0] + nrm[1] * dir[1] + nrm[2] * dir[2];
-            if den == 0.0 {
-                if num < 0.0 {
-                    t1 = -1.0;
-                }
-            } else if den > 0.0 {
-                t1 = t1.min(num / den);
-            } else {
-                t0 = t0.max(num / den);
-            }
-        }
-        if t1 <= t0 {
-            continue;
-        }
-        let vol = tetvis_mesh::tet_volume(x);
-        let at = |t: f64, name: &str| {
-            let f = mesh.point_data().get(name).expect("field");
-            let y: [f64; 3] = std::array::from_fn(|k| p[k] + t * dir[k]);
-            (0..4)
-                .map(|k| {
-                    let mut xx = x;
-                    xx[k] = y;
-                    tetvis_mesh::tet_volume(xx) / vol * f.scalar_at(c[k] as usize)
+    let (p, dir) = oracle_ray(cam, i, j, [0.7e-9, 0.3e-9, 0.1e-9]);
+    let mut out: Vec<(f64, f64, Vec<[f64; 2]>)> = clip_cells(mesh, p, dir)
+        .into_iter()
+        .map(|(c, t0, t1)| {
+            let v = fields
+                .iter()
+                .map(|n| {
+                    [
+                        field_at(mesh, c, n, p, dir, t0),
+                        field_at(mesh, c, n, p, dir, t1),
+                    ]
                 })
-                .sum::<f64>()
-        };
-        out.push((
-            t0,
-            t1,
-            fields.iter().map(|n| [at(t0, n), at(t1, n)]).collect(),
-        ));
-    }
+                .collect();
+            (t0, t1, v)
+        })
+        .collect();
     out.sort_by(|a, b| a.0.total_cmp(&b.0));
     out
 }
@@ -618,39 +605,11 @@ fn cell_densities_integrate_as_constants_per_cell() {
     let mut worst = 0.0f64;
     for j in 0..12 {
         for i in 0..12 {
-            let (p, q) = cam.ray(i, j);
-            let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-            let p = [p[0] + 0.7e-9, p[1] + 0.3e-9, p[2] + 0.1e-9];
-            let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            let dir = d.map(|x| x / n);
-            let mut depth = 0.0;
-            for (c, cell) in mesh.cells().iter().enumerate() {
-                let x = cell.map(|v| mesh.points()[v as usize]);
-                let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
-                for f in tetvis_mesh::ids::FACE_VERTICES {
-                    let [a, b, cc] = f.map(|k| x[k]);
-                    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-                    let v = [cc[0] - a[0], cc[1] - a[1], cc[2] - a[2]];
-                    let nrm = [
-                        u[1] * v[2] - u[2] * v[1],
-                        u[2] * v[0] - u[0] * v[2],
-                        u[0] * v[1] - u[1] * v[0],
-                    ];
-                    let num =
-                        -(nrm[0] * (p[0] - a[0]) + nrm[1] * (p[1] - a[1]) + nrm[2] * (p[2] - a[2]));
-                    let den = nrm[0] * dir[0] + nrm[1] * dir[1] + nrm[2] * dir[2];
-                    if den > 0.0 {
-                        t1 = t1.min(num / den);
-                    } else if den < 0.0 {
-                        t0 = t0.max(num / den);
-                    } else if num < 0.0 {
-                        t1 = -1.0;
-                    }
-                }
-                if t1 > t0 {
-                    depth += (t1 - t0) * f64::from(rho[c]);
-                }
-            }
+            let (p, dir) = oracle_ray(&cam, i, j, [0.7e-9, 0.3e-9, 0.1e-9]);
+            let depth: f64 = clip_cells(&mesh, p, dir)
+                .into_iter()
+                .map(|(c, t0, t1)| (t1 - t0) * f64::from(rho[c]))
+                .sum();
             let o = oracle_pixel(depth);
             let px = img[(j * 12 + i) as usize];
             for k in 0..4 {
