@@ -27,6 +27,31 @@ fn slab(dir: &std::path::Path) -> String {
     path.display().to_string()
 }
 
+/// Renders the slab straight down z (orthographic, glow 0.6,0.3,0.9, absorb 1.5) with
+/// `extra` arguments into `out`.
+fn render_slab(mesh: &str, out: &std::path::Path, extra: &[&str]) {
+    let mut args = vec![
+        "render",
+        mesh,
+        "--field",
+        "rho",
+        "--glow",
+        "0.6,0.3,0.9",
+        "--absorb",
+        "1.5",
+        "--eye",
+        "1,1,5",
+        "--look-at",
+        "1,1,0",
+        "--ortho",
+        "1.6",
+    ];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["-o", out.to_str().expect("utf-8")]);
+    let o = tetvis(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
 fn png_pixels(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
     let dec = png::Decoder::new(std::io::BufReader::new(
         std::fs::File::open(path).expect("png exists"),
@@ -69,27 +94,7 @@ fn a_constant_slab_matches_the_closed_form() {
     let dir = tempfile::tempdir().expect("temp dir");
     let mesh = slab(dir.path());
     let out = dir.path().join("slab.png");
-    let o = tetvis(&[
-        "render",
-        &mesh,
-        "--field",
-        "rho",
-        "--glow",
-        "0.6,0.3,0.9",
-        "--absorb",
-        "1.5",
-        "--eye",
-        "1,1,5",
-        "--look-at",
-        "1,1,0",
-        "--ortho",
-        "1.6",
-        "--size",
-        "8x8",
-        "-o",
-        out.to_str().expect("utf-8"),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    render_slab(&mesh, &out, &["--size", "8x8"]);
     let (_, _, px) = png_pixels(&out);
     let t = (-1.5f64 * 0.5).exp();
     for (k, &c) in [0.6f64, 0.3, 0.9].iter().enumerate() {
@@ -171,29 +176,11 @@ fn exr_holds_radiance_with_the_background_and_one_minus_transmittance() {
     let dir = tempfile::tempdir().expect("temp dir");
     let mesh = slab(dir.path());
     let out = dir.path().join("slab.exr");
-    let o = tetvis(&[
-        "render",
+    render_slab(
         &mesh,
-        "--field",
-        "rho",
-        "--glow",
-        "0.6,0.3,0.9",
-        "--absorb",
-        "1.5",
-        "--eye",
-        "1,1,5",
-        "--look-at",
-        "1,1,0",
-        "--ortho",
-        "1.6",
-        "--size",
-        "4x3",
-        "--background",
-        "0.1,0.2,0.3",
-        "-o",
-        out.to_str().expect("utf-8"),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+        &out,
+        &["--size", "4x3", "--background", "0.1,0.2,0.3"],
+    );
     let (w, h, px) = tetvis::render::image::Image::read_exr(&out).expect("our EXR reads back");
     assert_eq!((w, h), (4, 3));
     let t = (-1.5f64 * 0.5).exp();
