@@ -32,8 +32,9 @@
 //!   segment's midpoint, Ψ = e^{−m}·J with m = a/2 + b/4 and
 //!   J = ∫_{−½}^{½} e^{−(a+b)v − bv²} dv, whose series has only even powers of (a+b)/2 and
 //!   so needs about half the terms of the series about u = 0; 1 − Ψ = (1 − e^{−m}) −
-//!   e^{−m}(J − 1), and 1 − e^{−m} and 1 − ζ come from short Horner series. Degrees by
-//!   tier of s at `thin_parts`: straight-line code, no division, no transcendental call;
+//!   e^{−m}(J − 1), with 1 − e^{−m} and 1 − ζ from `expm1` (lower latency than a series
+//!   here, where the walk is latency-bound). Degrees by tier of s at `thin_parts`;
+//!   straight-line Horner code, no division;
 //! - otherwise, when still |b| ≤ 0.1 and s ≤ 1 fails only through rounding: the b-series
 //!   written for 1 − Ψ, with 1 − M_0 = 1 − φ1(a) from its own series.
 //!
@@ -180,20 +181,20 @@ impl PsiParts {
 /// chosen from a sweep (`midpoint_series_error_by_tier`: 200 000 random pieces per tier
 /// against composite Gauss–Legendre of 1 − e^{−g} with expm1): worst relative error of
 /// 1 − Ψ 2e-14 at s ≤ 0.02 (D = 5), 2e-15 at s ≤ 0.05 (D = 6), 2e-15 at s ≤ 0.1 (D = 7),
-/// 4e-15 at s ≤ 0.25 (D = 8), 1e-15 at s ≤ 1 (D = 14); 1 − ζ within 4e-16.
+/// 4e-15 at s ≤ 0.25 (D = 8), 1e-15 at s ≤ 1 (D = 14).
 #[inline]
 fn thin_parts(a: f64, b: f64) -> Option<(f64, f64)> {
     let s = a.max(a + 2.0 * b);
     if s <= 0.02 {
-        Some(mid_parts::<5, 8>(a, b))
+        Some(mid_parts::<5>(a, b))
     } else if s <= 0.05 {
-        Some(mid_parts::<6, 9>(a, b))
+        Some(mid_parts::<6>(a, b))
     } else if s <= 0.1 {
-        Some(mid_parts::<7, 10>(a, b))
+        Some(mid_parts::<7>(a, b))
     } else if s <= 0.25 {
-        Some(mid_parts::<8, 12>(a, b))
+        Some(mid_parts::<8>(a, b))
     } else if s <= 1.0 {
-        Some(mid_parts::<14, 18>(a, b))
+        Some(mid_parts::<14>(a, b))
     } else {
         None
     }
@@ -227,33 +228,8 @@ static MID: [[f64; MID_DEGREE / 2 + 1]; MID_DEGREE + 1] = {
     m
 };
 
-/// (−1)^{n+1}/n! for n = 1..: 1 − e^{−x} = Σ_n EXPC[n−1]·xⁿ.
-static EXPC: [f64; 24] = {
-    let mut c = [0.0; 24];
-    let mut f = 1.0f64;
-    let mut n = 1;
-    while n <= 24 {
-        f *= n as f64;
-        c[n - 1] = if n % 2 == 1 { 1.0 / f } else { -1.0 / f };
-        n += 1;
-    }
-    c
-};
-
-/// 1 − e^{−x} to the xᴺ term by Horner (one multiply-add per term), for 0 ≤ x ≤ 1
-/// (truncation below xᴺ/(N+1)! relative: no cancellation, every digit kept for tiny x).
-#[inline(always)]
-fn one_minus_exp<const N: usize>(x: f64) -> f64 {
-    let mut h = 0.0;
-    let mut n = N;
-    while n >= 1 {
-        h = h * x + EXPC[n - 1];
-        n -= 1;
-    }
-    x * h
-}
-
-/// J − 1 by the midpoint series, terms with 2p + k ≤ D.
+/// J − 1 by the midpoint series, terms with 2p + k ≤ D (Horner in X inside, in Y outside;
+/// Estrin's scheme in Y was tried and was not faster).
 #[inline(always)]
 fn mid_series<const D: usize>(x: f64, y: f64) -> f64 {
     let mut outer = 0.0;
@@ -282,15 +258,14 @@ fn mid_series<const D: usize>(x: f64, y: f64) -> f64 {
 /// with u = ½ + v, au + bu² = m + cv + bv² (m = a/2 + b/4, c = a + b), so
 /// Ψ = e^{−m}·J and 1 − Ψ = (1 − e^{−m}) − e^{−m}(J − 1). J has only even powers of c,
 /// so its series in (c/2)² and b/4 needs about half the terms of the series about u = 0;
-/// 1 − e^{−m} and 1 − ζ = 1 − e^{−c} come from their own short series. `D`: the degree
-/// of J, `N`: of the exponentials.
+/// 1 − e^{−m} and 1 − ζ = 1 − e^{−c} come from `expm1`. `D`: the degree of J.
 #[inline(always)]
-fn mid_parts<const D: usize, const N: usize>(a: f64, b: f64) -> (f64, f64) {
+fn mid_parts<const D: usize>(a: f64, b: f64) -> (f64, f64) {
     let m = 0.5 * a + 0.25 * b;
     let c = a + b;
-    let em = one_minus_exp::<N>(m);
+    let em = -(-m).exp_m1();
     let j1 = mid_series::<D>(0.25 * c * c, -0.25 * b);
-    (em - (1.0 - em) * j1, one_minus_exp::<N>(c))
+    (em - (1.0 - em) * j1, -(-c).exp_m1())
 }
 
 /// The closed form for b > 0 (erfcx).
@@ -554,7 +529,7 @@ mod tests {
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
         macro_rules! tier {
-            ($smax:expr, $d:literal, $n:literal) => {{
+            ($smax:expr, $d:literal) => {{
                 let mut worst = 0.0f64;
                 let mut worst_z = 0.0f64;
                 for _ in 0..200_000 {
@@ -566,26 +541,26 @@ mod tests {
                     };
                     let (a, b) = (kf, 0.5 * (kb - kf));
                     let r = gauss_one_minus_psi(a, b);
-                    let (t, z) = mid_parts::<$d, $n>(a, b);
+                    let (t, z) = mid_parts::<$d>(a, b);
                     worst = worst.max(((t - r) / r).abs());
                     let rz = -(-(a + b)).exp_m1();
                     worst_z = worst_z.max(((z - rz) / rz).abs());
                 }
                 eprintln!(
-                    "s ≤ {}: D = {}, N = {}: worst {:e} (1 − ζ {:e})",
-                    $smax, $d, $n, worst, worst_z
+                    "s ≤ {}: D = {}: worst {:e} (1 − ζ {:e})",
+                    $smax, $d, worst, worst_z
                 );
             }};
         }
-        tier!(0.02, 4, 7);
-        tier!(0.02, 5, 8);
-        tier!(0.05, 5, 8);
-        tier!(0.05, 6, 9);
-        tier!(0.1, 6, 10);
-        tier!(0.1, 7, 10);
-        tier!(0.25, 8, 12);
-        tier!(0.25, 9, 13);
-        tier!(1.0, 14, 18);
-        tier!(1.0, 16, 19);
+        tier!(0.02, 4);
+        tier!(0.02, 5);
+        tier!(0.05, 5);
+        tier!(0.05, 6);
+        tier!(0.1, 6);
+        tier!(0.1, 7);
+        tier!(0.25, 8);
+        tier!(0.25, 9);
+        tier!(1.0, 14);
+        tier!(1.0, 16);
     }
 }
