@@ -8,6 +8,7 @@
 //!   direction, and that point plus the unit view direction (rounded once). Rays start on
 //!   that plane; what lies behind it is not drawn.
 
+use crate::vec3::{cross, dot, norm, scale, sub};
 use crate::RenderError;
 use tetvis_mesh::Bounds;
 
@@ -44,23 +45,6 @@ pub struct Camera {
     true_up: [f64; 3],
     forward: [f64; 3],
     pixel: f64,
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
 }
 
 impl Camera {
@@ -245,7 +229,6 @@ impl Camera {
     #[must_use]
     pub fn project(&self, x: [f64; 3]) -> (f64, f64, f64) {
         let d = sub(x, self.eye);
-        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
         let depth = dot(d, self.forward);
         let (mut px, mut py) = (dot(d, self.right), dot(d, self.true_up));
         if self.is_perspective() {

@@ -38,6 +38,7 @@ pub mod mapping;
 pub mod optics;
 pub mod raycast;
 pub mod tf;
+mod vec3;
 
 pub use camera::{Camera, Projection};
 pub use error::RenderError;

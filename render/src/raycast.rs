@@ -53,6 +53,7 @@ use tetvis_mesh::TetMesh;
 use crate::camera::Camera;
 use crate::mapping::Scalar;
 use crate::optics::{self, Segment, SegmentIntegrator};
+use crate::vec3::{cross, dot, norm, sub};
 use crate::RenderError;
 
 /// Where the ray caster takes its samples.
@@ -388,25 +389,6 @@ fn frame_bound(camera: &Camera, b: &tetvis_mesh::Bounds) -> (f64, bool) {
     (bound, clip)
 }
 
-#[inline(always)]
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline(always)]
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-#[inline(always)]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
 /// d·(v×w), the rounding order of the orient3d filter (so its static bound applies).
 #[inline(always)]
 fn det(d: [f64; 3], v: [f64; 3], w: [f64; 3]) -> f64 {
@@ -433,12 +415,12 @@ struct Ray {
 impl Ray {
     fn new(p: [f64; 3], q: [f64; 3]) -> Self {
         let d = sub(q, p);
-        let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let n = norm(d);
         Self {
             p,
             q,
             d,
-            dir: [d[0] / n, d[1] / n, d[2] / n],
+            dir: d.map(|x| x / n),
         }
     }
 
@@ -518,18 +500,8 @@ fn candidates(frame: &Frame<'_>, mesh: &TetMesh) -> Vec<Candidate> {
                         return None;
                     }
                 } else {
-                    let n = {
-                        let u = sub(b, a);
-                        let v = sub(c, a);
-                        [
-                            u[1] * v[2] - u[2] * v[1],
-                            u[2] * v[0] - u[0] * v[2],
-                            u[0] * v[1] - u[1] * v[0],
-                        ]
-                    };
-                    let nd = n[0] * fwd[0] + n[1] * fwd[1] + n[2] * fwd[2];
-                    let nn = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-                    if nd < -1e-9 * nn {
+                    let n = cross(sub(b, a), sub(c, a));
+                    if dot(n, fwd) < -1e-9 * norm(n) {
                         return None;
                     }
                 }
