@@ -59,14 +59,7 @@ pub fn charges_ball(points: usize) -> Result<TetMesh, RenderError> {
         }
         seed += 1;
     }
-    // A Fibonacci sphere.
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    for k in 0..on_sphere {
-        let y = 1.0 - 2.0 * (k as f64 + 0.5) / on_sphere as f64;
-        let r = (1.0 - y * y).sqrt();
-        let th = golden * k as f64;
-        pts.push([r * th.cos(), y, r * th.sin()]);
-    }
+    pts.extend(samples::fibonacci_sphere(on_sphere));
     let mut mesh = triangulate(&pts, &Options::DEFAULT)
         .map_err(|e| RenderError::BadOptions(format!("default scene: {e}")))?
         .mesh;

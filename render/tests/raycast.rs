@@ -261,14 +261,11 @@ fn constant_density_ball_follows_the_chord() {
         .map(|p| p.map(|x| x - 0.5))
         .filter(|p| p[0] * p[0] + p[1] * p[1] + p[2] * p[2] < 0.2)
         .collect();
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    let m = 1500;
-    for k in 0..m {
-        let y = 1.0 - 2.0 * (k as f64 + 0.5) / m as f64;
-        let r = (1.0 - y * y).sqrt();
-        let th = golden * k as f64;
-        pts.push([0.5 * r * th.cos(), 0.5 * y, 0.5 * r * th.sin()]);
-    }
+    pts.extend(
+        samples::fibonacci_sphere(1500)
+            .into_iter()
+            .map(|p| p.map(|x| 0.5 * x)),
+    );
     let pts: Vec<[f64; 3]> = pts.into_iter().map(|p| p.map(|x| x + 0.5)).collect();
     let mesh = with_field(
         triangulate(&pts, &Options::DEFAULT).expect("points").mesh,

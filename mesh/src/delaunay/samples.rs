@@ -20,6 +20,21 @@ pub fn lattice(a: usize, b: usize, c: usize) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// `n` points spread evenly over the unit sphere: a Fibonacci spiral in y (point k at
+/// height 1 − (2k + 1)/n, turned by the golden angle each step).
+#[must_use]
+pub fn fibonacci_sphere(n: usize) -> Vec<[f64; 3]> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|k| {
+            let y = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
+            let r = (1.0 - y * y).sqrt();
+            let th = golden * k as f64;
+            [r * th.cos(), y, r * th.sin()]
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -29,5 +44,20 @@ mod tests {
         // The CGAL cell count in the integration tests was computed on these points.
         assert_eq!(uniform(20_000, 2026)[0][0], 0.8578542230112182);
         assert_eq!(lattice(3, 4, 5)[59], [2.0, 3.0, 4.0]);
+    }
+
+    #[test]
+    fn fibonacci_points_are_on_the_sphere_and_balanced() {
+        let p = fibonacci_sphere(500);
+        assert_eq!(p.len(), 500);
+        let mut c = [0.0; 3];
+        for q in &p {
+            assert!((q[0] * q[0] + q[1] * q[1] + q[2] * q[2] - 1.0).abs() < 1e-12);
+            for k in 0..3 {
+                c[k] += q[k] / 500.0;
+            }
+        }
+        assert!(c.iter().all(|v| v.abs() < 0.01), "{c:?}");
+        assert!(fibonacci_sphere(0).is_empty());
     }
 }

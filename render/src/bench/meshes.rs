@@ -214,22 +214,8 @@ fn ball_points(n: usize, seed: u64) -> Vec<[f64; 3]> {
         }
         s = s.wrapping_add(1);
     }
-    pts.extend(fibonacci_sphere(on_sphere));
+    pts.extend(samples::fibonacci_sphere(on_sphere));
     pts
-}
-
-/// `n` points spread evenly over the unit sphere (a Fibonacci spiral in y).
-#[must_use]
-pub fn fibonacci_sphere(n: usize) -> Vec<[f64; 3]> {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    (0..n)
-        .map(|k| {
-            let y = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
-            let r = (1.0 - y * y).sqrt();
-            let th = golden * k as f64;
-            [r * th.cos(), y, r * th.sin()]
-        })
-        .collect()
 }
 
 /// The cells of `mesh` whose centroid `keep` accepts, with the unused points dropped.
@@ -324,21 +310,6 @@ mod tests {
             assert_eq!(s.name().parse::<Shape>(), Ok(s));
         }
         assert!("cube".parse::<Shape>().is_err());
-    }
-
-    #[test]
-    fn fibonacci_points_are_on_the_sphere_and_balanced() {
-        let p = fibonacci_sphere(500);
-        assert_eq!(p.len(), 500);
-        let mut c = [0.0; 3];
-        for q in &p {
-            assert!((q[0] * q[0] + q[1] * q[1] + q[2] * q[2] - 1.0).abs() < 1e-12);
-            for k in 0..3 {
-                c[k] += q[k] / 500.0;
-            }
-        }
-        assert!(c.iter().all(|v| v.abs() < 0.01), "{c:?}");
-        assert!(fibonacci_sphere(0).is_empty());
     }
 
     #[test]
