@@ -178,8 +178,8 @@ impl PsiParts {
 
 /// (1 − Ψ, 1 − ζ) for a thin piece, s = max(a, a + 2b) ≤ 1 (a ≥ 0, a + 2b ≥ 0), or `None`
 /// above, by the midpoint expansion ([`mid_parts`]) truncated by tier. The degrees were
-/// chosen from a sweep (`midpoint_series_error_by_tier`: 200 000 random pieces per tier
-/// against composite Gauss–Legendre of 1 − e^{−g} with expm1): worst relative error of
+/// chosen from a sweep (200 000 random pieces per tier; `midpoint_degrees_hold_their_tiers`
+/// asserts them on 20 000) against composite Gauss–Legendre of 1 − e^{−g} with expm1: worst relative error of
 /// 1 − Ψ 2e-14 at s ≤ 0.02 (D = 5), 2e-15 at s ≤ 0.05 (D = 6), 2e-15 at s ≤ 0.1 (D = 7),
 /// 4e-15 at s ≤ 0.25 (D = 8), 1e-15 at s ≤ 1 (D = 14).
 #[inline]
@@ -519,8 +519,9 @@ mod tests {
         sum
     }
     #[test]
-    #[ignore = "measures the midpoint series' error per tier (prints)"]
-    fn midpoint_series_error_by_tier() {
+    fn midpoint_degrees_hold_their_tiers() {
+        // Each tier's degree against composite Gauss–Legendre, over pieces up to the top of
+        // the tier (where the truncation is largest) and down to tiny depths.
         let mut seed = 11u64;
         let mut next = || {
             seed = seed
@@ -531,8 +532,7 @@ mod tests {
         macro_rules! tier {
             ($smax:expr, $d:literal) => {{
                 let mut worst = 0.0f64;
-                let mut worst_z = 0.0f64;
-                for _ in 0..200_000 {
+                for _ in 0..20_000 {
                     let s = $smax * (1.0 - 0.9 * next()).max(1e-12_f64.max(next().powi(8)));
                     let (kf, kb) = if next() < 0.5 {
                         (s, s * next())
@@ -541,26 +541,15 @@ mod tests {
                     };
                     let (a, b) = (kf, 0.5 * (kb - kf));
                     let r = gauss_one_minus_psi(a, b);
-                    let (t, z) = mid_parts::<$d>(a, b);
-                    worst = worst.max(((t - r) / r).abs());
-                    let rz = -(-(a + b)).exp_m1();
-                    worst_z = worst_z.max(((z - rz) / rz).abs());
+                    worst = worst.max(((mid_parts::<$d>(a, b).0 - r) / r).abs());
                 }
-                eprintln!(
-                    "s ≤ {}: D = {}: worst {:e} (1 − ζ {:e})",
-                    $smax, $d, worst, worst_z
-                );
+                assert!(worst < 1e-13, "s ≤ {}, D = {}: {worst:e}", $smax, $d);
             }};
         }
-        tier!(0.02, 4);
         tier!(0.02, 5);
-        tier!(0.05, 5);
         tier!(0.05, 6);
-        tier!(0.1, 6);
         tier!(0.1, 7);
         tier!(0.25, 8);
-        tier!(0.25, 9);
         tier!(1.0, 14);
-        tier!(1.0, 16);
     }
 }
