@@ -178,9 +178,9 @@ impl PsiParts {
 
 /// (1 − Ψ, 1 − ζ) for a thin piece, s = max(a, a + 2b) ≤ 1 (a ≥ 0, a + 2b ≥ 0), or `None`
 /// above, by the midpoint expansion ([`mid_parts`]) truncated by tier. The degrees were
-/// chosen from a sweep (200 000 random pieces per tier; `midpoint_degrees_hold_their_tiers`
-/// asserts them on 20 000) against composite Gauss–Legendre of 1 − e^{−g} with expm1: worst relative error of
-/// 1 − Ψ 2e-14 at s ≤ 0.02 (D = 5), 2e-15 at s ≤ 0.05 (D = 6), 2e-15 at s ≤ 0.1 (D = 7),
+/// chosen from a sweep of 200 000 random pieces per tier against composite Gauss–Legendre
+/// of 1 − e^{−g} with expm1 (`midpoint_degrees_hold_their_tiers` asserts them on 20 000):
+/// worst relative error of 1 − Ψ 2e-14 at s ≤ 0.02 (D = 5), 2e-15 at s ≤ 0.05 (D = 6), 2e-15 at s ≤ 0.1 (D = 7),
 /// 4e-15 at s ≤ 0.25 (D = 8), 1e-15 at s ≤ 1 (D = 14).
 #[inline]
 fn thin_parts(a: f64, b: f64) -> Option<(f64, f64)> {
