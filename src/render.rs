@@ -243,12 +243,7 @@ fn mapping(args: &Args, mesh: &TetMesh, field: &str) -> anyhow::Result<Mapping> 
 /// 4 / the bounding-box diagonal: a ray through the middle sees an optical depth of a few
 /// units where the opacity is 1, whatever the mesh's size.
 fn default_absorb(mesh: &TetMesh) -> f64 {
-    let d = mesh.bounds().map_or(1.0, |b| {
-        (0..3)
-            .map(|k| (b.max[k] - b.min[k]).powi(2))
-            .sum::<f64>()
-            .sqrt()
-    });
+    let d = mesh.bounds().map_or(1.0, |b| b.diagonal());
     if d > 0.0 && d.is_finite() {
         4.0 / d
     } else {

@@ -41,6 +41,15 @@ impl Bounds {
         (min[0] <= max[0]).then_some(Self { min, max })
     }
 
+    /// The length of the box's diagonal.
+    #[must_use]
+    pub fn diagonal(&self) -> f64 {
+        (0..3)
+            .map(|k| (self.max[k] - self.min[k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
     /// Whether `p` lies in the box (boundary included).
     #[must_use]
     pub fn contains(&self, p: [f64; 3]) -> bool {

@@ -132,7 +132,7 @@ impl Camera {
         height: u32,
     ) -> Result<Self, RenderError> {
         let c: [f64; 3] = std::array::from_fn(|k| 0.5 * (bounds.min[k] + bounds.max[k]));
-        let r = 0.5 * norm(sub(bounds.max, bounds.min));
+        let r = 0.5 * bounds.diagonal();
         let r = if r > 0.0 { r } else { 1.0 };
         let dir = scale(AUTO_VIEW_FROM, 1.0 / norm(AUTO_VIEW_FROM));
         let fov: f64 = 30.0;

@@ -115,12 +115,7 @@ pub fn render(
     let t_adj = Instant::now();
     let _ = mesh.adjacency();
     let adjacency_seconds = t_adj.elapsed().as_secs_f64();
-    let diagonal = mesh.bounds().map_or(1.0, |b| {
-        (0..3)
-            .map(|k| (b.max[k] - b.min[k]).powi(2))
-            .sum::<f64>()
-            .sqrt()
-    });
+    let diagonal = mesh.bounds().map_or(1.0, |b| b.diagonal());
     let (rays, settings, integ_bytes) = match options.method {
         Method::RayCast {
             sampling,

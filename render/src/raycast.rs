@@ -214,10 +214,7 @@ pub(crate) fn raycast(
         ));
     }
     if let Sampling::Even { step } = sampling {
-        let diagonal = (0..3)
-            .map(|k| (bounds.max[k] - bounds.min[k]).powi(2))
-            .sum::<f64>()
-            .sqrt();
+        let diagonal = bounds.diagonal();
         if step < diagonal * 1e-5 {
             return Err(RenderError::BadOptions(format!(
                 "the sampling step {step} is below 1e-5 of the mesh's diagonal ({diagonal}): \

@@ -645,10 +645,7 @@ pub fn run_mesh(
     let bounds = mesh
         .bounds()
         .ok_or_else(|| RenderError::Unsupported("the mesh has no finite points".into()))?;
-    let diagonal = (0..3)
-        .map(|k| (bounds.max[k] - bounds.min[k]).powi(2))
-        .sum::<f64>()
-        .sqrt();
+    let diagonal = bounds.diagonal();
     let camera = Camera::auto(&bounds, true, config.size, config.size)?;
     let timed_reference = config.settings.contains(&Setting::Reference);
     let ref_opts = Setting::Reference.options(diagonal);
