@@ -117,6 +117,10 @@ pub struct NnsResult {
     /// same space, or pairs no face plane could cut into parts thicker than the rounding.
     /// The order is exact when this is 0.
     pub unordered_pairs: usize,
+    /// Those pairs, as splitter ids when they were met (the first is drawn first). Pieces
+    /// cut later from one of them inherit the pair, so the output can hold more unordered
+    /// pairs of pieces than this lists: every one has an ancestor pair here.
+    pub unordered: Vec<[u32; 2]>,
 }
 
 /// Where a list entry is.
@@ -410,9 +414,12 @@ fn inside_of(sp: &Splitter, id: u32, x: &[[f64; 3]; 4], r: &[[f64; 3]; 4]) -> bo
 /// that [`occlusion`] found with `p` in front or the two intersecting: if a face plane of
 /// their input cells, or a plane their vertices were made on, separates them by
 /// [`Splitter::sides`] (the mark of a piece poking a few ulps across the plane it was cut
-/// by), the viewer's side of that plane decides: `Some(true)` when `p` is in front,
-/// `Some(false)` when it is not. `None` when no such plane exists. For input cells it
-/// agrees with [`occlusion`] (a separating plane through their own points).
+/// by), the viewer's side of that plane decides: `Some(false)` when some such plane has the
+/// viewer off `p`'s side (rays meet `q`'s side first, so `p` hides nothing of `q`; two
+/// planes may disagree, for pieces that only touch in the geometry without rounding, and
+/// then this one wins), `Some(true)` when every such plane has the viewer on `p`'s side.
+/// `None` when no such plane exists. For input cells it agrees with [`occlusion`] (a
+/// separating plane through their own points).
 fn ideally_separated(view: &View, sp: &Splitter, p: u32, q: u32) -> Option<bool> {
     let mut planes: Vec<Plane> = Vec::new();
     for r in [sp.parent(p), sp.parent(q)] {
@@ -426,6 +433,7 @@ fn ideally_separated(view: &View, sp: &Splitter, p: u32, q: u32) -> Option<bool>
             }
         }
     }
+    let mut in_front = None;
     for h in &planes {
         let (sp_, sq) = (sp.sides(p, h), sp.sides(q, h));
         let p_neg = !sp_.contains(&Orientation::Positive) && !sq.contains(&Orientation::Negative);
@@ -439,9 +447,14 @@ fn ideally_separated(view: &View, sp: &Splitter, p: u32, q: u32) -> Option<bool>
         } else {
             Orientation::Positive
         };
-        return Some(view.side(h[0], h[1], h[2]) == p_side);
+        if view.side(h[0], h[1], h[2]) != p_side {
+            // A ray from the viewer meets q's side of the plane first (or, from a viewer on
+            // the plane, only one side): p hides no part of q, whatever other planes say.
+            return Some(false);
+        }
+        in_front = Some(true);
     }
-    None
+    in_front
 }
 
 /// A chosen split: the best score so far, the item to cut and the plane.
@@ -474,7 +487,7 @@ struct Nns<'s, 'm> {
     splits: usize,
     split_roots: HashSet<u32>,
     comparisons: u64,
-    unordered: usize,
+    unordered: Vec<[u32; 2]>,
     max_splits: usize,
     /// Whether the bins are in depth order yet.
     bins_sorted: bool,
@@ -809,7 +822,7 @@ impl Nns<'_, '_> {
         if both_ways {
             skip(q, p);
         }
-        self.unordered += 1;
+        self.unordered.push([self.items[p].id, self.items[q].id]);
     }
 
     /// Cuts item `t` by `plane`, keeping the pieces on its positive side exactly there.
@@ -1095,7 +1108,7 @@ pub fn nns(
         splits: 0,
         split_roots: HashSet::new(),
         comparisons: 0,
-        unordered: 0,
+        unordered: Vec::new(),
         max_splits: opts.max_splits,
         bins_sorted: false,
     };
@@ -1117,7 +1130,8 @@ pub fn nns(
         splits: s.splits,
         split_cells: s.split_roots.len(),
         comparisons: s.comparisons,
-        unordered_pairs: s.unordered,
+        unordered_pairs: s.unordered.len(),
+        unordered: s.unordered,
     })
 }
 
@@ -1471,22 +1485,45 @@ mod tests {
         }
     }
 
-    /// The pieces (input cell, tetrahedron) have the volume of their input cells.
+    /// The pieces (input cell, tetrahedron) have the volume of their input cells, up to the
+    /// rounding of the cut vertices: each is within half an ulp of its exact point, which
+    /// moves a piece's volume by at most about `ulp · area` per face, so the bound is
+    /// absolute in the cell's size (`2 · pieces · ε · |x|max · diam²`), not relative to its
+    /// volume; a sliver of volume 1e-6 in a unit box misses by a few 1e-12 of its volume.
     fn assert_fills(m: &TetMesh, pieces: &[(u32, Tet)]) {
         let mut vol = vec![0.0; m.num_cells()];
+        let mut count = vec![0usize; m.num_cells()];
         for (p, t) in pieces {
             vol[*p as usize] += tet_volume(*t);
+            count[*p as usize] += 1;
         }
         for (i, v) in vol.iter().enumerate() {
-            let want = m.cell_volume(tetvis_mesh::CellId(i as u32));
-            assert!((v - want).abs() <= 1e-12 * want, "cell {i}: {v} vs {want}");
+            let id = tetvis_mesh::CellId(i as u32);
+            let want = m.cell_volume(id);
+            let x = m.cell_points(id);
+            let big = x.iter().flatten().fold(0.0f64, |a, c| a.max(c.abs()));
+            let diam2 = (0..4)
+                .flat_map(|a| (0..4).map(move |b| (a, b)))
+                .map(|(a, b)| (0..3).map(|k| (x[a][k] - x[b][k]).powi(2)).sum::<f64>())
+                .fold(0.0f64, f64::max);
+            let tol = 1e-12 * want + 2.0 * f64::EPSILON * count[i] as f64 * big * diam2;
+            assert!(
+                (v - want).abs() <= tol,
+                "cell {i}: {v} vs {want} (tolerance {tol})"
+            );
         }
     }
 
-    /// Checks an NNS result on overlapping cells: a permutation of the pieces, an exact
-    /// back-to-front order except for pairs that occupy the same space (pieces of two input
-    /// cells, each inside the other input cell, that no face plane of those can cut), and
-    /// pieces that fill their input cells.
+    /// `a` and every cell-or-piece it was cut from.
+    fn lineage(sp: &Splitter, a: u32) -> Vec<u32> {
+        std::iter::successors(Some(a), |&x| sp.cut_from(x)).collect()
+    }
+
+    /// Checks an NNS result on overlapping cells: a permutation of the pieces; an exact
+    /// back-to-front order except for pairs cut from a pair the sort reported unordered;
+    /// reported pairs that are pieces of two input cells, each inside the other input cell
+    /// (the space the two share, which no order can draw right); pieces that fill their
+    /// input cells.
     fn check_overlapping(m: &TetMesh, view: &View) -> NnsResult {
         let mut sp = Splitter::new(m);
         let ids: Vec<u32> = (0..m.num_cells() as u32).collect();
@@ -1497,7 +1534,20 @@ mod tests {
         let mut sorted = res.order.clone();
         sorted.sort_unstable();
         assert_eq!(sorted, live, "the order is not a permutation of the pieces");
-        let mut bad = 0;
+        assert_eq!(res.unordered.len(), res.unordered_pairs);
+        let reported: HashSet<[u32; 2]> = res.unordered.iter().copied().collect();
+        for &[x, y] in &res.unordered {
+            let (rx, ry) = (sp.parent(x), sp.parent(y));
+            assert_ne!(
+                rx, ry,
+                "pieces {x} and {y} of one cell are reported unordered"
+            );
+            assert!(
+                inside_of(&sp, x, &sp.cell(x), &sp.cell(ry))
+                    && inside_of(&sp, y, &sp.cell(y), &sp.cell(rx)),
+                "{x} ({rx}) and {y} ({ry}) are reported unordered and not in the common space"
+            );
+        }
         for (i, &a) in res.order.iter().enumerate() {
             for &b in &res.order[i + 1..] {
                 let (xa, xb) = (sp.cell(a), sp.cell(b));
@@ -1510,21 +1560,17 @@ mod tests {
                 if ideally_separated(view, &sp, a, b) == Some(false) {
                     continue;
                 }
-                // Only pieces of two input cells that both lie inside both may be unordered.
-                bad += 1;
-                let (ra, rb) = (sp.parent(a), sp.parent(b));
-                assert_ne!(ra, rb, "pieces {a} and {b} of one cell: {rel:?}");
+                let (la, lb) = (lineage(&sp, a), lineage(&sp, b));
+                let reported = la.iter().any(|&x| {
+                    lb.iter()
+                        .any(|&y| reported.contains(&[x, y]) || reported.contains(&[y, x]))
+                });
                 assert!(
-                    inside_of(&sp, a, &xa, &sp.cell(rb)) && inside_of(&sp, b, &xb, &sp.cell(ra)),
-                    "{a} ({ra}) and {b} ({rb}) are {rel:?} and not in the common space"
+                    reported,
+                    "{a} and {b} are {rel:?}, drawn in that order, unreported"
                 );
             }
         }
-        assert!(
-            bad <= res.unordered_pairs,
-            "{bad} > {}",
-            res.unordered_pairs
-        );
         let pieces: Vec<(u32, Tet)> = res
             .order
             .iter()
@@ -1685,6 +1731,100 @@ mod tests {
             assert_fills(&m, &pieces);
         }
 
+    }
+
+    /// Cases the random test below once failed on (shrunk): a sliver whose pieces miss its
+    /// volume by a few 1e-12 of it; pieces that two face planes separate, each plane with a
+    /// different one in front (they only touch without rounding, and the stored pieces
+    /// overlap by a poke); pieces of unordered co-located pairs cut further.
+    #[test]
+    fn former_failures_of_random_intersecting_tets() {
+        let cases: [(Vec<Tet>, View); 3] = [
+            (
+                vec![
+                    [
+                        [0.8495473836959636, -0.08431879550630278, 0.5494337320343762],
+                        [0.8082566603085493, 0.1154886596419592, 0.6696290412917867],
+                        [
+                            0.4107232808139724,
+                            -0.02538440419083235,
+                            0.32250853797386303,
+                        ],
+                        [0.3683548324126155, 0.48726212624781623, 0.6697164736650947],
+                    ],
+                    [
+                        [
+                            0.26639487127989536,
+                            0.07171981776896769,
+                            0.35645056267594727,
+                        ],
+                        [0.5535590030929154, 0.2, 0.2],
+                        [
+                            0.5535590030929154,
+                            -0.07785267041831812,
+                            0.39370514162794845,
+                        ],
+                        [0.5535590030929154, 0.2, -0.0709542456878628],
+                    ],
+                ],
+                View::Orthographic {
+                    direction: [0.0, 0.0, -0.7437238308711513],
+                },
+            ),
+            (
+                vec![
+                    [
+                        [0.5930225574015513, 0.22451635561475758, 0.757252792895042],
+                        [0.5006149432253486, -0.07386474500018347, 0.5281781460803527],
+                        [0.40651315529598686, 0.22451635561475758, 0.8457687861211107],
+                        [0.7977775549508987, 0.4944563647143791, 0.7105544458660232],
+                    ],
+                    [
+                        [0.6710314544350334, 0.17087608501067478, 0.6417596281616701],
+                        [0.7731094430918362, 0.36957536234796834, 0.6161550180599347],
+                        [0.6044389222127879, 0.2919343389233903, 0.7720521118427803],
+                        [0.6258225331698322, 0.6066953648909476, 0.5362202874421679],
+                    ],
+                    [
+                        [0.6206893209067513, 0.27638581978327087, 0.41775075122861466],
+                        [0.6748651137821413, 0.21506397510313746, 0.8047786569148232],
+                        [0.6748651137821413, 0.4459314111720998, 0.543542323918336],
+                        [0.6748651137821413, 0.5988927700413921, 0.7929672384872146],
+                    ],
+                ],
+                View::Orthographic {
+                    direction: [-0.7107075823162297, 0.0, 0.0],
+                },
+            ),
+            (
+                vec![
+                    [
+                        [0.5006149432253486, 0.22451635561475758, 0.757252792895042],
+                        [0.5006149432253486, -0.07386474500018347, 0.5281781460803527],
+                        [0.5006149432253486, 0.22451635561475758, 0.8457687861211107],
+                        [0.7977775549508987, 0.4944563647143791, 0.7105544458660232],
+                    ],
+                    [
+                        [0.48461777572450937, 0.37674433582628847, 0.6417596281616701],
+                        [0.7731094430918362, 0.37674433582628847, 0.6417596281616701],
+                        [0.6044389222127879, 0.2919343389233903, 0.7720521118427803],
+                        [0.48461777572450937, 0.37674433582628847, 0.5362202874421679],
+                    ],
+                    [
+                        [0.6748651137821413, 0.4459314111720998, 0.543542323918336],
+                        [0.6748651137821413, 0.21506397510313746, 0.8047786569148232],
+                        [0.6748651137821413, 0.4459314111720998, 0.690989993108635],
+                        [0.901262223973964, 0.4459314111720998, 0.543542323918336],
+                    ],
+                ],
+                View::Orthographic {
+                    direction: [0.0, 0.0, -0.3467174282080528],
+                },
+            ),
+        ];
+        for (tets, view) in &cases {
+            check_overlapping(&soup(tets, false), view);
+        }
     }
 
     proptest! {

@@ -81,11 +81,13 @@ struct NewPoint {
     on: Vec<u32>,
 }
 
-/// A piece: its four point ids (positively oriented) and the input cell it came from.
+/// A piece: its four point ids (positively oriented), the input cell it came from and the
+/// cell-or-piece it was cut from.
 #[derive(Clone, Copy, Debug)]
 struct Piece {
     verts: [u32; 4],
     parent: u32,
+    cut_from: u32,
 }
 
 /// The key of a new point: edge end ids (smaller first), plane id, kept side.
@@ -344,6 +346,17 @@ impl<'m> Splitter<'m> {
         }
     }
 
+    /// The cell-or-piece that piece `id` was cut from; `None` for input cells.
+    ///
+    /// # Panics
+    /// If `id >= num_ids()`.
+    #[must_use]
+    pub fn cut_from(&self, id: u32) -> Option<u32> {
+        let n = self.mesh.num_cells();
+        let i = id as usize;
+        (i >= n).then(|| self.pieces[i - n].cut_from)
+    }
+
     fn intern(&mut self, plane: &Plane) -> u32 {
         let key = plane_key(plane);
         if let Some(&id) = self.plane_ids.get(&key) {
@@ -520,7 +533,11 @@ impl<'m> Splitter<'m> {
         let (mut neg, mut pos) = (Vec::new(), Vec::new());
         for (t, side) in pieces {
             let pid = self.dead.len() as u32;
-            self.pieces.push(Piece { verts: t, parent });
+            self.pieces.push(Piece {
+                verts: t,
+                parent,
+                cut_from: id,
+            });
             self.dead.push(false);
             if side < 0 {
                 neg.push(pid);
