@@ -350,6 +350,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         mesh: &mesh,
         mapping,
         background: bg.map(|v| v as f32),
+        contours: Vec::new(),
     };
     let options = RenderOptions {
         method: match args.method {

@@ -9,7 +9,11 @@ use crate::camera::Camera;
 use crate::image::Image;
 use crate::mapping::Mapping;
 use crate::optics::{Integration, SegmentIntegrator};
+use crate::ordered::{self, CellScene, CellSort, Screen, SortStats};
+use crate::project::{PtExp, PtPainter};
 use crate::raycast::{self, RayStats, Sampling};
+use crate::scan::contour::{ContourSet, ResolvedContours};
+use crate::scan::ScanPainter;
 use crate::RenderError;
 
 /// What to draw: a mesh with its fields, how they map to optics, and what lies behind.
@@ -20,6 +24,8 @@ pub struct Scene<'m> {
     pub mapping: Mapping,
     /// Radiance behind the volume (linear RGB), used when images are written.
     pub background: [f32; 3],
+    /// Contour surfaces drawn inside the volume ([`Method::ScanConvert`] only).
+    pub contours: Vec<ContourSet>,
 }
 
 /// The rendering technique and its settings.
@@ -33,6 +39,26 @@ pub enum Method {
         sampling: Sampling,
         /// Which segment integral is used.
         integration: Integration,
+    },
+    /// Projected tetrahedra (Shirley–Tuchman): each cell, in visibility order, becomes 1
+    /// to 4 screen triangles around its thick point, rasterized with the top-left rule.
+    ProjectedTetrahedra {
+        /// How optical depth becomes transparency per pixel.
+        exp: PtExp,
+        /// The segment integral for colour from a second field (partial pre-integration,
+        /// [`Integration::PsiTable`], by default).
+        integration: Integration,
+        /// The visibility sort.
+        sort: CellSort,
+    },
+    /// Coherent scan conversion (Max–Hanrahan–Crawfis): each cell's front and back faces,
+    /// in visibility order, give every pixel's segment, integrated exactly; contour
+    /// surfaces are inserted into the segments.
+    ScanConvert {
+        /// The segment integral.
+        integration: Integration,
+        /// The visibility sort.
+        sort: CellSort,
     },
 }
 
@@ -48,6 +74,8 @@ impl Method {
     pub fn name(&self) -> &'static str {
         match self {
             Method::RayCast { .. } => "raycast",
+            Method::ProjectedTetrahedra { .. } => "pt",
+            Method::ScanConvert { .. } => "scan",
         }
     }
 }
@@ -96,6 +124,9 @@ pub struct RenderStats {
     pub min_transmittance: f64,
     /// Ray-caster counters.
     pub rays: RayStats,
+    /// The visibility sort and drawing of cell-projection methods (`None` for the ray
+    /// caster).
+    pub sort: Option<SortStats>,
 }
 
 /// Renders `scene` as seen by `camera`.
@@ -116,7 +147,7 @@ pub fn render(
     let _ = mesh.adjacency();
     let adjacency_seconds = t_adj.elapsed().as_secs_f64();
     let diagonal = mesh.bounds().map_or(1.0, |b| b.diagonal());
-    let (rays, settings, integ_bytes) = match options.method {
+    let (rays, settings, integ_bytes, sort) = match options.method {
         Method::RayCast {
             sampling,
             integration,
@@ -146,6 +177,36 @@ pub fn render(
                 rays,
                 format!("sampling={sampling} integration={integration}"),
                 integ.heap_bytes(),
+                None,
+            )
+        }
+        Method::ProjectedTetrahedra {
+            exp,
+            integration,
+            sort,
+        } => {
+            let (stats, bytes) = draw_cells(scene, camera, sort, integration, &mut image, |s| {
+                PtPainter::new(s, exp).map(Painted::Pt)
+            })?;
+            (
+                RayStats::default(),
+                format!("exp={exp} integration={integration} sort={sort}"),
+                bytes,
+                Some(stats),
+            )
+        }
+        Method::ScanConvert { integration, sort } => {
+            let (stats, bytes) = draw_cells(scene, camera, sort, integration, &mut image, |s| {
+                Ok(Painted::Scan(s))
+            })?;
+            (
+                RayStats::default(),
+                format!(
+                    "integration={integration} sort={sort} contours={}",
+                    scene.contours.iter().map(|c| c.values.len()).sum::<usize>()
+                ),
+                bytes,
+                Some(stats),
             )
         }
     };
@@ -161,6 +222,65 @@ pub fn render(
         frame_bytes: pixels as usize * 16 + integ_bytes + mesh.num_cells() / 8,
         min_transmittance: options.min_transmittance,
         rays,
+        sort,
     };
     Ok((image, stats))
+}
+
+/// The painter a cell-projection frame chose.
+enum Painted<'a> {
+    Pt(PtPainter<'a>),
+    /// Scan conversion is built inside [`draw_cells`], which owns the contours.
+    Scan(&'a CellScene<'a>),
+}
+
+/// Sorts, projects and draws the cells of `scene` with the painter `make` builds.
+fn draw_cells<'s>(
+    scene: &Scene<'_>,
+    camera: &Camera,
+    sort: CellSort,
+    integration: Integration,
+    image: &mut Image,
+    make: impl for<'a> FnOnce(&'a CellScene<'a>) -> Result<Painted<'a>, RenderError>,
+) -> Result<(SortStats, usize), RenderError> {
+    let order = ordered::sort(scene.mesh, camera, sort)?;
+    let t = Instant::now();
+    let mesh = order.split.as_ref().unwrap_or(scene.mesh);
+    let resolved = scene.mapping.resolve(mesh)?;
+    let diagonal = mesh.bounds().map_or(1.0, |b| b.diagonal());
+    let integ = SegmentIntegrator::new(
+        &resolved.material,
+        integration,
+        resolved.same_scalar,
+        resolved.opacity.range(),
+        diagonal,
+    )?;
+    let screen = Screen::new(mesh, camera)?;
+    let cells = CellScene {
+        mesh,
+        opacity: &resolved.opacity,
+        color: &resolved.color,
+        integ: &integ,
+        camera,
+        screen: &screen,
+    };
+    let fragments = match make(&cells)? {
+        Painted::Pt(p) => {
+            ordered::draw(mesh, &screen, &order.cells, camera, &p, image.pixels_mut())
+        }
+        Painted::Scan(c) => {
+            let contours = scene
+                .contours
+                .iter()
+                .map(|set| ResolvedContours::new(set, mesh))
+                .collect::<Result<Vec<_>, _>>()?;
+            let p = ScanPainter::new(c, &contours)?;
+            ordered::draw(mesh, &screen, &order.cells, camera, &p, image.pixels_mut())
+        }
+    };
+    let mut stats = order.stats;
+    stats.fragments = fragments;
+    stats.draw_seconds = t.elapsed().as_secs_f64();
+    let bytes = integ.heap_bytes() + screen.xy.len() * 24 + order.cells.len() * 8;
+    Ok((stats, bytes))
 }

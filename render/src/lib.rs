@@ -5,7 +5,7 @@
 //!
 //! // The default scene: a ball with the field of two point charges.
 //! let mesh = demo::charges_ball(2000)?;
-//! let scene = Scene { mesh: &mesh, mapping: demo::default_mapping(&mesh)?, background: [0.0; 3] };
+//! let scene = Scene { mesh: &mesh, mapping: demo::default_mapping(&mesh)?, background: [0.0; 3], contours: vec![] };
 //! let bounds = mesh.bounds().expect("the mesh has points");
 //! let camera = Camera::auto(&bounds, true, 64, 48)?;
 //! // The exact ray caster: face sampling, exact integrals, early termination at 1e-4.
@@ -36,11 +36,17 @@ pub mod frame;
 pub mod image;
 pub mod mapping;
 pub mod optics;
+pub mod ordered;
+pub mod project;
 pub mod raycast;
+pub mod scan;
 pub mod tf;
 mod vec3;
 
 pub use camera::{Camera, Projection};
 pub use error::RenderError;
 pub use frame::{render, Method, RenderOptions, RenderStats, Scene};
+pub use ordered::{CellSort, SortStats};
+pub use project::PtExp;
 pub use raycast::Sampling;
+pub use scan::contour::{ContourColor, ContourSet};

@@ -92,6 +92,7 @@ fn draw(
         mesh,
         mapping: Mapping::constant("rho", GLOW, ABSORB).expect("mapping"),
         background: [0.0; 3],
+        contours: Vec::new(),
     };
     let opts = RenderOptions {
         method: Method::RayCast {
@@ -555,6 +556,7 @@ fn transfer_functions_with_a_colour_field_match_a_cellwise_front_to_back_oracle(
         mesh: &mesh,
         mapping,
         background: [0.0; 3],
+        contours: Vec::new(),
     };
     let cam = persp([0.5, 2.2, 1.6], [0.5, 0.5, 0.5], 14);
     for integration in [Integration::Exact, Integration::PsiTable] {

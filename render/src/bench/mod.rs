@@ -549,6 +549,7 @@ fn frames(
         mesh: &*mesh,
         mapping,
         background: [0.0; 3],
+        contours: Vec::new(),
     };
     let run = || -> Result<Frames, RenderError> {
         let t = Instant::now();

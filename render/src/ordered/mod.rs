@@ -1,0 +1,387 @@
+//! Renderers that draw cells one after another in visibility order
+//! ([`Method::ProjectedTetrahedra`](crate::Method::ProjectedTetrahedra) and
+//! [`Method::ScanConvert`](crate::Method::ScanConvert)): the shared frame.
+//!
+//! 1. **Sort.** The cells are ordered back to front by `tetvis-sort` ([`CellSort`]: exact
+//!    MPVO by default, which splits cells of visibility cycles; the approximate centroid
+//!    sort; NNS). When the sort split cells, the split mesh is drawn, its point fields
+//!    interpolated by the splitter, and the mapping is resolved on it.
+//! 2. **Project.** Every vertex is projected once ([`Screen`]); cells share their vertices'
+//!    screen positions, so coverage decided on them is watertight ([`raster`]).
+//! 3. **Bin.** Cells are appended, in drawing order, to the list of every 16×16 tile their
+//!    screen box meets (in parallel over chunks of the order, concatenated in order).
+//! 4. **Draw.** Tiles are drawn in parallel: each walks its list in order and lets the
+//!    [`Painter`] composite each cell's segments over its pixels ("over", premultiplied,
+//!    back to front, in f64). A tile's result depends on its list alone, so the image is
+//!    the same at any thread count.
+
+pub(crate) mod raster;
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+use tetvis_mesh::TetMesh;
+use tetvis_sort::{Method as SortMethod, Sorter, View};
+
+use crate::camera::Camera;
+use crate::mapping::Scalar;
+use crate::optics::{Segment, SegmentIntegrator};
+use crate::RenderError;
+
+pub(crate) use raster::Clip;
+
+/// Tile side in pixels.
+pub(crate) const TILE: u32 = 16;
+
+/// Which visibility sort orders the cells.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum CellSort {
+    /// Williams' MPVO with the exact boundary constraints of non-convex meshes and cycles
+    /// resolved by splitting: an exact visibility order (the default).
+    #[default]
+    Mpvo,
+    /// Cells by the depth of their centroid (VTK's default): fast, not a visibility order.
+    Centroid,
+    /// Newell–Newell–Sancha with splitting: exact, needs no adjacency, slow on large meshes.
+    Nns,
+}
+
+impl CellSort {
+    /// The CLI name (`mpvo`, `centroid`, `nns`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Mpvo => "mpvo",
+            Self::Centroid => "centroid",
+            Self::Nns => "nns",
+        }
+    }
+
+    fn method(self) -> SortMethod {
+        match self {
+            Self::Mpvo => SortMethod::Mpvo,
+            Self::Centroid => SortMethod::Centroid,
+            Self::Nns => SortMethod::Nns,
+        }
+    }
+}
+
+impl std::str::FromStr for CellSort {
+    type Err = RenderError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "mpvo" => Ok(Self::Mpvo),
+            "centroid" => Ok(Self::Centroid),
+            "nns" => Ok(Self::Nns),
+            _ => Err(RenderError::BadOptions(format!(
+                "unknown sort {s:?} (expected mpvo, centroid or nns)"
+            ))),
+        }
+    }
+}
+
+impl std::fmt::Display for CellSort {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// What the sort of a frame did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SortStats {
+    /// The sort used.
+    pub sort: CellSort,
+    /// Seconds of the sort (its preparation included).
+    pub seconds: f64,
+    /// Whether the order is an exact visibility order.
+    pub exact: bool,
+    /// Why not, when it is not.
+    pub caveats: Vec<String>,
+    /// Input cells split to resolve visibility cycles, and the pieces that replaced them.
+    pub split_cells: usize,
+    /// Pieces in the split mesh that replaced the split cells.
+    pub pieces: usize,
+    /// Cells drawn (of the split mesh when cells were split).
+    pub cells_drawn: usize,
+    /// Pixel–cell pairs composited.
+    pub fragments: u64,
+    /// Seconds of projection, binning and drawing.
+    pub draw_seconds: f64,
+}
+
+/// The back-to-front accumulator of one pixel: radiance `e` reaching the eye from what was
+/// drawn so far, and its transmittance `t`.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub(crate) struct Px {
+    pub e: [f64; 3],
+    pub t: f64,
+}
+
+impl Px {
+    const CLEAR: Px = Px {
+        e: [0.0; 3],
+        t: 1.0,
+    };
+}
+
+/// The pixels of one tile while it is drawn.
+pub(crate) struct Tile<'a> {
+    /// The tile's pixel rectangle.
+    pub clip: Clip,
+    px: &'a mut [Px],
+    /// Pixel–cell pairs composited so far.
+    pub fragments: u64,
+}
+
+impl Tile<'_> {
+    /// Composites `seg` in front of what pixel (`i`, `j`) (image coordinates, inside
+    /// [`Tile::clip`]) holds: premultiplied "over", back to front.
+    #[inline]
+    pub fn over(&mut self, i: u32, j: u32, seg: Segment) {
+        let w = self.clip.x1 - self.clip.x0;
+        let k = ((j - self.clip.y0) * w + (i - self.clip.x0)) as usize;
+        let p = &mut self.px[k];
+        for c in 0..3 {
+            p.e[c] = seg.emitted[c] + seg.transmittance * p.e[c];
+        }
+        p.t *= seg.transmittance;
+        self.fragments += 1;
+    }
+}
+
+/// Every point of the drawn mesh projected once: screen column and row (pixel (i, j) has
+/// its centre at (i + ½, j + ½)) and depth along the camera's forward axis.
+pub(crate) struct Screen {
+    pub xy: Vec<[f64; 2]>,
+    pub depth: Vec<f64>,
+}
+
+impl Screen {
+    /// Projects the points of `mesh`.
+    ///
+    /// # Errors
+    /// [`RenderError::Unsupported`] when a perspective camera has a point of a cell at or
+    /// behind the eye's depth (projection would need clipping; the ray caster handles eyes
+    /// inside meshes) or a point projects farther than the rasterizer's exact range.
+    pub fn new(mesh: &TetMesh, camera: &Camera) -> Result<Self, RenderError> {
+        let pts = mesh.points();
+        let (xy, depth): (Vec<[f64; 2]>, Vec<f64>) = pts
+            .par_iter()
+            .map(|&p| {
+                let (c, r, d) = camera.project(p);
+                ([c, r], d)
+            })
+            .unzip();
+        let near = if camera.is_perspective() {
+            // A small positive depth: the projection of closer points is unreliable.
+            let scale = mesh.bounds().map_or(1.0, |b| b.diagonal());
+            1e-9 * scale
+        } else {
+            f64::NEG_INFINITY
+        };
+        let bad = (0..xy.len()).into_par_iter().find_first(|&v| {
+            depth[v].partial_cmp(&near) != Some(std::cmp::Ordering::Greater)
+                || xy[v].iter().any(|c| {
+                    c.abs().partial_cmp(&raster::MAX_COORD) != Some(std::cmp::Ordering::Less)
+                })
+        });
+        if let Some(v) = bad {
+            return Err(RenderError::Unsupported(format!(
+                "point {v} at {:?} is at or behind the eye's depth, or projects too far off \
+                 screen, for a cell-projection method (which needs the whole mesh in front \
+                 of the eye); use --method raycast, or move the camera back",
+                pts[v]
+            )));
+        }
+        Ok(Self { xy, depth })
+    }
+
+    /// The screen box of cell `c` as a tile range `(tx0, ty0, tx1, ty1)` (ends exclusive),
+    /// or `None` when it misses the image.
+    #[inline]
+    fn tiles_of(&self, cell: [u32; 4], ntx: u32, nty: u32, w: u32, h: u32) -> Option<[u32; 4]> {
+        let mut lo = [f64::INFINITY; 2];
+        let mut hi = [f64::NEG_INFINITY; 2];
+        for v in cell {
+            let p = self.xy[v as usize];
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        // Pixels whose centre may be inside: centres in [lo, hi], one pixel of margin.
+        let first = |x: f64| (x - 1.5).floor().max(0.0);
+        let last = |x: f64, n: u32| (x + 0.5).ceil().min(f64::from(n));
+        let (x0, x1) = (first(lo[0]), last(hi[0], w));
+        let (y0, y1) = (first(lo[1]), last(hi[1], h));
+        if x0 >= x1 || y0 >= y1 {
+            return None;
+        }
+        let t = f64::from(TILE);
+        Some([
+            (x0 / t) as u32,
+            (y0 / t) as u32,
+            ((x1 / t).ceil() as u32).min(ntx),
+            ((y1 / t).ceil() as u32).min(nty),
+        ])
+    }
+}
+
+/// What a [`Painter`] draws from: the drawn mesh (the split mesh when the sort split cells)
+/// with its resolved scalars, the segment integrator, the camera and the projected points.
+pub(crate) struct CellScene<'a> {
+    pub mesh: &'a TetMesh,
+    /// The extinction scalar, per point or per cell of `mesh`.
+    pub opacity: &'a Scalar<'a>,
+    /// The colour scalar.
+    pub color: &'a Scalar<'a>,
+    pub integ: &'a SegmentIntegrator,
+    pub camera: &'a Camera,
+    pub screen: &'a Screen,
+}
+
+/// Composites one cell over the pixels of one tile.
+pub(crate) trait Painter: Sync {
+    /// Composites cell `cell` (of the drawn mesh) over the pixels of `tile` whose centres
+    /// it covers, back to front ([`Tile::over`]); pixels outside `tile.clip` are not touched.
+    fn paint(&self, cell: u32, tile: &mut Tile<'_>);
+}
+
+/// The camera's view for the sort.
+pub(crate) fn view_of(camera: &Camera) -> View {
+    if camera.is_perspective() {
+        View::Perspective { eye: camera.eye() }
+    } else {
+        let (_, _, f) = camera.basis();
+        View::Orthographic { direction: f }
+    }
+}
+
+/// The order of a frame: cell ids back to front, and the split mesh when cells were split.
+pub(crate) struct FrameOrder {
+    pub cells: Vec<u32>,
+    pub split: Option<TetMesh>,
+    pub stats: SortStats,
+}
+
+/// Sorts the cells of `mesh` for `camera`.
+///
+/// # Errors
+/// [`RenderError::Unsupported`] when the sort cannot order this mesh.
+pub(crate) fn sort(
+    mesh: &TetMesh,
+    camera: &Camera,
+    which: CellSort,
+) -> Result<FrameOrder, RenderError> {
+    let t = Instant::now();
+    let unsupported = |e: tetvis_sort::SortError| {
+        RenderError::Unsupported(format!("the {which} sort cannot order this mesh: {e}"))
+    };
+    let mut sorter = Sorter::new(mesh, which.method()).map_err(unsupported)?;
+    let (order, report) = sorter.sort(&view_of(camera)).map_err(unsupported)?;
+    let seconds = t.elapsed().as_secs_f64();
+    let split = order.split.map(|s| s.mesh);
+    let cells_drawn = split.as_ref().map_or(mesh.num_cells(), TetMesh::num_cells);
+    Ok(FrameOrder {
+        cells: order.cells,
+        split,
+        stats: SortStats {
+            sort: which,
+            seconds,
+            exact: report.exact,
+            caveats: report.caveats,
+            split_cells: report.split_cells,
+            pieces: report.pieces,
+            cells_drawn,
+            fragments: 0,
+            draw_seconds: 0.0,
+        },
+    })
+}
+
+/// Draws the cells of `order` (back to front) of `mesh`, projected as `screen`, into
+/// `pixels` (the image's premultiplied RGBA, row 0 on top), painting with `painter`.
+/// Returns the fragments composited.
+pub(crate) fn draw<P: Painter>(
+    mesh: &TetMesh,
+    screen: &Screen,
+    order: &[u32],
+    camera: &Camera,
+    painter: &P,
+    pixels: &mut [[f32; 4]],
+) -> u64 {
+    let (w, h) = (camera.width(), camera.height());
+    let ntx = w.div_ceil(TILE);
+    let nty = h.div_ceil(TILE);
+    let ntiles = (ntx * nty) as usize;
+    let cells = mesh.cells();
+    // Bin in order: chunks of the order in parallel, each into its own lists, then each
+    // tile's lists concatenated in chunk order.
+    let chunk = order
+        .len()
+        .div_ceil(rayon::current_num_threads().max(1) * 4)
+        .max(4096);
+    let parts: Vec<Vec<Vec<u32>>> = order
+        .par_chunks(chunk)
+        .map(|part| {
+            let mut lists: Vec<Vec<u32>> = vec![Vec::new(); ntiles];
+            for &c in part {
+                if let Some([tx0, ty0, tx1, ty1]) =
+                    screen.tiles_of(cells[c as usize], ntx, nty, w, h)
+                {
+                    for ty in ty0..ty1 {
+                        for tx in tx0..tx1 {
+                            lists[(ty * ntx + tx) as usize].push(c);
+                        }
+                    }
+                }
+            }
+            lists
+        })
+        .collect();
+    let tiles: Vec<(usize, Vec<Px>, u64)> = (0..ntiles)
+        .into_par_iter()
+        .map(|t| {
+            let (tx, ty) = (t as u32 % ntx, t as u32 / ntx);
+            let clip = Clip {
+                x0: tx * TILE,
+                y0: ty * TILE,
+                x1: ((tx + 1) * TILE).min(w),
+                y1: ((ty + 1) * TILE).min(h),
+            };
+            let n = ((clip.x1 - clip.x0) * (clip.y1 - clip.y0)) as usize;
+            let mut px = vec![Px::CLEAR; n];
+            let mut tile = Tile {
+                clip,
+                px: &mut px,
+                fragments: 0,
+            };
+            for part in &parts {
+                for &c in &part[t] {
+                    painter.paint(c, &mut tile);
+                }
+            }
+            let fragments = tile.fragments;
+            (t, px, fragments)
+        })
+        .collect();
+    let mut fragments = 0;
+    for (t, px, f) in tiles {
+        fragments += f;
+        let (tx, ty) = (t as u32 % ntx, t as u32 / ntx);
+        let (x0, y0) = (tx * TILE, ty * TILE);
+        let tw = ((tx + 1) * TILE).min(w) - x0;
+        for (k, p) in px.iter().enumerate() {
+            let (i, j) = (x0 + k as u32 % tw, y0 + k as u32 / tw);
+            pixels[(j * w + i) as usize] = [
+                p.e[0] as f32,
+                p.e[1] as f32,
+                p.e[2] as f32,
+                (1.0 - p.t) as f32,
+            ];
+        }
+    }
+    fragments
+}

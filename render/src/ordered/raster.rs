@@ -1,0 +1,313 @@
+//! Exact coverage of screen triangles by pixel centres, with the top-left fill rule.
+//!
+//! Pixel (i, j) is sampled at its centre (i + ½, j + ½) in the screen coordinates of
+//! [`Camera::project`](crate::Camera::project) (columns right, rows down). A centre strictly
+//! inside a triangle is covered; a centre exactly on an edge is covered only when the edge is
+//! *inclusive*: for the triangle oriented positively, the edge a → b with b − a = (dx, dy) is
+//! inclusive when dy < 0, or dy = 0 and dx > 0. The same edge seen from the triangle on its
+//! other side runs b → a and is then exclusive, so two triangles that share an edge never
+//! both cover a centre on it and never both miss one; at a shared vertex the rule gives the
+//! centre to exactly one of the triangles around it (the usual top-left argument). Signs of
+//! b − a are exact (a correctly rounded difference keeps its sign), and the side of each
+//! centre is decided by a floating-point edge function certified by an error bound, else by
+//! [`orient2d`]: the coverage is exact for the stored screen coordinates, so the cells of a
+//! mesh, whose vertices are projected once and shared, cover every centre of their union's
+//! interior exactly once and open no cracks.
+//!
+//! Rows are found from the triangle's extent; in each row the span's ends are estimated in
+//! floating point and then fixed by the exact test, so the work per row is a few edge
+//! evaluations whatever the span's length.
+
+use tetvis_mesh::predicates::{orient2d, Orientation};
+
+/// A pixel rectangle: columns `x0..x1`, rows `y0..y1` (ends exclusive).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub(crate) struct Clip {
+    pub x0: u32,
+    pub y0: u32,
+    pub x1: u32,
+    pub y1: u32,
+}
+
+/// One directed edge of a positively oriented triangle.
+#[derive(Copy, Clone, Debug)]
+struct Edge {
+    a: [f64; 2],
+    b: [f64; 2],
+    dx: f64,
+    dy: f64,
+    inclusive: bool,
+}
+
+impl Edge {
+    fn new(a: [f64; 2], b: [f64; 2]) -> Self {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        Self {
+            a,
+            b,
+            dx,
+            dy,
+            inclusive: dy < 0.0 || (dy == 0.0 && dx > 0.0),
+        }
+    }
+
+    /// Whether centre `p` is on the covered side of the edge (exact).
+    #[inline]
+    fn covers(&self, p: [f64; 2]) -> bool {
+        let t1 = self.dx * (p[1] - self.a[1]);
+        let t2 = self.dy * (p[0] - self.a[0]);
+        let e = t1 - t2;
+        // Each product carries the rounding of two differences and itself (≤ 3 ε relative,
+        // with the ε² terms), the difference one more: 8 ε (|t1| + |t2|) bounds the error.
+        let err = 8.0 * f64::EPSILON * (t1.abs() + t2.abs());
+        if e > err {
+            true
+        } else if e < -err {
+            false
+        } else {
+            match orient2d(self.a, self.b, p) {
+                Orientation::Positive => true,
+                Orientation::Negative => false,
+                Orientation::Zero => self.inclusive,
+            }
+        }
+    }
+
+    /// The column (in screen units) where the edge crosses row line `y`, if it spans it.
+    #[inline]
+    fn crossing(&self, y: f64) -> Option<f64> {
+        let (lo, hi) = if self.a[1] <= self.b[1] {
+            (self.a[1], self.b[1])
+        } else {
+            (self.b[1], self.a[1])
+        };
+        if self.dy == 0.0 || y < lo || y > hi {
+            return None;
+        }
+        Some(self.a[0] + (y - self.a[1]) * (self.dx / self.dy))
+    }
+}
+
+/// The orientation-normalised edges of triangle `v`, or `None` when it is degenerate
+/// (collinear vertices cover no centre; the triangles around them do).
+fn edges(v: [[f64; 2]; 3]) -> Option<[Edge; 3]> {
+    let v = match orient2d(v[0], v[1], v[2]) {
+        Orientation::Positive => v,
+        Orientation::Negative => [v[0], v[2], v[1]],
+        Orientation::Zero => return None,
+    };
+    Some([
+        Edge::new(v[0], v[1]),
+        Edge::new(v[1], v[2]),
+        Edge::new(v[2], v[0]),
+    ])
+}
+
+/// The largest screen coordinate [`spans`] accepts: edge functions of larger ones could
+/// overflow. Renderers refuse cells that project this far (a vertex at the eye's depth).
+pub(crate) const MAX_COORD: f64 = 1e100;
+
+/// Calls `f(row, first, end)` for every row of `clip` whose pixel centres in columns
+/// `first..end` (non-empty) are the ones covered by triangle `v` under the top-left rule.
+/// Rows come in increasing order. Nothing is called for a degenerate triangle, or for
+/// coordinates that are not finite or exceed [`MAX_COORD`].
+pub(crate) fn spans(v: [[f64; 2]; 3], clip: &Clip, mut f: impl FnMut(u32, u32, u32)) {
+    if clip.x0 >= clip.x1
+        || clip.y0 >= clip.y1
+        || v.iter()
+            .flatten()
+            .any(|c| c.abs().partial_cmp(&MAX_COORD) != Some(std::cmp::Ordering::Less))
+    {
+        return;
+    }
+    let Some(e) = edges(v) else {
+        return;
+    };
+    let inside = |p: [f64; 2]| e.iter().all(|ed| ed.covers(p));
+    let ymin = v.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
+    let ymax = v.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
+    let xmin = v.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+    let xmax = v.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
+    // Rows whose centre line j + ½ lies in [ymin, ymax], one more each way for rounding.
+    let row_lo = clamp_index((ymin - 0.5).floor() - 1.0, clip.y0, clip.y1);
+    let row_hi = clamp_index((ymax - 0.5).ceil() + 1.0, clip.y0, clip.y1);
+    let col_lo = clamp_index((xmin - 0.5).floor() - 1.0, clip.x0, clip.x1);
+    let col_hi = clamp_index((xmax - 0.5).ceil() + 1.0, clip.x0, clip.x1);
+    if row_lo >= row_hi || col_lo >= col_hi {
+        return;
+    }
+    for j in row_lo..row_hi {
+        let y = f64::from(j) + 0.5;
+        // The float estimate of the covered interval of this row line.
+        let mut xl = f64::INFINITY;
+        let mut xr = f64::NEG_INFINITY;
+        for ed in &e {
+            if let Some(x) = ed.crossing(y) {
+                xl = xl.min(x);
+                xr = xr.max(x);
+            }
+        }
+        if xl > xr {
+            continue;
+        }
+        let centre = |i: u32| [f64::from(i) + 0.5, y];
+        // Start at the estimate, then move each end until the exact test agrees: the
+        // covered centres of a row of a convex region are contiguous.
+        let mut first = clamp_index((xl - 0.5).ceil(), col_lo, col_hi - 1);
+        let mut last = clamp_index((xr - 0.5).floor(), col_lo, col_hi - 1);
+        // `first..=last` is only an estimate: widen it while the outside neighbours are in.
+        while first > col_lo && inside(centre(first - 1)) {
+            first -= 1;
+        }
+        while last + 1 < col_hi && inside(centre(last + 1)) {
+            last += 1;
+        }
+        // Then narrow it while the ends are out.
+        while first <= last && !inside(centre(first)) {
+            first += 1;
+        }
+        while last >= first && !inside(centre(last)) {
+            if last == 0 {
+                break;
+            }
+            last -= 1;
+        }
+        if first <= last && inside(centre(first)) {
+            f(j, first, last + 1);
+        }
+    }
+}
+
+/// `x` as an index clamped to `[lo, hi]` (NaN gives `lo`).
+fn clamp_index(x: f64, lo: u32, hi: u32) -> u32 {
+    if x.is_nan() || x <= f64::from(lo) {
+        lo
+    } else if x >= f64::from(hi) {
+        hi
+    } else {
+        x as u32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn covered(v: [[f64; 2]; 3], clip: &Clip) -> Vec<(u32, u32)> {
+        let mut out = Vec::new();
+        spans(v, clip, |j, a, b| out.extend((a..b).map(|i| (i, j))));
+        out
+    }
+
+    /// Brute force: every centre of the clip against the three exact edge tests.
+    fn brute(v: [[f64; 2]; 3], clip: &Clip) -> Vec<(u32, u32)> {
+        let Some(e) = edges(v) else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for j in clip.y0..clip.y1 {
+            for i in clip.x0..clip.x1 {
+                let p = [f64::from(i) + 0.5, f64::from(j) + 0.5];
+                if e.iter().all(|ed| match orient2d(ed.a, ed.b, p) {
+                    Orientation::Positive => true,
+                    Orientation::Negative => false,
+                    Orientation::Zero => ed.inclusive,
+                }) {
+                    out.push((i, j));
+                }
+            }
+        }
+        out
+    }
+
+    const CLIP: Clip = Clip {
+        x0: 0,
+        y0: 0,
+        x1: 24,
+        y1: 20,
+    };
+
+    #[test]
+    fn spans_match_brute_force_on_random_and_grid_aligned_triangles() {
+        let mut s = 12345u64;
+        let mut rnd = |scale: f64| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) * scale - 2.0
+        };
+        for k in 0..3000 {
+            let v: [[f64; 2]; 3] = if k % 3 == 0 {
+                // Vertices on half-integers: edges through pixel centres (ties everywhere).
+                std::array::from_fn(|_| {
+                    [
+                        (rnd(28.0) * 2.0).round() / 2.0,
+                        (rnd(24.0) * 2.0).round() / 2.0,
+                    ]
+                })
+            } else {
+                std::array::from_fn(|_| [rnd(28.0), rnd(24.0)])
+            };
+            assert_eq!(covered(v, &CLIP), brute(v, &CLIP), "triangle {v:?}");
+        }
+    }
+
+    /// A fan of triangles around a centre, and a grid of squares split both ways: every
+    /// centre of the union is covered exactly once.
+    #[test]
+    fn shared_edges_and_vertices_are_covered_once() {
+        let mut count = vec![0u32; (CLIP.x1 * CLIP.y1) as usize];
+        let mut add = |v: [[f64; 2]; 3]| {
+            for (i, j) in covered(v, &CLIP) {
+                count[(j * CLIP.x1 + i) as usize] += 1;
+            }
+        };
+        // A fan around the pixel centre (6.5, 6.5), with spokes through other centres.
+        let c = [6.5, 6.5];
+        let ring: Vec<[f64; 2]> = (0..12)
+            .map(|k| {
+                let a = f64::from(k) * std::f64::consts::PI / 6.0;
+                [6.5 + (5.0 * a.cos()).round(), 6.5 + (5.0 * a.sin()).round()]
+            })
+            .collect();
+        for k in 0..ring.len() {
+            add([c, ring[k], ring[(k + 1) % ring.len()]]);
+        }
+        // Squares of side 2.5 on half-integer corners from x = 12, both diagonals used.
+        for a in 0..3 {
+            for b in 0..5 {
+                let (x, y) = (12.5 + 2.5 * f64::from(a), 0.5 + 2.5 * f64::from(b));
+                let q = [[x, y], [x + 2.5, y], [x + 2.5, y + 2.5], [x, y + 2.5]];
+                if (a + b) % 2 == 0 {
+                    add([q[0], q[1], q[2]]);
+                    add([q[0], q[2], q[3]]);
+                } else {
+                    add([q[0], q[1], q[3]]);
+                    add([q[1], q[2], q[3]]);
+                }
+            }
+        }
+        let once = |i: u32, j: u32| count[(j * CLIP.x1 + i) as usize];
+        // Inside the fan's polygon (strictly), and inside the grid block (strictly).
+        assert_eq!(once(6, 6), 1, "the fan's centre");
+        for j in 1..12 {
+            for i in 13..19 {
+                assert_eq!(once(i, j), 1, "grid centre ({i}, {j})");
+            }
+        }
+        assert!(count.iter().all(|&c| c <= 1), "a centre covered twice");
+    }
+
+    #[test]
+    fn degenerate_and_unusable_triangles_cover_nothing() {
+        assert!(covered([[1.0, 1.0], [5.0, 5.0], [9.0, 9.0]], &CLIP).is_empty());
+        assert!(covered([[1.0, 1.0], [1.0, 1.0], [9.0, 3.0]], &CLIP).is_empty());
+        assert!(covered([[f64::NAN, 1.0], [5.0, 5.0], [9.0, 1.0]], &CLIP).is_empty());
+        assert!(covered([[f64::INFINITY, 1.0], [5.0, 5.0], [9.0, 1.0]], &CLIP).is_empty());
+        // Huge but finite: clipped, no hang; past `MAX_COORD` nothing.
+        let big = [[-1e90, -1e90], [1e90, -1e90], [0.0, 1e90]];
+        assert_eq!(covered(big, &CLIP), brute(big, &CLIP));
+        assert_eq!(covered(big, &CLIP).len(), 24 * 20);
+        assert!(covered([[-1e200, -1e200], [1e200, -1e200], [0.0, 1e200]], &CLIP).is_empty());
+    }
+}
