@@ -1,11 +1,17 @@
 #!/usr/bin/env python3
-"""Side-by-side volume-rendering benchmark: tetvis's exact ray caster (faces, exact
-integrals) against VTK 9.7's Bunyk ray caster (vtkUnstructuredGridVolumeRayCastMapper with
-partial pre-integration), on the same meshes, the same camera and the same transfer function.
+"""Side-by-side volume-rendering benchmark of tetvis against VTK 9.7 on the same meshes, the
+same camera and the same transfer function, for three pairs (--pairs):
+  raycast: tetvis faces-exact (exact ray caster)  vs  VTK Bunyk ray caster
+           (vtkUnstructuredGridVolumeRayCastMapper, partial pre-integration);
+  pt:      tetvis pt-exact (projected tetrahedra, exact MPVO sort, exact exponential, Psi
+           table for colour)  vs  VTK's projected tetrahedra (vtkProjectedTetrahedraMapper on
+           software OpenGL, centroid sort, TF per vertex);
+  scan:    tetvis scan (exact scan conversion, exact sort)  vs  VTK ZSweep
+           (vtkUnstructuredGridVolumeZSweepMapper, exact).
 
 For each mesh, runs interleaved rounds (round-robin, fresh processes, so both see the same
 machine load) of
-  tetvis:  tetvis bench --meshes DIR --shapes S --sizes N --settings faces-exact
+  tetvis:  tetvis bench --meshes DIR --shapes S --sizes N --settings SETTING
            --size SIZE --repeat R --out TMP   (reads TMP/bench.json: first_s = the cold first
            frame, adjacency built; median_s = the median of R more), and
   VTK:     PEERS/.data/venv/bin/python ../shared/peers/vtk_render.py MESH.vtu --mapper bunyk
@@ -18,12 +24,16 @@ material is shown: "transfer" is the peer's ramp (grey, opacity 0 -> 1, unit dis
 "constant" means the integrator refused the transfer function and tetvis fell back to one
 material, which makes its images (not its walk) differ from VTK's.
 
-usage: bench_render_vs_vtk.py [--peers ~/tetvis-peers] [--meshes DIR] [--sizes 10k,100k,1m]
+usage: bench_render_vs_vtk.py [--pairs raycast,pt,scan] [--peers ~/tetvis-peers] [--meshes DIR]
+                              [--sizes 10k,100k,1m]
                               [--shapes ball,boxhole,torus] [--size 512] [--repeat 3]
                               [--rounds 3] [--tetvis target/release/tetvis]
 Build first: cargo build --release --bin tetvis
 """
 import argparse, json, os, statistics, subprocess, sys, tempfile
+
+# pair -> (tetvis bench setting, VTK mapper)
+PAIRS = {"raycast": ("faces-exact", "bunyk"), "pt": ("pt-exact", "pt"), "scan": ("scan", "zsweep")}
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_VTK_RENDER = os.path.normpath(os.path.join(HERE, "..", "..", "shared", "peers", "vtk_render.py"))
@@ -36,22 +46,22 @@ def run(cmd):
     return p.stdout
 
 
-def tetvis_round(a, meshes, shape, size_label, tmp):
-    out = os.path.join(tmp, f"{shape}_{size_label}")
+def tetvis_round(a, meshes, shape, size_label, tmp, setting):
+    out = os.path.join(tmp, f"{shape}_{size_label}_{setting}")
     run([a.tetvis, "-q", "bench", "--meshes", meshes, "--shapes", shape, "--sizes", size_label,
-         "--settings", "faces-exact", "--size", str(a.size), "--repeat", str(a.repeat),
+         "--settings", setting, "--size", str(a.size), "--repeat", str(a.repeat),
          "--out", out])
     with open(os.path.join(out, "bench.json")) as f:
         j = json.load(f)
     m = j["meshes"][0]
     r = m["rows"][0]
     if "skipped" in r:
-        sys.exit(f"tetvis skipped faces-exact on {m['mesh']}: {r['skipped']}")
+        sys.exit(f"tetvis skipped {setting} on {m['mesh']}: {r['skipped']}")
     return j, m, r
 
 
-def vtk_round(a, py, vtk_render, mesh):
-    lines = run([py, vtk_render, mesh, "--mapper", "bunyk", "--size", str(a.size),
+def vtk_round(a, py, vtk_render, mesh, mapper):
+    lines = run([py, vtk_render, mesh, "--mapper", mapper, "--size", str(a.size),
                  "--repeat", str(a.repeat)]).strip().splitlines()
     v = json.loads(lines[-1])
     if v.get("error"):
@@ -74,7 +84,16 @@ def main():
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--pairs", default="raycast", help="raycast, pt, scan (comma-separated)")
     a = ap.parse_args()
+    for pair in a.pairs.split(","):
+        if pair not in PAIRS:
+            sys.exit(f"unknown pair {pair!r} (expected {', '.join(PAIRS)})")
+        run_pair(a, pair)
+
+
+def run_pair(a, pair):
+    setting, mapper = PAIRS[pair]
     meshes = a.meshes or os.path.join(a.peers, ".data", "meshes")
     py = os.path.join(a.peers, ".data", "venv", "bin", "python")
     for p, what in [(a.tetvis, "tetvis binary"), (py, "peers' venv python"),
@@ -97,13 +116,13 @@ def main():
                     order = ["tetvis", "vtk"] if k % 2 == 0 else ["vtk", "tetvis"]
                     for who in order:
                         if who == "vtk":
-                            v = vtk_round(a, py, a.vtk_render, mesh)
+                            v = vtk_round(a, py, a.vtk_render, mesh, mapper)
                             vf.append(v["first_s"])
                             if v["median_s"] is not None:
                                 vm.append(v["median_s"])
                             vinfo = v
                         else:
-                            j, m, r = tetvis_round(a, meshes, shape, size_label, tmp)
+                            j, m, r = tetvis_round(a, meshes, shape, size_label, tmp, setting)
                             machine = j["machine"]
                             tf.append(r["first_s"])
                             tm.append(r["median_s"])
@@ -114,21 +133,27 @@ def main():
                 med = statistics.median
                 rows.append((name, info, vinfo, med(vf), med(vm) if vm else None, med(tf), med(tm),
                              vf, vm, tf, tm))
+    print(f"## {pair}: tetvis {setting} against VTK {mapper}")
+    print()
     print(f"Side by side, {a.size}x{a.size}, medians over {a.rounds} interleaved rounds of "
           f"(first frame + median of {a.repeat}); tetvis {machine['threads']} threads "
-          f"({machine.get('cpu') or '?'}), VTK Bunyk with partial pre-integration "
-          f"({rows[0][2].get('threads', '?')} threads). Ratios are VTK / tetvis (> 1: tetvis faster).")
+          f"({machine.get('cpu') or '?'}), VTK {mapper} "
+          f"({rows[0][2].get('threads', '?')} threads). Ratios are VTK / tetvis (> 1: tetvis faster). "
+          f"tetvis error: RMSE against its exact ray caster, over the maximum intensity.")
     print()
     print("| mesh | tets | tetvis material | VTK first s | VTK median s | tetvis first s | "
-          "tetvis median s | VTK/tetvis median | VTK/tetvis first | tetvis hit frac | "
+          "tetvis median s | VTK/tetvis median | VTK/tetvis first | tetvis RMSE/max | "
           "tetvis steps/ray | tetvis peak RSS MiB | mesh MiB | memory/mesh | VTK non-bg frac |")
     print("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, (m, r), v, vf, vm, tf, tm, *_ in rows:
-        steps_ray = r["rays"]["steps"] / max(1, r["rays"]["hit"])
+        steps_ray = r["rays"]["steps"] / max(1, r["rays"]["hit"]) if r["rays"]["hit"] else float("nan")
+        err = r.get("error") or {}
+        # PSNR = 20 log10(peak / RMSE): RMSE over the reference's maximum.
+        rel = None if "psnr_db" not in err else (0.0 if err["psnr_db"] is None else 10 ** (-err["psnr_db"] / 20))
         mpm = r.get("memory_per_mesh")
         print(f"| {name} | {m['cells']} | {m['material']} | {vf:.3f} | "
               f"{vm if vm is None else f'{vm:.3f}'} | {tf:.3f} | {tm:.3f} | "
-              f"{'?' if vm is None else f'{vm / tm:.2f}'} | {vf / tf:.2f} | {r['rays']['hit'] / max(1, r['pixels']):.4f} | "
+              f"{'?' if vm is None else f'{vm / tm:.2f}'} | {vf / tf:.2f} | {'?' if rel is None else f'{rel:.2e}'} | "
               f"{steps_ray:.1f} | {fmt_mib(r.get('peak_rss_bytes'))} | {fmt_mib(r['mesh_bytes'])} | "
               f"{'?' if mpm is None else f'{mpm:.1f}'} | {v.get('nonbg_frac', '?')} |")
     print()

@@ -9,7 +9,8 @@ use tetvis::mesh::TetMesh;
 use tetvis::render::mapping::{self, Mapping};
 use tetvis::render::optics::Integration;
 use tetvis::render::{
-    demo, render, Camera, Method, Projection, RenderOptions, RenderStats, Sampling, Scene,
+    demo, render, Camera, CellSort, ContourColor, ContourSet, Method, Projection, PtExp,
+    RenderOptions, RenderStats, Sampling, Scene,
 };
 
 use crate::load::{display_name, load, peak_rss_bytes, InputArgs};
@@ -25,6 +26,29 @@ const DEFAULT_SCENE_POINTS: usize = 12_000;
 pub enum MethodArg {
     /// Rays walk cell to cell through the face adjacency; exact with `--sampling faces`.
     Raycast,
+    /// Projected tetrahedra (Shirley–Tuchman), drawn in visibility order.
+    Pt,
+    /// Exact scan conversion of front and back faces (Max–Hanrahan–Crawfis), in visibility
+    /// order, with optional contour surfaces.
+    Scan,
+}
+
+/// `FIELD=VALUE[,VALUE...]`.
+fn parse_contour(s: &str) -> Result<(String, Vec<f64>), String> {
+    let (field, values) = s
+        .split_once('=')
+        .ok_or_else(|| format!("{s:?}: expected FIELD=VALUE[,VALUE...]"))?;
+    if field.is_empty() {
+        return Err(format!("{s:?}: the field name is empty"));
+    }
+    let values = values
+        .split(',')
+        .map(|v| match v.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() => Ok(x),
+            _ => Err(format!("{s:?}: {v:?} is not a finite number")),
+        })
+        .collect::<Result<Vec<f64>, String>>()?;
+    Ok((field.to_string(), values))
 }
 
 /// `faces` or `even:STEP`.
@@ -101,12 +125,29 @@ pub struct Args {
     sampling: Sampling,
     /// The segment integral: exact, psi-table (partial pre-integration), preintegrated
     /// (3D table; colour and opacity from one field), moreland (cheap approximation).
-    #[arg(
-        long,
-        default_value = "exact",
-        value_name = "exact|psi-table|preintegrated|moreland"
-    )]
-    integration: Integration,
+    /// Default: exact, except psi-table for --method pt.
+    #[arg(long, value_name = "exact|psi-table|preintegrated|moreland")]
+    integration: Option<Integration>,
+    /// --method pt: how optical depth becomes transparency per pixel: exact (exp per pixel,
+    /// perspective-correct), table:N (the seed paper's 1D texture of N entries), linear
+    /// (transparency interpolated from the vertices, with its artifacts).
+    #[arg(long, default_value = "exact", value_name = "exact|table:N|linear")]
+    pt_exp: PtExp,
+    /// --method pt|scan: the visibility sort: mpvo (exact; cycles are split), centroid
+    /// (approximate, VTK's default), nns (exact, no adjacency, slow on large meshes).
+    #[arg(long, default_value = "mpvo", value_name = "mpvo|centroid|nns")]
+    sort: CellSort,
+    /// --method scan: contour surfaces of a point field at these values, drawn inside the
+    /// volume (repeat for more fields).
+    #[arg(long, value_parser = parse_contour, value_name = "FIELD=VALUE[,VALUE...]")]
+    contour: Vec<(String, Vec<f64>)>,
+    /// --method scan: the opacity of each contour surface.
+    #[arg(long, value_name = "A", default_value_t = 0.5, requires = "contour")]
+    contour_opacity: f64,
+    /// --method scan: colour the contour surfaces by this point field (cool-to-warm over its
+    /// range); default white.
+    #[arg(long, value_name = "FIELD", requires = "contour")]
+    contour_color: Option<String>,
     /// Eye position (perspective unless --ortho); the default frames the mesh (--camera auto).
     #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
     eye: Option<[f64; 3]>,
@@ -291,6 +332,19 @@ fn stats_json(
             "exact_fallbacks": r.exact_fallbacks,
             "candidate_faces": r.candidate_faces,
         },
+        "sort_seconds": stats.sort.as_ref().map(|s| s.seconds),
+        "sort_exact": stats.sort.as_ref().map(|s| s.exact),
+        "sort": stats.sort.as_ref().map(|s| json!({
+            "method": s.sort.name(),
+            "seconds": s.seconds,
+            "exact": s.exact,
+            "caveats": s.caveats,
+            "split_cells": s.split_cells,
+            "pieces": s.pieces,
+            "cells_drawn": s.cells_drawn,
+            "fragments": s.fragments,
+            "draw_seconds": s.draw_seconds,
+        })),
     })
 }
 
@@ -346,17 +400,46 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     if !bg.iter().all(|v| v.is_finite() && *v >= 0.0) {
         return Err(anyhow::anyhow!("--background {bg:?} must be finite and non-negative").into());
     }
+    if !args.contour.is_empty() && args.method != MethodArg::Scan {
+        return Err(anyhow::anyhow!("--contour needs --method scan").into());
+    }
+    let a = args.contour_opacity;
+    if !(0.0..=1.0).contains(&a) {
+        return Err(anyhow::anyhow!("--contour-opacity {a} must be in [0, 1]").into());
+    }
+    let contours = args
+        .contour
+        .iter()
+        .map(|(field, values)| ContourSet {
+            field: field.clone(),
+            values: values.clone(),
+            opacity: a,
+            color: args
+                .contour_color
+                .clone()
+                .map_or(ContourColor::Constant([1.0; 3]), ContourColor::Field),
+        })
+        .collect();
     let scene = Scene {
         mesh: &mesh,
         mapping,
         background: bg.map(|v| v as f32),
-        contours: Vec::new(),
+        contours,
     };
     let options = RenderOptions {
         method: match args.method {
             MethodArg::Raycast => Method::RayCast {
                 sampling: args.sampling,
-                integration: args.integration,
+                integration: args.integration.unwrap_or(Integration::Exact),
+            },
+            MethodArg::Pt => Method::ProjectedTetrahedra {
+                exp: args.pt_exp,
+                integration: args.integration.unwrap_or(Integration::PsiTable),
+                sort: args.sort,
+            },
+            MethodArg::Scan => Method::ScanConvert {
+                integration: args.integration.unwrap_or(Integration::Exact),
+                sort: args.sort,
             },
         },
         min_transmittance: args.min_transmittance,
@@ -385,7 +468,24 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         j["prepare_seconds"] = json!(prepare_seconds);
         tetvis::mesh::io::write_atomic(path, |w| w.write_all(format!("{j:#}\n").as_bytes()))?;
     }
-    if !quiet {
+    if let (false, Some(so)) = (quiet, &stats.sort) {
+        errln!(
+            "{file}: {} cells, {}x{} ({}; {}), {:.3} s (sort {:.3} s, {}), {} fragments -> {}",
+            stats.cells,
+            cam.width(),
+            cam.height(),
+            stats.method,
+            stats.settings,
+            frame_s,
+            so.seconds,
+            if so.exact { "exact" } else { "not exact" },
+            so.fragments,
+            args.output.display()
+        );
+        for c in &so.caveats {
+            errln!("  sort: {c}");
+        }
+    } else if !quiet {
         errln!(
             "{file}: {} cells, {}x{} ({}; {}), {:.3} s, {} rays hit, {:.1} cells per ray -> {}",
             stats.cells,

@@ -38,6 +38,8 @@ use crate::frame::{render, Method, RenderOptions, RenderStats, Scene};
 use crate::image::Image;
 use crate::mapping::Mapping;
 use crate::optics::Integration;
+use crate::ordered::CellSort;
+use crate::project::PtExp;
 use crate::raycast::{RayStats, Sampling};
 use crate::tf::{Material, Pwl};
 use crate::RenderError;
@@ -180,11 +182,21 @@ pub enum Family {
     Moreland,
     /// Even sampling (exact point integrals).
     Even,
+    /// Projected tetrahedra, exact exponential, exact sort.
+    Pt,
+    /// Projected tetrahedra with the 1D transparency table.
+    PtTable,
+    /// Projected tetrahedra with transparency interpolated from the vertices.
+    PtLinear,
+    /// Projected tetrahedra on the approximate centroid sort.
+    PtCentroid,
+    /// Exact scan conversion, exact sort.
+    Scan,
 }
 
 impl Family {
     /// Every family, in legend order.
-    pub const ALL: [Family; 7] = [
+    pub const ALL: [Family; 12] = [
         Family::Reference,
         Family::Exact,
         Family::ExactNoTermination,
@@ -192,6 +204,11 @@ impl Family {
         Family::PreIntegrated,
         Family::Moreland,
         Family::Even,
+        Family::Pt,
+        Family::PtTable,
+        Family::PtLinear,
+        Family::PtCentroid,
+        Family::Scan,
     ];
 
     /// A short name for legends and JSON.
@@ -205,11 +222,16 @@ impl Family {
             Family::PreIntegrated => "faces-preintegrated",
             Family::Moreland => "faces-moreland",
             Family::Even => "even",
+            Family::Pt => "pt-exact",
+            Family::PtTable => "pt-table",
+            Family::PtLinear => "pt-linear",
+            Family::PtCentroid => "pt-centroid",
+            Family::Scan => "scan",
         }
     }
 }
 
-/// One benchmarked setting of the ray caster.
+/// One benchmarked setting of a renderer.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum Setting {
     /// `reference`: faces, exact, min transmittance 0.
@@ -222,6 +244,11 @@ pub enum Setting {
     /// `even-N`: even sampling with step = the bounds' diagonal / N, exact point integrals,
     /// min transmittance 1e-4.
     Even(u32),
+    /// `pt-EXP` (`pt-exact`, `pt-table:N`, `pt-linear`): projected tetrahedra on the exact
+    /// MPVO order, Ψ table for colour; `pt-exact-centroid`: on the centroid sort.
+    Pt(PtExp, CellSort),
+    /// `scan`: exact scan conversion on the exact MPVO order.
+    Scan,
 }
 
 /// The largest N of `even-N` (a bound on the samples per ray).
@@ -242,6 +269,12 @@ impl Setting {
             Setting::Even(100),
             Setting::Even(200),
             Setting::Even(400),
+            Setting::Pt(PtExp::Exact, CellSort::Mpvo),
+            Setting::Pt(PtExp::Table { entries: 64 }, CellSort::Mpvo),
+            Setting::Pt(PtExp::Table { entries: 1024 }, CellSort::Mpvo),
+            Setting::Pt(PtExp::Linear, CellSort::Mpvo),
+            Setting::Pt(PtExp::Exact, CellSort::Centroid),
+            Setting::Scan,
         ]
     }
 
@@ -253,6 +286,9 @@ impl Setting {
             Setting::Faces(i) => format!("faces-{i}"),
             Setting::FacesExactNoTermination => "faces-exact-t0".into(),
             Setting::Even(n) => format!("even-{n}"),
+            Setting::Pt(e, CellSort::Mpvo) => format!("pt-{e}"),
+            Setting::Pt(e, sort) => format!("pt-{e}-{sort}"),
+            Setting::Scan => "scan".into(),
         }
     }
 
@@ -267,6 +303,11 @@ impl Setting {
             Setting::Faces(_) => Family::Moreland,
             Setting::FacesExactNoTermination => Family::ExactNoTermination,
             Setting::Even(_) => Family::Even,
+            Setting::Pt(_, CellSort::Centroid) => Family::PtCentroid,
+            Setting::Pt(PtExp::Table { .. }, _) => Family::PtTable,
+            Setting::Pt(PtExp::Linear, _) => Family::PtLinear,
+            Setting::Pt(..) => Family::Pt,
+            Setting::Scan => Family::Scan,
         }
     }
 
@@ -292,6 +333,21 @@ impl Setting {
                 },
                 min_transmittance: DEFAULT_MIN_TRANSMITTANCE,
             },
+            Setting::Pt(exp, sort) => RenderOptions {
+                method: Method::ProjectedTetrahedra {
+                    exp,
+                    integration: Integration::PsiTable,
+                    sort,
+                },
+                min_transmittance: 0.0,
+            },
+            Setting::Scan => RenderOptions {
+                method: Method::ScanConvert {
+                    integration: Integration::Exact,
+                    sort: CellSort::Mpvo,
+                },
+                min_transmittance: 0.0,
+            },
         }
     }
 }
@@ -300,12 +356,26 @@ impl FromStr for Setting {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         let known = "reference, faces-exact, faces-psi-table, faces-preintegrated, \
-                     faces-moreland, faces-exact-t0, even-N (step = diagonal / N)";
+                     faces-moreland, faces-exact-t0, even-N (step = diagonal / N), pt-exact, \
+                     pt-table:N, pt-linear, pt-EXP-centroid, pt-EXP-nns, scan";
         if s == "reference" {
             return Ok(Setting::Reference);
         }
         if s == "faces-exact-t0" {
             return Ok(Setting::FacesExactNoTermination);
+        }
+        if s == "scan" {
+            return Ok(Setting::Scan);
+        }
+        if let Some(rest) = s.strip_prefix("pt-") {
+            let (exp, sort) = match rest.rsplit_once('-') {
+                Some((e, so)) if so.parse::<CellSort>().is_ok() => (e, so.parse().ok()),
+                _ => (rest, Some(CellSort::Mpvo)),
+            };
+            return match (exp.parse::<PtExp>(), sort) {
+                (Ok(e), Some(so)) => Ok(Setting::Pt(e, so)),
+                _ => Err(format!("unknown setting '{s}' (the settings are {known})")),
+            };
         }
         if let Some(i) = s.strip_prefix("faces-") {
             return i
@@ -422,6 +492,8 @@ pub struct Measured {
     pub peak_rss_bytes: Option<u64>,
     /// Whether every repeated frame gave the first frame's bits.
     pub repeats_identical: bool,
+    /// The sort of one frame of a cell-projection method (`None` for the ray caster).
+    pub sort: Option<crate::ordered::SortStats>,
 }
 
 /// How a setting ended.
@@ -621,6 +693,7 @@ fn measured(
         frame_bytes: f.last.frame_bytes,
         peak_rss_bytes: peak,
         repeats_identical: f.repeats_identical,
+        sort: f.last.sort.clone(),
     })
 }
 

@@ -125,6 +125,16 @@ fn mesh_json(m: &MeshReport) -> Value {
                         "candidate_faces": d.rays.candidate_faces,
                     });
                     v["steps_per_s"] = num(steps_per_s);
+                    if let Some(so) = &d.sort {
+                        v["sort"] = json!({
+                            "method": so.sort.name(),
+                            "seconds": num(so.seconds),
+                            "exact": so.exact,
+                            "split_cells": so.split_cells,
+                            "fragments": so.fragments,
+                            "draw_seconds": num(so.draw_seconds),
+                        });
+                    }
                     v["mesh_bytes"] = json!(d.mesh_bytes);
                     v["frame_bytes"] = json!(d.frame_bytes);
                     v["peak_rss_bytes"] = json!(d.peak_rss_bytes);

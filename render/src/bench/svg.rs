@@ -50,9 +50,9 @@ pub struct Scatter {
     pub points: Vec<Point>,
 }
 
-const COLORS: [&str; 10] = [
+const COLORS: [&str; 12] = [
     "#000000", "#1f77b4", "#17becf", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
-    "#e377c2", "#7f7f7f",
+    "#e377c2", "#7f7f7f", "#bcbd22", "#393b79",
 ];
 
 const PANEL_W: f64 = 330.0;
