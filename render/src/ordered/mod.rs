@@ -385,3 +385,160 @@ pub(crate) fn draw<P: Painter>(
     }
     fragments
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Projection;
+
+    /// Composites, over every pixel of the tile whose centre lies in the cell's screen box,
+    /// a segment that records the cell: the result depends on the order of the cells.
+    struct BoxPainter<'a> {
+        screen: &'a Screen,
+        cells: &'a [[u32; 4]],
+    }
+
+    fn in_box(screen: &Screen, cell: [u32; 4], p: [f64; 2]) -> bool {
+        (0..2).all(|k| {
+            let lo = cell
+                .iter()
+                .map(|&v| screen.xy[v as usize][k])
+                .fold(f64::INFINITY, f64::min);
+            let hi = cell
+                .iter()
+                .map(|&v| screen.xy[v as usize][k])
+                .fold(f64::NEG_INFINITY, f64::max);
+            lo <= p[k] && p[k] <= hi
+        })
+    }
+
+    fn seg(c: u32) -> Segment {
+        Segment {
+            emitted: [f64::from(c % 7) * 0.1, f64::from(c % 3) * 0.2, 0.05],
+            transmittance: 0.5 + f64::from(c % 5) * 0.1,
+        }
+    }
+
+    impl Painter for BoxPainter<'_> {
+        fn paint(&self, cell: u32, tile: &mut Tile<'_>) {
+            let clip = tile.clip;
+            for j in clip.y0..clip.y1 {
+                for i in clip.x0..clip.x1 {
+                    let p = [f64::from(i) + 0.5, f64::from(j) + 0.5];
+                    if in_box(self.screen, self.cells[cell as usize], p) {
+                        tile.over(i, j, seg(cell));
+                    }
+                }
+            }
+        }
+    }
+
+    /// Every pixel gets the cells whose box covers it composited in the order given, at any
+    /// thread count, whatever the tiles: the same bits as a sequential composite.
+    #[test]
+    fn tiles_composite_their_cells_in_order_at_any_thread_count() {
+        let mut s = 99u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut pts = Vec::new();
+        let mut cells = Vec::new();
+        for c in 0..300u32 {
+            let o = [rnd() * 4.0, rnd() * 3.0, rnd()];
+            let r = 0.05 + rnd() * 0.6;
+            pts.push(o);
+            pts.push([o[0] + r, o[1], o[2]]);
+            pts.push([o[0], o[1] + r, o[2]]);
+            pts.push([o[0], o[1], o[2] + r]);
+            cells.push([4 * c, 4 * c + 1, 4 * c + 2, 4 * c + 3]);
+        }
+        let mesh = TetMesh::new(pts, cells).expect("mesh");
+        let camera = Camera::new(
+            [2.0, 1.5, 10.0],
+            [2.0, 1.5, 0.0],
+            [0.0, 1.0, 0.0],
+            Projection::Orthographic { height: 3.5 },
+            53,
+            37,
+        )
+        .expect("camera");
+        let screen = Screen::new(&mesh, &camera).expect("screen");
+        // A scrambled order.
+        let order: Vec<u32> = (0..300u32).map(|k| (k * 113) % 300).collect();
+        let painter = BoxPainter {
+            screen: &screen,
+            cells: mesh.cells(),
+        };
+        let (w, h) = (camera.width(), camera.height());
+        let mut want = vec![[0.0f32; 4]; (w * h) as usize];
+        for j in 0..h {
+            for i in 0..w {
+                let p = [f64::from(i) + 0.5, f64::from(j) + 0.5];
+                let mut px = Px::CLEAR;
+                for &c in &order {
+                    if in_box(&screen, mesh.cells()[c as usize], p) {
+                        let sg = seg(c);
+                        for k in 0..3 {
+                            px.e[k] = sg.emitted[k] + sg.transmittance * px.e[k];
+                        }
+                        px.t *= sg.transmittance;
+                    }
+                }
+                want[(j * w + i) as usize] = [
+                    px.e[0] as f32,
+                    px.e[1] as f32,
+                    px.e[2] as f32,
+                    (1.0 - px.t) as f32,
+                ];
+            }
+        }
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            let mut got = vec![[0.0f32; 4]; (w * h) as usize];
+            let frags = pool.install(|| draw(&mesh, &screen, &order, &camera, &painter, &mut got));
+            assert!(frags > 0);
+            assert!(got == want, "{threads} threads");
+        }
+    }
+
+    #[test]
+    fn perspective_needs_the_mesh_in_front_of_the_eye() {
+        let mesh = TetMesh::new(
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 1.0],
+            ],
+            vec![[0, 1, 2, 3]],
+        )
+        .expect("mesh");
+        let cam = |eye: [f64; 3]| {
+            Camera::new(
+                eye,
+                [0.2, 0.2, 0.0],
+                [0.0, 1.0, 0.0],
+                Projection::Perspective { fov_deg: 40.0 },
+                8,
+                8,
+            )
+            .expect("camera")
+        };
+        assert!(Screen::new(&mesh, &cam([0.2, 0.2, 3.0])).is_ok());
+        let err = Screen::new(&mesh, &cam([0.2, 0.2, 0.5]))
+            .err()
+            .expect("refused");
+        assert!(err.to_string().contains("behind the eye"), "{err}");
+        assert_eq!(
+            "centroid".parse::<CellSort>().ok(),
+            Some(CellSort::Centroid)
+        );
+        assert!("bubble".parse::<CellSort>().is_err());
+    }
+}
