@@ -101,11 +101,19 @@ fn parse_camera(s: &str) -> Result<String, String> {
 With no MESH, renders the embedded default scene (a ball with the field of two point \
 charges, density = field magnitude) to tetvis.png.
 
+Methods: raycast (exact cell-walking rays, the default), pt (projected tetrahedra) and scan \
+(exact scan conversion, with --contour surfaces) draw the same scene; pt and scan composite \
+the cells in a visibility order (--sort, exact MPVO by default) and need the whole mesh in \
+front of a perspective eye.
+
 Examples:
   tetvis render
   tetvis render ball.vtu --field rho --glow 1,0.8,0.6 --absorb 2 -o ball.png
   tetvis render ball.vtu --field rho --tf cool-warm.json --size 1024x768 -o ball.exr
-  tetvis render torus.vtu --field rho --eye 0,3,1 --look-at 0,0,0 --fov 35 --sampling even:0.005")]
+  tetvis render torus.vtu --field rho --eye 0,3,1 --look-at 0,0,0 --fov 35 --sampling even:0.005
+  tetvis render ball.vtu --field rho --tf cool-warm.json --method pt --pt-exp table:256
+  tetvis render ball.vtu --field rho --glow 1,1,1 --absorb 2 --method scan --contour rho=0.3,0.6 \
+      --contour-opacity 0.4 --contour-color temperature")]
 pub struct Args {
     /// The mesh file (any format `tetvis info` reads); none: the embedded default scene.
     file: Option<PathBuf>,
@@ -344,6 +352,7 @@ fn stats_json(
             "cells_drawn": s.cells_drawn,
             "fragments": s.fragments,
             "draw_seconds": s.draw_seconds,
+            "phases": s.phases.iter().map(|(k, v)| json!([k, v])).collect::<Vec<_>>(),
         })),
     })
 }

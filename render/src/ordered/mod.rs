@@ -109,6 +109,9 @@ pub struct SortStats {
     pub fragments: u64,
     /// Seconds of projection, binning and drawing.
     pub draw_seconds: f64,
+    /// Where the sort's time went: (phase, seconds), the preparation (`prepare`: face
+    /// table, convexity) first.
+    pub phases: Vec<(&'static str, f64)>,
 }
 
 /// The back-to-front accumulator of one pixel: radiance `e` reaching the eye from what was
@@ -280,6 +283,7 @@ pub(crate) fn sort(
         RenderError::Unsupported(format!("the {which} sort cannot order this mesh: {e}"))
     };
     let mut sorter = Sorter::new(mesh, which.method()).map_err(unsupported)?;
+    let prepare = t.elapsed().as_secs_f64();
     let (order, report) = sorter.sort(&view_of(camera)).map_err(unsupported)?;
     let seconds = t.elapsed().as_secs_f64();
     let split = order.split.map(|s| s.mesh);
@@ -297,6 +301,9 @@ pub(crate) fn sort(
             cells_drawn,
             fragments: 0,
             draw_seconds: 0.0,
+            phases: std::iter::once(("prepare", prepare))
+                .chain(report.phases.iter().copied())
+                .collect(),
         },
     })
 }
