@@ -1,0 +1,90 @@
+//! The three renderers that are exact for linear fields agree (issue 6): the face-sampled ray
+//! caster, projected tetrahedra (exact exponential, orthographic) and scan conversion, on the
+//! same mesh, mapping and camera, to an RMSE of at most 1e-4 of the maximum intensity, on
+//! convex and non-convex meshes, orthographic and perspective; PT under perspective within
+//! the bound its module documents.
+
+use tetvis_render::bench::meshes::{generate, Shape};
+use tetvis_render::bench::{add_constant_field, peer_mapping, MaterialChoice, CONSTANT_FIELD};
+use tetvis_render::optics::Integration;
+use tetvis_render::{render, Camera, CellSort, Method, PtExp, RenderOptions, Scene};
+
+/// RMSE over all four channels of every pixel, over the largest channel value of `a`.
+fn rel_rmse(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
+    let max = a
+        .iter()
+        .flatten()
+        .map(|&v| f64::from(v).abs())
+        .fold(0.0, f64::max);
+    let ss: f64 = a
+        .iter()
+        .zip(b)
+        .flat_map(|(p, q)| p.iter().zip(q).map(|(x, y)| (f64::from(*x) - f64::from(*y)).powi(2)))
+        .sum();
+    (ss / (4 * a.len()) as f64).sqrt() / max.max(f64::MIN_POSITIVE)
+}
+
+fn frame(scene: &Scene<'_>, cam: &Camera, method: Method) -> Vec<[f32; 4]> {
+    let (img, _) = render(
+        scene,
+        cam,
+        &RenderOptions {
+            method,
+            min_transmittance: 0.0,
+        },
+    )
+    .expect("render");
+    img.pixels().to_vec()
+}
+
+#[test]
+fn raycast_pt_and_scan_agree_on_convex_and_non_convex_meshes() {
+    let scan = Method::ScanConvert {
+        integration: Integration::Exact,
+        sort: CellSort::Mpvo,
+    };
+    let pt = Method::ProjectedTetrahedra {
+        exp: PtExp::Exact,
+        integration: Integration::Exact,
+        sort: CellSort::Mpvo,
+    };
+    let mut worst = [0.0f64; 3];
+    for shape in Shape::ALL {
+        let mut mesh = generate(shape, 2500, 7).expect("mesh");
+        add_constant_field(&mut mesh, "rho").expect("field");
+        let bounds = mesh.bounds().expect("bounds");
+        for material in [MaterialChoice::Transfer, MaterialChoice::Constant] {
+            let field = match material {
+                MaterialChoice::Transfer => "rho",
+                MaterialChoice::Constant => CONSTANT_FIELD,
+            };
+            let scene = Scene {
+                mesh: &mesh,
+                mapping: peer_mapping(&mesh, field, material).expect("mapping"),
+                background: [0.0; 3],
+                contours: vec![],
+            };
+            for perspective in [false, true] {
+                let cam = Camera::auto(&bounds, perspective, 80, 60).expect("camera");
+                let reference = frame(&scene, &cam, Method::RAYCAST_EXACT);
+                let s = rel_rmse(&reference, &frame(&scene, &cam, scan));
+                let p = rel_rmse(&reference, &frame(&scene, &cam, pt));
+                let what = format!("{} {material:?} perspective={perspective}", shape.name());
+                assert!(s <= 1e-4, "scan against the ray caster, {what}: {s:e}");
+                if perspective {
+                    // The bound `project`'s docs state for perspective views.
+                    assert!(p <= 1e-4, "PT (perspective) against the ray caster, {what}: {p:e}");
+                    worst[2] = worst[2].max(p);
+                } else {
+                    assert!(p <= 1e-4, "PT against the ray caster, {what}: {p:e}");
+                    worst[1] = worst[1].max(p);
+                }
+                worst[0] = worst[0].max(s);
+            }
+        }
+    }
+    eprintln!(
+        "worst RMSE / max against the ray caster: scan {:.2e}, PT orthographic {:.2e}, PT perspective {:.2e}",
+        worst[0], worst[1], worst[2]
+    );
+}
