@@ -307,7 +307,12 @@ fn scalar_parts<'a>(s: &'a Scalar<'_>) -> (&'a [f32], bool) {
 }
 
 /// The cells whose opacity scalar range maps to nothing, as a bit set.
-fn empty_cells(mesh: &TetMesh, so: &[f32], cell: bool, integ: &SegmentIntegrator) -> Vec<u64> {
+pub(crate) fn empty_cells(
+    mesh: &TetMesh,
+    so: &[f32],
+    cell: bool,
+    integ: &SegmentIntegrator,
+) -> Vec<u64> {
     let cells = mesh.cells();
     let words: Vec<u64> = (0..cells.len().div_ceil(64))
         .into_par_iter()

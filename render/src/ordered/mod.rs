@@ -130,7 +130,8 @@ impl Px {
 pub(crate) struct Tile<'a> {
     /// The tile's pixel rectangle.
     pub clip: Clip,
-    px: &'a mut [Px],
+    /// The tile's pixels, row by row (painters' unit tests build tiles from them).
+    pub px: &'a mut [Px],
     /// Pixel–cell pairs composited so far.
     pub fragments: u64,
 }
