@@ -1,7 +1,71 @@
 //! Projected tetrahedra (Shirley–Tuchman 1990; REFERENCES §3): `Method::ProjectedTetrahedra`.
+//!
+//! The frame ([`crate::ordered`]) hands [`PtPainter`] the cells back to front, one tile at a
+//! time; each cell is composited over the pixel centres it covers.
+//!
+//! 1. **Classification** ([`classify`]): the exact signs of the affine dependency of the
+//!    four projected vertices give class 1 (a vertex inside the triangle of the others:
+//!    3 triangles around that thick vertex), class 2 (two projected edges cross: 4
+//!    triangles around the crossing) or a degenerate class (a vertex on an edge, two
+//!    vertices on one screen point, a face seen edge-on: 2 or 1 triangles; all four on a
+//!    line: nothing). Which surface is in front at the thick point is the exact sign of
+//!    the tetrahedron's orientation in screen space (column, row, q), with q the depth
+//!    (orthographic) or −1/depth (perspective), in which planes stay planes; a zero
+//!    volume draws nothing.
+//! 2. **Coverage**: every triangle goes through the exact top-left rasterizer
+//!    ([`spans`]) with the stored vertex positions only. Class 1 triangles are faces of
+//!    the cell. Class 2 rasterizes the two faces around one crossing edge and splits each
+//!    row of them at the other edge's line, so the rounded crossing point never decides
+//!    coverage: a cell covers exactly the centres of its projection, cells sharing a face
+//!    never both cover (nor both miss) a centre on it, and no triangle of one cell overlaps
+//!    another.
+//! 3. **Interpolation.** Over each PT triangle the front and the back surfaces are one face
+//!    plane each; the PT interpolants from the thick point (thickness l, front and back
+//!    scalars) to the silhouette vertices (l = 0) are exactly these planes' values, so the
+//!    painter evaluates the planes of the two faces, fitted once per cell visit to the face
+//!    vertices, incrementally along each span (one add per attribute and pixel). l and the
+//!    front and back scalars are kept separate, never α. Orthographic: depth and scalars
+//!    are affine on a plane, l = z_b − z_f. Perspective: 1/depth and scalar/depth are
+//!    affine on a plane (perspective-correct interpolation, each surface with its own
+//!    1/depth), scalar = (scalar/depth)/(1/depth), and l = (z_b − z_f)·|d| with d the
+//!    pixel's ray direction of unit forward component. Both are exact up to round-off
+//!    (REFERENCES §3.3). Depths are taken relative to the cell's first vertex, so l keeps
+//!    precision relative to the cell's size. Orthographic segments in front of the eye
+//!    plane are clipped at it, as the ray caster's rays start there.
+//! 4. **The segment** of each pixel depends on [`PtExp`]:
+//!    - [`PtExp::Exact`]: `integ.segment([so_f, so_b], [sc_f, sc_b], l)`, the frame's
+//!      [`Integration`](crate::optics::Integration) (Ψ table by default). With
+//!      `Integration::Exact` the image equals the exact ray caster's up to round-off.
+//!    - [`PtExp::Table`]: T = table(D) for the optical depth D = l·(κ_f + κ_b)/2, with κ
+//!      and glow g at both ends from `integ.point`, E = L̄·(1 − T), L̄ = (g_f + g_b)/(κ_f +
+//!      κ_b) (the κ-weighted mean luminance; E = l·(g_f + g_b)/2 when κ = 0). The table
+//!      ([`table`]) holds N values of 1 − e^{−D} on [0, 16], linearly interpolated.
+//!    - [`PtExp::Linear`]: the thick point's exact segment (E, T), and (0, 1) at the
+//!      silhouette vertices, interpolated linearly in screen space over each PT triangle.
+//!
+//! **Errors** (measured by this module's tests and `render/tests/pt.rs`, which assert
+//! each):
+//! @@ERRORS@@
+//!
+//! **Cost.** Per cell and tile it visits: 4 exact orient2d and one orient3d (filtered),
+//! 4 plane fits; per pixel: 6 adds, the segment integral (perspective: 2 divisions and a
+//! square root more); no allocation. Cells whose opacity scalar range maps to nothing are
+//! skipped (a bit set built once per frame).
 
+mod classify;
+mod table;
+
+use tetvis_mesh::predicates::{orient2d, orient3d, Orientation};
+
+use crate::camera::Projection;
+use crate::mapping::Scalar;
+use crate::optics::Segment;
+use crate::ordered::raster::spans;
 use crate::ordered::{CellScene, Painter, Tile};
+use crate::raycast::empty_cells;
 use crate::RenderError;
+use classify::{classify, signs, Class};
+use table::ExpTable;
 
 /// How PT turns optical depth into transparency per pixel.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
@@ -19,26 +83,581 @@ pub enum PtExp {
     Linear,
 }
 
+/// The face opposite each vertex: its other three vertices, in increasing order.
+const FACE: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
+
+/// Per-vertex attributes that are affine over a face in screen space: orthographic
+/// (depth − base, so, sc); perspective (1/depth − base, so/depth, sc/depth).
+type Attr = [f64; 3];
+
+/// The attributes of one face plane as affine functions of the screen position.
+#[derive(Copy, Clone, Debug, Default)]
+struct Plane {
+    a: [f64; 2],
+    f: Attr,
+    gx: Attr,
+    gy: Attr,
+}
+
+impl Plane {
+    /// The plane through the face `face` of a cell with projected vertices `p` and
+    /// attributes `f` (gradient 0 when the face is seen edge-on in floating point: such a
+    /// face covers no centre of positive area, and its triangles are never drawn).
+    fn fit(p: &[[f64; 2]; 4], f: &[Attr; 4], face: [usize; 3]) -> Self {
+        let [a, b, c] = face;
+        let d1 = [p[b][0] - p[a][0], p[b][1] - p[a][1]];
+        let d2 = [p[c][0] - p[a][0], p[c][1] - p[a][1]];
+        let det = d1[0] * d2[1] - d1[1] * d2[0];
+        let inv = if det != 0.0 && det.is_finite() {
+            1.0 / det
+        } else {
+            0.0
+        };
+        let mut gx = [0.0; 3];
+        let mut gy = [0.0; 3];
+        for k in 0..3 {
+            let (f1, f2) = (f[b][k] - f[a][k], f[c][k] - f[a][k]);
+            gx[k] = (f1 * d2[1] - d1[1] * f2) * inv;
+            gy[k] = (d1[0] * f2 - f1 * d2[0]) * inv;
+        }
+        Self {
+            a: p[a],
+            f: f[a],
+            gx,
+            gy,
+        }
+    }
+
+    /// The attributes at screen point (x, y).
+    #[inline]
+    fn at(&self, x: f64, y: f64) -> Attr {
+        let (dx, dy) = (x - self.a[0], y - self.a[1]);
+        std::array::from_fn(|k| self.f[k] + self.gx[k] * dx + self.gy[k] * dy)
+    }
+}
+
+/// The screen-space barycentric weight of the thick point in a PT triangle (for
+/// [`PtExp::Linear`]): 0 on the silhouette edge, 1 at the thick point.
+#[derive(Copy, Clone, Debug, Default)]
+struct Weight {
+    a: [f64; 2],
+    gx: f64,
+    gy: f64,
+}
+
+impl Weight {
+    /// The weight of `x` in the triangle (x, a, b).
+    fn of(a: [f64; 2], b: [f64; 2], x: [f64; 2]) -> Self {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let ax = dx * (x[1] - a[1]) - dy * (x[0] - a[0]);
+        if ax != 0.0 && ax.is_finite() {
+            Self {
+                a,
+                gx: -dy / ax,
+                gy: dx / ax,
+            }
+        } else {
+            Self::default()
+        }
+    }
+
+    #[inline]
+    fn at(&self, x: f64, y: f64) -> f64 {
+        self.gx * (x - self.a[0]) + self.gy * (y - self.a[1])
+    }
+}
+
+/// A PT triangle (or the part of one face's triangle) over which the front and the back
+/// surface are fixed planes.
+#[derive(Copy, Clone, Debug, Default)]
+struct Piece {
+    front: Plane,
+    back: Plane,
+    weight: Weight,
+}
+
+/// Class 2: the line of the other crossing edge, from `k` along `d`; pieces[0] lies where
+/// `sigma`·orient(k, k + d, ·) > 0.
+#[derive(Copy, Clone, Debug)]
+struct Split {
+    k: [f64; 2],
+    d: [f64; 2],
+    sigma: f64,
+}
+
+/// What one cell visit needs besides its planes.
+#[derive(Copy, Clone, Debug)]
+struct Local {
+    /// The depth (orthographic) or 1/depth (perspective) the attributes are relative to.
+    base: f64,
+    /// The opacity and colour scalars when they are per cell (constant in the cell).
+    so: Option<f64>,
+    sc: Option<f64>,
+    /// [`PtExp::Linear`]: the thick point's segment.
+    thick: Segment,
+}
+
+/// A scalar's values and whether they are per cell.
+fn parts<'s>(s: &'s Scalar<'_>) -> (&'s [f32], bool) {
+    match s {
+        Scalar::Point(v) => (v, false),
+        Scalar::Cell(v) => (v, true),
+    }
+}
+
+/// `x` as a column in `[lo, hi]` (NaN gives `lo`).
+fn clamp_col(x: f64, lo: u32, hi: u32) -> u32 {
+    if x.is_nan() || x <= f64::from(lo) {
+        lo
+    } else if x >= f64::from(hi) {
+        hi
+    } else {
+        x as u32
+    }
+}
+
 /// Composites cells by projected tetrahedra.
 pub(crate) struct PtPainter<'a> {
-    _scene: &'a CellScene<'a>,
-    _exp: PtExp,
+    scene: &'a CellScene<'a>,
+    exp: PtExp,
+    table: Option<ExpTable>,
+    /// Cells whose opacity scalar range maps to nothing, as a bit set.
+    empty: Vec<u64>,
+    perspective: bool,
+    /// Pixel size on the image plane (perspective: at distance 1).
+    pix: f64,
+    half_w: f64,
+    half_h: f64,
 }
 
 impl<'a> PtPainter<'a> {
-    /// Prepares PT for one frame.
+    /// Prepares PT for one frame: the exponential table of [`PtExp::Table`] and the set of
+    /// empty cells.
+    ///
+    /// # Errors
+    /// [`RenderError::BadOptions`] for a table with fewer than 2 or more than 2^24
+    /// entries.
     pub(crate) fn new(scene: &'a CellScene<'a>, exp: PtExp) -> Result<Self, RenderError> {
+        let table = match exp {
+            PtExp::Table { entries } => Some(ExpTable::new(entries)?),
+            PtExp::Exact | PtExp::Linear => None,
+        };
+        let (so, cell) = parts(scene.opacity);
+        let empty = empty_cells(scene.mesh, so, cell, scene.integ);
+        let h = f64::from(scene.camera.height());
+        let (perspective, pix) = match scene.camera.projection() {
+            // As the camera computes it.
+            Projection::Perspective { fov_deg } => {
+                (true, 2.0 * (fov_deg.to_radians() / 2.0).tan() / h)
+            }
+            Projection::Orthographic { height } => (false, height / h),
+        };
         Ok(Self {
-            _scene: scene,
-            _exp: exp,
+            scene,
+            exp,
+            table,
+            empty,
+            perspective,
+            pix,
+            half_w: 0.5 * f64::from(scene.camera.width()),
+            half_h: 0.5 * h,
         })
+    }
+
+    /// The vertex attributes of cell `c` with vertices `ids` at depths `depth`.
+    fn attributes(&self, c: usize, ids: [u32; 4], depth: [f64; 4]) -> (Local, [Attr; 4]) {
+        let value = |v: &[f32], i: usize| v.get(i).map_or(f64::NAN, |&x| f64::from(x));
+        let (so, so_cell) = parts(self.scene.opacity);
+        let (sc, sc_cell) = parts(self.scene.color);
+        let per = |v: &[f32], cell: bool, k: usize| {
+            if cell {
+                0.0
+            } else {
+                value(v, ids[k] as usize)
+            }
+        };
+        let z0 = depth[0];
+        let base = if self.perspective { 1.0 / z0 } else { z0 };
+        let f = std::array::from_fn(|k| {
+            let (o, s) = (per(so, so_cell, k), per(sc, sc_cell, k));
+            if self.perspective {
+                let w = 1.0 / depth[k];
+                [(z0 - depth[k]) / (depth[k] * z0), o * w, s * w]
+            } else {
+                [depth[k] - z0, o, s]
+            }
+        });
+        let local = Local {
+            base,
+            so: so_cell.then(|| value(so, c)),
+            sc: sc_cell.then(|| value(sc, c)),
+            thick: Segment::EMPTY,
+        };
+        (local, f)
+    }
+
+    /// The segment's scalars and length from the front and back attributes at screen point
+    /// (col, row), or `None` when it is empty.
+    #[inline(always)]
+    fn sample(
+        &self,
+        local: &Local,
+        fr: &Attr,
+        bk: &Attr,
+        col: f64,
+        row: f64,
+    ) -> Option<([f64; 2], [f64; 2], f64)> {
+        let (mut so, mut sc, l);
+        if self.perspective {
+            let dw = fr[0] - bk[0];
+            if !(dw > 0.0) {
+                return None;
+            }
+            let (wf, wb) = (fr[0] + local.base, bk[0] + local.base);
+            let x = (col - self.half_w) * self.pix;
+            let y = (self.half_h - row) * self.pix;
+            l = dw / (wf * wb) * (1.0 + x * x + y * y).sqrt();
+            so = [fr[1] / wf, bk[1] / wb];
+            sc = [fr[2] / wf, bk[2] / wb];
+        } else {
+            let dz = bk[0] - fr[0];
+            if !(dz > 0.0) {
+                return None;
+            }
+            so = [fr[1], bk[1]];
+            sc = [fr[2], bk[2]];
+            let zf = fr[0] + local.base;
+            if zf < 0.0 {
+                // The ray starts on the eye plane: clip the segment there.
+                let zb = bk[0] + local.base;
+                if !(zb > 0.0) {
+                    return None;
+                }
+                let t = -zf / dz;
+                so[0] += t * (so[1] - so[0]);
+                sc[0] += t * (sc[1] - sc[0]);
+                l = zb;
+            } else {
+                l = dz;
+            }
+        }
+        if let Some(v) = local.so {
+            so = [v, v];
+        }
+        if let Some(v) = local.sc {
+            sc = [v, v];
+        }
+        Some((so, sc, l))
+    }
+
+    /// The segment of scalars `so`, `sc` over length `l` ([`PtExp::Exact`] or
+    /// [`PtExp::Table`]).
+    #[inline(always)]
+    fn segment(&self, so: [f64; 2], sc: [f64; 2], l: f64) -> Segment {
+        let integ = self.scene.integ;
+        let Some(table) = &self.table else {
+            return integ.segment(so, sc, l);
+        };
+        let (gf, kf) = integ.point(so[0], sc[0]);
+        let (gb, kb) = integ.point(so[1], sc[1]);
+        let ks = kf + kb;
+        let d = 0.5 * l * ks;
+        if ks > 0.0 && d.is_finite() {
+            let a = table.absorbed(d);
+            let r = a / ks;
+            Segment {
+                emitted: std::array::from_fn(|c| (gf[c] + gb[c]) * r),
+                transmittance: 1.0 - a,
+            }
+        } else {
+            Segment {
+                emitted: std::array::from_fn(|c| 0.5 * l * (gf[c] + gb[c])),
+                transmittance: 1.0,
+            }
+        }
+    }
+
+    /// The exact segment between attributes `p` and `q` (in either order of depth) at
+    /// screen point `x`: the thick point's segment of [`PtExp::Linear`].
+    fn thick_segment(&self, local: &Local, front: &Attr, back: &Attr, x: [f64; 2]) -> Segment {
+        self.sample(local, front, back, x[0], x[1])
+            .map_or(Segment::EMPTY, |(so, sc, l)| {
+                self.scene.integ.segment(so, sc, l)
+            })
+    }
+
+    /// Composites `piece` over pixels `first..end` of row `j`.
+    #[inline]
+    fn run(&self, piece: &Piece, local: &Local, j: u32, first: u32, end: u32, tile: &mut Tile<'_>) {
+        if first >= end {
+            return;
+        }
+        let y = f64::from(j) + 0.5;
+        let x0 = f64::from(first) + 0.5;
+        if self.exp == PtExp::Linear {
+            let thick = local.thick;
+            let absorbed = 1.0 - thick.transmittance;
+            let mut w = piece.weight.at(x0, y);
+            let g = piece.weight.gx;
+            for i in first..end {
+                let u = if w > 0.0 { w.min(1.0) } else { 0.0 };
+                if u > 0.0 {
+                    tile.over(
+                        i,
+                        j,
+                        Segment {
+                            emitted: thick.emitted.map(|e| e * u),
+                            transmittance: 1.0 - u * absorbed,
+                        },
+                    );
+                }
+                w += g;
+            }
+            return;
+        }
+        let mut fr = piece.front.at(x0, y);
+        let mut bk = piece.back.at(x0, y);
+        let (gf, gb) = (piece.front.gx, piece.back.gx);
+        for i in first..end {
+            if let Some((so, sc, l)) = self.sample(local, &fr, &bk, f64::from(i) + 0.5, y) {
+                tile.over(i, j, self.segment(so, sc, l));
+            }
+            for (v, g) in fr.iter_mut().zip(gf) {
+                *v += g;
+            }
+            for (v, g) in bk.iter_mut().zip(gb) {
+                *v += g;
+            }
+        }
+    }
+
+    /// Rasterizes triangle `tri` with `pieces[0]` only, or split by `split`.
+    fn region(
+        &self,
+        tri: [[f64; 2]; 3],
+        pieces: &[Piece; 2],
+        split: Option<Split>,
+        local: &Local,
+        tile: &mut Tile<'_>,
+    ) {
+        let clip = tile.clip;
+        spans(tri, &clip, |j, first, end| {
+            let Some(s) = split else {
+                self.run(&pieces[0], local, j, first, end, tile);
+                return;
+            };
+            // orient(k, k + d, (x, y)) = e_row − d_y·x; pieces[0] where σ·that > 0.
+            let y = f64::from(j) + 0.5;
+            let e_row = s.d[0] * (y - s.k[1]) + s.d[1] * s.k[0];
+            let sdy = s.sigma * s.d[1];
+            let (m, zero_first) = if sdy == 0.0 {
+                let all = s.sigma * e_row > 0.0;
+                (if all { end } else { first }, true)
+            } else {
+                // The boundary column: pixels with centre x < xc (σ·d_y > 0) or x > xc.
+                let xc = e_row / s.d[1] - 0.5;
+                if sdy > 0.0 {
+                    (clamp_col(xc.ceil(), first, end), true)
+                } else {
+                    (clamp_col(xc.floor() + 1.0, first, end), false)
+                }
+            };
+            let (a, b) = if zero_first { (0, 1) } else { (1, 0) };
+            self.run(&pieces[a], local, j, first, m, tile);
+            self.run(&pieces[b], local, j, m, end, tile);
+        });
+    }
+
+    /// Class 1 with thick vertex `t`.
+    #[allow(clippy::too_many_arguments)]
+    fn paint_one(
+        &self,
+        t: usize,
+        c: [i8; 4],
+        t_front: bool,
+        p: &[[f64; 2]; 4],
+        f: &[Attr; 4],
+        mut local: Local,
+        tile: &mut Tile<'_>,
+    ) {
+        let big = Plane::fit(p, f, FACE[t]);
+        let linear = self.exp == PtExp::Linear;
+        if linear {
+            let far = big.at(p[t][0], p[t][1]);
+            let (fr, bk) = if t_front {
+                (&f[t], &far)
+            } else {
+                (&far, &f[t])
+            };
+            local.thick = self.thick_segment(&local, fr, bk, p[t]);
+        }
+        for o in FACE[t] {
+            if c[o] == 0 {
+                // The face opposite o is seen edge-on: its triangle is empty.
+                continue;
+            }
+            let face = FACE[o];
+            let mut ab = face.iter().copied().filter(|&v| v != t);
+            let (Some(a), Some(b)) = (ab.next(), ab.next()) else {
+                continue;
+            };
+            let around = Plane::fit(p, f, face);
+            let (front, back) = if t_front {
+                (around, big)
+            } else {
+                (big, around)
+            };
+            let weight = if linear {
+                Weight::of(p[a], p[b], p[t])
+            } else {
+                Weight::default()
+            };
+            let piece = Piece {
+                front,
+                back,
+                weight,
+            };
+            self.region([p[t], p[a], p[b]], &[piece; 2], None, &local, tile);
+        }
+    }
+
+    /// Class 2: projected edges `ea` and `eb` cross; `a_front` when `ea` is in front.
+    #[allow(clippy::too_many_arguments)]
+    fn paint_two(
+        &self,
+        ea: [usize; 2],
+        eb: [usize; 2],
+        a_front: bool,
+        p: &[[f64; 2]; 4],
+        f: &[Attr; 4],
+        mut local: Local,
+        tile: &mut Tile<'_>,
+    ) {
+        let ([i, j], [k, l]) = (ea, eb);
+        let plane: [Plane; 4] = std::array::from_fn(|m| Plane::fit(p, f, FACE[m]));
+        let d = [p[l][0] - p[k][0], p[l][1] - p[k][1]];
+        let side = |q: [f64; 2]| d[0] * (q[1] - p[k][1]) - d[1] * (q[0] - p[k][0]);
+        let sigma = match orient2d(p[k], p[l], p[i]) {
+            Orientation::Negative => -1.0,
+            _ => 1.0,
+        };
+        let linear = self.exp == PtExp::Linear;
+        // The crossing (only Linear's weights and thick segment use it).
+        let x = if linear {
+            let (si, sj) = (side(p[i]), side(p[j]));
+            let u = si / (si - sj);
+            let u = if u > 0.0 { u.min(1.0) } else { 0.0 };
+            let x = [
+                p[i][0] + u * (p[j][0] - p[i][0]),
+                p[i][1] + u * (p[j][1] - p[i][1]),
+            ];
+            // Edge ea lies on the face opposite l, edge eb on the face opposite j.
+            let (va, vb) = (plane[l].at(x[0], x[1]), plane[j].at(x[0], x[1]));
+            let (fr, bk) = if a_front { (&va, &vb) } else { (&vb, &va) };
+            local.thick = self.thick_segment(&local, fr, bk, x);
+            x
+        } else {
+            [0.0; 2]
+        };
+        let split = Split { k: p[k], d, sigma };
+        // The faces around edge ea: opposite l (i, j, k) and opposite k (i, j, l). On the
+        // side of i the other surface is the face (i, k, l) (opposite j), on the side of j
+        // the face (j, k, l) (opposite i).
+        for (opp, m) in [(l, k), (k, l)] {
+            let piece = |other: usize, v: usize| {
+                let (front, back) = if a_front {
+                    (plane[opp], plane[other])
+                } else {
+                    (plane[other], plane[opp])
+                };
+                let weight = if linear {
+                    Weight::of(p[v], p[m], x)
+                } else {
+                    Weight::default()
+                };
+                Piece {
+                    front,
+                    back,
+                    weight,
+                }
+            };
+            let pieces = [piece(j, i), piece(i, j)];
+            self.region([p[i], p[j], p[m]], &pieces, Some(split), &local, tile);
+        }
     }
 }
 
 impl Painter for PtPainter<'_> {
-    fn paint(&self, _cell: u32, _tile: &mut Tile<'_>) {}
+    fn paint(&self, cell: u32, tile: &mut Tile<'_>) {
+        let c = cell as usize;
+        if self
+            .empty
+            .get(c / 64)
+            .is_some_and(|w| (w >> (c % 64)) & 1 == 1)
+        {
+            return;
+        }
+        let Some(&ids) = self.scene.mesh.cells().get(c) else {
+            return;
+        };
+        let screen = self.scene.screen;
+        let mut p = [[0.0; 2]; 4];
+        let mut depth = [0.0; 4];
+        for k in 0..4 {
+            let v = ids[k] as usize;
+            let (Some(&xy), Some(&z)) = (screen.xy.get(v), screen.depth.get(v)) else {
+                return;
+            };
+            p[k] = xy;
+            depth[k] = z;
+        }
+        // No centre of the tile can be covered when the cell's box misses the centres'.
+        let clip = tile.clip;
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for q in &p {
+            for a in 0..2 {
+                lo[a] = lo[a].min(q[a]);
+                hi[a] = hi[a].max(q[a]);
+            }
+        }
+        if hi[0] < f64::from(clip.x0) + 0.5
+            || lo[0] > f64::from(clip.x1) - 0.5
+            || hi[1] < f64::from(clip.y0) + 0.5
+            || lo[1] > f64::from(clip.y1) - 0.5
+        {
+            return;
+        }
+        let s = signs(&p);
+        let class = classify(s);
+        if class == Class::Flat {
+            return;
+        }
+        // The sign of V = Σ cₖ·qₖ, the 4×4 determinant [col, row, q, 1] (= −orient3d).
+        let q = |k: usize| {
+            let q = if self.perspective {
+                -1.0 / depth[k]
+            } else {
+                depth[k]
+            };
+            [p[k][0], p[k][1], q]
+        };
+        let v: i8 = match orient3d(q(0), q(1), q(2), q(3)) {
+            Orientation::Positive => -1,
+            Orientation::Negative => 1,
+            Orientation::Zero => return,
+        };
+        let (local, f) = self.attributes(c, ids, depth);
+        match class {
+            // The thick vertex is in front iff sign V ≠ sign c_t (q_big − q_t = −V/c_t).
+            Class::One { thick } => {
+                self.paint_one(thick, s, v != s[thick], &p, &f, local, tile);
+            }
+            // q_a − q_b = V/(c_i + c_j) at the crossing, c_i + c_j > 0.
+            Class::Two { a, b } => self.paint_two(a, b, v < 0, &p, &f, local, tile),
+            Class::Flat => {}
+        }
+    }
 }
-
 impl std::fmt::Display for PtExp {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -74,6 +693,361 @@ impl std::str::FromStr for PtExp {
                     Err(bad())
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+    use crate::mapping::Mapping;
+    use crate::optics::{Integration, SegmentIntegrator};
+    use crate::ordered::raster::Clip;
+    use crate::ordered::{Px, Screen};
+    use tetvis_mesh::{Field, TetMesh};
+
+    const GLOW: [f64; 3] = [0.8, 0.5, 0.2];
+    const ABSORB: f64 = 1.3;
+    const W: u32 = 32;
+    const H: u32 = 32;
+
+    fn ortho() -> Camera {
+        // Pixel size 1/8: dyadic world coordinates project exactly.
+        Camera::new(
+            [0.0, 0.0, 10.0],
+            [0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            crate::Projection::Orthographic { height: 4.0 },
+            W,
+            H,
+        )
+        .expect("camera")
+    }
+
+    fn persp() -> Camera {
+        Camera::new(
+            [0.7, -0.4, 5.0],
+            [0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            crate::Projection::Perspective { fov_deg: 45.0 },
+            W,
+            H,
+        )
+        .expect("camera")
+    }
+
+    fn tet(x: [[f64; 3]; 4], rho: [f64; 4]) -> TetMesh {
+        let mut m = TetMesh::new(x.to_vec(), vec![[0, 1, 2, 3]]).expect("tet");
+        let f = |v: [f64; 4]| v.iter().map(|&r| r as f32).collect::<Vec<f32>>();
+        m.insert_point_field(Field::scalar("rho", f(rho)).expect("field"))
+            .expect("length");
+        m.insert_point_field(Field::scalar("t", f([0.9, 0.1, 0.6, 0.35])).expect("field"))
+            .expect("length");
+        m
+    }
+
+    fn constant() -> Mapping {
+        Mapping::constant("rho", GLOW, ABSORB).expect("mapping")
+    }
+
+    /// A transfer function on ρ for opacity and on `t` for colour, kinks included.
+    fn transfer() -> Mapping {
+        use crate::tf::{Material, Pwl};
+        let mut m = constant();
+        m.material = Material::Transfer {
+            color: Pwl::new(
+                vec![0.0, 0.4, 0.7, 1.0],
+                vec![
+                    [0.1, 0.2, 0.9],
+                    [0.9, 0.9, 0.2],
+                    [1.0, 0.3, 0.1],
+                    [0.2, 1.0, 0.4],
+                ],
+            )
+            .expect("tf"),
+            opacity: Pwl::new(vec![0.0, 1.0, 1.8, 2.5], vec![[0.1], [1.0], [0.3], [0.9]])
+                .expect("tf"),
+            absorb: 2.0,
+        };
+        m.color_field = Some("t".into());
+        m.rescale = crate::mapping::Rescale::Fixed;
+        m
+    }
+
+    /// The painter's f64 pixels for the cells of `mesh` in `order`.
+    fn paint(
+        mesh: &TetMesh,
+        mapping: &Mapping,
+        cam: &Camera,
+        exp: PtExp,
+        order: &[u32],
+    ) -> (Vec<Px>, SegmentIntegrator) {
+        let r = mapping.resolve(mesh).expect("mapping");
+        let integ = SegmentIntegrator::new(
+            &r.material,
+            Integration::Exact,
+            r.same_scalar,
+            r.opacity.range(),
+            1.0,
+        )
+        .expect("integrator");
+        let screen = Screen::new(mesh, cam).expect("screen");
+        let scene = CellScene {
+            mesh,
+            opacity: &r.opacity,
+            color: &r.color,
+            integ: &integ,
+            camera: cam,
+            screen: &screen,
+        };
+        let painter = PtPainter::new(&scene, exp).expect("painter");
+        let mut px = vec![
+            Px {
+                e: [0.0; 3],
+                t: 1.0
+            };
+            (cam.width() * cam.height()) as usize
+        ];
+        let mut tile = Tile {
+            clip: Clip {
+                x0: 0,
+                y0: 0,
+                x1: cam.width(),
+                y1: cam.height(),
+            },
+            px: &mut px,
+            fragments: 0,
+        };
+        for &c in order {
+            painter.paint(c, &mut tile);
+        }
+        drop(scene);
+        (px, integ)
+    }
+
+    /// Every cell the ray of pixel (i, j) meets, clipped against each cell's planes alone,
+    /// integrated with `integ` and composited front to back: the closed form of REFERENCES
+    /// §11.2 case 9 (and case 3 for many cells).
+    fn oracle(mesh: &TetMesh, cam: &Camera, integ: &SegmentIntegrator, i: u32, j: u32) -> Segment {
+        let (p, q) = cam.ray(i, j);
+        let dir: [f64; 3] = std::array::from_fn(|k| q[k] - p[k]);
+        let speed = dir.iter().map(|d| d * d).sum::<f64>().sqrt();
+        let field = |n: &str| mesh.point_data().get(n).expect("field");
+        let (rho, t) = (field("rho"), field("t"));
+        let mut segs = Vec::new();
+        for c in mesh.cells() {
+            let x = c.map(|v| mesh.points()[v as usize]);
+            let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+            for f in tetvis_mesh::ids::FACE_VERTICES {
+                let [a, b, cc] = f.map(|k| x[k]);
+                let u: [f64; 3] = std::array::from_fn(|k| b[k] - a[k]);
+                let v: [f64; 3] = std::array::from_fn(|k| cc[k] - a[k]);
+                let n = [
+                    u[1] * v[2] - u[2] * v[1],
+                    u[2] * v[0] - u[0] * v[2],
+                    u[0] * v[1] - u[1] * v[0],
+                ];
+                let num = -(0..3).map(|k| n[k] * (p[k] - a[k])).sum::<f64>();
+                let den = (0..3).map(|k| n[k] * dir[k]).sum::<f64>();
+                if den == 0.0 {
+                    if num < 0.0 {
+                        t1 = -1.0;
+                    }
+                } else if den > 0.0 {
+                    t1 = t1.min(num / den);
+                } else {
+                    t0 = t0.max(num / den);
+                }
+            }
+            if t1 <= t0 {
+                continue;
+            }
+            let vol = tetvis_mesh::tet_volume(x);
+            let at = |f: &Field, s: f64| -> f64 {
+                let y: [f64; 3] = std::array::from_fn(|k| p[k] + s * dir[k]);
+                (0..4)
+                    .map(|k| {
+                        let mut xx = x;
+                        xx[k] = y;
+                        tetvis_mesh::tet_volume(xx) / vol * f.scalar_at(c[k] as usize)
+                    })
+                    .sum()
+            };
+            let seg = integ.segment(
+                [at(rho, t0), at(rho, t1)],
+                [at(t, t0), at(t, t1)],
+                (t1 - t0) * speed,
+            );
+            segs.push((t0, seg));
+        }
+        segs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        segs.into_iter()
+            .fold(Segment::EMPTY, |acc, (_, s)| acc.then(s))
+    }
+
+    /// Max |ΔE|, |ΔT| of `px` against the oracle, and the pixels covered.
+    fn error(mesh: &TetMesh, cam: &Camera, px: &[Px], integ: &SegmentIntegrator) -> (f64, usize) {
+        let mut worst = 0.0f64;
+        let mut hit = 0;
+        for j in 0..cam.height() {
+            for i in 0..cam.width() {
+                let o = oracle(mesh, cam, integ, i, j);
+                let p = px[(j * cam.width() + i) as usize];
+                worst = worst.max((p.t - o.transmittance).abs());
+                for c in 0..3 {
+                    worst = worst.max((p.e[c] - o.emitted[c]).abs());
+                }
+                hit += usize::from(p.t < 1.0);
+            }
+        }
+        (worst, hit)
+    }
+
+    fn s(x: [f64; 3]) -> [f64; 3] {
+        x
+    }
+
+    /// Tetrahedra of every class, on dyadic coordinates (pixel size 1/8), so that the
+    /// degeneracies are exact on screen.
+    fn cases() -> Vec<(&'static str, [[f64; 3]; 4], Class)> {
+        let v1 = [-1.25, -1.125, 0.0];
+        let v2 = [1.375, -0.875, 0.25];
+        let v3 = [0.0625, 1.375, -0.5];
+        vec![
+            // One vertex inside, in front of and behind the big face.
+            (
+                "class 1, thick in front",
+                [[0.125, 0.25, 0.75], v1, v2, v3],
+                Class::One { thick: 0 },
+            ),
+            (
+                "class 1, thick behind",
+                [[0.125, 0.25, -0.875], v1, v2, v3],
+                Class::One { thick: 0 },
+            ),
+            (
+                "class 2",
+                [
+                    s([-1.25, -1.0, 0.5]),
+                    [1.125, 1.25, 0.625],
+                    [1.3125, -1.125, -0.5],
+                    [-1.0, 1.25, -0.375],
+                ],
+                Class::Two {
+                    a: [0, 1],
+                    b: [2, 3],
+                },
+            ),
+            // Vertex 0 projects onto the midpoint of edge (1, 2): face (0, 1, 2) edge-on.
+            (
+                "vertex on an edge, in front",
+                [[0.0625, -1.0, 0.875], v1, v2, v3],
+                Class::One { thick: 0 },
+            ),
+            (
+                "vertex on an edge, behind",
+                [[0.0625, -1.0, -0.75], v1, v2, v3],
+                Class::One { thick: 0 },
+            ),
+            // Vertex 0 on edge (1, 3) at 3/4 of the way to 3, seen past vertex 2.
+            (
+                "edge-on face (0, 1, 3)",
+                [[-0.265625, 0.75, 0.5], v1, v2, v3],
+                Class::One { thick: 0 },
+            ),
+            // Vertices 0 and 1 on one screen point.
+            (
+                "two vertices on one point",
+                [[0.25, 0.125, 0.875], [0.25, 0.125, -0.625], v2, v3],
+                Class::One { thick: 0 },
+            ),
+        ]
+    }
+
+    #[test]
+    fn the_volume_sign_is_the_negated_orient3d() {
+        let p = [
+            [0.3, 0.1, 2.0],
+            [5.0, 0.7, 1.0],
+            [1.1, 4.2, 0.5],
+            [2.0, 2.0, 3.5],
+        ];
+        let xy = p.map(|q| [q[0], q[1]]);
+        let o = |a: usize, b: usize, c: usize| {
+            (xy[b][0] - xy[a][0]) * (xy[c][1] - xy[a][1])
+                - (xy[b][1] - xy[a][1]) * (xy[c][0] - xy[a][0])
+        };
+        let c = [o(1, 2, 3), -o(0, 2, 3), o(0, 1, 3), -o(0, 1, 2)];
+        let v: f64 = (0..4).map(|k| c[k] * p[k][2]).sum();
+        assert!(v.abs() > 1.0);
+        let expect = if v > 0.0 {
+            Orientation::Negative
+        } else {
+            Orientation::Positive
+        };
+        assert_eq!(orient3d(p[0], p[1], p[2], p[3]), expect);
+        assert!(c.iter().sum::<f64>().abs() < 1e-12);
+    }
+
+    #[test]
+    fn one_tet_of_every_class_equals_the_closed_form() {
+        let rho = [0.3, 1.7, 0.9, 2.4];
+        for (name, x, class) in cases() {
+            let m = tet(x, rho);
+            let cam = ortho();
+            let screen = Screen::new(&m, &cam).expect("screen");
+            let p: [[f64; 2]; 4] = std::array::from_fn(|k| screen.xy[k]);
+            let got = classify(signs(&p));
+            let same = match (got, class) {
+                (Class::Two { a, b }, Class::Two { a: a2, b: b2 }) => {
+                    (a == a2 && b == b2) || (a == b2 && b == a2)
+                }
+                (g, c) => g == c,
+            };
+            assert!(same || name.starts_with("two"), "{name}: {got:?}");
+            for mapping in [constant(), transfer()] {
+                for cam in [ortho(), persp()] {
+                    let (px, integ) = paint(&m, &mapping, &cam, PtExp::Exact, &[0]);
+                    let (e, hit) = error(&m, &cam, &px, &integ);
+                    eprintln!("{name}: max error {e:.1e} over {hit} pixels");
+                    assert!(hit > 20, "{name}: {hit} pixels");
+                    assert!(e < 1e-12, "{name}: {e}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn flat_and_edge_on_cells_draw_nothing_and_never_panic() {
+        let cam = ortho();
+        // Four coplanar points in a plane containing the view direction; and four points
+        // of one plane seen face on (zero volume).
+        for x in [
+            [
+                [-1.0, -1.0, 0.25],
+                [1.0, 1.0, 0.0],
+                [0.5, 0.5, 1.0],
+                [-0.25, -0.25, -1.0],
+            ],
+            [
+                [-1.0, -1.0, 0.25],
+                [1.0, -1.0, 0.25],
+                [0.0, 1.0, 0.25],
+                [0.0, 0.0, 0.25],
+            ],
+            [[0.5, 0.5, 0.0]; 4],
+        ] {
+            let mesh = TetMesh::new(x.to_vec(), vec![[0, 1, 2, 3]]);
+            let Ok(mut m) = mesh else {
+                continue;
+            };
+            m.insert_point_field(Field::scalar("rho", vec![1.0; 4]).expect("field"))
+                .expect("length");
+            m.insert_point_field(Field::scalar("t", vec![0.5; 4]).expect("field"))
+                .expect("length");
+            let (px, _) = paint(&m, &constant(), &cam, PtExp::Exact, &[0]);
+            assert!(px.iter().all(|p| p.t == 1.0 && p.e == [0.0; 3]));
         }
     }
 }
