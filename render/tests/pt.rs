@@ -363,25 +363,13 @@ fn images_are_the_same_bits_at_any_thread_count() {
     }
 }
 
-/// `cargo test --release -p tetvis-render --test pt -- --ignored --nocapture`
-#[test]
-#[ignore = "timing, release only"]
-fn timing_100k_cells_at_512() {
-    let mesh = fields(unit_cube_delaunay(16_000, 5), linear);
+/// Renders `mesh` at 512² with each method (after one warm-up frame) and prints the times.
+fn time_frames(mesh: &TetMesh, methods: &[Method]) {
     let cam = Camera::auto(&mesh.bounds().expect("points"), true, 512, 512).expect("camera");
     for (name, mapping) in [("constant", constant()), ("tf + colour", transfer())] {
-        for method in [
-            pt(PtExp::Exact),
-            Method::ProjectedTetrahedra {
-                exp: PtExp::Exact,
-                integration: Integration::PsiTable,
-                sort: CellSort::Mpvo,
-            },
-            pt(PtExp::Table { entries: 1024 }),
-            pt(PtExp::Linear),
-        ] {
-            let _ = draw(&mesh, &mapping, &cam, method);
-            let (_, stats) = draw(&mesh, &mapping, &cam, method);
+        for &method in methods {
+            let _ = draw(mesh, &mapping, &cam, method);
+            let (_, stats) = draw(mesh, &mapping, &cam, method);
             let s = stats.sort.expect("sorted");
             eprintln!(
                 "{} cells, {name}, {}: frame {:.3} s (sort {:.3} s, draw {:.3} s), {} fragments, {:.1} M fragments/s of drawing",
@@ -395,4 +383,39 @@ fn timing_100k_cells_at_512() {
             );
         }
     }
+}
+
+/// `cargo test --release -p tetvis-render --test pt -- --ignored --nocapture`
+#[test]
+#[ignore = "timing, release only"]
+fn timing_100k_cells_at_512() {
+    let mesh = fields(unit_cube_delaunay(16_000, 5), linear);
+    time_frames(
+        &mesh,
+        &[
+            pt(PtExp::Exact),
+            Method::ProjectedTetrahedra {
+                exp: PtExp::Exact,
+                integration: Integration::PsiTable,
+                sort: CellSort::Mpvo,
+            },
+            pt(PtExp::Table { entries: 1024 }),
+            pt(PtExp::Linear),
+        ],
+    );
+}
+
+/// As [`timing_100k_cells_at_512`], with 1M cells and the frame's default integration.
+#[test]
+#[ignore = "timing, release only"]
+fn timing_1m_cells_at_512() {
+    let mesh = fields(unit_cube_delaunay(160_000, 6), linear);
+    time_frames(
+        &mesh,
+        &[Method::ProjectedTetrahedra {
+            exp: PtExp::Exact,
+            integration: Integration::PsiTable,
+            sort: CellSort::Mpvo,
+        }],
+    );
 }

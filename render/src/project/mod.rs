@@ -205,15 +205,37 @@ fn parts<'s>(s: &'s Scalar<'_>) -> (&'s [f32], bool) {
     }
 }
 
-/// `x` as a column in `[lo, hi]` (NaN gives `lo`).
-fn clamp_col(x: f64, lo: u32, hi: u32) -> u32 {
-    if x.is_nan() || x <= f64::from(lo) {
+/// The least integer ≥ `x`, clamped to `[lo, hi]` (NaN gives `lo`; no libm call).
+fn ceil_col(x: f64, lo: u32, hi: u32) -> u32 {
+    if !(x > f64::from(lo)) {
         lo
     } else if x >= f64::from(hi) {
         hi
     } else {
-        x as u32
+        let t = x as u32;
+        t + u32::from(f64::from(t) < x)
     }
+}
+
+/// The least integer > `x`, clamped to `[lo, hi]` (NaN gives `lo`).
+fn above_col(x: f64, lo: u32, hi: u32) -> u32 {
+    if !(x >= f64::from(lo)) {
+        lo
+    } else if x >= f64::from(hi) {
+        hi
+    } else {
+        x as u32 + 1
+    }
+}
+
+/// Whether some pixel centre c + ½ (c an integer) lies in [lo, hi] (conservative for
+/// huge values).
+#[inline]
+fn holds_centre(lo: f64, hi: f64) -> bool {
+    let v = hi - 0.5;
+    let t = (v as i64) as f64;
+    let floor = if t > v { t - 1.0 } else { t };
+    floor >= lo - 0.5
 }
 
 /// Composites cells by projected tetrahedra.
@@ -457,9 +479,9 @@ impl<'a> PtPainter<'a> {
                 // The boundary column: pixels with centre x < xc (σ·d_y > 0) or x > xc.
                 let xc = e_row / s.d[1] - 0.5;
                 if sdy > 0.0 {
-                    (clamp_col(xc.ceil(), first, end), true)
+                    (ceil_col(xc, first, end), true)
                 } else {
-                    (clamp_col(xc.floor() + 1.0, first, end), false)
+                    (above_col(xc, first, end), false)
                 }
             };
             let (a, b) = if zero_first { (0, 1) } else { (1, 0) };
@@ -624,6 +646,8 @@ impl Painter for PtPainter<'_> {
             || lo[0] > f64::from(clip.x1) - 0.5
             || hi[1] < f64::from(clip.y0) + 0.5
             || lo[1] > f64::from(clip.y1) - 0.5
+            || !holds_centre(lo[0], hi[0])
+            || !holds_centre(lo[1], hi[1])
         {
             return;
         }
