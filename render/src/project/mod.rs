@@ -207,7 +207,7 @@ fn parts<'s>(s: &'s Scalar<'_>) -> (&'s [f32], bool) {
 
 /// The least integer ≥ `x`, clamped to `[lo, hi]` (NaN gives `lo`; no libm call).
 fn ceil_col(x: f64, lo: u32, hi: u32) -> u32 {
-    if !(x > f64::from(lo)) {
+    if x.is_nan() || x <= f64::from(lo) {
         lo
     } else if x >= f64::from(hi) {
         hi
@@ -219,13 +219,19 @@ fn ceil_col(x: f64, lo: u32, hi: u32) -> u32 {
 
 /// The least integer > `x`, clamped to `[lo, hi]` (NaN gives `lo`).
 fn above_col(x: f64, lo: u32, hi: u32) -> u32 {
-    if !(x >= f64::from(lo)) {
+    if x.is_nan() || x < f64::from(lo) {
         lo
     } else if x >= f64::from(hi) {
         hi
     } else {
         x as u32 + 1
     }
+}
+
+/// Whether `x` > 0 (false for NaN).
+#[inline]
+fn positive(x: f64) -> bool {
+    x > 0.0
 }
 
 /// Whether some pixel centre c + ½ (c an integer) lies in [lo, hi] (conservative for
@@ -332,7 +338,7 @@ impl<'a> PtPainter<'a> {
         let (mut so, mut sc, l);
         if self.perspective {
             let dw = fr[0] - bk[0];
-            if !(dw > 0.0) {
+            if !positive(dw) {
                 return None;
             }
             let (wf, wb) = (fr[0] + local.base, bk[0] + local.base);
@@ -343,7 +349,7 @@ impl<'a> PtPainter<'a> {
             sc = [fr[2] / wf, bk[2] / wb];
         } else {
             let dz = bk[0] - fr[0];
-            if !(dz > 0.0) {
+            if !positive(dz) {
                 return None;
             }
             so = [fr[1], bk[1]];
@@ -352,7 +358,7 @@ impl<'a> PtPainter<'a> {
             if zf < 0.0 {
                 // The ray starts on the eye plane: clip the segment there.
                 let zb = bk[0] + local.base;
-                if !(zb > 0.0) {
+                if !positive(zb) {
                     return None;
                 }
                 let t = -zf / dz;
@@ -846,7 +852,6 @@ mod tests {
         for &c in order {
             painter.paint(c, &mut tile);
         }
-        drop(scene);
         (px, integ)
     }
 

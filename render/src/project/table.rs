@@ -49,7 +49,7 @@ impl ExpTable {
     #[inline]
     pub(crate) fn absorbed(&self, d: f64) -> f64 {
         let u = d * self.inv_h;
-        if !(u > 0.0) {
+        if u.is_nan() || u <= 0.0 {
             return 0.0;
         }
         let n = self.absorbed.len();
