@@ -93,28 +93,16 @@ fn transfer() -> Mapping {
     m
 }
 
+fn camera(eye: [f64; 3], at: [f64; 3], projection: Projection, size: u32) -> Camera {
+    Camera::new(eye, at, [0.0, 1.0, 0.0], projection, size, size).expect("camera")
+}
+
 fn ortho(eye: [f64; 3], at: [f64; 3], height: f64, size: u32) -> Camera {
-    Camera::new(
-        eye,
-        at,
-        [0.0, 1.0, 0.0],
-        Projection::Orthographic { height },
-        size,
-        size,
-    )
-    .expect("camera")
+    camera(eye, at, Projection::Orthographic { height }, size)
 }
 
 fn persp(eye: [f64; 3], at: [f64; 3], size: u32) -> Camera {
-    Camera::new(
-        eye,
-        at,
-        [0.0, 1.0, 0.0],
-        Projection::Perspective { fov_deg: 40.0 },
-        size,
-        size,
-    )
-    .expect("camera")
+    camera(eye, at, Projection::Perspective { fov_deg: 40.0 }, size)
 }
 
 fn draw(

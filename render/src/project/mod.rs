@@ -197,6 +197,16 @@ struct Local {
     thick: Segment,
 }
 
+/// One cell as a visit to a tile sees it: projected vertices, their attributes, the
+/// per-visit constants and the classification signs.
+#[derive(Copy, Clone, Debug)]
+struct Visit {
+    p: [[f64; 2]; 4],
+    f: [Attr; 4],
+    local: Local,
+    signs: [i8; 4],
+}
+
 /// A scalar's values and whether they are per cell.
 fn parts<'s>(s: &'s Scalar<'_>) -> (&'s [f32], bool) {
     match s {
@@ -496,18 +506,15 @@ impl<'a> PtPainter<'a> {
         });
     }
 
-    /// Class 1 with thick vertex `t`.
-    #[allow(clippy::too_many_arguments)]
-    fn paint_one(
-        &self,
-        t: usize,
-        c: [i8; 4],
-        t_front: bool,
-        p: &[[f64; 2]; 4],
-        f: &[Attr; 4],
-        mut local: Local,
-        tile: &mut Tile<'_>,
-    ) {
+    /// Class 1 with thick vertex `t`, in front when `t_front`.
+    fn paint_one(&self, t: usize, t_front: bool, cell: Visit, tile: &mut Tile<'_>) {
+        let Visit {
+            p,
+            f,
+            mut local,
+            signs: c,
+        } = cell;
+        let (p, f) = (&p, &f);
         let big = Plane::fit(p, f, FACE[t]);
         let linear = self.exp == PtExp::Linear;
         if linear {
@@ -550,17 +557,17 @@ impl<'a> PtPainter<'a> {
     }
 
     /// Class 2: projected edges `ea` and `eb` cross; `a_front` when `ea` is in front.
-    #[allow(clippy::too_many_arguments)]
     fn paint_two(
         &self,
-        ea: [usize; 2],
-        eb: [usize; 2],
+        [ea, eb]: [[usize; 2]; 2],
         a_front: bool,
-        p: &[[f64; 2]; 4],
-        f: &[Attr; 4],
-        mut local: Local,
+        cell: Visit,
         tile: &mut Tile<'_>,
     ) {
+        let Visit {
+            p, f, mut local, ..
+        } = cell;
+        let (p, f) = (&p, &f);
         let ([i, j], [k, l]) = (ea, eb);
         let plane: [Plane; 4] = std::array::from_fn(|m| Plane::fit(p, f, FACE[m]));
         let d = [p[l][0] - p[k][0], p[l][1] - p[k][1]];
@@ -677,13 +684,17 @@ impl Painter for PtPainter<'_> {
             Orientation::Zero => return,
         };
         let (local, f) = self.attributes(c, ids, depth);
+        let visit = Visit {
+            p,
+            f,
+            local,
+            signs: s,
+        };
         match class {
             // The thick vertex is in front iff sign V ≠ sign c_t (q_big − q_t = −V/c_t).
-            Class::One { thick } => {
-                self.paint_one(thick, s, v != s[thick], &p, &f, local, tile);
-            }
+            Class::One { thick } => self.paint_one(thick, v != s[thick], visit, tile),
             // q_a − q_b = V/(c_i + c_j) at the crossing, c_i + c_j > 0.
-            Class::Two { a, b } => self.paint_two(a, b, v < 0, &p, &f, local, tile),
+            Class::Two { a, b } => self.paint_two([a, b], v < 0, visit, tile),
             Class::Flat => {}
         }
     }
@@ -784,20 +795,17 @@ mod tests {
     /// A transfer function on ρ for opacity and on `t` for colour, kinks included.
     fn transfer() -> Mapping {
         use crate::tf::{Material, Pwl};
+        let xs = |n: u32, w: f64| (0..n).map(|k| w * f64::from(k)).collect::<Vec<f64>>();
         let mut m = constant();
         m.material = Material::Transfer {
             color: Pwl::new(
-                vec![0.0, 0.4, 0.7, 1.0],
-                vec![
-                    [0.1, 0.2, 0.9],
-                    [0.9, 0.9, 0.2],
-                    [1.0, 0.3, 0.1],
-                    [0.2, 1.0, 0.4],
-                ],
+                xs(4, 0.33),
+                (0..4u32)
+                    .map(|k| [0.1 + 0.25 * f64::from(k), 0.9 - 0.2 * f64::from(k), 0.5])
+                    .collect(),
             )
             .expect("tf"),
-            opacity: Pwl::new(vec![0.0, 1.0, 1.8, 2.5], vec![[0.1], [1.0], [0.3], [0.9]])
-                .expect("tf"),
+            opacity: Pwl::new(xs(5, 0.6), vec![[0.1], [1.0], [0.3], [0.9], [0.2]]).expect("tf"),
             absorb: 2.0,
         };
         m.color_field = Some("t".into());
@@ -855,60 +863,53 @@ mod tests {
         (px, integ)
     }
 
-    /// Every cell the ray of pixel (i, j) meets, clipped against each cell's planes alone,
-    /// integrated with `integ` and composited front to back: the closed form of REFERENCES
-    /// §11.2 case 9 (and case 3 for many cells).
+    /// Every cell the ray of pixel (i, j) meets, found from the barycentric coordinates of
+    /// the ray's points (affine in the ray parameter, all ≥ 0 inside), integrated with
+    /// `integ` and composited front to back: the closed form of REFERENCES §11.2 case 9
+    /// (case 3 for many cells).
     fn oracle(mesh: &TetMesh, cam: &Camera, integ: &SegmentIntegrator, i: u32, j: u32) -> Segment {
         let (p, q) = cam.ray(i, j);
-        let dir: [f64; 3] = std::array::from_fn(|k| q[k] - p[k]);
-        let speed = dir.iter().map(|d| d * d).sum::<f64>().sqrt();
+        let speed = (0..3).map(|k| (q[k] - p[k]).powi(2)).sum::<f64>().sqrt();
         let field = |n: &str| mesh.point_data().get(n).expect("field");
         let (rho, t) = (field("rho"), field("t"));
         let mut segs = Vec::new();
         for c in mesh.cells() {
             let x = c.map(|v| mesh.points()[v as usize]);
-            let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
-            for f in tetvis_mesh::ids::FACE_VERTICES {
-                let [a, b, cc] = f.map(|k| x[k]);
-                let u: [f64; 3] = std::array::from_fn(|k| b[k] - a[k]);
-                let v: [f64; 3] = std::array::from_fn(|k| cc[k] - a[k]);
-                let n = [
-                    u[1] * v[2] - u[2] * v[1],
-                    u[2] * v[0] - u[0] * v[2],
-                    u[0] * v[1] - u[1] * v[0],
-                ];
-                let num = -(0..3).map(|k| n[k] * (p[k] - a[k])).sum::<f64>();
-                let den = (0..3).map(|k| n[k] * dir[k]).sum::<f64>();
-                if den == 0.0 {
-                    if num < 0.0 {
-                        t1 = -1.0;
-                    }
-                } else if den > 0.0 {
-                    t1 = t1.min(num / den);
-                } else {
-                    t0 = t0.max(num / den);
+            let vol = tetvis_mesh::tet_volume(x);
+            let bary = |y: [f64; 3]| -> [f64; 4] {
+                std::array::from_fn(|k| {
+                    let mut xx = x;
+                    xx[k] = y;
+                    tetvis_mesh::tet_volume(xx) / vol
+                })
+            };
+            // λ(s) = λ(p) + s·(λ(q) − λ(p)), for s ≥ 0.
+            let (l0, l1) = (bary(p), bary(q));
+            let (mut s0, mut s1) = (0.0f64, f64::INFINITY);
+            for k in 0..4 {
+                let d = l1[k] - l0[k];
+                if d > 0.0 {
+                    s0 = s0.max(-l0[k] / d);
+                } else if d < 0.0 {
+                    s1 = s1.min(-l0[k] / d);
+                } else if l0[k] < 0.0 {
+                    s1 = -1.0;
                 }
             }
-            if t1 <= t0 {
+            if s1 <= s0 {
                 continue;
             }
-            let vol = tetvis_mesh::tet_volume(x);
             let at = |f: &Field, s: f64| -> f64 {
-                let y: [f64; 3] = std::array::from_fn(|k| p[k] + s * dir[k]);
                 (0..4)
-                    .map(|k| {
-                        let mut xx = x;
-                        xx[k] = y;
-                        tetvis_mesh::tet_volume(xx) / vol * f.scalar_at(c[k] as usize)
-                    })
+                    .map(|k| (l0[k] + s * (l1[k] - l0[k])) * f.scalar_at(c[k] as usize))
                     .sum()
             };
             let seg = integ.segment(
-                [at(rho, t0), at(rho, t1)],
-                [at(t, t0), at(t, t1)],
-                (t1 - t0) * speed,
+                [at(rho, s0), at(rho, s1)],
+                [at(t, s0), at(t, s1)],
+                (s1 - s0) * speed,
             );
-            segs.push((t0, seg));
+            segs.push((s0, seg));
         }
         segs.sort_by(|a, b| a.0.total_cmp(&b.0));
         segs.into_iter()
