@@ -1,9 +1,9 @@
 //! Projected tetrahedra (Shirley–Tuchman 1990; REFERENCES §3): `Method::ProjectedTetrahedra`.
 //!
-//! The frame ([`crate::ordered`]) hands [`PtPainter`] the cells back to front, one tile at a
+//! The frame ([`crate::ordered`]) hands the painter (`PtPainter`) the cells back to front, one tile at a
 //! time; each cell is composited over the pixel centres it covers.
 //!
-//! 1. **Classification** ([`classify`]): the exact signs of the affine dependency of the
+//! 1. **Classification** (`classify.rs`): the exact signs of the affine dependency of the
 //!    four projected vertices give class 1 (a vertex inside the triangle of the others:
 //!    3 triangles around that thick vertex), class 2 (two projected edges cross: 4
 //!    triangles around the crossing) or a degenerate class (a vertex on an edge, two
@@ -13,7 +13,7 @@
 //!    (orthographic) or −1/depth (perspective), in which planes stay planes; a zero
 //!    volume draws nothing.
 //! 2. **Coverage**: every triangle goes through the exact top-left rasterizer
-//!    ([`spans`]) with the stored vertex positions only. Class 1 triangles are faces of
+//!    (`ordered::raster::spans`) with the stored vertex positions only. Class 1 triangles are faces of
 //!    the cell. Class 2 rasterizes the two faces around one crossing edge and splits each
 //!    row of them at the other edge's line, so the rounded crossing point never decides
 //!    coverage: a cell covers exactly the centres of its projection, cells sharing a face
@@ -39,18 +39,55 @@
 //!    - [`PtExp::Table`]: T = table(D) for the optical depth D = l·(κ_f + κ_b)/2, with κ
 //!      and glow g at both ends from `integ.point`, E = L̄·(1 − T), L̄ = (g_f + g_b)/(κ_f +
 //!      κ_b) (the κ-weighted mean luminance; E = l·(g_f + g_b)/2 when κ = 0). The table
-//!      ([`table`]) holds N values of 1 − e^{−D} on [0, 16], linearly interpolated.
+//!      (`table.rs`) holds N values of 1 − e^{−D} on [0, 16], linearly interpolated.
 //!    - [`PtExp::Linear`]: the thick point's exact segment (E, T), and (0, 1) at the
 //!      silhouette vertices, interpolated linearly in screen space over each PT triangle.
 //!
 //! **Errors** (measured by this module's tests and `render/tests/pt.rs`, which assert
 //! each):
-//! @@ERRORS@@
+//! - [`PtExp::Exact`] against the closed form of REFERENCES §11.2 case 9 (f64, one tet of
+//!   every class: class 1 with the thick vertex in front and behind, class 2, a vertex on
+//!   an edge, an edge-on face, two vertices on one screen point; orthographic and
+//!   perspective; one material and TFs with a colour field): ≤ 5.4e-14 per channel
+//!   (asserted ≤ 1e-12).
+//! - [`PtExp::Exact`] with `Integration::Exact` against the exact ray caster, f32 images
+//!   (each renderer rounds once): single tets of every class, orthographic: identical
+//!   bits. Globally linear density on a lattice box, a Delaunay box, a box with a hole and
+//!   a carved torus, two orthographic and two perspective views: identical bits for one
+//!   material; with TFs and a colour field max 6.0e-8 (one f32 ulp), RMSE ≤ 6.1e-9.
+//!   **Bound asserted, orthographic and perspective alike: ≤ 5e-7 per channel and RMSE
+//!   ≤ 1e-4·max**; perspective-correct interpolation makes perspective as exact as
+//!   orthographic (only round-off, relative ~1e-14 in f64).
+//! - No cracks or double coverage: a uniform slab of 12 × 12 × 2 lattice cubes seen along its
+//!   normal (every vertical face edge-on, the two layers' vertices projecting onto each
+//!   other) and obliquely: every interior pixel has the same bits, within one f32 ulp of
+//!   the closed form.
+//! - [`PtExp::Table`]: per segment T errs by ≤ h²/8, h = 16/(N − 1), always of one sign
+//!   (the chord of a convex function), so it adds up over the cells of a ray. Against
+//!   Exact on a 500-point Delaunay box (about 10 cells per ray), max (RMSE): N = 16: 0.17
+//!   (5.2e-2); 64: 3.6e-2 (8.2e-3); 256: 4.0e-3 (7.6e-4); 1024: 3.4e-4 (5.8e-5); 4096:
+//!   2.5e-5 (3.8e-6), second order in h. With TFs and a colour field the mean-luminance
+//!   model (L̄ and κ from the segment's ends only, TF kinks inside ignored) adds a floor
+//!   of 1.5e-2 max, 6.3e-4 RMSE.
+//! - [`PtExp::Linear`]: exact at the thick point and the silhouette; in between α is
+//!   λ·(1 − e^{−x}) instead of 1 − e^{−λx} (x the thick point's optical depth), an error
+//!   of up to ≈ x²/8 for thin cells and 0.078 at x = 1. Against Exact on the same box: max
+//!   7.8e-2, RMSE 8.9e-3 (one material); 9.8e-2, 1.1e-2 (TFs).
+//! - Measure-zero exceptions: on a silhouette line that carries an edge-on face the
+//!   thickness jumps, and a centre exactly on it goes to the side the fill rule picks,
+//!   which may differ from the ray caster's tie-breaking.
 //!
 //! **Cost.** Per cell and tile it visits: 4 exact orient2d and one orient3d (filtered),
-//! 4 plane fits; per pixel: 6 adds, the segment integral (perspective: 2 divisions and a
-//! square root more); no allocation. Cells whose opacity scalar range maps to nothing are
-//! skipped (a bit set built once per frame).
+//! 4 plane fits, 2 or 3 triangles for the rasterizer; per pixel: 6 adds, the segment
+//! integral (perspective: 2 divisions and a square root more); no allocation. Cells whose
+//! opacity scalar range maps to nothing are skipped (a bit set built once per frame), and
+//! so are cells whose screen box holds no pixel centre of the tile. Measured (release,
+//! 512², perspective, `timing_*` in `render/tests/pt.rs`, 2 cores shared with other
+//! builds): 107k cells, 11.3M fragments: frame 0.55–0.67 s with one material, 0.93–0.98 s
+//! with TFs and a colour field (load ≈ 2.6); 1.08M cells, 22.3M fragments: frame 1.13 s
+//! (MPVO 0.25 s, drawing 0.88 s) with one material and 1.55 s with TFs (Ψ table) at a
+//! quieter moment, 2.5 s and 3.2 s at load ≈ 3.4. The exact rasterizer is the largest
+//! single cost (about a third of the drawing), then the per-pixel loop and the integral.
 
 mod classify;
 mod table;
