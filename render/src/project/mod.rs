@@ -388,12 +388,13 @@ impl<'a> PtPainter<'a> {
             if !positive(dw) {
                 return None;
             }
-            let (wf, wb) = (fr[0] + local.base, bk[0] + local.base);
+            // Depths from 1/depth: two divisions per pixel.
+            let (zf, zb) = (1.0 / (fr[0] + local.base), 1.0 / (bk[0] + local.base));
             let x = (col - self.half_w) * self.pix;
             let y = (self.half_h - row) * self.pix;
-            l = dw / (wf * wb) * (1.0 + x * x + y * y).sqrt();
-            so = [fr[1] / wf, bk[1] / wb];
-            sc = [fr[2] / wf, bk[2] / wb];
+            l = dw * zf * zb * (1.0 + x * x + y * y).sqrt();
+            so = [fr[1] * zf, bk[1] * zb];
+            sc = [fr[2] * zf, bk[2] * zb];
         } else {
             let dz = bk[0] - fr[0];
             if !positive(dz) {
