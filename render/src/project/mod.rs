@@ -48,7 +48,7 @@
 //! - [`PtExp::Exact`] against the closed form of REFERENCES §11.2 case 9 (f64, one tet of
 //!   every class: class 1 with the thick vertex in front and behind, class 2, a vertex on
 //!   an edge, an edge-on face, two vertices on one screen point; orthographic and
-//!   perspective; one material and TFs with a colour field): ≤ 5.4e-14 per channel
+//!   perspective; one material and TFs with a colour field): ≤ 6.8e-14 per channel
 //!   (asserted ≤ 1e-12).
 //! - [`PtExp::Exact`] with `Integration::Exact` against the exact ray caster, f32 images
 //!   (each renderer rounds once): single tets of every class, orthographic: identical
