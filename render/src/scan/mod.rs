@@ -1,31 +1,720 @@
 //! Coherent scan conversion (Max–Hanrahan–Crawfis 1990; REFERENCES §4): `Method::ScanConvert`,
 //! with contour surfaces intermixed.
+//!
+//! The driver ([`crate::ordered`]) hands each tile its cells back to front; [`ScanPainter`]
+//! composites one cell over the tile's pixels:
+//!
+//! 1. **Coverage.** The cell's front faces (those whose projected triangle, with the
+//!    outward vertex order, turns against the cell's exact orientation) are scan-converted
+//!    by the shared exact rasterizer with the top-left rule. The front faces of a
+//!    tetrahedron cover its shadow exactly once (the signed coverages of the four faces
+//!    add up to zero), and the cells of a mesh share their projected vertices, so every
+//!    pixel centre of the footprint gets exactly one entry per cell its ray meets, with no
+//!    crack and no double coverage.
+//! 2. **Segment.** The ray of pixel (i, j) ([`Camera::ray`](crate::Camera::ray):
+//!    p + t(q − p)) is clipped by the cell's four face planes: entry t = the largest t of the
+//!    planes it enters through, exit t = the smallest of those it leaves through (exact ray
+//!    clipping up to round-off; a plane parallel to the ray does not constrain it). The
+//!    classification of a plane for clipping is the sign of the same float quantity its t
+//!    is divided by, so a face seen nearly edge-on never clips a ray it runs beside. The
+//!    length is (t_exit − t_entry)·|q − p|, clamped at 0; orthographic rays start at
+//!    t = 0 on the eye plane.
+//! 3. **Area coherence.** Along a span every face plane's t (orthographic: affine in the
+//!    pixel position) or 1/t (perspective) changes by a constant per pixel; the linear
+//!    fields at t are a(x, y) + t·b(x, y) with a affine and b constant (orthographic) or a
+//!    constant and b affine (perspective: **volume coherence**, the field's gradient is
+//!    constant in the cell). Each quantity is anchored at the span's first pixel and then
+//!    updated by one add per pixel. Field values at the entry and exit are clamped into the
+//!    range of the vertices of the face they lie on.
+//! 4. **Integral.** [`SegmentIntegrator::segment`](crate::optics::SegmentIntegrator::segment)
+//!    of the opacity and colour scalars at the two ends: exact for linear fields
+//!    (REFERENCES §1.2, §1.3); cell fields are constant in each cell.
+//! 5. **Contours** ([`contour`]): each iso-value crossed by the ray inside the cell splits
+//!    the segment at the crossing (the field is linear along the ray); the pieces and the
+//!    surfaces are composited back to front in depth order, across all contour sets, and
+//!    the cell's result is laid over the pixel once.
+//!
+//! Nothing is allocated per cell: each cell's planes and fields live on the stack. At most
+//! [`MAX_SETS`] contour sets are drawn in one frame.
 
 pub mod contour;
 
+use tetvis_mesh::ids::FACE_VERTICES;
+use tetvis_mesh::predicates::{orient2d, orient3d, Orientation};
+
+use crate::camera::Projection;
+use crate::mapping::Scalar;
+use crate::optics::Segment;
+use crate::ordered::raster::spans;
 use crate::ordered::{CellScene, Painter, Tile};
+use crate::vec3::{cross, dot, norm, sub};
 use crate::RenderError;
-use contour::ResolvedContours;
+use contour::{Paint, ResolvedContours};
+
+/// The most contour sets one frame can draw.
+pub const MAX_SETS: usize = 16;
+
+/// Quantities interpolated per pixel: opacity scalar, colour scalar, one field per set.
+const NQ: usize = 2 + MAX_SETS;
 
 /// Composites cells by exact scan conversion of their front and back faces.
 pub(crate) struct ScanPainter<'a> {
-    _scene: &'a CellScene<'a>,
-    _contours: &'a [ResolvedContours<'a>],
+    scene: &'a CellScene<'a>,
+    contours: &'a [ResolvedContours<'a>],
+    persp: bool,
+    eye: [f64; 3],
+    right: [f64; 3],
+    up: [f64; 3],
+    fwd: [f64; 3],
+    /// Pixel size on the image plane (world units, or units at distance 1).
+    pix: f64,
+    /// |q − p| of orthographic rays.
+    fwd_len: f64,
+    so: (&'a [f32], bool),
+    sc: (&'a [f32], bool),
+    /// The colour scalar is the opacity scalar.
+    same: bool,
+    /// Bit c: cell c has no extinction and no glow (its volume integral is skipped).
+    empty: Vec<u64>,
+}
+
+fn parts<'a>(s: &'a Scalar<'_>) -> (&'a [f32], bool) {
+    match s {
+        Scalar::Point(v) => (v, false),
+        Scalar::Cell(v) => (v, true),
+    }
 }
 
 impl<'a> ScanPainter<'a> {
     /// Prepares scan conversion for one frame.
+    ///
+    /// # Errors
+    /// [`RenderError::Unsupported`] for more than [`MAX_SETS`] contour sets;
+    /// [`RenderError::BadMapping`] when a scalar's or contour field's length does not match
+    /// the drawn mesh.
     pub(crate) fn new(
         scene: &'a CellScene<'a>,
         contours: &'a [ResolvedContours<'a>],
     ) -> Result<Self, RenderError> {
+        if contours.len() > MAX_SETS {
+            return Err(RenderError::Unsupported(format!(
+                "{} contour sets; scan conversion draws at most {MAX_SETS}",
+                contours.len()
+            )));
+        }
+        let mesh = scene.mesh;
+        let (np, nc) = (mesh.num_points(), mesh.num_cells());
+        let so = parts(scene.opacity);
+        let sc = parts(scene.color);
+        let fits = |(v, cell): (&[f32], bool)| v.len() == if cell { nc } else { np };
+        if !fits(so) || !fits(sc) {
+            return Err(RenderError::BadMapping(
+                "a scalar does not match the drawn mesh".into(),
+            ));
+        }
+        for c in contours {
+            let colour_fits = match &c.paint {
+                Paint::Constant(_) => true,
+                Paint::Field {
+                    values, per_cell, ..
+                } => fits((values, *per_cell)),
+            };
+            if c.field.len() != np || !colour_fits {
+                return Err(RenderError::BadMapping(
+                    "a contour field does not match the drawn mesh".into(),
+                ));
+            }
+        }
+        let camera = scene.camera;
+        let (right, up, fwd) = camera.basis();
+        let pix = match camera.projection() {
+            Projection::Perspective { fov_deg } => {
+                2.0 * (fov_deg.to_radians() / 2.0).tan() / f64::from(camera.height())
+            }
+            Projection::Orthographic { height } => height / f64::from(camera.height()),
+        };
+        let same = so.1 == sc.1 && std::ptr::eq(so.0.as_ptr(), sc.0.as_ptr());
+        let empty = empty_cells(scene, so);
         Ok(Self {
-            _scene: scene,
-            _contours: contours,
+            scene,
+            contours,
+            persp: camera.is_perspective(),
+            eye: camera.eye(),
+            right,
+            up,
+            fwd,
+            pix,
+            fwd_len: norm(fwd),
+            so,
+            sc,
+            same,
+            empty,
         })
+    }
+
+    fn is_empty(&self, cell: usize) -> bool {
+        self.empty[cell / 64] >> (cell % 64) & 1 == 1
+    }
+
+    /// The interpolation of one scalar over cell `verts` (or its constant per cell `cell`).
+    fn lin(&self, (vals, per_cell): (&[f32], bool), cell: usize, g: &Grad) -> Quantity {
+        if per_cell {
+            let v = f64::from(vals[cell]);
+            return Quantity::constant(v);
+        }
+        let f = g.verts.map(|v| f64::from(vals[v as usize]));
+        self.point_quantity(f, g)
+    }
+
+    /// A linear field with vertex values `f`.
+    fn point_quantity(&self, f: [f64; 4], g: &Grad) -> Quantity {
+        let mut q = Quantity::ranges_of(f);
+        let (df1, df2, df3) = (f[1] - f[0], f[2] - f[0], f[3] - f[0]);
+        let grad: [f64; 3] =
+            std::array::from_fn(|k| (df1 * g.c[0][k] + df2 * g.c[1][k] + df3 * g.c[2][k]) * g.inv);
+        let (base, gr, gu, gf) = if grad.iter().all(|v| v.is_finite()) {
+            (
+                f[0] + dot(grad, sub(self.eye, g.x0)),
+                dot(grad, self.right),
+                dot(grad, self.up),
+                dot(grad, self.fwd),
+            )
+        } else {
+            (0.25 * (f[0] + f[1] + f[2] + f[3]), 0.0, 0.0, 0.0)
+        };
+        if self.persp {
+            q.a = Aff::new(base, 0.0, 0.0);
+            q.b = Aff::new(gf, gr, gu);
+        } else {
+            q.a = Aff::new(base, gr, gu);
+            q.b = Aff::new(gf, 0.0, 0.0);
+        }
+        q
+    }
+}
+
+/// An affine function of the pixel offsets (x, y) of [`Camera::pixel_offset`](crate::Camera::pixel_offset).
+#[derive(Copy, Clone, Debug, Default)]
+struct Aff {
+    c: f64,
+    x: f64,
+    y: f64,
+}
+
+impl Aff {
+    fn new(c: f64, x: f64, y: f64) -> Self {
+        Self { c, x, y }
+    }
+    #[inline]
+    fn at(&self, x: f64, y: f64) -> f64 {
+        self.c + self.x * x + self.y * y
+    }
+}
+
+/// A field linear in the cell: its value at ray parameter t is a + t·b; `range[k]` the
+/// range of the vertices of face k, `range[4]` of the cell.
+#[derive(Copy, Clone, Debug, Default)]
+struct Quantity {
+    a: Aff,
+    b: Aff,
+    range: [[f64; 2]; 5],
+}
+
+impl Quantity {
+    fn constant(v: f64) -> Self {
+        Self {
+            a: Aff::new(v, 0.0, 0.0),
+            b: Aff::default(),
+            range: [[v, v]; 5],
+        }
+    }
+
+    fn ranges_of(f: [f64; 4]) -> Self {
+        let mut range = [[f64::INFINITY, f64::NEG_INFINITY]; 5];
+        for (k, fv) in FACE_VERTICES.iter().enumerate() {
+            for &l in fv {
+                range[k] = [range[k][0].min(f[l]), range[k][1].max(f[l])];
+            }
+        }
+        range[4] = [
+            f[0].min(f[1]).min(f[2]).min(f[3]),
+            f[0].max(f[1]).max(f[2]).max(f[3]),
+        ];
+        Self {
+            a: Aff::default(),
+            b: Aff::default(),
+            range,
+        }
+    }
+}
+
+/// The gradient operator of one cell: with e_k = x_k − x_0, ∇f = (Σ_k (f_k − f_0) c_k)·inv.
+struct Grad {
+    verts: [u32; 4],
+    x0: [f64; 3],
+    c: [[f64; 3]; 3],
+    inv: f64,
+}
+
+/// How a face plane clips the rays.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+enum Clips {
+    /// Rays enter the cell through it.
+    Front,
+    /// Rays leave through it.
+    Back,
+    /// Parallel to the rays (or through the eye): it does not clip.
+    No,
+}
+
+/// One active contour set in a cell: which set, its values that the cell's vertex range
+/// holds (`lo..hi`), and the quantity index of its field.
+#[derive(Copy, Clone, Debug, Default)]
+struct Active {
+    set: usize,
+    lo: usize,
+    hi: usize,
+}
+
+/// A cell prepared for drawing.
+struct Setup {
+    /// Ortho: t of each plane; perspective: 1/t; as affine functions of the pixel offsets.
+    plane: [Aff; 4],
+    clips: [Clips; 4],
+    q: [Quantity; NQ],
+    /// Number of contour sets active (their quantities are `q[2..2 + nsets]`).
+    nsets: usize,
+    active: [Active; MAX_SETS],
+    /// Colour-field quantity of each active set (when coloured by a field).
+    paint: [Quantity; MAX_SETS],
+    empty: bool,
+}
+
+/// One contour hit on a pixel's segment: the fraction of the way from entry to exit.
+#[derive(Copy, Clone, Debug)]
+struct Cursor {
+    /// Next value index to take (from the back), and the end of the run.
+    next: isize,
+    end: isize,
+    step: isize,
+    fe: f64,
+    fx: f64,
+}
+
+#[inline]
+fn clamp(v: f64, r: [f64; 2]) -> f64 {
+    v.max(r[0]).min(r[1])
+}
+
+/// The exact sign of the projected triangle (a float filter, else `orient2d`).
+#[inline]
+fn orient_2d(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> Orientation {
+    let t1 = (b[0] - a[0]) * (c[1] - a[1]);
+    let t2 = (b[1] - a[1]) * (c[0] - a[0]);
+    let e = t1 - t2;
+    let err = 8.0 * f64::EPSILON * (t1.abs() + t2.abs());
+    if e > err {
+        Orientation::Positive
+    } else if e < -err {
+        Orientation::Negative
+    } else {
+        orient2d(a, b, c)
     }
 }
 
 impl Painter for ScanPainter<'_> {
-    fn paint(&self, _cell: u32, _tile: &mut Tile<'_>) {}
+    fn paint(&self, cell: u32, tile: &mut Tile<'_>) {
+        let c = cell as usize;
+        let scene = self.scene;
+        let verts = scene.mesh.cells()[c];
+        let s = verts.map(|v| scene.screen.xy[v as usize]);
+        // A pixel centre of the tile inside the screen box? (The box is closed, so this
+        // never drops a covered centre.)
+        let clip = tile.clip;
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in &s {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let first = |l: f64, a: u32| (l - 0.5).ceil().max(f64::from(a));
+        let last = |h: f64, b: u32| (h - 0.5).floor().min(f64::from(b) - 1.0);
+        if !(first(lo[0], clip.x0) <= last(hi[0], clip.x1)
+            && first(lo[1], clip.y0) <= last(hi[1], clip.y1))
+        {
+            return;
+        }
+        // Contour sets whose values the cell's vertex range holds: fmin < value ≤ fmax.
+        let mut active = [Active::default(); MAX_SETS];
+        let mut nsets = 0;
+        for (m, set) in self.contours.iter().enumerate() {
+            let f = verts.map(|v| f64::from(set.field[v as usize]));
+            let fmin = f[0].min(f[1]).min(f[2]).min(f[3]);
+            let fmax = f[0].max(f[1]).max(f[2]).max(f[3]);
+            let a = set.values.partition_point(|&v| v <= fmin);
+            let b = set.values.partition_point(|&v| v <= fmax);
+            if a < b && set.opacity > 0.0 {
+                active[nsets] = Active {
+                    set: m,
+                    lo: a,
+                    hi: b,
+                };
+                nsets += 1;
+            }
+        }
+        let empty = self.is_empty(c);
+        if empty && nsets == 0 {
+            return;
+        }
+        let pts = scene.mesh.points();
+        let x = verts.map(|v| pts[v as usize]);
+        let sigma = orient3d(x[0], x[1], x[2], x[3]);
+        if sigma == Orientation::Zero {
+            return; // flat: no volume, no surface
+        }
+        let flip = sigma == Orientation::Negative;
+        // Face planes.
+        let mut plane = [Aff::default(); 4];
+        let mut clips = [Clips::No; 4];
+        let mut front2d = [false; 4];
+        for (k, fv) in FACE_VERTICES.iter().enumerate() {
+            let o = orient_2d(s[fv[0]], s[fv[1]], s[fv[2]]);
+            front2d[k] = o != Orientation::Zero && (o == Orientation::Positive) == flip;
+            let a = x[fv[0]];
+            let mut n = cross(sub(x[fv[1]], a), sub(x[fv[2]], a));
+            if flip {
+                n = n.map(|v| -v);
+            }
+            // Outward n: inside is n·(y − a) ≤ 0. Along y = p + t d: n·(p − a) + t n·d ≤ 0.
+            let e = dot(n, sub(self.eye, a));
+            let (nr, nu, nf) = (dot(n, self.right), dot(n, self.up), dot(n, self.fwd));
+            if self.persp {
+                // p = eye, d = f + x r + y u: w = 1/t = −(n·d)/(n·(eye − a)); rays enter
+                // when the eye is outside.
+                if e != 0.0 && e.is_finite() {
+                    plane[k] = Aff::new(-nf / e, -nr / e, -nu / e);
+                    clips[k] = if e > 0.0 { Clips::Front } else { Clips::Back };
+                }
+            } else if nf != 0.0 && nf.is_finite() {
+                // p = eye + x r + y u, d = f: t = −n·(p − a)/(n·f).
+                plane[k] = Aff::new(-e / nf, -nr / nf, -nu / nf);
+                clips[k] = if nf < 0.0 { Clips::Front } else { Clips::Back };
+            }
+        }
+        let e1 = sub(x[1], x[0]);
+        let e2 = sub(x[2], x[0]);
+        let e3 = sub(x[3], x[0]);
+        let c1 = cross(e2, e3);
+        let grad = Grad {
+            verts,
+            x0: x[0],
+            c: [c1, cross(e3, e1), cross(e1, e2)],
+            inv: 1.0 / dot(e1, c1),
+        };
+        let mut q = [Quantity::default(); NQ];
+        q[0] = self.lin(self.so, c, &grad);
+        q[1] = if self.same {
+            q[0]
+        } else {
+            self.lin(self.sc, c, &grad)
+        };
+        let mut paint = [Quantity::default(); MAX_SETS];
+        for m in 0..nsets {
+            let set = &self.contours[active[m].set];
+            let f = verts.map(|v| f64::from(set.field[v as usize]));
+            q[2 + m] = self.point_quantity(f, &grad);
+            if let Paint::Field {
+                values, per_cell, ..
+            } = &set.paint
+            {
+                paint[m] = self.lin((values, *per_cell), c, &grad);
+            }
+        }
+        let setup = Setup {
+            plane,
+            clips,
+            q,
+            nsets,
+            active,
+            paint,
+            empty,
+        };
+        for (k, fv) in FACE_VERTICES.iter().enumerate() {
+            if !front2d[k] {
+                continue;
+            }
+            let tri = [s[fv[0]], s[fv[1]], s[fv[2]]];
+            spans(tri, &clip, |row, first, end| {
+                if self.persp {
+                    self.span::<true>(&setup, k, row, first, end, tile);
+                } else {
+                    self.span::<false>(&setup, k, row, first, end, tile);
+                }
+            });
+        }
+    }
+}
+
+impl ScanPainter<'_> {
+    /// Composites the cell over pixels `first..end` of row `row`, entered through face `kf`.
+    /// `P`: perspective.
+    #[inline]
+    fn span<const P: bool>(
+        &self,
+        st: &Setup,
+        kf: usize,
+        row: u32,
+        first: u32,
+        end: u32,
+        tile: &mut Tile<'_>,
+    ) {
+        let cam = self.scene.camera;
+        let pix = self.pix;
+        let (mut x, y) = cam.pixel_offset(first, row);
+        // Planes.
+        let mut pv = [0.0f64; 4];
+        let mut dp = [0.0f64; 4];
+        for k in 0..4 {
+            pv[k] = st.plane[k].at(x, y);
+            dp[k] = st.plane[k].x * pix;
+        }
+        let nq = 2 + st.nsets;
+        // Quantities: a (orthographic) or b (perspective) runs along the span.
+        let mut qa = [0.0f64; NQ];
+        let mut qb = [0.0f64; NQ];
+        let mut dq = [0.0f64; NQ];
+        for m in 0..nq {
+            let qm = &st.q[m];
+            qa[m] = qm.a.at(x, y);
+            qb[m] = qm.b.at(x, y);
+            dq[m] = if P { qm.b.x * pix } else { qm.a.x * pix };
+        }
+        let y2 = 1.0 + y * y;
+        for i in first..end {
+            // Entry: the last plane entered; exit: the first left (and its face).
+            let mut te = f64::NEG_INFINITY;
+            let mut tx = f64::INFINITY;
+            let mut kx = 4;
+            let mut ok = true;
+            if P {
+                let mut we = f64::INFINITY;
+                let mut wx = 0.0f64;
+                for k in 0..4 {
+                    match st.clips[k] {
+                        Clips::Front => {
+                            if pv[k] > 0.0 && pv[k] < we {
+                                we = pv[k];
+                            }
+                        }
+                        Clips::Back => {
+                            if pv[k] > wx {
+                                wx = pv[k];
+                                kx = k;
+                            }
+                        }
+                        Clips::No => {}
+                    }
+                }
+                if we.is_finite() && kx < 4 {
+                    te = 1.0 / we;
+                    tx = 1.0 / wx;
+                } else {
+                    ok = false;
+                }
+            } else {
+                for k in 0..4 {
+                    match st.clips[k] {
+                        Clips::Front => te = te.max(pv[k]),
+                        Clips::Back => {
+                            if pv[k] < tx {
+                                tx = pv[k];
+                                kx = k;
+                            }
+                        }
+                        Clips::No => {}
+                    }
+                }
+                ok = kx < 4 && te > f64::NEG_INFINITY;
+            }
+            // Orthographic rays start on the eye plane.
+            let mut ke = kf;
+            if !P && te < 0.0 {
+                te = 0.0;
+                ke = 4;
+            }
+            if ok && tx > te && tx.is_finite() {
+                let dlen = if P { (y2 + x * x).sqrt() } else { self.fwd_len };
+                let len = (tx - te) * dlen;
+                let seg = self.composite(st, &qa, &qb, [te, tx], [ke, kx], len, x, y);
+                if let Some(seg) = seg {
+                    tile.over(i, row, seg);
+                }
+            }
+            for k in 0..4 {
+                pv[k] += dp[k];
+            }
+            for m in 0..nq {
+                if P {
+                    qb[m] += dq[m];
+                } else {
+                    qa[m] += dq[m];
+                }
+            }
+            x += pix;
+        }
+    }
+
+    /// The cell's segment of one pixel from `t[0]` (entered through face `face[0]`, 4: no
+    /// face) to `t[1]` (left through `face[1]`), of world length `len`, with the contour
+    /// surfaces it crosses; `None` when there is nothing to composite.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn composite(
+        &self,
+        st: &Setup,
+        qa: &[f64; NQ],
+        qb: &[f64; NQ],
+        t: [f64; 2],
+        face: [usize; 2],
+        len: f64,
+        x: f64,
+        y: f64,
+    ) -> Option<Segment> {
+        let at = |m: usize, end: usize| clamp(qa[m] + t[end] * qb[m], st.q[m].range[face[end]]);
+        let so = [at(0, 0), at(0, 1)];
+        let sc = if self.same { so } else { [at(1, 0), at(1, 1)] };
+        let integ = self.scene.integ;
+        if st.nsets == 0 {
+            return Some(integ.segment(so, sc, len));
+        }
+        // Contour crossings: per set, the values in (min, max] of the ends' values, in
+        // depth order (f is linear along the ray, so monotone).
+        let mut cur = [Cursor {
+            next: 0,
+            end: 0,
+            step: 0,
+            fe: 0.0,
+            fx: 0.0,
+        }; MAX_SETS];
+        let mut any = false;
+        for m in 0..st.nsets {
+            let act = st.active[m];
+            let vals = &self.contours[act.set].values[act.lo..act.hi];
+            let (fe, fx) = (at(2 + m, 0), at(2 + m, 1));
+            let (lo, hi) = if fe <= fx { (fe, fx) } else { (fx, fe) };
+            // Indices of values v with lo < v ≤ hi.
+            let a = vals.partition_point(|&v| v <= lo) as isize;
+            let b = vals.partition_point(|&v| v <= hi) as isize;
+            // From the back: the values nearest fx first.
+            cur[m] = if fe <= fx {
+                Cursor {
+                    next: b - 1,
+                    end: a - 1,
+                    step: -1,
+                    fe,
+                    fx,
+                }
+            } else {
+                Cursor {
+                    next: a,
+                    end: b,
+                    step: 1,
+                    fe,
+                    fx,
+                }
+            };
+            any |= a < b;
+        }
+        if !any && st.empty {
+            return None;
+        }
+        let piece = |s0: f64, s1: f64| {
+            if st.empty {
+                return Segment::EMPTY;
+            }
+            let lerp = |v: [f64; 2], s: f64| v[0] + s * (v[1] - v[0]);
+            integ.segment(
+                [lerp(so, s0), lerp(so, s1)],
+                [lerp(sc, s0), lerp(sc, s1)],
+                (s1 - s0) * len,
+            )
+        };
+        if !any {
+            return Some(piece(0.0, 1.0));
+        }
+        let mut acc = Segment::EMPTY;
+        let mut s_back = 1.0f64;
+        loop {
+            // The back-most remaining hit over all sets (ties: the later set first).
+            let mut best: Option<(usize, f64)> = None;
+            for (m, cm) in cur.iter().enumerate().take(st.nsets) {
+                if cm.next == cm.end {
+                    continue;
+                }
+                let act = st.active[m];
+                let v = self.contours[act.set].values[act.lo + cm.next as usize];
+                let s = ((v - cm.fe) / (cm.fx - cm.fe)).clamp(0.0, 1.0);
+                let s = if s.is_nan() { 0.0 } else { s.min(s_back) };
+                if best.is_none_or(|(_, bs)| s >= bs) {
+                    best = Some((m, s));
+                }
+            }
+            let Some((m, s)) = best else {
+                break;
+            };
+            cur[m].next += cur[m].step;
+            acc = piece(s, s_back).then(acc);
+            let set = &self.contours[st.active[m].set];
+            let color = match set.paint {
+                Paint::Constant(c) => c,
+                Paint::Field { .. } => {
+                    let p = &st.paint[m];
+                    let th = t[0] + s * (t[1] - t[0]);
+                    let g = p.a.at(x, y) + th * p.b.at(x, y);
+                    set.color_of(clamp(g, p.range[4]))
+                }
+            };
+            let alpha = set.opacity;
+            let surf = Segment {
+                emitted: color.map(|c| alpha * c),
+                transmittance: 1.0 - alpha,
+            };
+            acc = surf.then(acc);
+            s_back = s;
+        }
+        Some(piece(0.0, s_back).then(acc))
+    }
+}
+
+/// The cells whose opacity scalar range maps to no extinction and no glow, as a bit set.
+fn empty_cells(scene: &CellScene<'_>, (so, per_cell): (&[f32], bool)) -> Vec<u64> {
+    use rayon::prelude::*;
+    let cells = scene.mesh.cells();
+    (0..cells.len().div_ceil(64))
+        .into_par_iter()
+        .map(|w| {
+            let mut word = 0u64;
+            for b in 0..64 {
+                let c = w * 64 + b;
+                if c >= cells.len() {
+                    break;
+                }
+                let (lo, hi) = if per_cell {
+                    let v = f64::from(so[c]);
+                    (v, v)
+                } else {
+                    let v = cells[c].map(|i| f64::from(so[i as usize]));
+                    (
+                        v[0].min(v[1]).min(v[2]).min(v[3]),
+                        v[0].max(v[1]).max(v[2]).max(v[3]),
+                    )
+                };
+                if scene.integ.is_empty_over(lo, hi) {
+                    word |= 1 << b;
+                }
+            }
+            word
+        })
+        .collect()
 }
