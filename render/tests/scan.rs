@@ -396,7 +396,7 @@ fn case_10_contours_without_density_have_the_surface_alpha_and_colour() {
         let s = scene(&mesh, mapping, vec![contour(values.clone(), a)]);
         for cam in [
             persp([2.4, 1.9, 2.8], [0.5, 0.5, 0.5], 48, 40),
-            ortho([2.2, -1.2, 2.9], [0.5, 0.5, 0.5], 1.9, 48, 40),
+            ortho([2.6, 1.9, 2.4], [0.5, 0.5, 0.5], 1.9, 48, 40),
         ] {
             let img = draw(&s, &cam, SCAN);
             let (mut n, mut n2, mut worst) = (0, 0, 0.0f64);
