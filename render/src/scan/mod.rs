@@ -52,10 +52,7 @@ use crate::RenderError;
 use contour::{Paint, ResolvedContours};
 
 /// The most contour sets one frame can draw.
-pub const MAX_SETS: usize = 16;
-
-/// Quantities interpolated per pixel: opacity scalar, colour scalar, one field per set.
-const NQ: usize = 2 + MAX_SETS;
+pub const MAX_SETS: usize = 8;
 
 /// Composites cells by exact scan conversion of their front and back faces.
 pub(crate) struct ScanPainter<'a> {
@@ -281,24 +278,41 @@ struct Setup {
     /// Ortho: t of each plane; perspective: 1/t; as affine functions of the pixel offsets.
     plane: [Aff; 4],
     clips: [Clips; 4],
-    q: [Quantity; NQ],
-    /// Number of contour sets active (their quantities are `q[2..2 + nsets]`).
-    nsets: usize,
-    active: [Active; MAX_SETS],
-    /// Colour-field quantity of each active set (when coloured by a field).
-    paint: [Quantity; MAX_SETS],
+    /// Opacity and colour scalars.
+    q: [Quantity; 2],
+    /// No volume integral.
     empty: bool,
 }
 
-/// One contour hit on a pixel's segment: the fraction of the way from entry to exit.
-#[derive(Copy, Clone, Debug)]
+/// The contour sets active in a cell (only built when there is one).
+struct ConSetup {
+    nsets: usize,
+    active: [Active; MAX_SETS],
+    /// The contoured field of each active set.
+    f: [Quantity; MAX_SETS],
+    /// Its colour field (when coloured by a field).
+    paint: [Quantity; MAX_SETS],
+}
+
+/// The values of one set a pixel's segment crosses, walked from the back.
+#[derive(Copy, Clone, Debug, Default)]
 struct Cursor {
-    /// Next value index to take (from the back), and the end of the run.
+    /// Next value index to take, the end of the run, and the step.
     next: isize,
     end: isize,
     step: isize,
     fe: f64,
     fx: f64,
+}
+
+/// One pixel's ray in the cell: entry and exit t and the faces they lie on (4: none).
+#[derive(Copy, Clone, Debug)]
+struct Ends {
+    t: [f64; 2],
+    face: [usize; 2],
+    len: f64,
+    x: f64,
+    y: f64,
 }
 
 #[inline]
@@ -374,13 +388,16 @@ impl Painter for ScanPainter<'_> {
             return; // flat: no volume, no surface
         }
         let flip = sigma == Orientation::Negative;
-        // Face planes.
+        // Face planes, and the faces' projected orientations.
         let mut plane = [Aff::default(); 4];
         let mut clips = [Clips::No; 4];
-        let mut front2d = [false; 4];
+        let mut side = [0i8; 4];
         for (k, fv) in FACE_VERTICES.iter().enumerate() {
-            let o = orient_2d(s[fv[0]], s[fv[1]], s[fv[2]]);
-            front2d[k] = o != Orientation::Zero && (o == Orientation::Positive) == flip;
+            side[k] = match orient_2d(s[fv[0]], s[fv[1]], s[fv[2]]) {
+                Orientation::Zero => 0,
+                o if (o == Orientation::Positive) == flip => 1, // front
+                _ => -1,
+            };
             let a = x[fv[0]];
             let mut n = cross(sub(x[fv[1]], a), sub(x[fv[2]], a));
             if flip {
@@ -412,44 +429,54 @@ impl Painter for ScanPainter<'_> {
             c: [c1, cross(e3, e1), cross(e1, e2)],
             inv: 1.0 / dot(e1, c1),
         };
-        let mut q = [Quantity::default(); NQ];
-        q[0] = self.lin(self.so, c, &grad);
-        q[1] = if self.same {
-            q[0]
+        let q0 = self.lin(self.so, c, &grad);
+        let q1 = if self.same {
+            q0
         } else {
             self.lin(self.sc, c, &grad)
         };
-        let mut paint = [Quantity::default(); MAX_SETS];
-        for m in 0..nsets {
-            let set = &self.contours[active[m].set];
-            let f = verts.map(|v| f64::from(set.field[v as usize]));
-            q[2 + m] = self.point_quantity(f, &grad);
-            if let Paint::Field {
-                values, per_cell, ..
-            } = &set.paint
-            {
-                paint[m] = self.lin((values, *per_cell), c, &grad);
-            }
-        }
         let setup = Setup {
             plane,
             clips,
-            q,
-            nsets,
-            active,
-            paint,
+            q: [q0, q1],
             empty,
         };
+        let con = (nsets > 0).then(|| {
+            let mut con = ConSetup {
+                nsets,
+                active,
+                f: [Quantity::default(); MAX_SETS],
+                paint: [Quantity::default(); MAX_SETS],
+            };
+            for m in 0..nsets {
+                let set = &self.contours[active[m].set];
+                let f = verts.map(|v| f64::from(set.field[v as usize]));
+                con.f[m] = self.point_quantity(f, &grad);
+                if let Paint::Field {
+                    values, per_cell, ..
+                } = &set.paint
+                {
+                    con.paint[m] = self.lin((values, *per_cell), c, &grad);
+                }
+            }
+            con
+        });
+        // The front faces and the back faces each cover the shadow exactly once (the
+        // signed coverages of the four faces add up to zero, and the top-left rule splits
+        // shared edges and vertices): scan-convert the group with fewer triangles.
+        let nfront = side.iter().filter(|&&v| v == 1).count();
+        let nback = side.iter().filter(|&&v| v == -1).count();
+        let group = if nback < nfront { -1 } else { 1 };
         for (k, fv) in FACE_VERTICES.iter().enumerate() {
-            if !front2d[k] {
+            if side[k] != group {
                 continue;
             }
             let tri = [s[fv[0]], s[fv[1]], s[fv[2]]];
             spans(tri, &clip, |row, first, end| {
                 if self.persp {
-                    self.span::<true>(&setup, k, row, first, end, tile);
+                    self.span::<true>(&setup, con.as_ref(), row, first, end, tile);
                 } else {
-                    self.span::<false>(&setup, k, row, first, end, tile);
+                    self.span::<false>(&setup, con.as_ref(), row, first, end, tile);
                 }
             });
         }
@@ -457,13 +484,12 @@ impl Painter for ScanPainter<'_> {
 }
 
 impl ScanPainter<'_> {
-    /// Composites the cell over pixels `first..end` of row `row`, entered through face `kf`.
-    /// `P`: perspective.
+    /// Composites the cell over pixels `first..end` of row `row`. `P`: perspective.
     #[inline]
     fn span<const P: bool>(
         &self,
         st: &Setup,
-        kf: usize,
+        con: Option<&ConSetup>,
         row: u32,
         first: u32,
         end: u32,
@@ -479,24 +505,29 @@ impl ScanPainter<'_> {
             pv[k] = st.plane[k].at(x, y);
             dp[k] = st.plane[k].x * pix;
         }
-        let nq = 2 + st.nsets;
-        // Quantities: a (orthographic) or b (perspective) runs along the span.
-        let mut qa = [0.0f64; NQ];
-        let mut qb = [0.0f64; NQ];
-        let mut dq = [0.0f64; NQ];
-        for m in 0..nq {
-            let qm = &st.q[m];
+        // Quantities at t: a + t·b, where a (orthographic) or b (perspective) runs along
+        // the span. Volume scalars first, then the contoured fields.
+        let nc = con.map_or(0, |c| c.nsets);
+        let mut qa = [0.0f64; 2 + MAX_SETS];
+        let mut qb = [0.0f64; 2 + MAX_SETS];
+        let mut dq = [0.0f64; 2 + MAX_SETS];
+        let quantity = |m: usize| match (m, con) {
+            (0 | 1, _) => &st.q[m],
+            (_, Some(c)) => &c.f[m - 2],
+            (_, None) => &st.q[0],
+        };
+        for m in 0..2 + nc {
+            let qm = quantity(m);
             qa[m] = qm.a.at(x, y);
             qb[m] = qm.b.at(x, y);
             dq[m] = if P { qm.b.x * pix } else { qm.a.x * pix };
         }
         let y2 = 1.0 + y * y;
         for i in first..end {
-            // Entry: the last plane entered; exit: the first left (and its face).
+            // Entry: the last plane entered; exit: the first left (and their faces).
             let mut te = f64::NEG_INFINITY;
             let mut tx = f64::INFINITY;
-            let mut kx = 4;
-            let mut ok = true;
+            let (mut ke, mut kx) = (4, 4);
             if P {
                 let mut we = f64::INFINITY;
                 let mut wx = 0.0f64;
@@ -505,6 +536,7 @@ impl ScanPainter<'_> {
                         Clips::Front => {
                             if pv[k] > 0.0 && pv[k] < we {
                                 we = pv[k];
+                                ke = k;
                             }
                         }
                         Clips::Back => {
@@ -516,16 +548,19 @@ impl ScanPainter<'_> {
                         Clips::No => {}
                     }
                 }
-                if we.is_finite() && kx < 4 {
+                if ke < 4 && kx < 4 {
                     te = 1.0 / we;
                     tx = 1.0 / wx;
-                } else {
-                    ok = false;
                 }
             } else {
                 for k in 0..4 {
                     match st.clips[k] {
-                        Clips::Front => te = te.max(pv[k]),
+                        Clips::Front => {
+                            if pv[k] > te {
+                                te = pv[k];
+                                ke = k;
+                            }
+                        }
                         Clips::Back => {
                             if pv[k] < tx {
                                 tx = pv[k];
@@ -535,26 +570,31 @@ impl ScanPainter<'_> {
                         Clips::No => {}
                     }
                 }
-                ok = kx < 4 && te > f64::NEG_INFINITY;
+                // Orthographic rays start on the eye plane.
+                if te < 0.0 {
+                    te = 0.0;
+                    ke = 4;
+                }
             }
-            // Orthographic rays start on the eye plane.
-            let mut ke = kf;
-            if !P && te < 0.0 {
-                te = 0.0;
-                ke = 4;
-            }
-            if ok && tx > te && tx.is_finite() {
-                let dlen = if P { (y2 + x * x).sqrt() } else { self.fwd_len };
-                let len = (tx - te) * dlen;
-                let seg = self.composite(st, &qa, &qb, [te, tx], [ke, kx], len, x, y);
-                if let Some(seg) = seg {
-                    tile.over(i, row, seg);
+            if ke < 4 || !P {
+                if tx > te && tx.is_finite() && te.is_finite() {
+                    let dlen = if P { (y2 + x * x).sqrt() } else { self.fwd_len };
+                    let ends = Ends {
+                        t: [te, tx],
+                        face: [ke, kx],
+                        len: (tx - te) * dlen,
+                        x,
+                        y,
+                    };
+                    if let Some(seg) = self.composite(st, con, &qa, &qb, &ends) {
+                        tile.over(i, row, seg);
+                    }
                 }
             }
             for k in 0..4 {
                 pv[k] += dp[k];
             }
-            for m in 0..nq {
+            for m in 0..2 + nc {
                 if P {
                     qb[m] += dq[m];
                 } else {
@@ -565,43 +605,40 @@ impl ScanPainter<'_> {
         }
     }
 
-    /// The cell's segment of one pixel from `t[0]` (entered through face `face[0]`, 4: no
-    /// face) to `t[1]` (left through `face[1]`), of world length `len`, with the contour
-    /// surfaces it crosses; `None` when there is nothing to composite.
-    #[allow(clippy::too_many_arguments)]
+    /// The cell's segment of one pixel between `ends`, with the contour surfaces it
+    /// crosses; `None` when there is nothing to composite.
     #[inline]
     fn composite(
         &self,
         st: &Setup,
-        qa: &[f64; NQ],
-        qb: &[f64; NQ],
-        t: [f64; 2],
-        face: [usize; 2],
-        len: f64,
-        x: f64,
-        y: f64,
+        con: Option<&ConSetup>,
+        qa: &[f64; 2 + MAX_SETS],
+        qb: &[f64; 2 + MAX_SETS],
+        ends: &Ends,
     ) -> Option<Segment> {
-        let at = |m: usize, end: usize| clamp(qa[m] + t[end] * qb[m], st.q[m].range[face[end]]);
-        let so = [at(0, 0), at(0, 1)];
-        let sc = if self.same { so } else { [at(1, 0), at(1, 1)] };
+        let (t, face, len) = (ends.t, ends.face, ends.len);
+        let at = |m: usize, range: &[[f64; 2]; 5], end: usize| {
+            clamp(qa[m] + t[end] * qb[m], range[face[end]])
+        };
+        let so = [at(0, &st.q[0].range, 0), at(0, &st.q[0].range, 1)];
+        let sc = if self.same {
+            so
+        } else {
+            [at(1, &st.q[1].range, 0), at(1, &st.q[1].range, 1)]
+        };
         let integ = self.scene.integ;
-        if st.nsets == 0 {
+        let Some(con) = con else {
             return Some(integ.segment(so, sc, len));
-        }
+        };
         // Contour crossings: per set, the values in (min, max] of the ends' values, in
         // depth order (f is linear along the ray, so monotone).
-        let mut cur = [Cursor {
-            next: 0,
-            end: 0,
-            step: 0,
-            fe: 0.0,
-            fx: 0.0,
-        }; MAX_SETS];
+        let mut cur = [Cursor::default(); MAX_SETS];
         let mut any = false;
-        for m in 0..st.nsets {
-            let act = st.active[m];
+        for m in 0..con.nsets {
+            let act = con.active[m];
             let vals = &self.contours[act.set].values[act.lo..act.hi];
-            let (fe, fx) = (at(2 + m, 0), at(2 + m, 1));
+            let range = &con.f[m].range;
+            let (fe, fx) = (at(2 + m, range, 0), at(2 + m, range, 1));
             let (lo, hi) = if fe <= fx { (fe, fx) } else { (fx, fe) };
             // Indices of values v with lo < v ≤ hi.
             let a = vals.partition_point(|&v| v <= lo) as isize;
@@ -648,11 +685,11 @@ impl ScanPainter<'_> {
         loop {
             // The back-most remaining hit over all sets (ties: the later set first).
             let mut best: Option<(usize, f64)> = None;
-            for (m, cm) in cur.iter().enumerate().take(st.nsets) {
+            for (m, cm) in cur.iter().enumerate().take(con.nsets) {
                 if cm.next == cm.end {
                     continue;
                 }
-                let act = st.active[m];
+                let act = con.active[m];
                 let v = self.contours[act.set].values[act.lo + cm.next as usize];
                 let s = ((v - cm.fe) / (cm.fx - cm.fe)).clamp(0.0, 1.0);
                 let s = if s.is_nan() { 0.0 } else { s.min(s_back) };
@@ -665,13 +702,13 @@ impl ScanPainter<'_> {
             };
             cur[m].next += cur[m].step;
             acc = piece(s, s_back).then(acc);
-            let set = &self.contours[st.active[m].set];
+            let set = &self.contours[con.active[m].set];
             let color = match set.paint {
                 Paint::Constant(c) => c,
                 Paint::Field { .. } => {
-                    let p = &st.paint[m];
+                    let p = &con.paint[m];
                     let th = t[0] + s * (t[1] - t[0]);
-                    let g = p.a.at(x, y) + th * p.b.at(x, y);
+                    let g = p.a.at(ends.x, ends.y) + th * p.b.at(ends.x, ends.y);
                     set.color_of(clamp(g, p.range[4]))
                 }
             };
