@@ -636,3 +636,76 @@ fn bad_contour_specs_are_named_errors() {
     )
     .is_ok());
 }
+
+#[test]
+fn an_eye_plane_through_the_mesh_and_cell_densities_match_the_ray_caster() {
+    // Orthographic rays start on the eye plane, which here cuts the box: only what lies
+    // in front of it is drawn, as by the ray caster.
+    let mesh = with_field(delaunay_box(300, 7), linear_rho);
+    let s = scene(&mesh, constant_mapping(), Vec::new());
+    let cam = ortho([0.45, 0.5, 0.6], [0.5, 0.45, -1.0], 1.4, 40, 40);
+    let (_, max) = against_raycast("eye plane inside", &s, &cam);
+    assert!(max < 1e-5, "{max}");
+    // A density per cell: constant in each cell.
+    let mut mesh = delaunay_box(300, 8);
+    let rho: Vec<f32> = (0..mesh.num_cells())
+        .map(|c| 0.2 + (c % 7) as f32 * 0.3)
+        .collect();
+    mesh.insert_cell_field(Field::scalar("rho", rho).expect("field"))
+        .expect("length");
+    let s = scene(&mesh, constant_mapping(), Vec::new());
+    let cam = persp([0.5, 0.4, 2.8], [0.5, 0.5, 0.5], 40, 40);
+    let (_, max) = against_raycast("cell density", &s, &cam);
+    assert!(max < 1e-5, "{max}");
+}
+
+#[test]
+fn flat_cells_and_vector_contour_fields_are_handled() {
+    // A tet, and a flat one (four coplanar points) on its face: the flat one adds nothing.
+    let pts = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.4, 0.4, 0.0],
+    ];
+    if let Ok(mesh) = TetMesh::new(pts, vec![[0, 1, 2, 3], [0, 1, 2, 4]]) {
+        let mesh = with_field(mesh, |p| 1.0 + p[0]);
+        let s = scene(&mesh, constant_mapping(), Vec::new());
+        let cam = persp([0.6, 0.7, 2.5], [0.25, 0.25, 0.25], 24, 24);
+        let img = draw(&s, &cam, SCAN);
+        assert!(img.iter().all(|p| p.iter().all(|v| v.is_finite())));
+    }
+    // A vector field contributes its norm: the same image as the norm given as a scalar.
+    let mut mesh = case10_mesh();
+    let vec_vals: Vec<f32> = mesh
+        .points()
+        .iter()
+        .flat_map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])
+        .collect();
+    mesh.insert_point_field(Field::new("v", 3, vec_vals).expect("field"))
+        .expect("fits");
+    let norms: Vec<f32> = mesh
+        .points()
+        .iter()
+        .map(|p| {
+            let (x, y, z) = (f64::from(p[0] as f32), f64::from(p[1] as f32), f64::from(p[2] as f32));
+            (x * x + y * y + z * z).sqrt() as f32
+        })
+        .collect();
+    mesh.insert_point_field(Field::scalar("n", norms).expect("field"))
+        .expect("fits");
+    let cam = persp([2.4, 1.9, 2.8], [0.5, 0.5, 0.5], 32, 32);
+    let img = |name: &str| {
+        let set = ContourSet {
+            field: name.into(),
+            values: vec![0.9],
+            opacity: 0.5,
+            color: ContourColor::Constant([0.2, 0.4, 0.6]),
+        };
+        draw(&scene(&mesh, constant_mapping(), vec![set]), &cam, SCAN)
+    };
+    let (a, b) = (img("v"), img("n"));
+    assert_eq!(a, b);
+    assert!(a.iter().any(|p| p[3] > 0.5));
+}

@@ -65,7 +65,7 @@ pub fn cool_to_warm(u: f64) -> [f64; 3] {
     } else {
         (c1, c2, (u - x1) / (x2 - x1))
     };
-    std::array::from_fn(|k| a[k] + w * (b[k] - a[k]))
+    std::array::from_fn(|k| (1.0 - w) * a[k] + w * b[k])
 }
 
 /// The colour of the surfaces of one set, resolved.

@@ -755,3 +755,47 @@ fn empty_cells(scene: &CellScene<'_>, (so, per_cell): (&[f32], bool)) -> Vec<u64
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_orientation_filter_agrees_with_the_exact_predicate() {
+        let mut s = 99u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) * 8.0
+        };
+        for k in 0..5000 {
+            let v: [[f64; 2]; 3] = if k % 2 == 0 {
+                std::array::from_fn(|_| [(rnd() * 2.0).round() / 2.0, (rnd() * 2.0).round() / 2.0])
+            } else {
+                std::array::from_fn(|_| [rnd(), rnd()])
+            };
+            assert_eq!(orient_2d(v[0], v[1], v[2]), orient2d(v[0], v[1], v[2]), "{v:?}");
+        }
+        // Nearly collinear: the filter defers to the exact predicate.
+        let a = [0.1, 0.1];
+        let b = [0.7, 0.7];
+        let c = [0.3, 0.3 + 1e-17];
+        assert_eq!(orient_2d(a, b, c), orient2d(a, b, c));
+    }
+
+    #[test]
+    fn face_ranges_and_clamping() {
+        let q = Quantity::ranges_of([1.0, 4.0, -2.0, 3.0]);
+        // Face k is opposite vertex k.
+        assert_eq!(q.range[0], [-2.0, 4.0]);
+        assert_eq!(q.range[1], [-2.0, 3.0]);
+        assert_eq!(q.range[2], [1.0, 4.0]);
+        assert_eq!(q.range[3], [-2.0, 4.0]);
+        assert_eq!(q.range[4], [-2.0, 4.0]);
+        assert_eq!(clamp(f64::NAN, [0.0, 1.0]), 0.0);
+        assert_eq!(clamp(7.0, [0.0, 1.0]), 1.0);
+        let c = Quantity::constant(2.5);
+        assert_eq!(c.a.at(3.0, -4.0) + 9.0 * c.b.at(3.0, -4.0), 2.5);
+    }
+}
