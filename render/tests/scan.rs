@@ -281,9 +281,15 @@ fn a_uniform_slab_of_many_tets_has_no_cracks_and_no_double_coverage() {
     let mesh = with_field(lattice([6, 6, 2], [1.0 / 6.0, 1.0 / 6.0, 0.25]), |_| 1.0);
     let s = scene(&mesh, constant_mapping(), Vec::new());
     for (name, cam) in [
-        ("ortho", ortho([0.5, 0.5, 3.0], [0.5, 0.5, 0.0], 1.2, 61, 53)),
+        (
+            "ortho",
+            ortho([0.5, 0.5, 3.0], [0.5, 0.5, 0.0], 1.2, 61, 53),
+        ),
         // Pixel centres on lattice lines: ties everywhere.
-        ("ortho on lattice", ortho([0.5, 0.5, 3.0], [0.5, 0.5, 0.0], 2.0, 24, 24)),
+        (
+            "ortho on lattice",
+            ortho([0.5, 0.5, 3.0], [0.5, 0.5, 0.0], 2.0, 24, 24),
+        ),
     ] {
         let img = draw(&s, &cam, SCAN);
         let want = 1.0 - (-ABSORB * 0.5f64).exp();
@@ -292,11 +298,15 @@ fn a_uniform_slab_of_many_tets_has_no_cracks_and_no_double_coverage() {
             for i in 0..cam.width() {
                 let (p, _) = cam.ray(i, j);
                 let a = f64::from(img[(j * cam.width() + i) as usize][3]);
-                let inside = (1e-9..1.0 - 1e-9).contains(&p[0]) && (1e-9..1.0 - 1e-9).contains(&p[1]);
+                let inside =
+                    (1e-9..1.0 - 1e-9).contains(&p[0]) && (1e-9..1.0 - 1e-9).contains(&p[1]);
                 let outside = !((0.0..=1.0).contains(&p[0]) && (0.0..=1.0).contains(&p[1]));
                 if inside {
                     interior += 1;
-                    assert!((a - want).abs() < 1e-6, "{name}: pixel {i},{j}: {a} vs {want}");
+                    assert!(
+                        (a - want).abs() < 1e-6,
+                        "{name}: pixel {i},{j}: {a} vs {want}"
+                    );
                 } else if outside {
                     assert_eq!(a, 0.0, "{name}: pixel {i},{j} outside");
                 }
@@ -341,8 +351,11 @@ fn contour(values: Vec<f64>, opacity: f64) -> ContourSet {
     }
 }
 
-/// Case 10 per pixel: (p, d, t0, t1 of the cube, and the hits t of each value inside).
-fn case10_pixels(cam: &Camera, values: &[f64]) -> Vec<(u32, u32, [f64; 3], [f64; 3], f64, f64, Vec<f64>)> {
+/// One pixel of case 10: (i, j, p, d, t0, t1 of the cube, the hits t of the values inside).
+type Case10Pixel = (u32, u32, [f64; 3], [f64; 3], f64, f64, Vec<f64>);
+
+/// Case 10 per pixel, away from the cube's silhouette and the surfaces' rims.
+fn case10_pixels(cam: &Camera, values: &[f64]) -> Vec<Case10Pixel> {
     let mut out = Vec::new();
     for j in 0..cam.height() {
         for i in 0..cam.width() {
@@ -410,8 +423,8 @@ fn case_10_contours_without_density_have_the_surface_alpha_and_colour() {
                 let alpha = 1.0 - (1.0 - a).powi(hits.len() as i32);
                 worst = worst.max((f64::from(px[3]) - alpha).abs());
                 worst = worst.max((1.0 - want.transmittance - alpha).abs());
-                for k in 0..3 {
-                    worst = worst.max((f64::from(px[k]) - want.emitted[k]).abs());
+                for (p, e) in px.iter().zip(want.emitted) {
+                    worst = worst.max((f64::from(*p) - e).abs());
                 }
                 n += usize::from(!hits.is_empty());
                 n2 += usize::from(hits.len() == 2);
@@ -459,8 +472,8 @@ fn case_10_contours_in_a_density_cloud_match_a_hand_composite() {
             ));
             let px = img[(j * cam.width() + i) as usize];
             worst = worst.max((f64::from(px[3]) - (1.0 - want.transmittance)).abs());
-            for k in 0..3 {
-                worst = worst.max((f64::from(px[k]) - want.emitted[k]).abs());
+            for (p, e) in px.iter().zip(want.emitted) {
+                worst = worst.max((f64::from(*p) - e).abs());
             }
             n += usize::from(!hits.is_empty());
         }
@@ -526,7 +539,11 @@ fn a_contour_on_cell_faces_is_drawn_once() {
 fn images_are_the_same_bits_at_any_thread_count() {
     let mesh = case10_mesh();
     let mesh = with_field(mesh, |p| 0.2 + p[0] * p[1]);
-    let s = scene(&mesh, constant_mapping(), vec![contour(vec![0.7, 1.4], 0.3)]);
+    let s = scene(
+        &mesh,
+        constant_mapping(),
+        vec![contour(vec![0.7, 1.4], 0.3)],
+    );
     let cam = persp([2.4, 1.9, 2.8], [0.5, 0.5, 0.5], 45, 37);
     let run = |n: usize| {
         rayon::ThreadPoolBuilder::new()
@@ -689,7 +706,11 @@ fn flat_cells_and_vector_contour_fields_are_handled() {
         .points()
         .iter()
         .map(|p| {
-            let (x, y, z) = (f64::from(p[0] as f32), f64::from(p[1] as f32), f64::from(p[2] as f32));
+            let (x, y, z) = (
+                f64::from(p[0] as f32),
+                f64::from(p[1] as f32),
+                f64::from(p[2] as f32),
+            );
             (x * x + y * y + z * z).sqrt() as f32
         })
         .collect();

@@ -157,9 +157,11 @@ impl<'m> ResolvedContours<'m> {
                         describe(cd)
                     ));
                 };
-                let range = values.iter().fold([f64::INFINITY, f64::NEG_INFINITY], |r, &v| {
-                    [r[0].min(f64::from(v)), r[1].max(f64::from(v))]
-                });
+                let range = values
+                    .iter()
+                    .fold([f64::INFINITY, f64::NEG_INFINITY], |r, &v| {
+                        [r[0].min(f64::from(v)), r[1].max(f64::from(v))]
+                    });
                 Paint::Field {
                     values,
                     per_cell,
@@ -249,9 +251,9 @@ mod tests {
             assert_eq!(cool_to_warm(u), c);
         }
         let mid = cool_to_warm(0.25);
-        for k in 0..3 {
+        for (k, m) in mid.iter().enumerate() {
             let want = 0.5 * (COOL_TO_WARM[0].1[k] + COOL_TO_WARM[1].1[k]);
-            assert!((mid[k] - want).abs() < 1e-15);
+            assert!((m - want).abs() < 1e-15);
         }
         assert_eq!(cool_to_warm(-3.0), COOL_TO_WARM[0].1);
         assert_eq!(cool_to_warm(7.0), COOL_TO_WARM[2].1);

@@ -448,8 +448,8 @@ impl Painter for ScanPainter<'_> {
                 f: [Quantity::default(); MAX_SETS],
                 paint: [Quantity::default(); MAX_SETS],
             };
-            for m in 0..nsets {
-                let set = &self.contours[active[m].set];
+            for (m, act) in active.iter().enumerate().take(nsets) {
+                let set = &self.contours[act.set];
                 let f = verts.map(|v| f64::from(set.field[v as usize]));
                 con.f[m] = self.point_quantity(f, &grad);
                 if let Paint::Field {
@@ -531,17 +531,17 @@ impl ScanPainter<'_> {
             if P {
                 let mut we = f64::INFINITY;
                 let mut wx = 0.0f64;
-                for k in 0..4 {
-                    match st.clips[k] {
+                for (k, (&v, clips)) in pv.iter().zip(&st.clips).enumerate() {
+                    match clips {
                         Clips::Front => {
-                            if pv[k] > 0.0 && pv[k] < we {
-                                we = pv[k];
+                            if v > 0.0 && v < we {
+                                we = v;
                                 ke = k;
                             }
                         }
                         Clips::Back => {
-                            if pv[k] > wx {
-                                wx = pv[k];
+                            if v > wx {
+                                wx = v;
                                 kx = k;
                             }
                         }
@@ -553,17 +553,17 @@ impl ScanPainter<'_> {
                     tx = 1.0 / wx;
                 }
             } else {
-                for k in 0..4 {
-                    match st.clips[k] {
+                for (k, (&v, clips)) in pv.iter().zip(&st.clips).enumerate() {
+                    match clips {
                         Clips::Front => {
-                            if pv[k] > te {
-                                te = pv[k];
+                            if v > te {
+                                te = v;
                                 ke = k;
                             }
                         }
                         Clips::Back => {
-                            if pv[k] < tx {
-                                tx = pv[k];
+                            if v < tx {
+                                tx = v;
                                 kx = k;
                             }
                         }
@@ -576,30 +576,25 @@ impl ScanPainter<'_> {
                     ke = 4;
                 }
             }
-            if ke < 4 || !P {
-                if tx > te && tx.is_finite() && te.is_finite() {
-                    let dlen = if P { (y2 + x * x).sqrt() } else { self.fwd_len };
-                    let ends = Ends {
-                        t: [te, tx],
-                        face: [ke, kx],
-                        len: (tx - te) * dlen,
-                        x,
-                        y,
-                    };
-                    if let Some(seg) = self.composite(st, con, &qa, &qb, &ends) {
-                        tile.over(i, row, seg);
-                    }
+            if (ke < 4 || !P) && tx > te && tx.is_finite() && te.is_finite() {
+                let dlen = if P { (y2 + x * x).sqrt() } else { self.fwd_len };
+                let ends = Ends {
+                    t: [te, tx],
+                    face: [ke, kx],
+                    len: (tx - te) * dlen,
+                    x,
+                    y,
+                };
+                if let Some(seg) = self.composite(st, con, &qa, &qb, &ends) {
+                    tile.over(i, row, seg);
                 }
             }
-            for k in 0..4 {
-                pv[k] += dp[k];
+            for (v, d) in pv.iter_mut().zip(&dp) {
+                *v += d;
             }
-            for m in 0..2 + nc {
-                if P {
-                    qb[m] += dq[m];
-                } else {
-                    qa[m] += dq[m];
-                }
+            let run = if P { &mut qb } else { &mut qa };
+            for (v, d) in run.iter_mut().zip(&dq).take(2 + nc) {
+                *v += d;
             }
             x += pix;
         }
@@ -634,8 +629,7 @@ impl ScanPainter<'_> {
         // depth order (f is linear along the ray, so monotone).
         let mut cur = [Cursor::default(); MAX_SETS];
         let mut any = false;
-        for m in 0..con.nsets {
-            let act = con.active[m];
+        for (m, (cm, act)) in cur.iter_mut().zip(&con.active).enumerate().take(con.nsets) {
             let vals = &self.contours[act.set].values[act.lo..act.hi];
             let range = &con.f[m].range;
             let (fe, fx) = (at(2 + m, range, 0), at(2 + m, range, 1));
@@ -644,7 +638,7 @@ impl ScanPainter<'_> {
             let a = vals.partition_point(|&v| v <= lo) as isize;
             let b = vals.partition_point(|&v| v <= hi) as isize;
             // From the back: the values nearest fx first.
-            cur[m] = if fe <= fx {
+            *cm = if fe <= fx {
                 Cursor {
                     next: b - 1,
                     end: a - 1,
@@ -775,7 +769,11 @@ mod tests {
             } else {
                 std::array::from_fn(|_| [rnd(), rnd()])
             };
-            assert_eq!(orient_2d(v[0], v[1], v[2]), orient2d(v[0], v[1], v[2]), "{v:?}");
+            assert_eq!(
+                orient_2d(v[0], v[1], v[2]),
+                orient2d(v[0], v[1], v[2]),
+                "{v:?}"
+            );
         }
         // Nearly collinear: the filter defers to the exact predicate.
         let a = [0.1, 0.1];
