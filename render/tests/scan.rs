@@ -2,7 +2,7 @@
 //! (REFERENCES §4, §11.2 cases 3 and 10).
 
 use tetvis_mesh::delaunay::{samples, triangulate, Options};
-use tetvis_mesh::{Field, Grid, GridGeometry, TetMesh};
+use tetvis_mesh::{CellId, Field, Grid, GridGeometry, TetMesh};
 use tetvis_render::mapping::{Mapping, Rescale};
 use tetvis_render::optics::{one_material, Integration, Segment};
 use tetvis_render::scan::contour::cool_to_warm;
@@ -31,16 +31,15 @@ fn with_field(mesh: TetMesh, rho: impl Fn([f64; 3]) -> f64) -> TetMesh {
     with_point_field(mesh, "rho", rho)
 }
 
+/// Delaunay tetrahedralisation of `n` random points in the unit cube and its 8 corners.
 fn delaunay_box(n: usize, seed: u64) -> TetMesh {
-    let mut pts = samples::uniform(n, seed);
-    for c in 0..8 {
-        pts.push([
-            f64::from(c & 1),
-            f64::from((c >> 1) & 1),
-            f64::from((c >> 2) & 1),
-        ]);
-    }
-    triangulate(&pts, &Options::DEFAULT).expect("points").mesh
+    let pts: Vec<[f64; 3]> = samples::uniform(n, seed)
+        .into_iter()
+        .chain(samples::lattice(2, 2, 2))
+        .collect();
+    triangulate(&pts, &Options::DEFAULT)
+        .expect("points in general position")
+        .mesh
 }
 
 fn lattice(n: [usize; 3], spacing: [f64; 3]) -> TetMesh {
@@ -62,19 +61,15 @@ fn lattice_box(n: usize) -> TetMesh {
 
 /// The cells of a Delaunay mesh of the unit cube whose centroid `keep` accepts.
 fn carved(n: usize, seed: u64, keep: impl Fn([f64; 3]) -> bool) -> TetMesh {
-    let mesh = delaunay_box(n, seed);
-    let cells: Vec<[u32; 4]> = mesh
-        .cells()
-        .iter()
-        .copied()
-        .filter(|c| {
-            let p = c.map(|v| mesh.points()[v as usize]);
-            keep(std::array::from_fn(|k| {
-                (p[0][k] + p[1][k] + p[2][k] + p[3][k]) / 4.0
-            }))
-        })
+    let full = delaunay_box(n, seed);
+    let centroid = |x: [[f64; 3]; 4]| -> [f64; 3] {
+        std::array::from_fn(|k| 0.25 * x.iter().map(|p| p[k]).sum::<f64>())
+    };
+    let kept = (0..full.num_cells() as u32)
+        .filter(|&c| keep(centroid(full.cell_points(CellId(c)))))
+        .map(|c| full.cells()[c as usize])
         .collect();
-    TetMesh::new(mesh.points().to_vec(), cells).expect("subset of a valid mesh")
+    TetMesh::new(full.points().to_vec(), kept).expect("a subset of a valid mesh")
 }
 
 fn box_with_hole(p: [f64; 3]) -> bool {
@@ -194,17 +189,18 @@ fn globally_linear_density_matches_the_ray_caster_on_convex_and_non_convex_meshe
 fn a_transfer_function_with_a_colour_field_matches_the_ray_caster() {
     let mesh = with_field(carved(1200, 21, box_with_hole), |p| p[0] + 0.5 * p[2]);
     let mesh = with_point_field(mesh, "t", |p| p[1] * 2.0 - 0.3);
+    // Kinked functions, so that segments are split at control points.
     let color = Pwl::new(
-        vec![0.0, 0.4, 0.7, 1.5],
+        vec![-0.2, 0.3, 0.9, 1.6],
         vec![
-            [0.1, 0.2, 0.9],
-            [0.9, 0.9, 0.2],
-            [1.0, 0.3, 0.1],
-            [0.2, 1.0, 0.4],
+            [0.9, 0.1, 0.3],
+            [0.2, 0.8, 0.6],
+            [0.7, 0.7, 0.1],
+            [0.1, 0.4, 1.0],
         ],
     )
-    .expect("tf");
-    let opacity = Pwl::new(vec![0.2, 0.5, 0.8, 1.1], vec![[0.0], [1.0], [0.3], [0.9]]).expect("tf");
+    .expect("colour tf");
+    let opacity = Pwl::new(vec![0.1, 0.45, 0.9], vec![[0.2], [1.2], [0.1]]).expect("opacity tf");
     let mut mapping = constant_mapping();
     mapping.material = Material::Transfer {
         color,
@@ -577,7 +573,7 @@ fn bad_contour_specs_are_named_errors() {
                 field: "pressure".into(),
                 ..good.clone()
             },
-            "no contour field \"pressure\"",
+            "contour field: the mesh has no field \"pressure\"",
         ),
         (
             ContourSet {
@@ -591,7 +587,7 @@ fn bad_contour_specs_are_named_errors() {
                 field: "nan".into(),
                 ..good.clone()
             },
-            "non-finite",
+            "NaN value at point 3",
         ),
         (
             ContourSet {
@@ -619,7 +615,7 @@ fn bad_contour_specs_are_named_errors() {
                 color: ContourColor::Field("temperature".into()),
                 ..good.clone()
             },
-            "no contour colour field \"temperature\"",
+            "contour colour field: the mesh has no field \"temperature\"",
         ),
         (
             ContourSet {

@@ -17,8 +17,9 @@
 
 use std::borrow::Cow;
 
-use tetvis_mesh::{Field, FieldSet, TetMesh};
+use tetvis_mesh::TetMesh;
 
+use crate::mapping::{Mapping, Scalar};
 use crate::RenderError;
 
 /// Isosurfaces of one field, each composited with its own opacity and coloured by a colour
@@ -105,19 +106,12 @@ impl<'m> ResolvedContours<'m> {
     /// colour field is missing.
     pub(crate) fn new(set: &ContourSet, mesh: &'m TetMesh) -> Result<Self, RenderError> {
         let bad = |m: String| Err(RenderError::BadMapping(m));
-        let (pd, cd) = (mesh.point_data(), mesh.cell_data());
         let name = set.field.as_str();
-        let field = match point_field(pd, name) {
-            Some(f) => values_of(f, "contour")?,
-            None if cell_field(cd, name).is_some() => {
+        let field = match lookup(mesh, name, "contour")? {
+            Scalar::Point(v) => v,
+            Scalar::Cell(_) => {
                 return bad(format!(
                     "the contour field {name:?} is a cell field; contours need a point field"
-                ))
-            }
-            None => {
-                return bad(format!(
-                    "the mesh has no contour field {name:?}; point fields: {}",
-                    describe(pd)
                 ))
             }
         };
@@ -145,23 +139,12 @@ impl<'m> ResolvedContours<'m> {
                 Paint::Constant(*c)
             }
             ContourColor::Field(g) => {
-                let (values, per_cell) = if let Some(f) = point_field(pd, g) {
-                    (values_of(f, "contour colour")?, false)
-                } else if let Some(f) = cell_field(cd, g) {
-                    (values_of(f, "contour colour")?, true)
-                } else {
-                    return bad(format!(
-                        "the mesh has no contour colour field {g:?}; point fields: {}; cell \
-                         fields: {}",
-                        describe(pd),
-                        describe(cd)
-                    ));
+                let s = lookup(mesh, g, "contour colour")?;
+                let range = s.range();
+                let (values, per_cell) = match s {
+                    Scalar::Point(v) => (v, false),
+                    Scalar::Cell(v) => (v, true),
                 };
-                let range = values
-                    .iter()
-                    .fold([f64::INFINITY, f64::NEG_INFINITY], |r, &v| {
-                        [r[0].min(f64::from(v)), r[1].max(f64::from(v))]
-                    });
                 Paint::Field {
                     values,
                     per_cell,
@@ -195,50 +178,17 @@ impl<'m> ResolvedContours<'m> {
     }
 }
 
-/// A point field by name, or with the `point:` prefix.
-fn point_field<'f>(pd: &'f FieldSet, name: &str) -> Option<&'f Field> {
-    pd.get(name)
-        .or_else(|| name.strip_prefix("point:").and_then(|n| pd.get(n)))
-}
-
-/// A cell field by name, or with the `cell:` prefix.
-fn cell_field<'f>(cd: &'f FieldSet, name: &str) -> Option<&'f Field> {
-    cd.get(name)
-        .or_else(|| name.strip_prefix("cell:").and_then(|n| cd.get(n)))
-}
-
-fn describe(set: &FieldSet) -> String {
-    if set.is_empty() {
-        return "none".into();
-    }
-    set.iter()
-        .map(|f| f.name().to_string())
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// A field's scalar values (the norm of each tuple for vectors), all finite.
-fn values_of<'f>(f: &'f Field, what: &str) -> Result<Cow<'f, [f32]>, RenderError> {
-    let vals: Cow<'f, [f32]> = if f.is_scalar() {
-        Cow::Borrowed(f.values())
-    } else {
-        Cow::Owned(
-            f.values()
-                .chunks_exact(f.components().max(1))
-                .map(|t| {
-                    let s: f64 = t.iter().map(|&v| f64::from(v) * f64::from(v)).sum();
-                    s.sqrt() as f32
-                })
-                .collect(),
-        )
+/// A field's values as the mapping reads them (point fields first, `point:`/`cell:`
+/// prefixes, vector norms, finite values checked), with `what` in the error.
+fn lookup<'m>(mesh: &'m TetMesh, name: &str, what: &str) -> Result<Scalar<'m>, RenderError> {
+    let named = |e: RenderError| {
+        RenderError::BadMapping(match e {
+            RenderError::BadMapping(m) => format!("{what} field: {m}"),
+            e => format!("{what} field: {e}"),
+        })
     };
-    if let Some(i) = vals.iter().position(|v| !v.is_finite()) {
-        return Err(RenderError::BadMapping(format!(
-            "the {what} field {:?} has a non-finite value at index {i}",
-            f.name()
-        )));
-    }
-    Ok(vals)
+    let probe = Mapping::constant(name, [0.0; 3], 0.0).map_err(named)?;
+    Ok(probe.resolve(mesh).map_err(named)?.opacity)
 }
 
 #[cfg(test)]

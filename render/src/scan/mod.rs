@@ -7,10 +7,13 @@
 //! 1. **Coverage.** The cell's front faces (those whose projected triangle, with the
 //!    outward vertex order, turns against the cell's exact orientation) are scan-converted
 //!    by the shared exact rasterizer with the top-left rule. The front faces of a
-//!    tetrahedron cover its shadow exactly once (the signed coverages of the four faces
-//!    add up to zero), and the cells of a mesh share their projected vertices, so every
-//!    pixel centre of the footprint gets exactly one entry per cell its ray meets, with no
-//!    crack and no double coverage.
+//!    tetrahedron cover its shadow exactly once, and so do its back faces (the signed
+//!    coverages of the four faces add up to zero, and the top-left rule gives every centre
+//!    on a shared edge or vertex to exactly one triangle), so the group with fewer
+//!    triangles is scan-converted: one triangle when three faces are on one side. The
+//!    cells of a mesh share their projected vertices, so every pixel centre of the
+//!    footprint gets exactly one segment per cell its ray meets, with no crack and no
+//!    double coverage. Flat cells (exact orientation zero) are skipped.
 //! 2. **Segment.** The ray of pixel (i, j) ([`Camera::ray`](crate::Camera::ray):
 //!    p + t(q − p)) is clipped by the cell's four face planes: entry t = the largest t of the
 //!    planes it enters through, exit t = the smallest of those it leaves through (exact ray
@@ -71,8 +74,6 @@ pub(crate) struct ScanPainter<'a> {
     sc: (&'a [f32], bool),
     /// The colour scalar is the opacity scalar.
     same: bool,
-    /// Bit c: cell c has no extinction and no glow (its volume integral is skipped).
-    empty: Vec<u64>,
 }
 
 fn parts<'a>(s: &'a Scalar<'_>) -> (&'a [f32], bool) {
@@ -131,7 +132,6 @@ impl<'a> ScanPainter<'a> {
             Projection::Orthographic { height } => height / f64::from(camera.height()),
         };
         let same = so.1 == sc.1 && std::ptr::eq(so.0.as_ptr(), sc.0.as_ptr());
-        let empty = empty_cells(scene, so);
         Ok(Self {
             scene,
             contours,
@@ -145,12 +145,24 @@ impl<'a> ScanPainter<'a> {
             so,
             sc,
             same,
-            empty,
         })
     }
 
-    fn is_empty(&self, cell: usize) -> bool {
-        self.empty[cell / 64] >> (cell % 64) & 1 == 1
+    /// Whether cell `cell` (vertices `verts`) has no extinction and no glow anywhere (its
+    /// volume integral is skipped).
+    fn is_empty(&self, cell: usize, verts: [u32; 4]) -> bool {
+        let (so, per_cell) = self.so;
+        let (lo, hi) = if per_cell {
+            let v = f64::from(so[cell]);
+            (v, v)
+        } else {
+            let v = verts.map(|i| f64::from(so[i as usize]));
+            (
+                v[0].min(v[1]).min(v[2]).min(v[3]),
+                v[0].max(v[1]).max(v[2]).max(v[3]),
+            )
+        };
+        self.scene.integ.is_empty_over(lo, hi)
     }
 
     /// The interpolation of one scalar over cell `verts` (or its constant per cell `cell`).
@@ -320,22 +332,6 @@ fn clamp(v: f64, r: [f64; 2]) -> f64 {
     v.max(r[0]).min(r[1])
 }
 
-/// The exact sign of the projected triangle (a float filter, else `orient2d`).
-#[inline]
-fn orient_2d(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> Orientation {
-    let t1 = (b[0] - a[0]) * (c[1] - a[1]);
-    let t2 = (b[1] - a[1]) * (c[0] - a[0]);
-    let e = t1 - t2;
-    let err = 8.0 * f64::EPSILON * (t1.abs() + t2.abs());
-    if e > err {
-        Orientation::Positive
-    } else if e < -err {
-        Orientation::Negative
-    } else {
-        orient2d(a, b, c)
-    }
-}
-
 impl Painter for ScanPainter<'_> {
     fn paint(&self, cell: u32, tile: &mut Tile<'_>) {
         let c = cell as usize;
@@ -377,7 +373,7 @@ impl Painter for ScanPainter<'_> {
                 nsets += 1;
             }
         }
-        let empty = self.is_empty(c);
+        let empty = self.is_empty(c, verts);
         if empty && nsets == 0 {
             return;
         }
@@ -393,7 +389,7 @@ impl Painter for ScanPainter<'_> {
         let mut clips = [Clips::No; 4];
         let mut side = [0i8; 4];
         for (k, fv) in FACE_VERTICES.iter().enumerate() {
-            side[k] = match orient_2d(s[fv[0]], s[fv[1]], s[fv[2]]) {
+            side[k] = match orient2d(s[fv[0]], s[fv[1]], s[fv[2]]) {
                 Orientation::Zero => 0,
                 o if (o == Orientation::Positive) == flip => 1, // front
                 _ => -1,
@@ -718,69 +714,9 @@ impl ScanPainter<'_> {
     }
 }
 
-/// The cells whose opacity scalar range maps to no extinction and no glow, as a bit set.
-fn empty_cells(scene: &CellScene<'_>, (so, per_cell): (&[f32], bool)) -> Vec<u64> {
-    use rayon::prelude::*;
-    let cells = scene.mesh.cells();
-    (0..cells.len().div_ceil(64))
-        .into_par_iter()
-        .map(|w| {
-            let mut word = 0u64;
-            for b in 0..64 {
-                let c = w * 64 + b;
-                if c >= cells.len() {
-                    break;
-                }
-                let (lo, hi) = if per_cell {
-                    let v = f64::from(so[c]);
-                    (v, v)
-                } else {
-                    let v = cells[c].map(|i| f64::from(so[i as usize]));
-                    (
-                        v[0].min(v[1]).min(v[2]).min(v[3]),
-                        v[0].max(v[1]).max(v[2]).max(v[3]),
-                    )
-                };
-                if scene.integ.is_empty_over(lo, hi) {
-                    word |= 1 << b;
-                }
-            }
-            word
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_orientation_filter_agrees_with_the_exact_predicate() {
-        let mut s = 99u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) * 8.0
-        };
-        for k in 0..5000 {
-            let v: [[f64; 2]; 3] = if k % 2 == 0 {
-                std::array::from_fn(|_| [(rnd() * 2.0).round() / 2.0, (rnd() * 2.0).round() / 2.0])
-            } else {
-                std::array::from_fn(|_| [rnd(), rnd()])
-            };
-            assert_eq!(
-                orient_2d(v[0], v[1], v[2]),
-                orient2d(v[0], v[1], v[2]),
-                "{v:?}"
-            );
-        }
-        // Nearly collinear: the filter defers to the exact predicate.
-        let a = [0.1, 0.1];
-        let b = [0.7, 0.7];
-        let c = [0.3, 0.3 + 1e-17];
-        assert_eq!(orient_2d(a, b, c), orient2d(a, b, c));
-    }
 
     #[test]
     fn face_ranges_and_clamping() {
