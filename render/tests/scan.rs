@@ -441,11 +441,28 @@ fn case_10_contours_in_a_density_cloud_match_a_hand_composite() {
     let mesh = case10_mesh();
     let a = 0.4;
     let values = vec![0.8, 1.6];
-    let s = scene(&mesh, constant_mapping(), vec![contour(values.clone(), a)]);
-    for cam in [
-        persp([2.4, 1.9, 2.8], [0.5, 0.5, 0.5], 48, 40),
-        ortho([-1.5, 1.2, 2.9], [0.5, 0.5, 0.5], 1.9, 48, 40),
+    // The same optics as a transfer function: luminance GLOW/ABSORB, extinction ABSORB·ρ
+    // (κ and L linear in every cell: the vertex-optics path).
+    let mut tf = constant_mapping();
+    tf.material = Material::Transfer {
+        color: Pwl::new(vec![0.0, 1.0], vec![GLOW.map(|g| g / ABSORB); 2]).expect("tf"),
+        opacity: Pwl::new(vec![0.0, 1.0], vec![[0.0], [1.0]]).expect("tf"),
+        absorb: ABSORB,
+    };
+    tf.rescale = Rescale::Fixed;
+    for (mapping, cam) in [
+        (
+            constant_mapping(),
+            persp([2.4, 1.9, 2.8], [0.5, 0.5, 0.5], 48, 40),
+        ),
+        (
+            constant_mapping(),
+            ortho([-1.5, 1.2, 2.9], [0.5, 0.5, 0.5], 1.9, 48, 40),
+        ),
+        (tf.clone(), persp([2.4, 1.9, 2.8], [0.5, 0.5, 0.5], 48, 40)),
+        (tf, ortho([-1.5, 1.2, 2.9], [0.5, 0.5, 0.5], 1.9, 48, 40)),
     ] {
+        let s = scene(&mesh, mapping, vec![contour(values.clone(), a)]);
         let img = draw(&s, &cam, SCAN);
         let mut worst = 0.0f64;
         let mut n = 0;

@@ -57,6 +57,12 @@ use contour::{Paint, ResolvedContours};
 /// The most contour sets one frame can draw.
 pub const MAX_SETS: usize = 8;
 
+/// Quantity slots of the volume: opacity and colour scalars, or κ and three luminances.
+const VOL: usize = 4;
+
+/// All quantity slots: the volume's, then one contoured field per set.
+const NQ: usize = VOL + MAX_SETS;
+
 /// Composites cells by exact scan conversion of their front and back faces.
 pub(crate) struct ScanPainter<'a> {
     scene: &'a CellScene<'a>,
@@ -74,6 +80,9 @@ pub(crate) struct ScanPainter<'a> {
     sc: (&'a [f32], bool),
     /// The colour scalar is the opacity scalar.
     same: bool,
+    /// Per point: extinction, luminance and transfer-function piece (empty when the
+    /// integrator has no such path or a scalar is per cell).
+    vopt: Vec<([f64; 4], u32)>,
 }
 
 fn parts<'a>(s: &'a Scalar<'_>) -> (&'a [f32], bool) {
@@ -132,6 +141,21 @@ impl<'a> ScanPainter<'a> {
             Projection::Orthographic { height } => height / f64::from(camera.height()),
         };
         let same = so.1 == sc.1 && std::ptr::eq(so.0.as_ptr(), sc.0.as_ptr());
+        let vopt = if scene.integ.has_vertex_optics() && !so.1 && !sc.1 {
+            use rayon::prelude::*;
+            (0..np)
+                .into_par_iter()
+                .map(|v| {
+                    let o = scene
+                        .integ
+                        .vertex_optics(f64::from(so.0[v]), f64::from(sc.0[v]))
+                        .unwrap_or_default();
+                    ([o.kappa, o.lum[0], o.lum[1], o.lum[2]], o.piece)
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         Ok(Self {
             scene,
             contours,
@@ -145,6 +169,7 @@ impl<'a> ScanPainter<'a> {
             so,
             sc,
             same,
+            vopt,
         })
     }
 
@@ -290,8 +315,10 @@ struct Setup {
     /// Ortho: t of each plane; perspective: 1/t; as affine functions of the pixel offsets.
     plane: [Aff; 4],
     clips: [Clips; 4],
-    /// Opacity and colour scalars.
-    q: [Quantity; 2],
+    /// Opacity and colour scalars, or (`optics`) extinction and the three luminances.
+    q: [Quantity; VOL],
+    /// κ and L are linear in the cell (its vertices share a transfer-function piece).
+    optics: bool,
     /// No volume integral.
     empty: bool,
 }
@@ -425,16 +452,29 @@ impl Painter for ScanPainter<'_> {
             c: [c1, cross(e3, e1), cross(e1, e2)],
             inv: 1.0 / dot(e1, c1),
         };
-        let q0 = self.lin(self.so, c, &grad);
-        let q1 = if self.same {
-            q0
+        let mut q = [Quantity::default(); VOL];
+        let piece = |v: u32| self.vopt.get(v as usize).map(|o| o.1);
+        let optics = !empty
+            && piece(verts[0]).is_some()
+            && verts.iter().all(|&v| piece(v) == piece(verts[0]));
+        if optics {
+            for (k, qk) in q.iter_mut().enumerate() {
+                let f = verts.map(|v| self.vopt[v as usize].0[k]);
+                *qk = self.point_quantity(f, &grad);
+            }
         } else {
-            self.lin(self.sc, c, &grad)
-        };
+            q[0] = self.lin(self.so, c, &grad);
+            q[1] = if self.same {
+                q[0]
+            } else {
+                self.lin(self.sc, c, &grad)
+            };
+        }
         let setup = Setup {
             plane,
             clips,
-            q: [q0, q1],
+            q,
+            optics,
             empty,
         };
         let con = (nsets > 0).then(|| {
@@ -504,15 +544,15 @@ impl ScanPainter<'_> {
         // Quantities at t: a + t·b, where a (orthographic) or b (perspective) runs along
         // the span. Volume scalars first, then the contoured fields.
         let nc = con.map_or(0, |c| c.nsets);
-        let mut qa = [0.0f64; 2 + MAX_SETS];
-        let mut qb = [0.0f64; 2 + MAX_SETS];
-        let mut dq = [0.0f64; 2 + MAX_SETS];
+        let mut qa = [0.0f64; NQ];
+        let mut qb = [0.0f64; NQ];
+        let mut dq = [0.0f64; NQ];
         let quantity = |m: usize| match (m, con) {
-            (0 | 1, _) => &st.q[m],
-            (_, Some(c)) => &c.f[m - 2],
+            (0..VOL, _) => &st.q[m],
+            (_, Some(c)) => &c.f[m - VOL],
             (_, None) => &st.q[0],
         };
-        for m in 0..2 + nc {
+        for m in 0..VOL + nc {
             let qm = quantity(m);
             qa[m] = qm.a.at(x, y);
             qb[m] = qm.b.at(x, y);
@@ -589,7 +629,7 @@ impl ScanPainter<'_> {
                 *v += d;
             }
             let run = if P { &mut qb } else { &mut qa };
-            for (v, d) in run.iter_mut().zip(&dq).take(2 + nc) {
+            for (v, d) in run.iter_mut().zip(&dq).take(VOL + nc) {
                 *v += d;
             }
             x += pix;
@@ -603,23 +643,44 @@ impl ScanPainter<'_> {
         &self,
         st: &Setup,
         con: Option<&ConSetup>,
-        qa: &[f64; 2 + MAX_SETS],
-        qb: &[f64; 2 + MAX_SETS],
+        qa: &[f64; NQ],
+        qb: &[f64; NQ],
         ends: &Ends,
     ) -> Option<Segment> {
         let (t, face, len) = (ends.t, ends.face, ends.len);
         let at = |m: usize, range: &[[f64; 2]; 5], end: usize| {
             clamp(qa[m] + t[end] * qb[m], range[face[end]])
         };
-        let so = [at(0, &st.q[0].range, 0), at(0, &st.q[0].range, 1)];
-        let sc = if self.same {
-            so
-        } else {
-            [at(1, &st.q[1].range, 0), at(1, &st.q[1].range, 1)]
-        };
+        let ends_of = |m: usize| [at(m, &st.q[m].range, 0), at(m, &st.q[m].range, 1)];
+        // Volume quantities at the two ends: [so, sc], or [κ, L_r, L_g, L_b].
+        let mut v = [[0.0f64; 2]; VOL];
+        let nv = if st.optics { VOL } else { 2 };
+        for (m, vm) in v.iter_mut().enumerate().take(nv) {
+            *vm = ends_of(m);
+        }
+        if self.same && !st.optics {
+            v[1] = v[0];
+        }
         let integ = self.scene.integ;
+        let piece = |s0: f64, s1: f64| {
+            if st.empty {
+                return Segment::EMPTY;
+            }
+            let lerp = |w: [f64; 2], s: f64| w[0] + s * (w[1] - w[0]);
+            let l = (s1 - s0) * len;
+            if st.optics {
+                let lum = |s: f64| [lerp(v[1], s), lerp(v[2], s), lerp(v[3], s)];
+                integ.linear_piece(lum(s0), lum(s1), lerp(v[0], s0), lerp(v[0], s1), l)
+            } else {
+                integ.segment(
+                    [lerp(v[0], s0), lerp(v[0], s1)],
+                    [lerp(v[1], s0), lerp(v[1], s1)],
+                    l,
+                )
+            }
+        };
         let Some(con) = con else {
-            return Some(integ.segment(so, sc, len));
+            return Some(piece(0.0, 1.0));
         };
         // Contour crossings: per set, the values in (min, max] of the ends' values, in
         // depth order (f is linear along the ray, so monotone).
@@ -628,7 +689,7 @@ impl ScanPainter<'_> {
         for (m, (cm, act)) in cur.iter_mut().zip(&con.active).enumerate().take(con.nsets) {
             let vals = &self.contours[act.set].values[act.lo..act.hi];
             let range = &con.f[m].range;
-            let (fe, fx) = (at(2 + m, range, 0), at(2 + m, range, 1));
+            let (fe, fx) = (at(VOL + m, range, 0), at(VOL + m, range, 1));
             let (lo, hi) = if fe <= fx { (fe, fx) } else { (fx, fe) };
             // Indices of values v with lo < v ≤ hi.
             let a = vals.partition_point(|&v| v <= lo) as isize;
@@ -656,17 +717,6 @@ impl ScanPainter<'_> {
         if !any && st.empty {
             return None;
         }
-        let piece = |s0: f64, s1: f64| {
-            if st.empty {
-                return Segment::EMPTY;
-            }
-            let lerp = |v: [f64; 2], s: f64| v[0] + s * (v[1] - v[0]);
-            integ.segment(
-                [lerp(so, s0), lerp(so, s1)],
-                [lerp(sc, s0), lerp(sc, s1)],
-                (s1 - s0) * len,
-            )
-        };
         if !any {
             return Some(piece(0.0, 1.0));
         }
