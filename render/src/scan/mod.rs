@@ -31,14 +31,37 @@
 //!    range of the vertices of the face they lie on.
 //! 4. **Integral.** [`SegmentIntegrator::segment`](crate::optics::SegmentIntegrator::segment)
 //!    of the opacity and colour scalars at the two ends: exact for linear fields
-//!    (REFERENCES §1.2, §1.3); cell fields are constant in each cell.
+//!    (REFERENCES §1.2, §1.3); cell fields are constant in each cell. Where the integrator
+//!    has per-vertex optics and the cell's four vertices share a transfer-function piece,
+//!    the extinction κ and luminance L are themselves linear in the cell: they are
+//!    interpolated like the scalars and integrated by
+//!    [`SegmentIntegrator::linear_piece`](crate::optics::SegmentIntegrator::linear_piece)
+//!    (the ray caster's fast path; no transfer-function walk per pixel).
 //! 5. **Contours** ([`contour`]): each iso-value crossed by the ray inside the cell splits
 //!    the segment at the crossing (the field is linear along the ray); the pieces and the
-//!    surfaces are composited back to front in depth order, across all contour sets, and
-//!    the cell's result is laid over the pixel once.
+//!    surfaces are composited back to front in depth order, across all contour sets (ties
+//!    between sets: the later set behind), and the cell's result is laid over the pixel
+//!    once.
 //!
 //! Nothing is allocated per cell: each cell's planes and fields live on the stack. At most
 //! [`MAX_SETS`] contour sets are drawn in one frame.
+//!
+//! **Measured** (`tests/scan.rs`, 64×48 and smaller images, f32 pixels): against the exact
+//! ray caster, a globally linear density on a lattice box, a Delaunay box and a box with a
+//! hole, orthographic and perspective: RMSE 0 and max 0 (the f64 results agree far below
+//! f32's resolution); a kinked transfer function with a second colour field: RMSE ≤ 5.3e-9,
+//! max 6e-8; a single tet from six directions (edge-on face, vertex onto edge and onto
+//! vertex, along an edge): 0. Case 10 against closed forms per pixel: max 1.5e-8 without
+//! density, 3e-8 with ρ = z (front part, surface, back part).
+//!
+//! **Speed** (release, 512², auto camera, 2 cores shared with other builds; "draw" is the
+//! frame after the sort: mapping, projection, binning and painting): a 998k-cell lattice
+//! (19.2 M fragments) draws in 0.80 s with one material, 0.95 s with an exact two-point
+//! transfer function and 0.97 s with three contour surfaces added (quiet moments; 1.4–2 s
+//! under a load of 3); a 113k-cell Delaunay mesh (10.4 M fragments) in 0.67 s and 0.82 s
+//! under load. The exact ray caster renders the same frames about twice as fast: on a
+//! million cells a cell covers about 19 pixels, and the per-cell work (four planes,
+//! gradients, the exact rasterizer's rows) dominates.
 
 pub mod contour;
 
