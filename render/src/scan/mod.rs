@@ -1,7 +1,7 @@
 //! Coherent scan conversion (Max–Hanrahan–Crawfis 1990; REFERENCES §4): `Method::ScanConvert`,
 //! with contour surfaces intermixed.
 //!
-//! The driver ([`crate::ordered`]) hands each tile its cells back to front; [`ScanPainter`]
+//! The driver ([`crate::ordered`]) hands each tile its cells back to front; `ScanPainter`
 //! composites one cell over the tile's pixels:
 //!
 //! 1. **Coverage.** The cell's front faces (those whose projected triangle, with the
