@@ -654,7 +654,18 @@ fn bad_contour_specs_are_named_errors() {
             Ok(_) => panic!("{want}: accepted"),
         }
     }
-    // A vector field contributes its norm; a good spec renders.
+    // More sets than the painter draws.
+    let many = vec![good.clone(); tetvis_render::scan::MAX_SETS + 1];
+    let s = scene(&mesh, constant_mapping(), many);
+    let opts = RenderOptions {
+        method: SCAN,
+        min_transmittance: 0.0,
+    };
+    assert!(matches!(
+        render(&s, &cam, &opts),
+        Err(RenderError::Unsupported(_))
+    ));
+    // A good spec renders.
     let s = scene(&mesh, constant_mapping(), vec![good]);
     assert!(render(
         &s,
