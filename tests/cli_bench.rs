@@ -8,7 +8,7 @@ mod common;
 use common::{fixture, stderr, stdout, tetvis};
 use serde_json::Value;
 
-const SETTINGS: [&str; 10] = [
+const SETTINGS: [&str; 16] = [
     "reference",
     "faces-exact",
     "faces-psi-table",
@@ -19,6 +19,12 @@ const SETTINGS: [&str; 10] = [
     "even-100",
     "even-200",
     "even-400",
+    "pt-exact",
+    "pt-table:64",
+    "pt-table:1024",
+    "pt-linear",
+    "pt-exact-centroid",
+    "scan",
 ];
 
 fn run_bench(out: &Path, extra: &[&str]) -> Value {
@@ -96,7 +102,19 @@ fn bench_writes_every_setting_for_every_mesh_with_exact_reference_rows() {
             assert_eq!(r["repeats_identical"], true, "{r}");
             assert!(r["first_s"].as_f64().is_some_and(|s| s > 0.0));
             assert!(r["median_s"].as_f64().is_some_and(|s| s > 0.0));
-            assert!(r["rays"]["hit"].as_u64().is_some_and(|h| h > 0), "{r}");
+            if r["family"]
+                .as_str()
+                .is_some_and(|f| f.starts_with("pt") || f == "scan")
+            {
+                assert!(
+                    r["sort"]["fragments"].as_u64().is_some_and(|f| f > 0),
+                    "{r}"
+                );
+                let exact = r["setting"] != "pt-exact-centroid";
+                assert_eq!(r["sort"]["exact"].as_bool(), Some(exact), "{r}");
+            } else {
+                assert!(r["rays"]["hit"].as_u64().is_some_and(|h| h > 0), "{r}");
+            }
             assert!(r["mesh_bytes"].as_u64().is_some_and(|b| b > 0));
         }
         for exact in ["reference", "faces-exact-t0"] {
@@ -112,6 +130,16 @@ fn bench_writes_every_setting_for_every_mesh_with_exact_reference_rows() {
             .collect();
         assert!(e.windows(2).all(|w| w[1] < w[0]), "{}: {e:?}", m["mesh"]);
         assert!(e[0] > 0.0);
+        // The cell-projection methods: exact ones agree with the reference to round-off,
+        // the table's error falls with its size, interpolated transparency is worse.
+        let max =
+            |r: &Value| 10f64.powf(-r["error"]["psnr_db"].as_f64().unwrap_or(f64::INFINITY) / 20.0);
+        for exact in ["pt-exact", "scan"] {
+            assert!(max(row(m, exact)) <= 1e-4, "{exact}: {}", row(m, exact));
+        }
+        let (t64, t1024) = (rmse(row(m, "pt-table:64")), rmse(row(m, "pt-table:1024")));
+        assert!(t1024 < t64, "{}: table errors {t64} {t1024}", m["mesh"]);
+        assert!(rmse(row(m, "pt-linear")) > rmse(row(m, "pt-exact")));
     }
     assert_eq!(svg.matches("class=\"point\"").count(), done);
 }

@@ -7,7 +7,7 @@ use tetvis::mesh::{Field, Grid, GridGeometry};
 
 mod common;
 
-use common::{stderr, tetvis};
+use common::{fixture, stderr, stdout, tetvis};
 
 /// A slab [0,2]×[0,2]×[0,1] of a uniform grid's tetrahedra with constant `rho` and `f = x + y
 /// + z`.
@@ -122,6 +122,35 @@ fn the_default_scene_renders_with_pt_and_scan() {
             out.to_str().expect("utf-8"),
         ]);
         assert!(o.status.success(), "{method}: {}", stderr(&o));
+        assert!(out.exists());
+        assert!(stdout(&o).is_empty(), "{method}: stdout {}", stdout(&o));
+    }
+}
+
+#[test]
+fn a_paraview_preset_renders_with_pt_table_and_linear() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mesh = slab(dir.path());
+    let preset = fixture("render/presets/cool_to_warm.json");
+    for exp in ["exact", "table:256", "linear"] {
+        let out = dir.path().join(format!("pt-{exp}.png").replace(':', "-"));
+        let o = tetvis(&[
+            "render",
+            &mesh,
+            "--field",
+            "rho",
+            "--tf",
+            preset.to_str().expect("utf-8"),
+            "--method",
+            "pt",
+            "--pt-exp",
+            exp,
+            "--size",
+            "16x16",
+            "-o",
+            out.to_str().expect("utf-8"),
+        ]);
+        assert!(o.status.success(), "{exp}: {}", stderr(&o));
         assert!(out.exists());
     }
 }

@@ -19,7 +19,11 @@ fn rel_rmse(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
     let ss: f64 = a
         .iter()
         .zip(b)
-        .flat_map(|(p, q)| p.iter().zip(q).map(|(x, y)| (f64::from(*x) - f64::from(*y)).powi(2)))
+        .flat_map(|(p, q)| {
+            p.iter()
+                .zip(q)
+                .map(|(x, y)| (f64::from(*x) - f64::from(*y)).powi(2))
+        })
         .sum();
     (ss / (4 * a.len()) as f64).sqrt() / max.max(f64::MIN_POSITIVE)
 }
@@ -73,7 +77,10 @@ fn raycast_pt_and_scan_agree_on_convex_and_non_convex_meshes() {
                 assert!(s <= 1e-4, "scan against the ray caster, {what}: {s:e}");
                 if perspective {
                     // The bound `project`'s docs state for perspective views.
-                    assert!(p <= 1e-4, "PT (perspective) against the ray caster, {what}: {p:e}");
+                    assert!(
+                        p <= 1e-4,
+                        "PT (perspective) against the ray caster, {what}: {p:e}"
+                    );
                     worst[2] = worst[2].max(p);
                 } else {
                     assert!(p <= 1e-4, "PT against the ray caster, {what}: {p:e}");
