@@ -73,6 +73,20 @@ impl Edge {
         }
     }
 
+    /// [`Edge::covers`] with a precomputed bound `err` on the float edge function's error
+    /// (valid for every point the caller passes).
+    #[inline]
+    fn covers_within(&self, p: [f64; 2], err: f64) -> bool {
+        let e = self.dx * (p[1] - self.a[1]) - self.dy * (p[0] - self.a[0]);
+        if e > err {
+            true
+        } else if e < -err {
+            false
+        } else {
+            self.covers(p)
+        }
+    }
+
     /// The column (in screen units) where the edge crosses row line `y`, if it spans it.
     #[inline]
     fn crossing(&self, y: f64) -> Option<f64> {
@@ -103,6 +117,9 @@ fn edges(v: [[f64; 2]; 3]) -> Option<[Edge; 3]> {
     ])
 }
 
+/// Bounding boxes of at most this many pixel centres are tested centre by centre.
+const SMALL_BOX: i64 = 24;
+
 /// The largest screen coordinate [`spans`] accepts: edge functions of larger ones could
 /// overflow. Renderers refuse cells that project this far (a vertex at the eye's depth).
 pub(crate) const MAX_COORD: f64 = 1e100;
@@ -123,22 +140,81 @@ pub(crate) fn spans(v: [[f64; 2]; 3], clip: &Clip, mut f: impl FnMut(u32, u32, u
     let Some(e) = edges(v) else {
         return;
     };
-    let inside = |p: [f64; 2]| e.iter().all(|ed| ed.covers(p));
-    let ymin = v.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
-    let ymax = v.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
-    let xmin = v.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
-    let xmax = v.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
-    // Rows whose centre line j + ½ lies in [ymin, ymax], one more each way for rounding.
-    let row_lo = clamp_index((ymin - 0.5).floor() - 1.0, clip.y0, clip.y1);
-    let row_hi = clamp_index((ymax - 0.5).ceil() + 1.0, clip.y0, clip.y1);
-    let col_lo = clamp_index((xmin - 0.5).floor() - 1.0, clip.x0, clip.x1);
-    let col_hi = clamp_index((xmax - 0.5).ceil() + 1.0, clip.x0, clip.x1);
-    if row_lo >= row_hi || col_lo >= col_hi {
+    let inside = |i: i64, y: f64| e.iter().all(|ed| ed.covers([i as f64 + 0.5, y]));
+    let ymin = v[0][1].min(v[1][1]).min(v[2][1]);
+    let ymax = v[0][1].max(v[1][1]).max(v[2][1]);
+    let xmin = v[0][0].min(v[1][0]).min(v[2][0]);
+    let xmax = v[0][0].max(v[1][0]).max(v[2][0]);
+    // Small triangles (most cells of large meshes cover a few pixels): test the centres of
+    // the bounding box one by one, which costs less than finding row crossings.
+    let (bx0, bx1) = (
+        ceil_i(xmin - 0.5).max(i64::from(clip.x0)),
+        floor_i(xmax - 0.5).min(i64::from(clip.x1) - 1),
+    );
+    let (by0, by1) = (
+        ceil_i(ymin - 0.5).max(i64::from(clip.y0)),
+        floor_i(ymax - 0.5).min(i64::from(clip.y1) - 1),
+    );
+    // (`x − ½` rounds only where it is not exact; that can only widen the box by a column
+    // or row, whose centres the tests below reject.)
+    if bx0 > bx1 || by0 > by1 {
         return;
     }
+    if (bx1 - bx0 + 1) * (by1 - by0 + 1) <= SMALL_BOX {
+        // For centres in the box (within the triangle's extent, widened by one pixel),
+        // |p − a| is at most the extent plus one per axis: each edge's error bound, once.
+        let (w, h) = (xmax - xmin + 2.0, ymax - ymin + 2.0);
+        let err = e.map(|ed| 8.0 * f64::EPSILON * (ed.dx.abs() * h + ed.dy.abs() * w));
+        let inside = |i: i64, y: f64| {
+            let p = [i as f64 + 0.5, y];
+            e[0].covers_within(p, err[0])
+                && e[1].covers_within(p, err[1])
+                && e[2].covers_within(p, err[2])
+        };
+        for j in by0..=by1 {
+            let y = j as f64 + 0.5;
+            if y < ymin || y > ymax {
+                continue;
+            }
+            let mut first = None;
+            let mut last = 0;
+            for i in bx0..=bx1 {
+                if inside(i, y) {
+                    first.get_or_insert(i);
+                    last = i;
+                } else if first.is_some() {
+                    // Covered centres of a row are contiguous.
+                    break;
+                }
+            }
+            if let Some(first) = first {
+                f(j as u32, first as u32, last as u32 + 1);
+            }
+        }
+        return;
+    }
+    let xmax_abs = v[0][0].abs().max(v[1][0].abs()).max(v[2][0].abs());
+    let dx_abs = e[0].dx.abs().max(e[1].dx.abs()).max(e[2].dx.abs());
+    // A bound on the error of a row's float crossings: x = a + (y − a_y)·(dx/dy) with
+    // |(y − a_y)/dy| ≤ 1 carries about 4ε|dx| + ε|x|; twice that and more is kept.
+    let delta = 16.0 * f64::EPSILON * (xmax_abs + dx_abs) + f64::MIN_POSITIVE;
+    // Rows whose centre line j + ½ lies in [ymin, ymax] (checked exactly below).
+    let row_lo = clamp_index(floor_i(ymin - 0.5) - 1, clip.y0, clip.y1);
+    let row_hi = clamp_index(floor_i(ymax - 0.5) + 2, clip.y0, clip.y1);
+    let (col_lo, col_hi) = (i64::from(clip.x0), i64::from(clip.x1) - 1);
     for j in row_lo..row_hi {
         let y = f64::from(j) + 0.5;
-        // The float estimate of the covered interval of this row line.
+        if y < ymin || y > ymax {
+            continue;
+        }
+        // The row line along a horizontal edge: every candidate centre lies on that edge,
+        // so the edge's rule decides the whole row (the exact end tests below agree).
+        if e.iter()
+            .any(|ed| ed.dy == 0.0 && ed.a[1] == y && !ed.inclusive)
+        {
+            continue;
+        }
+        // The float crossings of this row line with the triangle's boundary.
         let mut xl = f64::INFINITY;
         let mut xr = f64::NEG_INFINITY;
         for ed in &e {
@@ -150,43 +226,49 @@ pub(crate) fn spans(v: [[f64; 2]; 3], clip: &Clip, mut f: impl FnMut(u32, u32, u
         if xl > xr {
             continue;
         }
-        let centre = |i: u32| [f64::from(i) + 0.5, y];
-        // Start at the estimate, then move each end until the exact test agrees: the
-        // covered centres of a row of a convex region are contiguous.
-        let mut first = clamp_index((xl - 0.5).ceil(), col_lo, col_hi - 1);
-        let mut last = clamp_index((xr - 0.5).floor(), col_lo, col_hi - 1);
-        // `first..=last` is only an estimate: widen it while the outside neighbours are in.
-        while first > col_lo && inside(centre(first - 1)) {
+        // Centres farther than `delta` inside [xl, xr] are covered, farther outside are
+        // not; at most one centre per end is nearer, and the exact test decides it.
+        let mut first = ceil_i(xl - 0.5);
+        if (first as f64 + 0.5) - xl < delta && !inside(first, y) {
+            first += 1;
+        } else if xl - (first as f64 - 0.5) < delta && inside(first - 1, y) {
             first -= 1;
         }
-        while last + 1 < col_hi && inside(centre(last + 1)) {
+        let mut last = floor_i(xr - 0.5);
+        if xr - (last as f64 + 0.5) < delta && !inside(last, y) {
+            last -= 1;
+        } else if (last as f64 + 1.5) - xr < delta && inside(last + 1, y) {
             last += 1;
         }
-        // Then narrow it while the ends are out.
-        while first <= last && !inside(centre(first)) {
-            first += 1;
-        }
-        while last >= first && !inside(centre(last)) {
-            if last == 0 {
-                break;
-            }
-            last -= 1;
-        }
-        if first <= last && inside(centre(first)) {
-            f(j, first, last + 1);
+        let (first, last) = (first.max(col_lo), last.min(col_hi));
+        if first <= last {
+            f(j, first as u32, last as u32 + 1);
         }
     }
 }
 
-/// `x` as an index clamped to `[lo, hi]` (NaN gives `lo`).
-fn clamp_index(x: f64, lo: u32, hi: u32) -> u32 {
-    if x.is_nan() || x <= f64::from(lo) {
-        lo
-    } else if x >= f64::from(hi) {
-        hi
+/// ⌊x⌋ for screen coordinates (|x| < [`MAX_COORD`]), saturated to ±2^40 (far outside any
+/// image), without a libm call.
+#[inline]
+fn floor_i(x: f64) -> i64 {
+    let x = x.clamp(-1.1e12, 1.1e12);
+    let t = x as i64;
+    if (t as f64) > x {
+        t - 1
     } else {
-        x as u32
+        t
     }
+}
+
+/// ⌈x⌉, as [`floor_i`].
+#[inline]
+fn ceil_i(x: f64) -> i64 {
+    -floor_i(-x)
+}
+
+/// `x` clamped to `[lo, hi]`.
+fn clamp_index(x: i64, lo: u32, hi: u32) -> u32 {
+    x.clamp(i64::from(lo), i64::from(hi)) as u32
 }
 
 #[cfg(test)]
@@ -236,8 +318,19 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             ((s >> 11) as f64 / (1u64 << 53) as f64) * scale - 2.0
         };
-        for k in 0..3000 {
-            let v: [[f64; 2]; 3] = if k % 3 == 0 {
+        for k in 0..4000 {
+            let v: [[f64; 2]; 3] = if k % 4 == 3 {
+                // Small triangles (a few pixels), some with vertices on centres.
+                let c = [rnd(24.0), rnd(20.0)];
+                std::array::from_fn(|_| {
+                    let p = [c[0] + rnd(3.0) + 0.5, c[1] + rnd(3.0) + 0.5];
+                    if k % 8 == 3 {
+                        [p[0].floor() + 0.5, p[1].floor() + 0.5]
+                    } else {
+                        p
+                    }
+                })
+            } else if k % 3 == 0 {
                 // Vertices on half-integers: edges through pixel centres (ties everywhere).
                 std::array::from_fn(|_| {
                     [
