@@ -9,7 +9,7 @@ use crate::camera::Camera;
 use crate::image::Image;
 use crate::mapping::Mapping;
 use crate::optics::{Integration, SegmentIntegrator};
-use crate::ordered::{self, CellScene, CellSort, Screen, SortStats};
+use crate::ordered::{self, CellScene, CellSort, FrameCache, Screen, SortStats};
 use crate::project::{PtExp, PtPainter};
 use crate::raycast::{self, RayStats, Sampling};
 use crate::scan::contour::{ContourSet, ResolvedContours};
@@ -139,6 +139,21 @@ pub fn render(
     camera: &Camera,
     options: &RenderOptions,
 ) -> Result<(Image, RenderStats), RenderError> {
+    render_with(scene, camera, options, &mut FrameCache::new())
+}
+
+/// [`render`], keeping per-mesh state in `cache` for the next frame of the same mesh (the
+/// cell-projection methods' sorter preparation; see [`FrameCache`]). The image is the same
+/// as [`render`]'s.
+///
+/// # Errors
+/// As [`render`].
+pub fn render_with<'m>(
+    scene: &Scene<'m>,
+    camera: &Camera,
+    options: &RenderOptions,
+    cache: &mut FrameCache<'m>,
+) -> Result<(Image, RenderStats), RenderError> {
     let start = Instant::now();
     let mesh = scene.mesh;
     let resolved = scene.mapping.resolve(mesh)?;
@@ -185,9 +200,10 @@ pub fn render(
             integration,
             sort,
         } => {
-            let (stats, bytes) = draw_cells(scene, camera, sort, integration, &mut image, |s| {
-                PtPainter::new(s, exp).map(Painted::Pt)
-            })?;
+            let (stats, bytes) =
+                draw_cells(scene, camera, sort, integration, &mut image, cache, |s| {
+                    PtPainter::new(s, exp).map(Painted::Pt)
+                })?;
             (
                 RayStats::default(),
                 format!("exp={exp} integration={integration} sort={sort}"),
@@ -196,9 +212,10 @@ pub fn render(
             )
         }
         Method::ScanConvert { integration, sort } => {
-            let (stats, bytes) = draw_cells(scene, camera, sort, integration, &mut image, |s| {
-                Ok(Painted::Scan(s))
-            })?;
+            let (stats, bytes) =
+                draw_cells(scene, camera, sort, integration, &mut image, cache, |s| {
+                    Ok(Painted::Scan(s))
+                })?;
             (
                 RayStats::default(),
                 format!(
@@ -235,15 +252,16 @@ enum Painted<'a> {
 }
 
 /// Sorts, projects and draws the cells of `scene` with the painter `make` builds.
-fn draw_cells<'s>(
-    scene: &Scene<'_>,
+fn draw_cells<'m>(
+    scene: &Scene<'m>,
     camera: &Camera,
     sort: CellSort,
     integration: Integration,
     image: &mut Image,
+    cache: &mut FrameCache<'m>,
     make: impl for<'a> FnOnce(&'a CellScene<'a>) -> Result<Painted<'a>, RenderError>,
 ) -> Result<(SortStats, usize), RenderError> {
-    let order = ordered::sort(scene.mesh, camera, sort)?;
+    let order = ordered::sort(scene.mesh, camera, sort, cache)?;
     let t = Instant::now();
     let mesh = order.split.as_ref().unwrap_or(scene.mesh);
     let resolved = scene.mapping.resolve(mesh)?;

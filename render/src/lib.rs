@@ -45,8 +45,8 @@ mod vec3;
 
 pub use camera::{Camera, Projection};
 pub use error::RenderError;
-pub use frame::{render, Method, RenderOptions, RenderStats, Scene};
-pub use ordered::{CellSort, SortStats};
+pub use frame::{render, render_with, Method, RenderOptions, RenderStats, Scene};
+pub use ordered::{CellSort, FrameCache, SortStats};
 pub use project::PtExp;
 pub use raycast::Sampling;
 pub use scan::contour::{ContourColor, ContourSet};

@@ -95,3 +95,40 @@ fn raycast_pt_and_scan_agree_on_convex_and_non_convex_meshes() {
         worst[0], worst[1], worst[2]
     );
 }
+
+/// A frame cache kept across frames (and moved to another mesh) changes no pixel.
+#[test]
+fn a_frame_cache_gives_the_images_of_fresh_frames() {
+    let a = generate(Shape::Torus, 1500, 3).expect("mesh");
+    let b = generate(Shape::Ball, 1500, 4).expect("mesh");
+    let mut cache = tetvis_render::FrameCache::new();
+    for mesh in [&a, &a, &b, &a] {
+        let scene = Scene {
+            mesh,
+            mapping: peer_mapping(mesh, "rho", MaterialChoice::Transfer).expect("mapping"),
+            background: [0.0; 3],
+            contours: vec![],
+        };
+        let cam = Camera::auto(&mesh.bounds().expect("bounds"), true, 40, 30).expect("camera");
+        for method in [
+            Method::ScanConvert {
+                integration: Integration::Exact,
+                sort: CellSort::Mpvo,
+            },
+            Method::ProjectedTetrahedra {
+                exp: PtExp::Exact,
+                integration: Integration::PsiTable,
+                sort: CellSort::Centroid,
+            },
+        ] {
+            let options = RenderOptions {
+                method,
+                min_transmittance: 0.0,
+            };
+            let (fresh, _) = render(&scene, &cam, &options).expect("render");
+            let (cached, _) =
+                tetvis_render::render_with(&scene, &cam, &options, &mut cache).expect("render");
+            assert!(fresh.pixels() == cached.pixels(), "{method:?}");
+        }
+    }
+}

@@ -141,7 +141,13 @@ impl<'m> Sorter<'m> {
         })
     }
 
-    /// The method.
+    /// The mesh being sorted.
+    #[must_use]
+    pub fn mesh(&self) -> &'m TetMesh {
+        self.mesh
+    }
+
+    /// The sorting method.
     #[must_use]
     pub fn method(&self) -> Method {
         self.method

@@ -34,11 +34,12 @@ use std::time::Instant;
 use tetvis_mesh::TetMesh;
 
 use crate::camera::Camera;
-use crate::frame::{render, Method, RenderOptions, RenderStats, Scene};
+use crate::frame::{render_with, Method, RenderOptions, RenderStats, Scene};
 use crate::image::Image;
 use crate::mapping::Mapping;
 use crate::optics::Integration;
 use crate::ordered::CellSort;
+use crate::ordered::FrameCache;
 use crate::project::PtExp;
 use crate::raycast::{RayStats, Sampling};
 use crate::tf::{Material, Pwl};
@@ -624,15 +625,18 @@ fn frames(
         contours: Vec::new(),
     };
     let run = || -> Result<Frames, RenderError> {
+        // Per-mesh state is kept from the first frame to the repeats (as VTK's mappers keep
+        // theirs): the first frame is the cold one.
+        let mut cache = FrameCache::new();
         let t = Instant::now();
-        let (image, first) = render(&scene, camera, options)?;
+        let (image, first) = render_with(&scene, camera, options, &mut cache)?;
         let first_s = t.elapsed().as_secs_f64();
         let mut last = first.clone();
         let mut times_s = Vec::with_capacity(repeat);
         let mut repeats_identical = true;
         for _ in 0..repeat {
             let t = Instant::now();
-            let (again, stats) = render(&scene, camera, options)?;
+            let (again, stats) = render_with(&scene, camera, options, &mut cache)?;
             times_s.push(t.elapsed().as_secs_f64());
             repeats_identical &= again.pixels() == image.pixels();
             last = stats;

@@ -270,20 +270,54 @@ pub(crate) struct FrameOrder {
     pub stats: SortStats,
 }
 
-/// Sorts the cells of `mesh` for `camera`.
+/// What the cell-projection methods keep from one frame to the next of the same mesh: the
+/// sorter's per-mesh preparation (MPVO's face table and the exact convexity test), so that
+/// only the first frame pays for it. The order itself is recomputed from scratch every
+/// frame, as VTK's projected tetrahedra re-sort every frame.
+///
+/// Pass the same cache to [`render_with`](crate::frame::render_with) for every frame of one
+/// mesh; a cache used with another mesh or sort is rebuilt.
+#[derive(Debug, Default)]
+pub struct FrameCache<'m> {
+    sorter: Option<(CellSort, Sorter<'m>)>,
+}
+
+impl FrameCache<'_> {
+    /// An empty cache.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+/// Sorts the cells of `mesh` for `camera`, reusing the sorter in `cache` when it was made
+/// for this mesh and sort.
 ///
 /// # Errors
 /// [`RenderError::Unsupported`] when the sort cannot order this mesh.
-pub(crate) fn sort(
-    mesh: &TetMesh,
+pub(crate) fn sort<'m>(
+    mesh: &'m TetMesh,
     camera: &Camera,
     which: CellSort,
+    cache: &mut FrameCache<'m>,
 ) -> Result<FrameOrder, RenderError> {
     let t = Instant::now();
     let unsupported = |e: tetvis_sort::SortError| {
         RenderError::Unsupported(format!("the {which} sort cannot order this mesh: {e}"))
     };
-    let mut sorter = Sorter::new(mesh, which.method()).map_err(unsupported)?;
+    let fresh =
+        !matches!(&cache.sorter, Some((w, s)) if *w == which && std::ptr::eq(s.mesh(), mesh));
+    if fresh {
+        cache.sorter = Some((
+            which,
+            Sorter::new(mesh, which.method()).map_err(unsupported)?,
+        ));
+    }
+    let Some((_, sorter)) = cache.sorter.as_mut() else {
+        return Err(RenderError::Unsupported("no sorter".into()));
+    };
+    // The order from scratch: no repair from the previous frame's.
+    sorter.forget_view();
     let prepare = t.elapsed().as_secs_f64();
     let (order, report) = sorter.sort(&view_of(camera)).map_err(unsupported)?;
     let seconds = t.elapsed().as_secs_f64();

@@ -232,6 +232,62 @@ struct Local {
     sc: Option<f64>,
     /// [`PtExp::Linear`]: the thick point's segment.
     thick: Segment,
+    /// When the four vertices lie in one piece of both transfer functions: extinction and
+    /// luminance as affine functions of the scalars there (the ray caster's fast path).
+    piece: Option<Affine>,
+}
+
+/// κ = k[0] + k[1]·s_o and L = l0 + l1·s_c inside one piece of the transfer functions.
+#[derive(Copy, Clone, Debug)]
+struct Affine {
+    k: [f64; 2],
+    l0: [f64; 3],
+    l1: [f64; 3],
+}
+
+impl Affine {
+    /// The affine optics of a cell whose vertex scalars are `so`, `sc`, when they lie in one
+    /// piece of both transfer functions.
+    fn of(integ: &crate::optics::SegmentIntegrator, so: [f64; 4], sc: [f64; 4]) -> Option<Self> {
+        let opt: [_; 4] = std::array::from_fn(|k| integ.vertex_optics(so[k], sc[k]));
+        let piece = opt[0]?.piece;
+        if opt.iter().any(|o| o.is_none_or(|o| o.piece != piece)) {
+            return None;
+        }
+        let ext = |s: [f64; 4]| {
+            let (mut lo, mut hi) = (0, 0);
+            for k in 1..4 {
+                if s[k] < s[lo] {
+                    lo = k;
+                }
+                if s[k] > s[hi] {
+                    hi = k;
+                }
+            }
+            (lo, hi)
+        };
+        let (olo, ohi) = ext(so);
+        let (clo, chi) = ext(sc);
+        let (a, b) = (opt[olo]?, opt[ohi]?);
+        let k1 = if so[ohi] > so[olo] {
+            (b.kappa - a.kappa) / (so[ohi] - so[olo])
+        } else {
+            0.0
+        };
+        let (c, d) = (opt[clo]?, opt[chi]?);
+        let l1: [f64; 3] = std::array::from_fn(|i| {
+            if sc[chi] > sc[clo] {
+                (d.lum[i] - c.lum[i]) / (sc[chi] - sc[clo])
+            } else {
+                0.0
+            }
+        });
+        Some(Self {
+            k: [a.kappa - k1 * so[olo], k1],
+            l0: std::array::from_fn(|i| c.lum[i] - l1[i] * sc[clo]),
+            l1,
+        })
+    }
 }
 
 /// One cell as a visit to a tile sees it: projected vertices, their attributes, the
@@ -362,11 +418,25 @@ impl<'a> PtPainter<'a> {
                 [depth[k] - z0, o, s]
             }
         });
+        let (so_c, sc_c) = (so_cell.then(|| value(so, c)), sc_cell.then(|| value(sc, c)));
+        let piece = if self.scene.integ.has_vertex_optics() {
+            let at = |v: &[f32], cell: Option<f64>, k: usize| {
+                cell.unwrap_or_else(|| value(v, ids[k] as usize))
+            };
+            Affine::of(
+                self.scene.integ,
+                std::array::from_fn(|k| at(so, so_c, k)),
+                std::array::from_fn(|k| at(sc, sc_c, k)),
+            )
+        } else {
+            None
+        };
         let local = Local {
             base,
-            so: so_cell.then(|| value(so, c)),
-            sc: sc_cell.then(|| value(sc, c)),
+            so: so_c,
+            sc: sc_c,
             thick: Segment::EMPTY,
+            piece,
         };
         (local, f)
     }
@@ -429,9 +499,14 @@ impl<'a> PtPainter<'a> {
     /// The segment of scalars `so`, `sc` over length `l` ([`PtExp::Exact`] or
     /// [`PtExp::Table`]).
     #[inline(always)]
-    fn segment(&self, so: [f64; 2], sc: [f64; 2], l: f64) -> Segment {
+    fn segment(&self, local: &Local, so: [f64; 2], sc: [f64; 2], l: f64) -> Segment {
         let integ = self.scene.integ;
         let Some(table) = &self.table else {
+            if let Some(a) = &local.piece {
+                let kappa = |s: f64| (a.k[0] + a.k[1] * s).max(0.0);
+                let lum = |s: f64| std::array::from_fn(|i| a.l0[i] + a.l1[i] * s);
+                return integ.linear_piece(lum(sc[0]), lum(sc[1]), kappa(so[0]), kappa(so[1]), l);
+            }
             return integ.segment(so, sc, l);
         };
         let (gf, kf) = integ.point(so[0], sc[0]);
@@ -496,7 +571,7 @@ impl<'a> PtPainter<'a> {
         let (gf, gb) = (piece.front.gx, piece.back.gx);
         for i in first..end {
             if let Some((so, sc, l)) = self.sample(local, &fr, &bk, f64::from(i) + 0.5, y) {
-                tile.over(i, j, self.segment(so, sc, l));
+                tile.over(i, j, self.segment(local, so, sc, l));
             }
             for (v, g) in fr.iter_mut().zip(gf) {
                 *v += g;
