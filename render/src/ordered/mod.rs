@@ -8,7 +8,7 @@
 //!    interpolated by the splitter, and the mapping is resolved on it.
 //! 2. **Project.** Every vertex is projected once ([`Screen`]); cells share their vertices'
 //!    screen positions, so coverage decided on them is watertight ([`raster`]).
-//! 3. **Bin.** Cells are appended, in drawing order, to the list of every 16×16 tile their
+//! 3. **Bin.** Cells are appended, in drawing order, to the list of every 32×32 tile their
 //!    screen box meets (in parallel over chunks of the order, concatenated in order).
 //! 4. **Draw.** Tiles are drawn in parallel: each walks its list in order and lets the
 //!    [`Painter`] composite each cell's segments over its pixels ("over", premultiplied,
@@ -31,7 +31,7 @@ use crate::RenderError;
 pub(crate) use raster::Clip;
 
 /// Tile side in pixels.
-pub(crate) const TILE: u32 = 16;
+pub(crate) const TILE: u32 = 32;
 
 /// Which visibility sort orders the cells.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
