@@ -24,9 +24,12 @@
 //! | [`image`] | f32 premultiplied RGBA images; PNG and OpenEXR output |
 //! | [`camera`] | perspective and orthographic cameras, pixel-centre rays, auto framing |
 //! | [`raycast`] | the exact cell-walking ray caster (faces or even sampling) |
+//! | [`ordered`] | the frame of the cell-projection methods: visibility sort, projection, tiles |
+//! | [`project`] | projected tetrahedra (Shirley–Tuchman) with three per-pixel exponentials |
+//! | [`scan`] | exact scan conversion (Max–Hanrahan–Crawfis) with contour surfaces |
 //! | [`demo`] | the embedded default scene: a ball with the field of two point charges |
 //! | [`frame`] | [`render`]: the entry point, [`Scene`], [`RenderOptions`], [`RenderStats`] |
-//! | [`bench`] | run time against error for every setting (`tetvis bench`): meshes, reports, plot |
+//! | [`bench`](mod@bench) | run time against error for every setting (`tetvis bench`): meshes, reports, plot |
 
 pub mod bench;
 pub mod camera;

@@ -6,12 +6,12 @@
 //!    MPVO by default, which splits cells of visibility cycles; the approximate centroid
 //!    sort; NNS). When the sort split cells, the split mesh is drawn, its point fields
 //!    interpolated by the splitter, and the mapping is resolved on it.
-//! 2. **Project.** Every vertex is projected once ([`Screen`]); cells share their vertices'
-//!    screen positions, so coverage decided on them is watertight ([`raster`]).
+//! 2. **Project.** Every vertex is projected once (`Screen`); cells share their vertices'
+//!    screen positions, so coverage decided on them is watertight (`raster`).
 //! 3. **Bin.** Cells are appended, in drawing order, to the list of every 32×32 tile their
 //!    screen box meets (in parallel over chunks of the order, concatenated in order).
 //! 4. **Draw.** Tiles are drawn in parallel: each walks its list in order and lets the
-//!    [`Painter`] composite each cell's segments over its pixels ("over", premultiplied,
+//!    `Painter` composite each cell's segments over its pixels ("over", premultiplied,
 //!    back to front, in f64). A tile's result depends on its list alone, so the image is
 //!    the same at any thread count.
 
