@@ -132,3 +132,94 @@ fn a_frame_cache_gives_the_images_of_fresh_frames() {
         }
     }
 }
+
+/// Cells that interpenetrate (two overlapping tetrahedra and a third crossing both): the NNS
+/// sort splits them, and the frame draws the split mesh with its interpolated field. Pure
+/// emission does not depend on the order, so the image must equal the one drawn, unsplit,
+/// in the centroid order, for both cell-projection methods.
+#[test]
+fn split_meshes_are_drawn_with_their_pieces() {
+    use tetvis_mesh::{Field, TetMesh};
+    let pts = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.3, 0.2, 0.25],
+        [1.3, 0.35, 0.1],
+        [0.2, 1.4, 0.3],
+        [0.25, 0.3, 1.2],
+        [-0.2, 0.4, 0.4],
+        [1.1, 0.5, 0.6],
+        [0.4, -0.3, 0.5],
+        [0.5, 0.45, -0.4],
+    ];
+    let mut mesh =
+        TetMesh::new(pts, vec![[0, 1, 2, 3], [4, 5, 6, 7], [8, 9, 10, 11]]).expect("mesh");
+    let rho: Vec<f32> = mesh
+        .points()
+        .iter()
+        .map(|p| (0.5 + p[0] + 0.5 * p[1] - 0.25 * p[2]) as f32)
+        .collect();
+    mesh.insert_point_field(Field::scalar("rho", rho).expect("field"))
+        .expect("length");
+    let scene = Scene {
+        mesh: &mesh,
+        mapping: tetvis_render::mapping::Mapping::constant("rho", [0.7, 0.4, 0.2], 0.0)
+            .expect("mapping"),
+        background: [0.0; 3],
+        contours: vec![],
+    };
+    let cam = Camera::auto(&mesh.bounds().expect("bounds"), true, 48, 40).expect("camera");
+    for (name, method) in [
+        (
+            "scan",
+            Method::ScanConvert {
+                integration: Integration::Exact,
+                sort: CellSort::Nns,
+            },
+        ),
+        (
+            "pt",
+            Method::ProjectedTetrahedra {
+                exp: PtExp::Exact,
+                integration: Integration::Exact,
+                sort: CellSort::Nns,
+            },
+        ),
+    ] {
+        let (split, stats) = render(
+            &scene,
+            &cam,
+            &RenderOptions {
+                method,
+                min_transmittance: 0.0,
+            },
+        )
+        .expect("render");
+        let so = stats.sort.expect("sort stats");
+        assert!(so.split_cells >= 2 && so.cells_drawn > 3, "{name}: {so:?}");
+        let unsplit = match method {
+            Method::ScanConvert { integration, .. } => Method::ScanConvert {
+                integration,
+                sort: CellSort::Centroid,
+            },
+            _ => Method::ProjectedTetrahedra {
+                exp: PtExp::Exact,
+                integration: Integration::Exact,
+                sort: CellSort::Centroid,
+            },
+        };
+        let want = frame(&scene, &cam, unsplit);
+        let r = rel_rmse(&want, split.pixels());
+        let max = want
+            .iter()
+            .zip(split.pixels())
+            .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+            .fold(0.0f32, f32::max);
+        assert!(
+            r <= 1e-5 && max <= 1e-4,
+            "{name}: RMSE/max {r:e}, max {max:e}"
+        );
+    }
+}
