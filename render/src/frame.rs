@@ -167,13 +167,7 @@ pub fn render_with<'m>(
             sampling,
             integration,
         } => {
-            let integ = SegmentIntegrator::new(
-                &resolved.material,
-                integration,
-                resolved.same_scalar,
-                resolved.opacity.range(),
-                diagonal,
-            )?;
+            let integ = integrator(&resolved, integration, diagonal)?;
             let rays = raycast::raycast(
                 mesh,
                 &resolved.opacity,
@@ -244,6 +238,21 @@ pub fn render_with<'m>(
     Ok((image, stats))
 }
 
+/// The segment integrator of a resolved mapping, on a mesh whose bounds have `diagonal`.
+fn integrator(
+    resolved: &crate::mapping::Resolved<'_>,
+    integration: Integration,
+    diagonal: f64,
+) -> Result<SegmentIntegrator, RenderError> {
+    SegmentIntegrator::new(
+        &resolved.material,
+        integration,
+        resolved.same_scalar,
+        resolved.opacity.range(),
+        diagonal,
+    )
+}
+
 /// The painter a cell-projection frame chose.
 enum Painted<'a> {
     Pt(PtPainter<'a>),
@@ -266,13 +275,7 @@ fn draw_cells<'m>(
     let mesh = order.split.as_ref().unwrap_or(scene.mesh);
     let resolved = scene.mapping.resolve(mesh)?;
     let diagonal = mesh.bounds().map_or(1.0, |b| b.diagonal());
-    let integ = SegmentIntegrator::new(
-        &resolved.material,
-        integration,
-        resolved.same_scalar,
-        resolved.opacity.range(),
-        diagonal,
-    )?;
+    let integ = integrator(&resolved, integration, diagonal)?;
     let screen = Screen::new(mesh, camera)?;
     let cells = CellScene {
         mesh,
