@@ -100,7 +100,14 @@ impl<'m> Sorter<'m> {
     /// for MPVO; a tetrahedral mesh for the lattice order, which needs a grid).
     pub fn new(mesh: &'m TetMesh, method: Method) -> Result<Self, SortError> {
         let (faces, convex) = match method {
-            Method::Mpvo => (Some(Faces::build(mesh)?), boundary::is_convex(mesh)),
+            Method::Mpvo => {
+                // Independent passes over the mesh (the convexity test's search is
+                // sequential): side by side.
+                let _ = mesh.adjacency();
+                let (faces, convex) =
+                    rayon::join(|| Faces::build(mesh), || boundary::is_convex(mesh));
+                (Some(faces?), convex)
+            }
             Method::Lattice => {
                 return Err(SortError::Unsupported(
                     "the lattice order needs a structured grid (Sorter::for_grid), not a \
