@@ -36,9 +36,9 @@ fn slab(dir: &std::path::Path) -> String {
     path.display().to_string()
 }
 
-/// Renders the slab straight down z (orthographic, glow 0.6,0.3,0.9, absorb 1.5) with
-/// `extra` arguments into `out`.
-fn render_slab(mesh: &str, out: &std::path::Path, extra: &[&str]) {
+/// The arguments that render the slab straight down z (orthographic, glow 0.6,0.3,0.9,
+/// absorb 1.5) with `extra` arguments into `out`.
+fn slab_args<'a>(mesh: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     let mut args = vec![
         "render",
         mesh,
@@ -56,7 +56,13 @@ fn render_slab(mesh: &str, out: &std::path::Path, extra: &[&str]) {
         "1.6",
     ];
     args.extend_from_slice(extra);
-    args.extend_from_slice(&["-o", out.to_str().expect("utf-8")]);
+    args.extend_from_slice(&["-o", out]);
+    args
+}
+
+/// Renders the slab as [`slab_args`] says.
+fn render_slab(mesh: &str, out: &std::path::Path, extra: &[&str]) {
+    let args = slab_args(mesh, out.to_str().expect("utf-8"), extra);
     let o = tetvis(&args);
     assert!(o.status.success(), "{}", stderr(&o));
 }
@@ -310,29 +316,11 @@ fn meshes_with_unusable_coordinates_are_refused() {
 // --method pt|scan: both methods and every sort on the closed-form slab, the stats JSON's
 // sort keys, contour flags, and bad input.
 
-/// The slab seen straight down z, orthographic, glow 0.6,0.3,0.9, absorb 1.5, as EXR.
+/// [`slab_args`] at 8×8 pixels.
 fn cell_args<'a>(mesh: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
-    let mut a = vec![
-        "render",
-        mesh,
-        "--field",
-        "rho",
-        "--glow",
-        "0.6,0.3,0.9",
-        "--absorb",
-        "1.5",
-        "--eye",
-        "1,1,5",
-        "--look-at",
-        "1,1,0",
-        "--ortho",
-        "1.6",
-        "--size",
-        "8x8",
-    ];
+    let mut a = vec!["--size", "8x8"];
     a.extend_from_slice(extra);
-    a.extend_from_slice(&["-o", out]);
-    a
+    slab_args(mesh, out, &a)
 }
 
 #[test]
