@@ -477,36 +477,32 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         j["prepare_seconds"] = json!(prepare_seconds);
         tetvis::mesh::io::write_atomic(path, |w| w.write_all(format!("{j:#}\n").as_bytes()))?;
     }
-    if let (false, Some(so)) = (quiet, &stats.sort) {
+    if !quiet {
+        let detail = match &stats.sort {
+            Some(so) => format!(
+                " (sort {:.3} s, {}), {} fragments",
+                so.seconds,
+                if so.exact { "exact" } else { "not exact" },
+                so.fragments
+            ),
+            None => format!(
+                ", {} rays hit, {:.1} cells per ray",
+                stats.rays.rays_hit,
+                stats.rays.steps as f64 / stats.rays.rays_hit.max(1) as f64
+            ),
+        };
         errln!(
-            "{file}: {} cells, {}x{} ({}; {}), {:.3} s (sort {:.3} s, {}), {} fragments -> {}",
+            "{file}: {} cells, {}x{} ({}; {}), {frame_s:.3} s{detail} -> {}",
             stats.cells,
             cam.width(),
             cam.height(),
             stats.method,
             stats.settings,
-            frame_s,
-            so.seconds,
-            if so.exact { "exact" } else { "not exact" },
-            so.fragments,
             args.output.display()
         );
-        for c in &so.caveats {
+        for c in stats.sort.iter().flat_map(|so| &so.caveats) {
             errln!("  sort: {c}");
         }
-    } else if !quiet {
-        errln!(
-            "{file}: {} cells, {}x{} ({}; {}), {:.3} s, {} rays hit, {:.1} cells per ray -> {}",
-            stats.cells,
-            cam.width(),
-            cam.height(),
-            stats.method,
-            stats.settings,
-            frame_s,
-            stats.rays.rays_hit,
-            stats.rays.steps as f64 / stats.rays.rays_hit.max(1) as f64,
-            args.output.display()
-        );
     }
     Ok(())
 }

@@ -67,6 +67,18 @@ fn render_slab(mesh: &str, out: &std::path::Path, extra: &[&str]) {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
+/// `tetvis ARGS` exits 2 with one `error: ` message and leaves no `out`.
+fn assert_refused(args: &[&str], out: &std::path::Path) {
+    let o = tetvis(args);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    assert!(
+        stderr(&o).starts_with("error: "),
+        "{args:?}: {}",
+        stderr(&o)
+    );
+    assert!(!out.exists(), "{args:?} left a file");
+}
+
 fn png_pixels(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
     let dec = png::Decoder::new(std::io::BufReader::new(
         std::fs::File::open(path).expect("png exists"),
@@ -175,14 +187,7 @@ fn bad_input_exits_2_and_writes_nothing() {
         ],
         vec!["render", "/no/such/file.vtu", "--field", "rho", "-o", o_s],
     ] {
-        let o = tetvis(&args);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
-        assert!(
-            stderr(&o).starts_with("error: "),
-            "{args:?}: {}",
-            stderr(&o)
-        );
-        assert!(!out.exists(), "{args:?} left a file");
+        assert_refused(&args, &out);
     }
 }
 
@@ -483,13 +488,6 @@ fn bad_cell_projection_input_exits_2_and_writes_nothing() {
             let k = a.iter().position(|&x| x == "--eye").expect("eye");
             a.drain(k..k + 4);
         }
-        let o = tetvis(&a);
-        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", stderr(&o));
-        assert!(
-            stderr(&o).starts_with("error: "),
-            "{extra:?}: {}",
-            stderr(&o)
-        );
-        assert!(!out.exists(), "{extra:?} left a file");
+        assert_refused(&a, &out);
     }
 }
