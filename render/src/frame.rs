@@ -7,7 +7,7 @@ use tetvis_mesh::TetMesh;
 
 use crate::camera::Camera;
 use crate::image::Image;
-use crate::mapping::Mapping;
+use crate::mapping::{Mapping, Resolved};
 use crate::optics::{Integration, SegmentIntegrator};
 use crate::ordered::{self, CellScene, CellSort, FrameCache, Screen, SortStats};
 use crate::project::{PtExp, PtPainter};
@@ -158,8 +158,17 @@ pub fn render_with<'m>(
     let mesh = scene.mesh;
     let resolved = scene.mapping.resolve(mesh)?;
     let mut image = Image::new(camera.width(), camera.height())?;
+    // The ray caster walks the adjacency and MPVO sorts on it; the other sorts need none.
+    let needs_adjacency = match options.method {
+        Method::RayCast { .. } => true,
+        Method::ProjectedTetrahedra { sort, .. } | Method::ScanConvert { sort, .. } => {
+            sort == CellSort::Mpvo
+        }
+    };
     let t_adj = Instant::now();
-    let _ = mesh.adjacency();
+    if needs_adjacency {
+        let _ = mesh.adjacency();
+    }
     let adjacency_seconds = t_adj.elapsed().as_secs_f64();
     let diagonal = mesh.bounds().map_or(1.0, |b| b.diagonal());
     let (rays, settings, integ_bytes, sort) = match options.method {
@@ -194,10 +203,16 @@ pub fn render_with<'m>(
             integration,
             sort,
         } => {
-            let (stats, bytes) =
-                draw_cells(scene, camera, sort, integration, &mut image, cache, |s| {
-                    PtPainter::new(s, exp).map(Painted::Pt)
-                })?;
+            let (stats, bytes) = draw_cells(
+                scene,
+                &resolved,
+                camera,
+                sort,
+                integration,
+                &mut image,
+                cache,
+                |s| PtPainter::new(s, exp).map(Painted::Pt),
+            )?;
             (
                 RayStats::default(),
                 format!("exp={exp} integration={integration} sort={sort}"),
@@ -206,10 +221,16 @@ pub fn render_with<'m>(
             )
         }
         Method::ScanConvert { integration, sort } => {
-            let (stats, bytes) =
-                draw_cells(scene, camera, sort, integration, &mut image, cache, |s| {
-                    Ok(Painted::Scan(s))
-                })?;
+            let (stats, bytes) = draw_cells(
+                scene,
+                &resolved,
+                camera,
+                sort,
+                integration,
+                &mut image,
+                cache,
+                |s| Ok(Painted::Scan(s)),
+            )?;
             (
                 RayStats::default(),
                 format!(
@@ -240,7 +261,7 @@ pub fn render_with<'m>(
 
 /// The segment integrator of a resolved mapping, on a mesh whose bounds have `diagonal`.
 fn integrator(
-    resolved: &crate::mapping::Resolved<'_>,
+    resolved: &Resolved<'_>,
     integration: Integration,
     diagonal: f64,
 ) -> Result<SegmentIntegrator, RenderError> {
@@ -261,8 +282,10 @@ enum Painted<'a> {
 }
 
 /// Sorts, projects and draws the cells of `scene` with the painter `make` builds.
+#[allow(clippy::too_many_arguments)]
 fn draw_cells<'m>(
     scene: &Scene<'m>,
+    resolved: &Resolved<'_>,
     camera: &Camera,
     sort: CellSort,
     integration: Integration,
@@ -273,9 +296,14 @@ fn draw_cells<'m>(
     let order = ordered::sort(scene.mesh, camera, sort, cache)?;
     let t = Instant::now();
     let mesh = order.split.as_ref().unwrap_or(scene.mesh);
-    let resolved = scene.mapping.resolve(mesh)?;
+    // The mapping was resolved on the input mesh; a split mesh has fields of its own.
+    let resolved_split = match &order.split {
+        Some(m) => Some(scene.mapping.resolve(m)?),
+        None => None,
+    };
+    let resolved = resolved_split.as_ref().unwrap_or(resolved);
     let diagonal = mesh.bounds().map_or(1.0, |b| b.diagonal());
-    let integ = integrator(&resolved, integration, diagonal)?;
+    let integ = integrator(resolved, integration, diagonal)?;
     let screen = Screen::new(mesh, camera)?;
     let cells = CellScene {
         mesh,
