@@ -211,7 +211,7 @@ pub fn render_with<'m>(
                 integration,
                 &mut image,
                 cache,
-                |s| PtPainter::new(s, exp).map(Painted::Pt),
+                Painter::Pt(exp),
             )?;
             (
                 RayStats::default(),
@@ -229,7 +229,7 @@ pub fn render_with<'m>(
                 integration,
                 &mut image,
                 cache,
-                |s| Ok(Painted::Scan(s)),
+                Painter::Scan,
             )?;
             (
                 RayStats::default(),
@@ -274,11 +274,11 @@ fn integrator(
     )
 }
 
-/// The painter a cell-projection frame chose.
-enum Painted<'a> {
-    Pt(PtPainter<'a>),
-    /// Scan conversion is built inside [`draw_cells`], which owns the contours.
-    Scan(&'a CellScene<'a>),
+/// Which painter a cell-projection frame draws with.
+#[derive(Copy, Clone)]
+enum Painter {
+    Pt(PtExp),
+    Scan,
 }
 
 /// Sorts, projects and draws the cells of `scene` with the painter `make` builds.
@@ -291,7 +291,7 @@ fn draw_cells<'m>(
     integration: Integration,
     image: &mut Image,
     cache: &mut FrameCache<'m>,
-    make: impl for<'a> FnOnce(&'a CellScene<'a>) -> Result<Painted<'a>, RenderError>,
+    painter: Painter,
 ) -> Result<(SortStats, usize), RenderError> {
     let order = ordered::sort(scene.mesh, camera, sort, cache)?;
     let t = Instant::now();
@@ -313,17 +313,18 @@ fn draw_cells<'m>(
         camera,
         screen: &screen,
     };
-    let fragments = match make(&cells)? {
-        Painted::Pt(p) => {
+    let fragments = match painter {
+        Painter::Pt(exp) => {
+            let p = PtPainter::new(&cells, exp)?;
             ordered::draw(mesh, &screen, &order.cells, camera, &p, image.pixels_mut())
         }
-        Painted::Scan(c) => {
+        Painter::Scan => {
             let contours = scene
                 .contours
                 .iter()
                 .map(|set| ResolvedContours::new(set, mesh))
                 .collect::<Result<Vec<_>, _>>()?;
-            let p = ScanPainter::new(c, &contours)?;
+            let p = ScanPainter::new(&cells, &contours)?;
             ordered::draw(mesh, &screen, &order.cells, camera, &p, image.pixels_mut())
         }
     };
