@@ -28,6 +28,10 @@ usage: bench_render_vs_vtk.py [--pairs raycast,pt,scan] [--peers ~/tetvis-peers]
                               [--sizes 10k,100k,1m]
                               [--shapes ball,boxhole,torus] [--size 512] [--repeat 3]
                               [--rounds 3] [--tetvis target/release/tetvis]
+                              [--baseline OLD/target/release/tetvis]
+--baseline runs a second tetvis binary (for example a build of the previous commit) in the
+same interleaved rounds and adds its medians and the ratios baseline / tetvis (> 1: the new
+build is faster), so a change is measured before and after in one run.
 Build first: cargo build --release --bin tetvis
 """
 import argparse, json, os, statistics, subprocess, sys, tempfile
@@ -46,9 +50,10 @@ def run(cmd):
     return p.stdout
 
 
-def tetvis_round(a, meshes, shape, size_label, tmp, setting):
+def tetvis_round(a, meshes, shape, size_label, tmp, setting, binary=None):
+    binary = binary or a.tetvis
     out = os.path.join(tmp, f"{shape}_{size_label}_{setting}")
-    run([a.tetvis, "-q", "bench", "--meshes", meshes, "--shapes", shape, "--sizes", size_label,
+    run([binary, "-q", "bench", "--meshes", meshes, "--shapes", shape, "--sizes", size_label,
          "--settings", setting, "--size", str(a.size), "--repeat", str(a.repeat),
          "--out", out])
     with open(os.path.join(out, "bench.json")) as f:
@@ -85,6 +90,8 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--pairs", default="raycast", help="raycast, pt, scan (comma-separated)")
+    ap.add_argument("--baseline", default=None,
+                    help="a second tetvis binary measured in the same rounds (before/after)")
     a = ap.parse_args()
     for pair in a.pairs.split(","):
         if pair not in PAIRS:
@@ -96,11 +103,15 @@ def run_pair(a, pair):
     setting, mapper = PAIRS[pair]
     meshes = a.meshes or os.path.join(a.peers, ".data", "meshes")
     py = os.path.join(a.peers, ".data", "venv", "bin", "python")
-    for p, what in [(a.tetvis, "tetvis binary"), (py, "peers' venv python"),
-                    (a.vtk_render, "vtk_render.py")]:
+    checks = [(a.tetvis, "tetvis binary"), (py, "peers' venv python"),
+              (a.vtk_render, "vtk_render.py")]
+    if a.baseline:
+        checks.append((a.baseline, "baseline tetvis binary"))
+    for p, what in checks:
         if not os.path.exists(p):
             sys.exit(f"no {what} at {p}")
     rows = []
+    before = []
     machine = None
     with tempfile.TemporaryDirectory(prefix="tetvis-bench-") as tmp:
         for size_label in a.sizes.split(","):
@@ -109,12 +120,20 @@ def run_pair(a, pair):
                 mesh = os.path.join(meshes, name + ".vtu")
                 if not os.path.exists(mesh):
                     sys.exit(f"no {mesh} (make it with the peers' make_meshes.py)")
-                vf, vm, tf, tm = [], [], [], []
+                vf, vm, tf, tm, bf, bm = [], [], [], [], [], []
                 info = None
                 for k in range(a.rounds):
                     # Alternate which goes first, so neither always runs on a cold cache.
                     order = ["tetvis", "vtk"] if k % 2 == 0 else ["vtk", "tetvis"]
+                    if a.baseline:
+                        order = order + ["baseline"] if k % 2 == 0 else ["baseline"] + order
                     for who in order:
+                        if who == "baseline":
+                            _, _, r = tetvis_round(a, meshes, shape, size_label, tmp, setting,
+                                                   a.baseline)
+                            bf.append(r["first_s"])
+                            bm.append(r["median_s"])
+                            continue
                         if who == "vtk":
                             v = vtk_round(a, py, a.vtk_render, mesh, mapper)
                             vf.append(v["first_s"])
@@ -129,10 +148,14 @@ def run_pair(a, pair):
                             info = (m, r)
                     print(f"{name} round {k + 1}: VTK first {vf[-1]:.3f} median "
                           f"{vm[-1] if vm else float('nan'):.3f} s; tetvis first {tf[-1]:.3f} "
-                          f"median {tm[-1]:.3f} s", file=sys.stderr, flush=True)
+                          f"median {tm[-1]:.3f} s"
+                          + (f"; baseline first {bf[-1]:.3f} median {bm[-1]:.3f} s" if bf else ""),
+                          file=sys.stderr, flush=True)
                 med = statistics.median
                 rows.append((name, info, vinfo, med(vf), med(vm) if vm else None, med(tf), med(tm),
                              vf, vm, tf, tm))
+                if bf:
+                    before.append((name, med(bf), med(bm), med(tf), med(tm), bf, bm))
     print(f"## {pair}: tetvis {setting} against VTK {mapper}")
     print()
     print(f"Side by side, {a.size}x{a.size}, medians over {a.rounds} interleaved rounds of "
@@ -159,6 +182,19 @@ def run_pair(a, pair):
     print()
     for name, _, _, _, _, _, _, vf, vm, tf, tm in rows:
         print(f"{name}: VTK first {vf} median {vm}; tetvis first {tf} median {tm}")
+    if before:
+        print()
+        print(f"### {pair}: before ({a.baseline}) and after ({a.tetvis}), same rounds")
+        print()
+        print("| mesh | before first s | after first s | before/after first | before median s | "
+              "after median s | before/after median |")
+        print("|---|---:|---:|---:|---:|---:|---:|")
+        for name, b_first, b_med, t_first, t_med, _, _ in before:
+            print(f"| {name} | {b_first:.3f} | {t_first:.3f} | {b_first / t_first:.3f} | "
+                  f"{b_med:.3f} | {t_med:.3f} | {b_med / t_med:.3f} |")
+        print()
+        for name, _, _, _, _, bf, bm in before:
+            print(f"{name}: baseline first {bf} median {bm}")
 
 
 if __name__ == "__main__":
