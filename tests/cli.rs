@@ -3,9 +3,7 @@
 use std::path::Path;
 use std::process::Command;
 
-mod common;
-
-use common::{fixture, stderr, stdout, tetvis};
+use crate::common::{fixture, stderr, stdout, tetvis};
 
 fn info_json(path: &Path) -> serde_json::Value {
     let o = tetvis(&["info", "--json", "-q", &path.to_string_lossy()]);

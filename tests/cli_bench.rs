@@ -3,9 +3,7 @@
 
 use std::path::Path;
 
-mod common;
-
-use common::{fixture, stderr, stdout, tetvis};
+use crate::common::{fixture, stderr, stdout, tetvis};
 use serde_json::Value;
 
 const SETTINGS: [&str; 16] = [

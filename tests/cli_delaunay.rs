@@ -10,12 +10,10 @@ use std::process::Output;
 use tetvis::mesh::delaunay::check::brute_force;
 use tetvis::mesh::TetMesh;
 
-mod common;
-
-use common::{stderr, stdout, tetvis};
+use crate::common::{stderr, stdout, tetvis};
 
 fn fixture(name: &str) -> PathBuf {
-    common::fixture("delaunay").join(name)
+    crate::common::fixture("delaunay").join(name)
 }
 
 /// A legacy VTK ASCII unstructured grid of tetrahedra.
@@ -281,7 +279,7 @@ fn unreadable_input_or_no_cells_exits_2() -> Result<(), Box<dyn std::error::Erro
 }
 
 fn repo_fixture(rel: &str) -> String {
-    common::fixture(rel).to_string_lossy().into_owned()
+    crate::common::fixture(rel).to_string_lossy().into_owned()
 }
 
 /// A point file becomes a mesh that check-delaunay accepts; the stats JSON has the issue's

@@ -5,9 +5,7 @@
 use tetvis::mesh::io::{self, WriteOptions};
 use tetvis::mesh::{Field, Grid, GridGeometry};
 
-mod common;
-
-use common::{fixture, stderr, stdout, tetvis};
+use crate::common::{fixture, stderr, stdout, tetvis};
 
 /// A 2×2×2 slab [0,2]×[0,2]×[0,1] of a uniform grid's tetrahedra with a constant density
 /// `rho` and `f = x + y + z`.

@@ -5,9 +5,7 @@ use tetvis::mesh::delaunay::{samples, triangulate, Options};
 use tetvis::mesh::io::{self, WriteOptions};
 use tetvis::mesh::TetMesh;
 
-mod common;
-
-use common::{fixture, stderr, stdout, tetvis};
+use crate::common::{fixture, stderr, stdout, tetvis};
 
 /// A Delaunay mesh of 400 random points with a through-hole carved along z (non-convex).
 fn holed_mesh(dir: &std::path::Path) -> String {

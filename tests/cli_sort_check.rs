@@ -6,9 +6,7 @@ use std::path::{Path, PathBuf};
 use tetvis::mesh::io::{self, WriteOptions};
 use tetvis::mesh::TetMesh;
 
-mod common;
-
-use common::{fixture, stderr, stdout, tetvis};
+use crate::common::{fixture, stderr, stdout, tetvis};
 
 /// Seen from (0.3, 0.3, 10): cell 0 and its neighbour 1 (sharing the face x + y + z = 1)
 /// lie under cell 2, a long thin cell whose far apex puts its centroid the farthest, so the

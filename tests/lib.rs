@@ -1,0 +1,10 @@
+//! Integration tests of the `tetvis` command line: one binary, one module per subcommand.
+
+mod common;
+
+mod cli;
+mod cli_bench;
+mod cli_delaunay;
+mod cli_render;
+mod cli_sort;
+mod cli_sort_check;
