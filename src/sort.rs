@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use serde_json::json;
 use tetvis::mesh::io;
-use tetvis::sort::{Method, Order, SortReport, Sorter};
+use tetvis::sort::{Order, SortMethod, SortReport, Sorter};
 
 use crate::load::{load_keeping_grid, InputArgs};
 use crate::progress::Stages;
@@ -27,7 +27,7 @@ pub enum MethodArg {
     Lattice,
 }
 
-impl From<MethodArg> for Method {
+impl From<MethodArg> for SortMethod {
     fn from(m: MethodArg) -> Self {
         match m {
             MethodArg::Mpvo => Self::Mpvo,
@@ -103,7 +103,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     stages.stage(format!(
         "sorting {} cells ({})",
         loaded.mesh.num_cells(),
-        Method::from(args.method).name()
+        SortMethod::from(args.method).name()
     ));
     let sorter = match (&loaded.source_grid, args.method) {
         (Some(grid), MethodArg::Lattice) => Sorter::for_grid(grid, &loaded.mesh),

@@ -13,7 +13,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use tetvis_mesh::delaunay::{samples, triangulate, Options};
 use tetvis_mesh::TetMesh;
-use tetvis_sort::{Method, Sorter, View};
+use tetvis_sort::{SortMethod, Sorter, View};
 
 /// The eye of the peers' fixed camera, turned by `deg` about the y axis.
 fn eye(b: &tetvis_mesh::Bounds, deg: f64) -> [f64; 3] {
@@ -70,7 +70,7 @@ fn bench(c: &mut Criterion) {
         let view = View::Perspective { eye: eye(&b, 0.0) };
         let mut g = c.benchmark_group(format!("sort/{name}"));
         g.sample_size(10);
-        let mut s = match Sorter::new(&mesh, Method::Mpvo) {
+        let mut s = match Sorter::new(&mesh, SortMethod::Mpvo) {
             Ok(s) => s,
             Err(e) => panic!("{name}: {e}"),
         };
@@ -90,9 +90,9 @@ fn bench(c: &mut Criterion) {
             })
         });
         g.bench_function("sorter_new", |bch| {
-            bch.iter(|| Sorter::new(&mesh, Method::Mpvo))
+            bch.iter(|| Sorter::new(&mesh, SortMethod::Mpvo))
         });
-        if let Ok(mut cs) = Sorter::new(&mesh, Method::Centroid) {
+        if let Ok(mut cs) = Sorter::new(&mesh, SortMethod::Centroid) {
             g.bench_function("centroid", |bch| bch.iter(|| cs.sort(&view)));
         }
         g.finish();

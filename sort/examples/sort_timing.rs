@@ -10,7 +10,7 @@
 use std::time::Instant;
 
 use tetvis_mesh::TetMesh;
-use tetvis_sort::{Method, Sorter, View};
+use tetvis_sort::{SortMethod, Sorter, View};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -36,7 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     mesh.adjacency();
     let adjacency_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let mut s = Sorter::new(&mesh, Method::Mpvo)?;
+    let mut s = Sorter::new(&mesh, SortMethod::Mpvo)?;
     let build_s = t.elapsed().as_secs_f64();
     let view = View::Perspective { eye: eye(&b, 0.0) };
     if std::env::var_os("TETVIS_SORT_TIMING").is_some() {
@@ -72,7 +72,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         evaluated = s.faces_evaluated();
     }
-    let mut cs = Sorter::new(&mesh, Method::Centroid)?;
+    let mut cs = Sorter::new(&mesh, SortMethod::Centroid)?;
     let mut centroid = Vec::new();
     for _ in 0..repeat {
         let t = Instant::now();

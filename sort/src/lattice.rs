@@ -1,5 +1,5 @@
 //! Visibility orders of structured grids and octrees from the viewpoint alone
-//! (`Method::Lattice`, REFERENCES §5.8): no face graph, no sort of depths.
+//! (`SortMethod::Lattice`, REFERENCES §5.8): no face graph, no sort of depths.
 //!
 //! # The order of an axis-aligned grid, and why it is exact
 //! Take one axis with coordinates c₀ ≤ c₁ ≤ … ≤ cₙ (a decreasing axis is negated first: the

@@ -38,7 +38,7 @@ pub mod verify;
 pub mod view;
 
 pub use report::{Order, SortReport};
-pub use sorter::{Method, Sorter};
+pub use sorter::{SortMethod, Sorter};
 pub use view::{Direction, View};
 
 /// Errors of the sorting crate. Each variant's doc says when it occurs.

@@ -2,7 +2,7 @@
 
 use tetvis_mesh::TetMesh;
 
-use crate::sorter::Method;
+use crate::sorter::SortMethod;
 use crate::view::Direction;
 
 /// A visibility order.
@@ -32,7 +32,7 @@ pub struct SplitMesh {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SortReport {
     /// The method that produced the order.
-    pub method: Method,
+    pub method: SortMethod,
     /// Whether the order is a correct visibility order by construction: every decision was
     /// exact and every constraint the geometry imposes was honoured.
     pub exact: bool,
@@ -62,7 +62,7 @@ pub struct SortReport {
 impl SortReport {
     /// An empty report for `method`, exact until something says otherwise.
     #[must_use]
-    pub fn new(method: Method) -> Self {
+    pub fn new(method: SortMethod) -> Self {
         Self {
             method,
             exact: true,

@@ -2,10 +2,10 @@
 //!
 //! ```
 //! use tetvis_mesh::delaunay::{samples, triangulate, Options};
-//! use tetvis_sort::{Method, Sorter, View};
+//! use tetvis_sort::{SortMethod, Sorter, View};
 //!
 //! let mesh = triangulate(&samples::uniform(500, 1), &Options::DEFAULT).expect("points").mesh;
-//! let mut sorter = Sorter::new(&mesh, Method::Mpvo).expect("manifold mesh");
+//! let mut sorter = Sorter::new(&mesh, SortMethod::Mpvo).expect("manifold mesh");
 //! let (order, report) = sorter.sort(&View::Perspective { eye: [2.0, 0.5, 0.3] }).expect("view");
 //! assert!(report.exact && report.cycles.is_empty()); // Delaunay meshes are acyclic
 //! assert_eq!(order.cells.len(), mesh.num_cells());
@@ -31,7 +31,7 @@ use crate::{boundary, scc, SortError};
 
 /// The sorting methods.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
-pub enum Method {
+pub enum SortMethod {
     /// Williams' MPVO on the face adjacency, with boundary constraints for non-convex meshes
     /// and cycle resolution by splitting.
     Mpvo,
@@ -43,7 +43,7 @@ pub enum Method {
     Centroid,
 }
 
-impl Method {
+impl SortMethod {
     /// The name used on the command line and in reports.
     #[must_use]
     pub const fn name(self) -> &'static str {
@@ -82,7 +82,7 @@ pub struct Sorter<'m> {
     mesh: &'m TetMesh,
     /// The grid the mesh was made from (lattice order only).
     grid: Option<&'m Grid>,
-    method: Method,
+    method: SortMethod,
     /// The options; change them between sorts as needed.
     pub options: SortOptions,
     faces: Option<Faces>,
@@ -98,9 +98,9 @@ impl<'m> Sorter<'m> {
     /// # Errors
     /// [`SortError::Unsupported`] when the method cannot sort this mesh (non-manifold faces
     /// for MPVO; a tetrahedral mesh for the lattice order, which needs a grid).
-    pub fn new(mesh: &'m TetMesh, method: Method) -> Result<Self, SortError> {
+    pub fn new(mesh: &'m TetMesh, method: SortMethod) -> Result<Self, SortError> {
         let (faces, convex) = match method {
-            Method::Mpvo => {
+            SortMethod::Mpvo => {
                 // Independent passes over the mesh (the convexity test's search is
                 // sequential): side by side.
                 let _ = mesh.adjacency();
@@ -108,7 +108,7 @@ impl<'m> Sorter<'m> {
                     rayon::join(|| Faces::build(mesh), || boundary::is_convex(mesh));
                 (Some(faces?), convex)
             }
-            Method::Lattice => {
+            SortMethod::Lattice => {
                 return Err(SortError::Unsupported(
                     "the lattice order needs a structured grid (Sorter::for_grid), not a \
                      tetrahedral mesh"
@@ -139,7 +139,7 @@ impl<'m> Sorter<'m> {
         Ok(Self {
             mesh: tets,
             grid: Some(grid),
-            method: Method::Lattice,
+            method: SortMethod::Lattice,
             options: SortOptions::default(),
             faces: None,
             sides: Sides::default(),
@@ -156,7 +156,7 @@ impl<'m> Sorter<'m> {
 
     /// The sorting method.
     #[must_use]
-    pub fn method(&self) -> Method {
+    pub fn method(&self) -> SortMethod {
         self.method
     }
 
@@ -205,7 +205,7 @@ impl<'m> Sorter<'m> {
         let mut report = SortReport::new(self.method);
         let mut split = None;
         let cells = match self.method {
-            Method::Mpvo => {
+            SortMethod::Mpvo => {
                 let (mut cells, s) = self.mpvo(view, &mut report)?;
                 split = s;
                 if self.options.direction == Direction::FrontToBack {
@@ -213,7 +213,7 @@ impl<'m> Sorter<'m> {
                 }
                 cells
             }
-            Method::Centroid => {
+            SortMethod::Centroid => {
                 report.caveat(
                     "centroid depth order: approximate, not a visibility order in general \
                      (large cells, non-convex meshes, cycles)",
@@ -221,7 +221,7 @@ impl<'m> Sorter<'m> {
                 let m = self.mesh;
                 centroid_order(m.points(), m.cells(), view, self.options.direction)?
             }
-            Method::Lattice => {
+            SortMethod::Lattice => {
                 let Some(grid) = self.grid else {
                     return Err(SortError::Unsupported(
                         "the lattice order needs a grid".into(),
@@ -234,7 +234,7 @@ impl<'m> Sorter<'m> {
                 report.exact &= o.exact;
                 o.cells
             }
-            Method::Nns => {
+            SortMethod::Nns => {
                 let opts = NnsOptions {
                     direction: self.options.direction,
                     ..NnsOptions::for_cells(self.mesh.num_cells())

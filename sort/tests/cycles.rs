@@ -5,7 +5,7 @@
 
 use tetvis_mesh::{Field, TetMesh};
 use tetvis_sort::verify::{verify_mesh, VerifyOptions};
-use tetvis_sort::{Method, Sorter, View};
+use tetvis_sort::{SortMethod, Sorter, View};
 
 /// Three sticks along lines at 0°, 120° and 240°, 0.5 from the origin; stick k rises from
 /// z = −0.3 where it crosses stick k − 1 to z = +0.3 where it crosses stick k + 1, so each
@@ -73,10 +73,10 @@ fn three_interlocking_cells_are_a_cycle_that_splitting_resolves() {
         let v = verify_mesh(&mesh, &p, &view, &VerifyOptions::default()).expect("valid");
         assert!(!v.ok(), "{p:?} should not be a visibility order");
     }
-    for method in [Method::Mpvo, Method::Nns] {
+    for method in [SortMethod::Mpvo, SortMethod::Nns] {
         let mut s = Sorter::new(&mesh, method).expect("sorter");
         let (order, report) = s.sort(&view).expect("view");
-        if method == Method::Mpvo {
+        if method == SortMethod::Mpvo {
             assert_eq!(report.cycles, vec![3], "{report:?}");
         }
         assert!(report.exact, "{method:?}: {:?}", report.caveats);
@@ -103,7 +103,7 @@ fn three_interlocking_cells_are_a_cycle_that_splitting_resolves() {
         }
     }
     // Without splitting, the cycle is reported and the order is not exact.
-    let mut s = Sorter::new(&mesh, Method::Mpvo).expect("sorter");
+    let mut s = Sorter::new(&mesh, SortMethod::Mpvo).expect("sorter");
     s.options.resolve_cycles = false;
     let (order, report) = s.sort(&view).expect("view");
     assert!(!report.exact && report.cycles == vec![3] && order.split.is_none());

@@ -7,7 +7,7 @@ use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::predicates::Orientation;
 use tetvis_mesh::{CellId, TetMesh};
 use tetvis_sort::verify::{verify_mesh, VerifyOptions};
-use tetvis_sort::{Direction, Method, Sorter, View};
+use tetvis_sort::{Direction, SortMethod, Sorter, View};
 
 fn delaunay(n: usize, seed: u64) -> TetMesh {
     triangulate(&samples::uniform(n, seed), &Options::DEFAULT)
@@ -69,7 +69,7 @@ proptest! {
     #[test]
     fn delaunay_meshes_sort_without_cycles(seed in 0u64..1000, n in 5usize..400, view in view_strategy()) {
         let mesh = delaunay(n, seed);
-        let mut s = Sorter::new(&mesh, Method::Mpvo).expect("manifold");
+        let mut s = Sorter::new(&mesh, SortMethod::Mpvo).expect("manifold");
         prop_assert!(s.is_convex());
         let (order, report) = s.sort(&view).expect("valid view");
         prop_assert!(report.exact, "{:?}", report.caveats);
@@ -86,7 +86,7 @@ proptest! {
         let mesh = triangulate(&pts, &Options::DEFAULT).expect("lattice").mesh;
         let v = mesh.points()[(seed as usize) % mesh.num_points()];
         let view = View::Perspective { eye: v };
-        let mut s = Sorter::new(&mesh, Method::Mpvo).expect("manifold");
+        let mut s = Sorter::new(&mesh, SortMethod::Mpvo).expect("manifold");
         let (order, report) = s.sort(&view).expect("valid view");
         prop_assert!(report.cycles.is_empty());
         faces_honoured(&mesh, &order.cells, &view);
@@ -98,8 +98,8 @@ fn resorting_after_small_moves_is_exact() {
     // A camera circling the mesh in small steps: every re-sort repairs the previous order
     // (or sorts again when that does not pay) and must be as correct as a fresh sort.
     let mesh = delaunay(3000, 7);
-    let mut coherent = Sorter::new(&mesh, Method::Mpvo).expect("manifold");
-    let mut fresh = Sorter::new(&mesh, Method::Mpvo).expect("manifold");
+    let mut coherent = Sorter::new(&mesh, SortMethod::Mpvo).expect("manifold");
+    let mut fresh = Sorter::new(&mesh, SortMethod::Mpvo).expect("manifold");
     let (mut partial, mut repaired) = (0, 0);
     let opts = VerifyOptions {
         rays: 100,
@@ -146,7 +146,7 @@ fn front_to_back_is_the_reverse() {
     let view = View::Perspective {
         eye: [0.2, 0.3, 0.4],
     };
-    let mut s = Sorter::new(&mesh, Method::Mpvo).expect("manifold");
+    let mut s = Sorter::new(&mesh, SortMethod::Mpvo).expect("manifold");
     let (b2f, _) = s.sort(&view).expect("view");
     s.options.direction = Direction::FrontToBack;
     let (f2b, _) = s.sort(&view).expect("view");

@@ -7,7 +7,7 @@ use tetvis_mesh::delaunay::{samples, triangulate, Options};
 use tetvis_mesh::TetMesh;
 use tetvis_sort::occlusion::{occlusion, Occlusion};
 use tetvis_sort::verify::{verify_mesh, VerifyOptions};
-use tetvis_sort::{Method, Sorter, View};
+use tetvis_sort::{SortMethod, Sorter, View};
 
 /// The cells of a Delaunay mesh of `n` random points whose centroid `keep` accepts.
 fn carved(n: usize, seed: u64, keep: impl Fn([f64; 3]) -> bool) -> TetMesh {
@@ -117,7 +117,7 @@ proptest! {
     fn carved_meshes_sort_exactly(kind in 0u8..4, seed in 0u64..500, view in views()) {
         let mesh = carved(130, seed, shape(kind));
         prop_assume!(mesh.num_cells() > 10);
-        let mut s = Sorter::new(&mesh, Method::Mpvo).expect("manifold");
+        let mut s = Sorter::new(&mesh, SortMethod::Mpvo).expect("manifold");
         prop_assert!(!s.is_convex());
         let (order, report) = s.sort(&view).expect("view");
         prop_assert!(report.cycles.is_empty(), "{:?}", report);
@@ -134,8 +134,8 @@ fn centroid_fails_where_mpvo_is_exact() {
     // least one of them (cells across the hole are ordered by centroid, not by occlusion),
     // MPVO's order is right for all.
     let mesh = carved(1500, 11, shape(0));
-    let mut mpvo = Sorter::new(&mesh, Method::Mpvo).expect("manifold");
-    let mut centroid = Sorter::new(&mesh, Method::Centroid).expect("any mesh");
+    let mut mpvo = Sorter::new(&mesh, SortMethod::Mpvo).expect("manifold");
+    let mut centroid = Sorter::new(&mesh, SortMethod::Centroid).expect("any mesh");
     let mut centroid_failures = 0;
     for eye in [
         [0.5, -2.0, 0.9],
@@ -173,7 +173,7 @@ fn two_separate_cells_one_behind_the_other() {
     )
     .expect("valid");
     for (eye, first) in [([0.2, 0.2, 10.0], 1u32), ([0.2, 0.2, -10.0], 0)] {
-        let mut s = Sorter::new(&mesh, Method::Mpvo).expect("manifold");
+        let mut s = Sorter::new(&mesh, SortMethod::Mpvo).expect("manifold");
         let (order, report) = s.sort(&View::Perspective { eye }).expect("view");
         assert_eq!(order.cells[0], first, "{eye:?}");
         assert_eq!(report.boundary_constraints, 1);

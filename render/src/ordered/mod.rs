@@ -21,7 +21,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use tetvis_mesh::TetMesh;
-use tetvis_sort::{Method as SortMethod, Sorter, View};
+use tetvis_sort::{SortMethod, Sorter, View};
 
 use crate::camera::Camera;
 use crate::mapping::Scalar;
