@@ -107,11 +107,15 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     ));
     let sorter = match (&loaded.source_grid, args.method) {
         (Some(grid), MethodArg::Lattice) => Sorter::for_grid(grid, &loaded.mesh),
-        (None, MethodArg::Lattice) => Err(tetvis::sort::SortError::Unsupported(
-            "the lattice method needs a structured grid file (VTK STRUCTURED_POINTS, \
-             RECTILINEAR_GRID or STRUCTURED_GRID, or PLOT3D); use mpvo for unstructured meshes"
-                .into(),
-        )),
+        (None, MethodArg::Lattice) => {
+            return Err(anyhow::anyhow!(
+                "cannot sort this mesh: the lattice method needs a structured grid file (VTK \
+                 STRUCTURED_POINTS, RECTILINEAR_GRID or STRUCTURED_GRID, or PLOT3D); use mpvo \
+                 for unstructured meshes"
+            )
+            .context(format!("{file}: cannot sort"))
+            .into())
+        }
         (_, m) => Sorter::new(&loaded.mesh, m.into()),
     };
     let mut sorter = sorter.with_context(|| format!("{file}: cannot sort"))?;

@@ -33,8 +33,9 @@ const PARALLEL_MIN: usize = 1 << 16;
 /// is the exact reverse. See the module docs for the depth and the tie rule.
 ///
 /// # Errors
-/// [`SortError::Unsupported`] when a cell names a point that does not exist, or there are
-/// more than 2³² cells (an order holds `u32` cell ids).
+/// [`SortError::BadMesh`] when a cell names a point that does not exist,
+/// [`SortError::TooLarge`] when there are more than 2³² cells (an order holds `u32` cell
+/// ids).
 pub fn centroid_order(
     points: &[[f64; 3]],
     cells: &[[u32; 4]],
@@ -42,10 +43,9 @@ pub fn centroid_order(
     direction: Direction,
 ) -> Result<Vec<u32>, SortError> {
     if u32::try_from(cells.len().saturating_sub(1)).is_err() {
-        return Err(SortError::Unsupported(format!(
-            "{} cells: an order holds at most 2^32 cells",
-            cells.len()
-        )));
+        return Err(SortError::TooLarge {
+            reason: format!("{} cells: an order holds at most 2^32 cells", cells.len()),
+        });
     }
     let b = index_bits(cells.len());
     let low = (1u64 << b) - 1;
@@ -82,10 +82,12 @@ pub fn centroid_order(
             .iter()
             .position(|c| c.iter().any(|&v| v as usize >= np))
         {
-            return Err(SortError::Unsupported(format!(
-                "cell {bad} names a point out of range ({np} points): {:?}",
-                cells[bad]
-            )));
+            return Err(SortError::BadMesh {
+                reason: format!(
+                    "cell {bad} names a point out of range ({np} points): {:?}",
+                    cells[bad]
+                ),
+            });
         }
     }
     // Every point exists: the depth is defined for every cell.
@@ -524,7 +526,7 @@ mod tests {
     fn missing_points_are_an_error_and_empty_is_empty() {
         let p = [[0.0; 3]; 3];
         let e = centroid_order(&p, &[[0, 1, 2, 3]], &views()[0], Direction::BackToFront);
-        assert!(matches!(e, Err(SortError::Unsupported(m)) if m.contains("cell 0")));
+        assert!(matches!(e, Err(SortError::BadMesh { reason: m }) if m.contains("cell 0")));
         let e = centroid_order(&p, &[], &views()[0], Direction::BackToFront);
         assert_eq!(e.expect("empty is fine"), Vec::<u32>::new());
     }

@@ -121,11 +121,13 @@ impl Kept {
             });
         };
         if vis.len() != grid.num_points() {
-            return Err(SortError::Unsupported(format!(
-                "the grid's visibility has {} entries for {} points",
-                vis.len(),
-                grid.num_points()
-            )));
+            return Err(SortError::GridMismatch {
+                reason: format!(
+                    "the grid's visibility has {} entries for {} points",
+                    vis.len(),
+                    grid.num_points()
+                ),
+            });
         }
         let cd = grid.cell_dims();
         let mut map = Vec::with_capacity(n);
@@ -382,7 +384,7 @@ fn finish(mut o: LatticeOrder, direction: Direction) -> LatticeOrder {
 /// docs for the construction and its proof.
 ///
 /// # Errors
-/// [`SortError::BadView`] for an unusable view; [`SortError::Unsupported`] when the grid's
+/// [`SortError::BadView`] for an unusable view; [`SortError::GridMismatch`] when the grid's
 /// visibility does not have one entry per point.
 pub fn grid_order(
     grid: &Grid,
@@ -414,7 +416,7 @@ const MAX_TETS_PER_HEX: usize = 6;
 /// (reversed) order, each hexahedron's tetrahedra contiguously.
 ///
 /// # Errors
-/// [`SortError::BadView`] for an unusable view; [`SortError::Unsupported`] when `tets` was
+/// [`SortError::BadView`] for an unusable view; [`SortError::GridMismatch`] when `tets` was
 /// not made from `grid` by `to_tet_mesh` (other points, no parent cells, a parent that is not
 /// a kept cell, more than 6 tetrahedra in a hexahedron, or a tetrahedron with a vertex that
 /// is not a corner of its parent).
@@ -431,31 +433,30 @@ pub fn grid_tet_order(
     if n == 0 {
         return Ok(finish(hexes, direction));
     }
-    let parent = tets.parent_cells().ok_or_else(|| {
-        SortError::Unsupported(
-            "the tetrahedral mesh has no parent cells: it was not made from a grid".into(),
-        )
+    let parent = tets.parent_cells().ok_or_else(|| SortError::GridMismatch {
+        reason: "the tetrahedral mesh has no parent cells: it was not made from a grid".into(),
     })?;
     if parent.len() != n {
-        return Err(SortError::Unsupported(format!(
-            "{} parent ids for {n} tetrahedra",
-            parent.len()
-        )));
+        return Err(SortError::GridMismatch {
+            reason: format!("{} parent ids for {n} tetrahedra", parent.len()),
+        });
     }
     // The tetrahedra of each kept cell, in increasing id: a counting sort by parent.
     let mut start = vec![0usize; kept.count + 1];
     for (t, &p) in parent.iter().enumerate() {
         let Some(s) = start.get_mut(p as usize + 1) else {
-            return Err(SortError::Unsupported(format!(
-                "tetrahedron {t} has parent {p}, but the grid has {} cells",
-                kept.count
-            )));
+            return Err(SortError::GridMismatch {
+                reason: format!(
+                    "tetrahedron {t} has parent {p}, but the grid has {} cells",
+                    kept.count
+                ),
+            });
         };
         *s += 1;
         if *s > MAX_TETS_PER_HEX {
-            return Err(SortError::Unsupported(format!(
-                "cell {p} has more than {MAX_TETS_PER_HEX} tetrahedra"
-            )));
+            return Err(SortError::GridMismatch {
+                reason: format!("cell {p} has more than {MAX_TETS_PER_HEX} tetrahedra"),
+            });
         }
     }
     for h in 0..kept.count {
@@ -538,12 +539,10 @@ fn add_caveat(caveat: &mut Option<String>, c: String) {
 fn same_points(grid: &Grid, tets: &TetMesh) -> Result<(), SortError> {
     let [ni, nj, nk] = grid.dims();
     let pts = tets.points();
-    let differ = || {
-        SortError::Unsupported(
-            "the tetrahedral mesh does not have the grid's points: it was not made from this \
+    let differ = || SortError::GridMismatch {
+        reason: "the tetrahedral mesh does not have the grid's points: it was not made from this \
              grid"
-                .into(),
-        )
+            .into(),
     };
     if pts.len() != grid.num_points() {
         return Err(differ());
@@ -574,9 +573,11 @@ fn check_corners(grid: &Grid, tets: &TetMesh, g: u32, ids: &[u32]) -> Result<(),
     for &t in ids {
         let cell = tets.cells()[t as usize];
         if !cell.iter().all(|v| corner.contains(v)) {
-            return Err(SortError::Unsupported(format!(
-                "tetrahedron {t} {cell:?} has a vertex that is not a corner of its grid cell"
-            )));
+            return Err(SortError::GridMismatch {
+                reason: format!(
+                    "tetrahedron {t} {cell:?} has a vertex that is not a corner of its grid cell"
+                ),
+            });
         }
     }
     Ok(())
@@ -1046,7 +1047,7 @@ mod tests {
         g.visible = Some(vec![true; 3]);
         assert!(matches!(
             from_eye(&g, [0.0; 3]),
-            Err(SortError::Unsupported(_))
+            Err(SortError::GridMismatch { .. })
         ));
     }
 
@@ -1067,7 +1068,7 @@ mod tests {
             },
             Direction::BackToFront,
         );
-        assert!(matches!(e, Err(SortError::BadView(_))));
+        assert!(matches!(e, Err(SortError::BadView { .. })));
     }
 
     #[test]
@@ -1422,13 +1423,13 @@ mod tests {
         };
         assert!(matches!(
             grid_tet_order(&g, &tets, &v, Direction::BackToFront),
-            Err(SortError::Unsupported(_))
+            Err(SortError::GridMismatch { .. })
         ));
         // Same points, but plain tetrahedra without parents.
         let plain = TetMesh::new(g.points(), vec![[0, 1, 3, 7]]).expect("valid");
         assert!(matches!(
             grid_tet_order(&g, &plain, &v, Direction::BackToFront),
-            Err(SortError::Unsupported(_))
+            Err(SortError::GridMismatch { .. })
         ));
         // Blanked: the tetrahedra of the kept cells only.
         let mut b = g.clone();

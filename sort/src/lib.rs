@@ -41,25 +41,87 @@ pub use report::{Order, SortReport};
 pub use sorter::{SortMethod, Sorter};
 pub use view::{Direction, View};
 
-/// Errors of the sorting crate. Each variant's doc says when it occurs.
+/// Errors of the sorting crate. Problems with the caller's input come first; [`Internal`]
+/// marks a state that is a bug of this crate, not of the input. Each variant's doc says when
+/// it occurs; the messages start with the words the command line shows.
+///
+/// [`Internal`]: SortError::Internal
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SortError {
-    /// The view is unusable (not finite, zero direction, out of the predicates' range).
-    #[error("bad view: {0}")]
-    BadView(String),
-    /// The mesh cannot be sorted by the chosen method (for example non-manifold faces for
-    /// MPVO, or a mesh that is not a grid for the lattice order).
-    #[error("cannot sort this mesh: {0}")]
-    Unsupported(String),
-    /// An order given for checking is not a permutation of the cells, or names a cell that
-    /// does not exist.
-    #[error("bad order: {0}")]
-    BadOrder(String),
-    /// Resolving cycles by splitting did not finish within the split limit.
-    #[error("cycles could not be resolved: {0}")]
-    Unresolved(String),
+    /// The view is unusable: a coordinate of the eye or direction is not finite or lies
+    /// outside 0 or [2^-142, 2^201] (where the exact predicates could overflow), or an
+    /// orthographic direction is the zero vector ([`View::validate`]).
+    #[error("bad view: {reason}")]
+    BadView {
+        /// What is wrong with the view.
+        reason: String,
+    },
+    /// MPVO was asked to sort a mesh with faces shared by more than two cells: its face
+    /// graph needs every face to separate at most two cells (the NNS method has no such
+    /// limit).
+    #[error(
+        "cannot sort this mesh: {faces} faces are shared by more than two cells; MPVO needs a \
+         manifold mesh (use the nns method)"
+    )]
+    NonManifold {
+        /// How many faces are shared by more than two cells.
+        faces: usize,
+    },
+    /// The lattice order was asked of a tetrahedral mesh ([`Sorter::new`] with
+    /// [`SortMethod::Lattice`]): it needs the structured grid ([`Sorter::for_grid`]).
+    #[error(
+        "cannot sort this mesh: the lattice order needs a structured grid (Sorter::for_grid), \
+         not a tetrahedral mesh"
+    )]
+    NeedsGrid,
+    /// The grid and what comes with it disagree: the tetrahedral mesh given with a grid was
+    /// not made from it by `Grid::to_tet_mesh` (no parent cells, other points, a tetrahedron
+    /// outside its grid cell or too many in one), or the grid's visibility does not have one
+    /// entry per point.
+    #[error("cannot sort this mesh: {reason}")]
+    GridMismatch {
+        /// What disagrees.
+        reason: String,
+    },
+    /// The mesh itself is unusable: a cell names a point that does not exist, or a
+    /// coordinate is not finite or lies outside 0 or [2^-142, 2^201], where the exact
+    /// predicates hold.
+    #[error("cannot sort this mesh: {reason}")]
+    BadMesh {
+        /// The cell or point at fault and why.
+        reason: String,
+    },
+    /// The input passes a 32-bit limit: an order of more than 2^32 cells, splitting past
+    /// 2^32 − 2 cells or points, or more cells than the verifier's bin tables hold.
+    #[error("cannot sort this mesh: {reason}")]
+    TooLarge {
+        /// Which limit, and the size that passes it.
+        reason: String,
+    },
+    /// An order or a list of cells given to the crate is not what it must be: not a
+    /// permutation of the cells (an entry out of range, a cell repeated or missing), or it
+    /// names a cell that does not exist (or is no longer live in a splitter).
+    #[error("bad order: {reason}")]
+    BadOrder {
+        /// The entry or cell at fault and why.
+        reason: String,
+    },
+    /// Resolving cycles (or overlaps) by splitting did not finish within the split limit
+    /// ([`nns::NnsOptions::max_splits`]).
+    #[error(
+        "cycles could not be resolved: {splits} splits were made (the limit) and cells still \
+         overlap or form cycles"
+    )]
+    Unresolved {
+        /// How many splits were made.
+        splits: usize,
+    },
     /// A mesh-level failure (building the split mesh, fields).
     #[error(transparent)]
     Mesh(#[from] tetvis_mesh::MeshError),
+    /// A state that should not happen whatever the input (a bug of this crate): for
+    /// example a sorter without the face table its method builds.
+    #[error("internal error of the sorter: {0}")]
+    Internal(String),
 }

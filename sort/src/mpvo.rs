@@ -60,16 +60,14 @@ impl Faces {
     /// Builds the table from the mesh's adjacency (built here if the mesh has none yet).
     ///
     /// # Errors
-    /// [`SortError::Unsupported`] when the mesh has non-manifold faces (shared by more than two
+    /// [`SortError::NonManifold`] when the mesh has non-manifold faces (shared by more than two
     /// cells): MPVO needs every face to separate at most two cells.
     pub fn build(mesh: &TetMesh) -> Result<Self, SortError> {
         let adj = mesh.adjacency();
         if !adj.non_manifold_faces().is_empty() {
-            return Err(SortError::Unsupported(format!(
-                "{} faces are shared by more than two cells; MPVO needs a manifold mesh (use \
-                 the nns method)",
-                adj.non_manifold_faces().len()
-            )));
+            return Err(SortError::NonManifold {
+                faces: adj.non_manifold_faces().len(),
+            });
         }
         let nb0 = adj.as_slice();
         let n = mesh.num_cells();

@@ -829,10 +829,9 @@ impl Nns<'_, '_> {
     /// `Ok(false)` when the splitter did not cut it.
     fn split_item(&mut self, t: usize, plane: Plane) -> Result<bool, SortError> {
         if self.splits >= self.max_splits {
-            return Err(SortError::Unresolved(format!(
-                "{} splits were made (the limit) and cells still overlap or form cycles",
-                self.splits
-            )));
+            return Err(SortError::Unresolved {
+                splits: self.splits,
+            });
         }
         let id = self.items[t].id;
         let (neg, pos) = self.sp.split_toward(id, plane, Orientation::Positive)?;
@@ -1057,10 +1056,12 @@ fn check_coordinates(x: &[[f64; 3]; 4], id: u32) -> Result<(), SortError> {
     for p in x {
         for &c in p {
             if !c.is_finite() || (c != 0.0 && !(lo..=hi).contains(&c.abs())) {
-                return Err(SortError::Unsupported(format!(
-                    "cell {id} has the coordinate {c}, not finite or outside 0 or \
-                     [2^-142, 2^201] where exact predicates hold"
-                )));
+                return Err(SortError::BadMesh {
+                    reason: format!(
+                        "cell {id} has the coordinate {c}, not finite or outside 0 or \
+                         [2^-142, 2^201] where exact predicates hold"
+                    ),
+                });
             }
         }
     }
@@ -1073,7 +1074,7 @@ fn check_coordinates(x: &[[f64; 3]; 4], id: u32) -> Result<(), SortError> {
 ///
 /// # Errors
 /// [`SortError::BadView`] for an unusable view, [`SortError::BadOrder`] when an id is not
-/// live or repeats, [`SortError::Unsupported`] for coordinates outside the predicates' range,
+/// live or repeats, [`SortError::BadMesh`] for coordinates outside the predicates' range,
 /// [`SortError::Unresolved`] past [`NnsOptions::max_splits`] splits.
 pub fn nns(
     splitter: &mut Splitter,
@@ -1085,12 +1086,14 @@ pub fn nns(
     let mut seen = HashSet::with_capacity(ids.len());
     for &id in ids {
         if !splitter.is_live(id) {
-            return Err(SortError::BadOrder(format!(
-                "cell {id} is not a live cell of the splitter"
-            )));
+            return Err(SortError::BadOrder {
+                reason: format!("cell {id} is not a live cell of the splitter"),
+            });
         }
         if !seen.insert(id) {
-            return Err(SortError::BadOrder(format!("cell {id} is given twice")));
+            return Err(SortError::BadOrder {
+                reason: format!("cell {id} is given twice"),
+            });
         }
         check_coordinates(&splitter.cell(id), id)?;
     }
@@ -1369,7 +1372,7 @@ mod tests {
         };
         assert!(matches!(
             nns_mesh(&m, &view, &opts),
-            Err(SortError::Unresolved(_))
+            Err(SortError::Unresolved { .. })
         ));
     }
 
@@ -1383,18 +1386,18 @@ mod tests {
         let o = NnsOptions::default();
         assert!(matches!(
             nns(&mut sp, &[0, 1, 0], &view, &o),
-            Err(SortError::BadOrder(_))
+            Err(SortError::BadOrder { .. })
         ));
         assert!(matches!(
             nns(&mut sp, &[7], &view, &o),
-            Err(SortError::BadOrder(_))
+            Err(SortError::BadOrder { .. })
         ));
         let bad = View::Orthographic {
             direction: [0.0; 3],
         };
         assert!(matches!(
             nns(&mut sp, &[0], &bad, &o),
-            Err(SortError::BadView(_))
+            Err(SortError::BadView { .. })
         ));
         let r = nns(&mut sp, &[], &view, &o).expect("empty");
         assert!(r.order.is_empty());

@@ -96,8 +96,8 @@ impl<'m> Sorter<'m> {
     /// mesh's adjacency if it has none) and decides, exactly, whether the mesh is convex.
     ///
     /// # Errors
-    /// [`SortError::Unsupported`] when the method cannot sort this mesh (non-manifold faces
-    /// for MPVO; a tetrahedral mesh for the lattice order, which needs a grid).
+    /// [`SortError::NonManifold`] for MPVO on a mesh with non-manifold faces;
+    /// [`SortError::NeedsGrid`] for the lattice order, which needs a grid.
     pub fn new(mesh: &'m TetMesh, method: SortMethod) -> Result<Self, SortError> {
         let (faces, convex) = match method {
             SortMethod::Mpvo => {
@@ -108,13 +108,7 @@ impl<'m> Sorter<'m> {
                     rayon::join(|| Faces::build(mesh), || boundary::is_convex(mesh));
                 (Some(faces?), convex)
             }
-            SortMethod::Lattice => {
-                return Err(SortError::Unsupported(
-                    "the lattice order needs a structured grid (Sorter::for_grid), not a \
-                     tetrahedral mesh"
-                        .into(),
-                ))
-            }
+            SortMethod::Lattice => return Err(SortError::NeedsGrid),
             _ => (None, false),
         };
         Ok(Self {
@@ -223,9 +217,7 @@ impl<'m> Sorter<'m> {
             }
             SortMethod::Lattice => {
                 let Some(grid) = self.grid else {
-                    return Err(SortError::Unsupported(
-                        "the lattice order needs a grid".into(),
-                    ));
+                    return Err(SortError::Internal("the lattice order needs a grid".into()));
                 };
                 let o = grid_tet_order(grid, self.mesh, view, self.options.direction)?;
                 if let Some(c) = o.caveat {
@@ -275,7 +267,7 @@ impl<'m> Sorter<'m> {
     ) -> Result<(Vec<u32>, Option<SplitMesh>), SortError> {
         let mesh = self.mesh;
         let Some(faces) = self.faces.as_ref() else {
-            return Err(SortError::Unsupported("no face table".into()));
+            return Err(SortError::Internal("no face table".into()));
         };
         let t = Instant::now();
         self.sides.update(mesh, view);
@@ -390,7 +382,7 @@ impl<'m> Sorter<'m> {
     ) -> Result<Option<SplitMesh>, SortError> {
         let mesh = self.mesh;
         let Some(faces) = self.faces.as_ref() else {
-            return Err(SortError::Unsupported("no face table".into()));
+            return Err(SortError::Internal("no face table".into()));
         };
         let mut done = vec![false; mesh.num_cells()];
         for &c in order.iter() {

@@ -422,7 +422,7 @@ impl<'m> Splitter<'m> {
     /// placed in the closed cell, on either side of the plane.
     ///
     /// # Errors
-    /// [`SortError::BadOrder`] when `id` is not live, [`SortError::Unsupported`] past 2³² − 2
+    /// [`SortError::BadOrder`] when `id` is not live, [`SortError::TooLarge`] past 2³² − 2
     /// ids or points.
     pub fn split(&mut self, id: u32, plane: Plane) -> Result<(Vec<u32>, Vec<u32>), SortError> {
         self.split_toward(id, plane, Orientation::Zero)
@@ -442,10 +442,12 @@ impl<'m> Splitter<'m> {
         keep: Orientation,
     ) -> Result<(Vec<u32>, Vec<u32>), SortError> {
         if !self.is_live(id) {
-            return Err(SortError::BadOrder(format!(
-                "cell {id} is not a live cell or piece (of {} ids)",
-                self.num_ids()
-            )));
+            return Err(SortError::BadOrder {
+                reason: format!(
+                    "cell {id} is not a live cell or piece (of {} ids)",
+                    self.num_ids()
+                ),
+            });
         }
         let verts = self.vertices(id);
         let x = self.cell(id);
@@ -463,9 +465,9 @@ impl<'m> Splitter<'m> {
             });
         };
         if self.num_ids() + 6 >= u32::MAX as usize || self.num_points() + 4 >= u32::MAX as usize {
-            return Err(SortError::Unsupported(
-                "splitting would pass 2^32 - 2 cells or points".into(),
-            ));
+            return Err(SortError::TooLarge {
+                reason: "splitting would pass 2^32 - 2 cells or points".into(),
+            });
         }
         let v = perm.map(|i| verts[i]);
         let sv = perm.map(|i| s[i]);
@@ -997,11 +999,11 @@ mod tests {
         assert_eq!((a.len(), b.len()), (3, 1));
         assert!(matches!(
             s.split(0, horizontal(0.2)),
-            Err(SortError::BadOrder(_))
+            Err(SortError::BadOrder { .. })
         ));
         assert!(matches!(
             s.split(99, horizontal(0.2)),
-            Err(SortError::BadOrder(_))
+            Err(SortError::BadOrder { .. })
         ));
         assert_eq!(s.splits(), 1);
         assert_eq!(s.cell(0), corner());

@@ -43,22 +43,24 @@ impl View {
             Self::Orthographic { direction } => ("direction", direction),
         };
         if v.iter().any(|x| !x.is_finite()) {
-            return Err(SortError::BadView(format!(
-                "the {what} {v:?} is not finite"
-            )));
+            return Err(SortError::BadView {
+                reason: format!("the {what} {v:?} is not finite"),
+            });
         }
         let lo = 2f64.powi(-142);
         let hi = 2f64.powi(201);
         if v.iter().any(|&x| x != 0.0 && !(lo..=hi).contains(&x.abs())) {
-            return Err(SortError::BadView(format!(
-                "the {what} {v:?} has a coordinate outside 0 or [2^-142, 2^201], where exact \
-                 predicates could overflow"
-            )));
+            return Err(SortError::BadView {
+                reason: format!(
+                    "the {what} {v:?} has a coordinate outside 0 or [2^-142, 2^201], where \
+                     exact predicates could overflow"
+                ),
+            });
         }
         if matches!(self, Self::Orthographic { .. }) && v.iter().all(|&x| x == 0.0) {
-            return Err(SortError::BadView(
-                "the direction is the zero vector".into(),
-            ));
+            return Err(SortError::BadView {
+                reason: "the direction is the zero vector".into(),
+            });
         }
         Ok(())
     }
@@ -154,12 +156,12 @@ mod tests {
             direction: [0.0; 3],
         }
         .validate();
-        assert!(matches!(e, Err(SortError::BadView(m)) if m.contains("zero")));
+        assert!(matches!(e, Err(SortError::BadView { reason: m }) if m.contains("zero")));
         let e = View::Perspective {
             eye: [f64::NAN, 0.0, 0.0],
         }
         .validate();
-        assert!(matches!(e, Err(SortError::BadView(m)) if m.contains("not finite")));
+        assert!(matches!(e, Err(SortError::BadView { reason: m }) if m.contains("not finite")));
         assert!(View::Perspective {
             eye: [1e300, 0.0, 0.0]
         }

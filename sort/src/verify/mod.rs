@@ -204,9 +204,9 @@ impl Verification {
 /// # Errors
 /// [`SortError::BadOrder`] when `order` is not a permutation of the cells (naming the
 /// missing, repeated or out-of-range index), [`SortError::BadView`] for a bad view,
-/// [`SortError::Mesh`] when a cell names a missing point, and [`SortError::Unsupported`]
-/// for a point outside the range of the exact predicates (checked for every point, used or
-/// not) or more than [`MAX_CELLS`] cells.
+/// [`SortError::Mesh`] when a cell names a missing point, [`SortError::BadMesh`] for a point
+/// outside the range of the exact predicates (checked for every point, used or not), and
+/// [`SortError::TooLarge`] for more than [`MAX_CELLS`] cells.
 pub fn verify(
     points: &[[f64; 3]],
     cells: &[[u32; 4]],
@@ -266,14 +266,17 @@ fn check_inputs(
     view: &View,
 ) -> Result<(), SortError> {
     if cells.len() > MAX_CELLS {
-        return Err(SortError::Unsupported(format!(
-            "{} cells are more than the verifier's 32-bit bin tables hold ({MAX_CELLS})",
-            cells.len()
-        )));
+        return Err(SortError::TooLarge {
+            reason: format!(
+                "{} cells are more than the verifier's 32-bit bin tables hold ({MAX_CELLS})",
+                cells.len()
+            ),
+        });
     }
     view.validate()?;
-    tetvis_mesh::delaunay::validate_points(points)
-        .map_err(|e| SortError::Unsupported(e.to_string()))?;
+    tetvis_mesh::delaunay::validate_points(points).map_err(|e| SortError::BadMesh {
+        reason: e.to_string(),
+    })?;
     check_permutation(order, cells.len())
 }
 
@@ -282,23 +285,27 @@ fn check_permutation(order: &[u32], n: usize) -> Result<(), SortError> {
     let mut at = vec![u32::MAX; n];
     for (k, &c) in order.iter().enumerate() {
         let Some(slot) = at.get_mut(c as usize) else {
-            return Err(SortError::BadOrder(format!(
-                "entry {k} of the order is cell {c}, but there are {n} cells"
-            )));
+            return Err(SortError::BadOrder {
+                reason: format!("entry {k} of the order is cell {c}, but there are {n} cells"),
+            });
         };
         if *slot != u32::MAX {
-            return Err(SortError::BadOrder(format!(
-                "cell {c} appears twice in the order, at entries {} and {k}",
-                *slot
-            )));
+            return Err(SortError::BadOrder {
+                reason: format!(
+                    "cell {c} appears twice in the order, at entries {} and {k}",
+                    *slot
+                ),
+            });
         }
         *slot = k as u32;
     }
     if let Some(c) = at.iter().position(|&k| k == u32::MAX) {
-        return Err(SortError::BadOrder(format!(
-            "cell {c} is missing from the order ({} entries for {n} cells)",
-            order.len()
-        )));
+        return Err(SortError::BadOrder {
+            reason: format!(
+                "cell {c} is missing from the order ({} entries for {n} cells)",
+                order.len()
+            ),
+        });
     }
     Ok(())
 }

@@ -127,22 +127,24 @@ fn bad_orders_are_named() {
     let mut order: Vec<u32> = (0..n).collect();
     order[3] = 1;
     let e = verify_mesh(&mesh, &order, &v, &o);
-    assert!(matches!(e, Err(SortError::BadOrder(m)) if m.contains("cell 1 appears twice")));
+    assert!(
+        matches!(e, Err(SortError::BadOrder { reason: m }) if m.contains("cell 1 appears twice"))
+    );
     order[3] = n + 5;
     let e = verify_mesh(&mesh, &order, &v, &o);
     assert!(
-        matches!(e, Err(SortError::BadOrder(m)) if m.contains("out") || m.contains("but there are"))
+        matches!(e, Err(SortError::BadOrder { reason: m }) if m.contains("out") || m.contains("but there are"))
     );
     let e = verify_mesh(&mesh, &order[..order.len() - 1], &v, &o);
-    assert!(matches!(e, Err(SortError::BadOrder(_))));
+    assert!(matches!(e, Err(SortError::BadOrder { .. })));
     let order: Vec<u32> = (1..n).collect();
     let e = verify_mesh(&mesh, &order, &v, &o);
-    assert!(matches!(e, Err(SortError::BadOrder(m)) if m.contains("cell 0 is missing")));
+    assert!(matches!(e, Err(SortError::BadOrder { reason: m }) if m.contains("cell 0 is missing")));
     let bad_view = ortho([0.0; 3]);
     let order: Vec<u32> = (0..n).collect();
     assert!(matches!(
         verify_mesh(&mesh, &order, &bad_view, &o),
-        Err(SortError::BadView(_))
+        Err(SortError::BadView { .. })
     ));
     let e = verify(&[[0.0; 3]; 3], &[[0, 1, 2, 3]], &[0], &v, &o);
     assert!(matches!(e, Err(SortError::Mesh(_))));
