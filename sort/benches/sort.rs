@@ -17,7 +17,7 @@ use tetvis_sort::{SortMethod, Sorter, View};
 
 /// The eye of the peers' fixed camera, turned by `deg` about the y axis.
 fn eye(b: &tetvis_mesh::Bounds, deg: f64) -> [f64; 3] {
-    tetvis_sort::view::peer_camera_eye(b, deg)
+    tetvis_sort::peer_camera_eye(b, deg)
 }
 
 fn meshes() -> Vec<(String, TetMesh)> {

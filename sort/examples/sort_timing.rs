@@ -19,7 +19,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// The eye of the peers' fixed camera, turned by `deg` about the y axis.
 fn eye(b: &tetvis_mesh::Bounds, deg: f64) -> [f64; 3] {
-    tetvis_sort::view::peer_camera_eye(b, deg)
+    tetvis_sort::peer_camera_eye(b, deg)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -386,6 +386,14 @@ fn finish(mut o: LatticeOrder, direction: Direction) -> LatticeOrder {
 /// # Errors
 /// [`SortError::BadView`] for an unusable view; [`SortError::GridMismatch`] when the grid's
 /// visibility does not have one entry per point.
+#[cfg_attr(
+    not(test),
+    expect(
+        dead_code,
+        reason = "the exact order of the hexahedra themselves: the sorter orders the tetrahedra \
+                  (grid_tet_order); kept, and tested, as the construction that one refines"
+    )
+)]
 pub fn grid_order(
     grid: &Grid,
     view: &View,
@@ -671,8 +679,18 @@ fn local_order(tets: &TetMesh, ids: &[u32], view: &View) -> Local {
 ///
 /// Dropping a tree is iterative, so a tree of any depth can be dropped; because of that
 /// `Drop`, a `Node`'s children cannot be moved out by a pattern (match on a reference).
+///
+/// Crate-private and used by the tests only: nothing in tetvis builds octrees yet. It stays
+/// as the tested form of the octree rule in the module docs, for the renderers to come.
 #[derive(Debug)]
-pub enum Octree {
+#[cfg_attr(
+    not(test),
+    expect(
+        dead_code,
+        reason = "tested, not yet used outside the tests (see the doc)"
+    )
+)]
+pub(crate) enum Octree {
     /// A leaf holding the caller's index.
     Leaf(u32),
     /// An empty region: nothing to draw.
@@ -686,6 +704,13 @@ pub enum Octree {
     },
 }
 
+#[cfg_attr(
+    not(test),
+    expect(
+        dead_code,
+        reason = "tested, not yet used outside the tests (see Octree)"
+    )
+)]
 impl Octree {
     /// An inner node.
     #[must_use]
@@ -748,7 +773,14 @@ fn child_order(c: &[f64; 3], view: &View) -> [usize; 8] {
 /// The order is a visibility order when each node's children tile it (the centre lies in the
 /// node's box): see the module docs.
 #[must_use]
-pub fn octree_order(root: &Octree, view: &View, direction: Direction) -> Vec<u32> {
+#[cfg_attr(
+    not(test),
+    expect(
+        dead_code,
+        reason = "tested, not yet used outside the tests (see Octree)"
+    )
+)]
+pub(crate) fn octree_order(root: &Octree, view: &View, direction: Direction) -> Vec<u32> {
     let mut out = Vec::new();
     let mut stack = vec![root];
     while let Some(n) = stack.pop() {

@@ -7,39 +7,50 @@
 //! viewer on" goes through the exact predicates of `tetvis_mesh::predicates`
 //! ([`View::side`]), so an order reported as exact is exact for the input coordinates.
 //!
+//! The types you will meet first: [`Sorter`] (built once per mesh, then
+//! [`Sorter::sort`] for each [`View`]), [`SortMethod`], [`SortOptions`], and what a sort
+//! returns, [`Order`] (with a [`SplitMesh`] when cells were split) and [`SortReport`];
+//! [`verify::verify`] checks any order exactly; [`SortError`] says why a sort failed.
+//!
 //! | module | holds |
 //! |---|---|
-//! | [`view`] | [`View`] (perspective eye or orthographic direction) and [`Direction`] |
+//! | `view` | [`View`] (perspective eye or orthographic direction) and [`Direction`] |
 //! | [`occlusion`] | the exact pairwise relation of two tetrahedra for a view |
 //! | [`mpvo`] | Williams' face DAG and its topological sort (Kahn), with cycle detection |
-//! | [`coherent`] | re-sorting after a camera move by repairing the previous order |
-//! | [`scc`] | strongly connected components (Tarjan) of the cells Kahn could not order |
+//! | `coherent` | re-sorting after a camera move by repairing the previous order |
+//! | `scc` | strongly connected components (Tarjan) of the cells Kahn could not order |
 //! | [`boundary`] | the extra constraints between boundary faces of non-convex meshes |
-//! | [`split`] | cutting cells with planes, re-tetrahedralising, carrying fields |
-//! | [`nns`] | Newell–Newell–Sancha with cell splitting, for cells without adjacency |
-//! | [`lattice`] | orders of grids from the viewpoint, and of octrees |
-//! | [`centroid`] | the approximate centroid-depth sort (VTK's default), as a baseline |
-//! | [`sorter`] | [`Sorter`]: per-mesh state, method choice, re-sorting for a new view |
+//! | `split` | cutting cells with planes, re-tetrahedralising, carrying fields |
+//! | `nns` | Newell–Newell–Sancha with cell splitting, for cells without adjacency |
+//! | `lattice` | orders of grids from the viewpoint, and of octrees |
+//! | `centroid` | the approximate centroid-depth sort (VTK's default), as a baseline |
+//! | `sorter` | [`Sorter`]: per-mesh state, method choice, re-sorting for a new view |
 //! | [`verify`] | exact checking of any order ([`verify::verify`]) |
-//! | [`report`] | [`Order`] and [`SortReport`] |
+//! | `report` | [`Order`], [`SplitMesh`] and [`SortReport`] |
+//!
+//! The modules without a link are private: their main types are re-exported here. The
+//! public ones are building blocks that other crates and the benchmarks use on their own
+//! ([`boundary::is_convex`], [`occlusion::occlusion`], the face pass of [`mpvo`]).
+
+#![deny(rustdoc::broken_intra_doc_links)]
 
 pub mod boundary;
-pub mod centroid;
-pub mod coherent;
-pub mod lattice;
+mod centroid;
+mod coherent;
+mod lattice;
 pub mod mpvo;
-pub mod nns;
+mod nns;
 pub mod occlusion;
-pub mod report;
-pub mod scc;
-pub mod sorter;
-pub mod split;
+mod report;
+mod scc;
+mod sorter;
+mod split;
 pub mod verify;
-pub mod view;
+mod view;
 
-pub use report::{Order, SortReport};
-pub use sorter::{SortMethod, Sorter};
-pub use view::{Direction, View};
+pub use report::{Order, SortReport, SplitMesh};
+pub use sorter::{SortMethod, SortOptions, Sorter};
+pub use view::{peer_camera_eye, Direction, View};
 
 /// Errors of the sorting crate. Problems with the caller's input come first; [`Internal`]
 /// marks a state that is a bug of this crate, not of the input. Each variant's doc says when
@@ -108,7 +119,7 @@ pub enum SortError {
         reason: String,
     },
     /// Resolving cycles (or overlaps) by splitting did not finish within the split limit
-    /// ([`nns::NnsOptions::max_splits`]).
+    /// (a split budget proportional to the number of cells).
     #[error(
         "cycles could not be resolved: {splits} splits were made (the limit) and cells still \
          overlap or form cycles"

@@ -10,7 +10,7 @@
 //! - `twin` (1): for each face of c, 2 bits: the local index of the same face in the
 //!   neighbour, so the neighbour's bit is found without a search. Built once per mesh.
 //! - `slots` (4): per face of c, only where c < neighbour (each face once): the viewer's side
-//!   and a *safe distance* code ([`code`]) — how far the eye (or the unit direction) may move
+//!   and a *safe distance* code (`code`) — how far the eye (or the unit direction) may move
 //!   from the reference view before that side can change. A re-sort re-evaluates only the
 //!   faces whose safe distance is below the move.
 //! - `mask` (1): per cell, bits 0..4 "viewer strictly outside face i" (out-edges), bits 4..8

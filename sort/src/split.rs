@@ -263,6 +263,13 @@ impl<'m> Splitter<'m> {
 
     /// The input mesh.
     #[must_use]
+    #[cfg_attr(
+        not(test),
+        expect(
+            dead_code,
+            reason = "part of the splitter's interface; only the tests call it"
+        )
+    )]
     pub fn mesh(&self) -> &'m TetMesh {
         self.mesh
     }
@@ -351,6 +358,10 @@ impl<'m> Splitter<'m> {
     /// # Panics
     /// If `id >= num_ids()`.
     #[must_use]
+    #[cfg_attr(
+        not(test),
+        expect(dead_code, reason = "a piece's lineage; only the tests call it")
+    )]
     pub fn cut_from(&self, id: u32) -> Option<u32> {
         let n = self.mesh.num_cells();
         let i = id as usize;
@@ -388,6 +399,13 @@ impl<'m> Splitter<'m> {
     /// # Panics
     /// If `v >= num_points()`.
     #[must_use]
+    #[cfg_attr(
+        not(test),
+        expect(
+            dead_code,
+            reason = "part of the splitter's interface; only the tests call it"
+        )
+    )]
     pub fn side(&self, v: u32, plane: &Plane) -> Orientation {
         self.side_with(v, plane, self.plane_ids.get(&plane_key(plane)).copied())
     }
@@ -424,6 +442,13 @@ impl<'m> Splitter<'m> {
     /// # Errors
     /// [`SortError::BadOrder`] when `id` is not live, [`SortError::TooLarge`] past 2³² − 2
     /// ids or points.
+    #[cfg_attr(
+        not(test),
+        expect(
+            dead_code,
+            reason = "NNS keeps chosen sides (split_toward); only the tests call it"
+        )
+    )]
     pub fn split(&mut self, id: u32, plane: Plane) -> Result<(Vec<u32>, Vec<u32>), SortError> {
         self.split_toward(id, plane, Orientation::Zero)
     }
