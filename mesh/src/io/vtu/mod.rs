@@ -19,8 +19,8 @@
 //! [`write()`] writes one piece, appended raw binary with zlib-compressed blocks of 32 768 bytes
 //! (`header_type="UInt64"`): Float64 points, Int64 connectivity and offsets, UInt8 types and
 //! every point and cell field as Float32 with its `NumberOfComponents`. With
-//! [`WriteOptions::ascii`] it writes `format="ascii"` instead, with numbers that read back
-//! bit-exactly.
+//! [`WriteOptions::ascii`](crate::io::WriteOptions::ascii) it writes `format="ascii"`
+//! instead, with numbers that read back bit-exactly.
 //!
 //! # Layout
 //! `parse` reads the XML structure (the `<VTKFile>` attributes, pieces and `<DataArray>`
