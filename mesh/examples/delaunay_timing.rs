@@ -1,5 +1,5 @@
 //! Times `delaunay::triangulate` on a point file (`.bin`: u64 N then N×3 f64 little-endian,
-//! as ../shared/peers/delaunay/gen_points.py writes) or on N uniform random points.
+//! as the peers' point generator writes) or on N uniform random points.
 //!
 //! `cargo run --release -p tetvis-mesh --example delaunay_timing -- [FILE.bin | N] [THREADS]`
 

@@ -368,11 +368,12 @@ fn same_cells_at_any_thread_count() {
     }
 }
 
-/// The peers' point sets (`../shared/peers/delaunay/gen_points.py`, numpy's seeded
-/// generator, as `.bin`: u64 N then N×3 f64): the cell counts of CGAL, TetGen and geogram
-/// in REFERENCES §9.9, and an exact check. Heavy: `cargo test --release -- --ignored`, with
-/// `TETVIS_PEERS` pointing at a copy of the peers folder where `gen_points.py` ran
-/// (default `~/tetvis-peers`).
+/// The peers' point sets (uniform random points in the unit cube from numpy's `default_rng(12345)`,
+/// and the 50³ lattice with and without duplicates, as `.bin`: u64 N then N×3 f64): the cell counts
+/// that CGAL 6.0.1 (`Delaunay_triangulation_3`), TetGen 1.5 and geogram 1.9.9 give for them (the
+/// table below), and an exact check. Heavy: `cargo test --release -- --ignored`, with
+/// `TETVIS_PEERS` pointing at a copy of the peers folder where `gen_points.py` ran (default
+/// `~/tetvis-peers`).
 #[test]
 #[ignore = "needs the peers' generated point sets; 1M points"]
 fn peer_point_sets_match_the_exact_codes() {

@@ -1,8 +1,9 @@
 //! [`Camera`]: perspective and orthographic views, pixel-centre rays, automatic framing.
 //!
 //! Pixels are square. Pixel (column i, row j), counted from the top-left, looks through its
-//! centre. Every ray is defined by two exactly stored points (REFERENCES §2.1), so that the
-//! exact predicates of the ray caster see the same ray in every cell:
+//! centre. Every ray is defined by two exactly stored points, so that its Plücker side test
+//! against an edge is one exact `orient3d` of stored points and the exact predicates of the
+//! ray caster see the same ray in every cell:
 //! - perspective: the eye and the pixel centre on the image plane one unit in front of it;
 //! - orthographic: the pixel centre on the plane through the eye perpendicular to the view
 //!   direction, and that point plus the unit view direction (rounded once). Rays start on
@@ -28,7 +29,7 @@ pub enum Projection {
 }
 
 /// The view direction [`Camera::auto`] looks along (from the eye towards the centre it is
-/// the negation of this): the fixed camera of `../shared/peers/vtk_render.py`.
+/// the negation of this): the fixed camera of the VTK comparisons (`scripts/`).
 pub const AUTO_VIEW_FROM: [f64; 3] = [0.35, -0.55, 1.0];
 
 /// A camera with its image size. Build it with [`Camera::new`] or [`Camera::auto`].

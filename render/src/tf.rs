@@ -1,8 +1,8 @@
 //! Piecewise-linear functions of one scalar ([`Pwl`]) and the optical [`Material`] they make.
 //!
 //! Every transfer function in tetvis is piecewise linear in its scalar, so that the segment
-//! integrals of [`crate::optics`] can split a segment at the control points and integrate
-//! each piece exactly (REFERENCES §1.4). The control points are kept exactly as given; they
+//! integrals of [`crate::optics`] can split a segment at the control points and integrate each
+//! piece exactly (Williams, Max, Stein 1998). The control points are kept exactly as given; they
 //! are never resampled.
 
 use crate::RenderError;

@@ -1,4 +1,7 @@
-//! Projected tetrahedra against the exact ray caster (REFERENCES §3.3, §11.2 cases 3 and 9).
+//! Projected tetrahedra against the exact ray caster: under orthographic projection with a
+//! linear density, ρ_f, ρ_b and the thickness are linear over each PT triangle, so
+//! interpolating ρ̄ and the thickness separately and forming exp(−τρ̄l) per pixel is exact
+//! (on a globally linear density and on single tetrahedra, degenerate classes included).
 //!
 //! Both renderers compute in f64 and round each pixel once to f32, so "equal up to
 //! round-off" is measured as a difference of at most an ulp or two of f32 (≈ 1.2e-7 for

@@ -1,4 +1,6 @@
-//! The exact ray caster against independent integrations (REFERENCES §11.2 cases 1–3, 15).
+//! The exact ray caster against independent integrations: the constant-density ball (chord
+//! 2√(R² − d²)), a globally linear density on any tetrahedralised box (identical
+//! up to round-off for every mesh), and the convergence order of even sampling.
 //!
 //! The oracle clips each pixel's ray against every cell separately (no adjacency, no
 //! boundary lists, no predicates) and adds up the optical depth of a single material, whose

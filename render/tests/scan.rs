@@ -1,5 +1,7 @@
 //! Scan conversion (`Method::ScanConvert`) against the exact ray caster and closed forms
-//! (REFERENCES §4, §11.2 cases 3 and 10).
+//! (Max, Hanrahan, Crawfis, *Area and volume coherence for efficient visualization of 3D
+//! scalar functions*, Computer Graphics 24(5), 1990): a globally linear density, and the
+//! contour x + y + z = c coloured by g = x − y, exactly linear on it.
 
 use tetvis_mesh::delaunay::{samples, triangulate, Options};
 use tetvis_mesh::{CellId, Field, Grid, GridGeometry, TetMesh};

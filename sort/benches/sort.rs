@@ -1,6 +1,6 @@
-//! Sorting benchmarks (criterion) on the 1M-tet peer meshes, with the camera of
-//! ../shared/peers/vtk_render.py, so that the figures compare with VTK's
-//! `vtkCellCenterDepthSort` as `vtk_sort.py` measures it.
+//! Sorting benchmarks (criterion) on the 1M-tet peer meshes, with the fixed camera of the
+//! VTK comparisons ([`tetvis_sort::peer_camera_eye`]), so that the figures compare with
+//! VTK's `vtkCellCenterDepthSort` as the peers' `vtk_sort.py` measures it.
 //!
 //! `TETVIS_PEERS=~/tetvis-peers cargo bench -p tetvis-sort` (the meshes are
 //! `$TETVIS_PEERS/.data/meshes/{ball,torus,boxhole}_1m.vtu`, made by the peers'

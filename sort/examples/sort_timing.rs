@@ -1,4 +1,4 @@
-//! Times `Sorter` on a mesh file with the fixed camera of ../shared/peers/vtk_render.py
+//! Times `Sorter` on a mesh file with the fixed camera of the VTK comparisons
 //! (direction (0.35, −0.55, 1) from the bounding box's centre, 30° view angle, bounding
 //! sphere fitted), as `vtk_sort.py` does for VTK. Prints one JSON line.
 //!

@@ -4,9 +4,12 @@
 //! under perspective (better than VTK, which projects every centroid onto the one direction
 //! from the camera to the focal point, and so is wrong for off-axis cells under a wide field
 //! of view), or the coordinate along the direction under orthographic viewing. Cells are then
-//! sorted by that depth. This is **not** a visibility order in general (REFERENCES §5.9 lists
-//! how it fails: large cells beside small ones, non-convex meshes, cycles); it exists to be
-//! compared against, and as the fast fallback.
+//! sorted by that depth. This is **not** a visibility order in general: it fails beside a
+//! large cell (a long thin tetrahedron along the view direction has its centroid far back,
+//! behind a small neighbour that it hides), across the gaps of non-convex meshes, and on
+//! cycles, where no order exists; VTK's `vtkVisibilitySort` documents that its subclasses
+//! "are not required to give an absolutely correct sorting". It exists to be compared
+//! against, and as the fast fallback.
 //!
 //! # Determinism
 //! The order is a total order on (depth, cell index): front to back is increasing depth with

@@ -1,5 +1,8 @@
 //! Visibility orders of structured grids and octrees from the viewpoint alone
-//! (`SortMethod::Lattice`, REFERENCES §5.8): no face graph, no sort of depths.
+//! (`SortMethod::Lattice`): no face graph, no sort of depths. Slices are traversed by the
+//! side of the eye, as in Frieder, Gordon, Reynolds, *Back-to-front display of
+//! voxel-based objects*, IEEE CG&A 5(1), 1985, and split into blocks around the eye under
+//! perspective; octrees order the children of each node the same way.
 //!
 //! # The order of an axis-aligned grid, and why it is exact
 //! Take one axis with coordinates c₀ ≤ c₁ ≤ … ≤ cₙ (a decreasing axis is negated first: the
@@ -48,7 +51,7 @@
 //! [`Grid::to_mixed`] and [`Grid::to_tet_mesh`] produce (the rounded values are monotone in i,
 //! because rounding is monotone).
 //!
-//! The blocks of REFERENCES §5.8 are the products of the classes: up to 27 blocks (8 octants
+//! The blocks around the eye are the products of the classes: up to 27 blocks (8 octants
 //! around the eye's slab, its faces and edges, and the slab itself). Blocks on opposite sides
 //! of the eye on some axis are never crossed by one ray, so any interleaving of them is valid.
 //!

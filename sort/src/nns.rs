@@ -51,9 +51,9 @@
 //! Boxes are binned in a grid per face, each bin kept in depth order, so each head looks at
 //! the cells of a few bins, and within them only at those its depth window reaches; every
 //! prefilter is widened by a rounding bound, so it never drops a pair that [`occlusion`]
-//! would order. Typical meshes cost a few dozen pair tests per cell (about 25 µs a cell on
-//! a 100k-cell Delaunay mesh); cells that all overlap one another cost like the arrangement
-//! of their face planes.
+//! would order. Typical meshes cost a few dozen pair tests per cell (the time per cell is in
+//! the crate's `benches/README.md`); cells that all overlap one another cost like the
+//! arrangement of their face planes.
 //!
 //! The output is deterministic: no hashing order, no threads.
 

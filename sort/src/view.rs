@@ -95,10 +95,10 @@ impl View {
     }
 }
 
-/// The eye of the fixed camera the peer scripts use (`../shared/peers/vtk_render.py`):
-/// looking at the centre of `bounds` from the direction (0.35, −0.55, 1), far enough that the
-/// bounding sphere fills a 30° view angle, turned by `azimuth_deg` degrees about the y axis
-/// through the centre (VTK's `Azimuth`). For benchmarks that compare with VTK.
+/// The eye of the fixed camera the VTK comparison scripts use (`scripts/`): looking at the centre
+/// of `bounds` from the direction (0.35, −0.55, 1), far enough that the bounding sphere fills a 30°
+/// view angle, turned by `azimuth_deg` degrees about the y axis through the centre (VTK's
+/// `Azimuth`). For benchmarks that compare with VTK.
 #[must_use]
 pub fn peer_camera_eye(bounds: &tetvis_mesh::Bounds, azimuth_deg: f64) -> [f64; 3] {
     let (lo, hi) = (bounds.min, bounds.max);

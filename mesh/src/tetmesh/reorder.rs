@@ -91,11 +91,11 @@ impl TetMesh {
     /// and every field value are unchanged; only the numbering differs, as
     /// [`Renumbering`] records. The adjacency is rebuilt on next use.
     ///
-    /// Rendering and sorting walk the face adjacency; meshes as written by mesh generators
-    /// often place face neighbours far apart in memory, and this renumbering makes such
-    /// walks 1.3–1.5× faster on 1M-cell meshes. The old arrays are freed as the new ones
-    /// permuted in place, so the peak adds only 8 bytes per cell and per point (the sort
-    /// keys) and the fields' new copies.
+    /// Rendering and sorting walk the face adjacency; meshes as written by mesh generators often
+    /// place face neighbours far apart in memory, and this renumbering makes such walks faster (the
+    /// figures are in the crate's `benches/README.md`). The old arrays are freed as the new ones
+    /// permuted in place, so the peak adds only 8 bytes per cell and per point (the sort keys) and
+    /// the fields' new copies.
     #[must_use]
     pub fn into_spatial_order(self) -> (TetMesh, Renumbering) {
         let Some(b) = self.bounds() else {

@@ -1,6 +1,6 @@
 //! Colour spaces of ParaView presets, and their conversion to RGB piecewise-linear functions.
 //!
-//! The renderer integrates only piecewise-linear RGB exactly (REFERENCES §1.4), so a preset
+//! The renderer integrates only piecewise-linear RGB exactly ([`crate::optics`]), so a preset
 //! interpolated in another space is turned into an RGB [`Pwl`] whose control points include
 //! the preset's own, with extra points inside each interval placed by bisection until the
 //! RGB-linear pieces differ from the true colour-space interpolation by at most

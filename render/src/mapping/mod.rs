@@ -1,5 +1,7 @@
 //! Fields to optics: which fields give density, colour and opacity, and the transfer
-//! functions that map them (REFERENCES §4.2, §10.7).
+//! functions that map them: one field may give the density, another the colour and another
+//! the opacity (Crawfis, Max, Becker, Cabral, *Volume rendering of 3D scalar and vector
+//! fields at LLNL*, Supercomputing 1993), with ParaView's presets ([`preset`]).
 //!
 //! A [`Mapping`] names fields; [`Mapping::resolve`] looks them up in a mesh and returns the
 //! per-point or per-cell scalars and the [`Material`] the renderer reads, with the transfer

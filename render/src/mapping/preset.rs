@@ -1,4 +1,6 @@
-//! ParaView colour-map presets: the JSON form (REFERENCES §10.7) and the legacy XML form.
+//! ParaView colour-map presets: the JSON form (the schema of ParaView's
+//! `Remoting/Views/ColorMaps.json`, as `vtkSMTransferFunctionProxy` exports it) and the
+//! legacy XML form.
 //!
 //! What is read, per preset:
 //! - `Name`; `ColorSpace` ([`ColorSpace::parse`]); `NanColor`; `UseLogScale`; `HSVWrap`

@@ -1,4 +1,5 @@
-//! Constant optics along a segment and the one-material emitter (REFERENCES §1.2).
+//! Constant optics along a segment and the one-material emitter: with g = (C/τ)·κ,
+//! E = (C/τ)(1 − T) for any density profile, so linear densities need no erf.
 //!
 //! With constant glow g and extinction κ over a length D:
 //! `E = g·D·φ1(κD)`, `T = exp(−κD)`, `φ1(x) = −expm1(−x)/x`.
@@ -142,7 +143,7 @@ pub(crate) fn one_material_luminous(
 }
 
 /// [`one_material`] with f32 inputs and outputs: `(emitted, transmittance)`. Computed in f64
-/// and rounded once (REFERENCES §1.7), so the relative error is that of the final rounding,
+/// and rounded once, so the relative error is that of the final rounding,
 /// ≤ 6e-8 (tested ≤ 1e-7 against the 40-digit values).
 #[inline]
 #[must_use]

@@ -1,5 +1,7 @@
-//! Linear luminance with linear extinction along one segment (Williams & Max 1992; Williams,
-//! Max & Stein 1998; REFERENCES §1.3): the exact integral of one piece.
+//! Linear luminance with linear extinction along one segment (Williams, Max, *A volume density
+//! optical model*, Workshop on Volume Visualization 1992; Williams, Max, Stein, *A high accuracy
+//! volume renderer for unstructured data*, IEEE TVCG 4(1), 1998): the exact integral of one piece;
+//! E follows by integrating (s/D)·κ·e^{−K} by parts.
 //!
 //! With L(s) = luminance, κ(s) = extinction, both linear from the front (s = 0) to the back
 //! (s = D), the glow is g = L·κ and
@@ -50,8 +52,8 @@ pub(crate) fn weighted(l_f: [f64; 3], l_b: [f64; 3], p: &PsiParts) -> Segment {
 }
 
 /// [`linear`] with f32 inputs and outputs: `(emitted, transmittance)`. Ψ, erfcx and expm1 are
-/// evaluated in f64 and the result rounded once (REFERENCES §1.7: f64 inside the integrals,
-/// f32 accumulators allowed), so the relative error is ≤ 1e-7 of the exact value for the f32
+/// evaluated in f64 and the result rounded once (f64 inside the integrals, f32 accumulators
+/// allowed), so the relative error is ≤ 1e-7 of the exact value for the f32
 /// inputs (the test asserts the 1e-5).
 #[inline]
 #[must_use]
@@ -78,7 +80,8 @@ mod tests {
     use super::super::testutil::{reference_rows, rel};
     use super::*;
 
-    /// Case 4 of REFERENCES §11.2: E = L_f(1−Ψ) + L_b(Ψ−ζ) against 40-digit values, with the
+    /// E = L_f(1−Ψ) + L_b(Ψ−ζ) against 40-digit values (the sweep and stress points in the
+    /// [`optics`](super::super) docs), with the
     /// segment written as (κ_f, κ_b, len) so that a = len·κ_f, b = len(κ_b−κ_f)/2.
     #[test]
     fn linear_matches_40_digit_values() {

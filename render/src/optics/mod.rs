@@ -1,4 +1,6 @@
-//! The density-emitter model and every segment integral (REFERENCES §1).
+//! The density-emitter model (Sabella, *A rendering algorithm for visualizing 3D scalar
+//! fields*, SIGGRAPH 1988; Max, *Optical models for direct volume rendering*, IEEE TVCG 1(2),
+//! 1995) and every segment integral.
 //!
 //! A ray segment inside one cell runs from the front (nearer the eye) to the back over a
 //! length D. Along it the material glows with g per unit length and absorbs with extinction
@@ -9,15 +11,15 @@
 //! | integral | formula | module |
 //! |---|---|---|
 //! | constant g, κ | `E = g·D·φ1(κD)`, `T = e^{−κD}`, φ1(x) = −expm1(−x)/x | [`constant`] |
-//! | one material, linear ρ (§1.2) | `E = C·D·ρ̄·φ1(τDρ̄)` = (C/τ)(1 − T), ρ̄ = (ρ_f+ρ_b)/2 | [`one_material`] |
-//! | Ψ (§1.3) | `Ψ = ∫₀¹ e^{−(au+bu²)} du`, a = Dκ_f, b = D(κ_b−κ_f)/2 | [`psi()`] |
-//! | linear L and κ (§1.3) | `E = L_f(1−Ψ) + L_b(Ψ−ζ)`, `T = ζ = e^{−(a+b)}` | [`linear`] |
-//! | piecewise-linear TFs (§1.4) | split at every crossed control point, [`linear`] per piece | [`SegmentIntegrator`] |
-//! | Ψ table (§1.5) | Ψ bilinear over γ = τ/(1+τ), colour exact | [`PsiTable`] |
-//! | pre-integrated (§1.5) | 3D table over (s_f, s_b, optical depth) | [`PreIntegratedTable`] |
-//! | Moreland (§1.6) | polynomial fit, no erf | [`moreland()`] |
+//! | one material, linear ρ | `E = C·D·ρ̄·φ1(τDρ̄)` = (C/τ)(1 − T), ρ̄ = (ρ_f+ρ_b)/2 | [`one_material`] |
+//! | Ψ (Williams–Max–Stein 1998) | `Ψ = ∫₀¹ e^{−(au+bu²)} du`, a = Dκ_f, b = D(κ_b−κ_f)/2 | [`psi()`] |
+//! | linear L and κ (ibid.) | `E = L_f(1−Ψ) + L_b(Ψ−ζ)`, `T = ζ = e^{−(a+b)}` | [`linear`] |
+//! | piecewise-linear TFs | split at every crossed control point, [`linear`] per piece | [`SegmentIntegrator`] |
+//! | Ψ table (Moreland–Angel 2004) | Ψ bilinear over γ = τ/(1+τ), colour exact | [`PsiTable`] |
+//! | pre-integrated (Röttger–Kraus–Ertl 2000) | 3D table over (s_f, s_b, optical depth) | [`PreIntegratedTable`] |
+//! | Moreland (2004) | polynomial fit, no erf | [`moreland()`] |
 //!
-//! **Branches of Ψ** (§1.3 point 3): b = 0 exactly → φ1(a); |b| ≤ 1e-3·max(1, a) → the series
+//! **Branches of Ψ**: b = 0 exactly → φ1(a); |b| ≤ 1e-3·max(1, a) → the series
 //! in b with exact moments (the closed forms cancel there when a and |b| are small); b > 0 →
 //! erfcx form; b < 0 → Dawson form (each stable where used; the series diverges for large |b|).
 //! For optically thin pieces the weights 1 − Ψ and Ψ − ζ come from the series directly, so
@@ -27,8 +29,10 @@
 //! **Errors measured** (the tests assert each bound):
 //! - f64 paths ([`phi1`], [`constant`], [`one_material`], [`psi()`], [`linear`]) against 40-digit
 //!   mpmath values (`fixtures/render/optics_reference.txt`, made by
-//!   `scripts/optics_reference.py`; optical depths 1e-12 … 1e4, the (a, b) sweep of
-//!   REFERENCES §11.2 case 4 and every row of the §1.3 pitfalls table): relative error
+//!   `scripts/optics_reference.py`; optical depths 1e-12 … 1e4, the (a, b) sweep
+//!   a ∈ [1e-6, 100], b ∈ ±[1e-14, 100] and b = 0, and the stress points (1, 1e-12),
+//!   (30, 1), (3, 50), (5, −2), (1e-6, 1e-14), where the naive forms overflow, cancel or
+//!   diverge): relative error
 //!   ≤ 1e-12 asserted. Worst seen: Ψ 2.1e-14 (at a = 1e-12, b = 1.1e-3, just above the
 //!   series threshold, where the erfcx bracket cancels), 1 − Ψ 6.9e-15, Ψ − ζ 4.2e-15,
 //!   [`linear`]'s E and T 1.4e-14, φ1 / [`one_material`] / [`constant`] 4.1e-14 (the
@@ -36,25 +40,12 @@
 //! - Piecewise integration against composite 20-point Gauss–Legendre quadrature of the true
 //!   integral (kinked TFs, reversed scalars, s_f = s_b, breakpoints at an end): ≤ 1e-11.
 //! - f32 paths ([`one_material_f32`], [`linear_f32`]): computed in f64, rounded once
-//!   (REFERENCES §1.7: Ψ, erfcx and expm1 always in f64; the per-pixel accumulators may be
-//!   f32): ≤ 1e-5 asserted, 5.8e-8 seen.
+//!   (Ψ, erfcx and expm1 always in f64; the per-pixel accumulators may be f32): ≤ 1e-5
+//!   asserted, 5.8e-8 seen.
 //! - Approximations against [`Integration::Exact`]: see [`Integration`].
 //!
-//! **Speed** (ns per [`SegmentIntegrator::segment`] call, release, `benches/optics.rs`:
-//! segments shaped like a 1M-tet mesh's cells, optical depth ≲ 4; measured on a 2-core
-//! machine shared with other builds, load average ≈ 1):
-//!
-//! | case | ns/call |
-//! |---|---:|
-//! | `Constant` (any integration) | 8 |
-//! | `Transfer`, exact, 2 TF points | 85 |
-//! | `Transfer`, exact, 8 TF points | 97 |
-//! | `Transfer`, psi-table, 8 points | 59 |
-//! | `Transfer`, preintegrated, 8 points | 45 |
-//! | `Transfer`, moreland, 8 points | 112 |
-//! | [`psi()`] alone / [`linear`] alone | 54 / 45 |
-//! | thin pieces: Ψ by erfcx/Dawson / weights by the b-series | 60 / 51 |
-//!
+//! **Speed**: the cost of each case per [`SegmentIntegrator::segment`] call, and the
+//! conditions of the measurement, are in the crate's `benches/README.md` (`benches/optics.rs`).
 //! The exact path costs one Ψ per piece: two erfcx (or Dawson) evaluations, one when the
 //! back term is below 1e-17 of the front one; on thin pieces the b-series instead (no
 //! special function). The walk allocates nothing and does two binary searches per TF.
@@ -126,7 +117,7 @@ impl Segment {
 }
 
 /// Which integral the renderer uses per segment. For [`Material::Constant`] every choice uses
-/// the exact §1.2 formula (it is exact and cheaper than any approximation).
+/// the exact one-material formula (it is exact and cheaper than any approximation).
 ///
 /// Errors against [`Integration::Exact`] over the sweep of the `approximations_against_exact`
 /// test, which asserts these bounds: a TF with 6 opacity points (κ up to 6 per unit length)
@@ -156,16 +147,18 @@ impl Segment {
 /// path (six exp/log calls per piece against one Ψ); it is kept as the GPU-era baseline.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum Integration {
-    /// `exact`: split at every TF control point, §1.3 per piece (erfcx / Dawson / series).
+    /// `exact`: split at every TF control point, [`linear`] per piece (erfcx / Dawson /
+    /// series).
     Exact,
     /// `psi-table`: as `exact`, with Ψ from the 512² Moreland–Angel table (bilinear in
-    /// γ = τ/(1+τ)) and the colour exact through §1.3.
+    /// γ = τ/(1+τ)) and the colour exact through [`linear`].
     PsiTable,
     /// `preintegrated`: the colour from one lookup in a 3D table over (front scalar, back
     /// scalar, optical depth) built for the TF, the transmittance exact from the running
     /// integral of κ; needs colour and opacity from the same scalar.
     PreIntegrated,
-    /// `moreland`: as `exact`, with Moreland's erf-free approximation per piece (§1.6).
+    /// `moreland`: as `exact`, with Moreland's erf-free approximation per piece
+    /// ([`moreland()`]).
     Moreland,
 }
 

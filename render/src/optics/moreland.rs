@@ -1,5 +1,6 @@
-//! Moreland's cheap approximation of one linear piece (REFERENCES §1.6; Moreland's 2004
-//! dissertation, as in usnistgov/HEV `vol.integration.linear.glsl`): no erf.
+//! Moreland's cheap approximation of one linear piece (K. Moreland, *Fast high accuracy
+//! volume rendering*, PhD dissertation, University of New Mexico, 2004, as in usnistgov/HEV
+//! `vol.integration.linear.glsl`): no erf.
 //!
 //! With per-unit-length opacities α_f = 1 − exp(−κ_f·ℓ₀), α_b = 1 − exp(−κ_b·ℓ₀) and the
 //! length s = D/ℓ₀ in those units:

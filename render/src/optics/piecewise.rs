@@ -1,5 +1,6 @@
 //! Piecewise-linear transfer functions: split a segment at every control point that a
-//! scalar crosses and integrate each piece exactly (REFERENCES §1.4).
+//! scalar crosses and integrate each piece exactly (as Williams, Max, Stein 1998 do, and
+//! VTK's `vtkUnstructuredGridPartialPreIntegration`).
 //!
 //! The opacity scalar s_o and the colour scalar s_c are both linear along the segment
 //! (they may be different fields). A control point c_k of the opacity TF is crossed at

@@ -1,8 +1,8 @@
-//! Ψ(a, b) = ∫₀¹ exp(−(a u + b u²)) du and the two differences the colour needs
-//! (REFERENCES §1.3).
+//! Ψ(a, b) = ∫₀¹ exp(−(a u + b u²)) du and the two differences the colour needs (Williams, Max,
+//! Stein, *A high accuracy volume renderer for unstructured data*, IEEE TVCG 4(1), 1998).
 //!
-//! Branches of [`psi`] (the rule of §1.3 point 3, which covers every row of its pitfalls
-//! table):
+//! Branches of [`psi`] (a rule checked against 40-digit quadrature on the whole (a, b) sweep
+//! and the stress points listed in the [`optics`](super) docs):
 //! - b = 0 exactly: Ψ = φ1(a).
 //! - |b| ≤ 1e-3·max(1, a): the series Ψ = Σ_k (−b)^k/k!·M_{2k}(a) with
 //!   M_n(a) = ∫₀¹ uⁿ e^{−au} du. There the closed forms cancel (they lose about
@@ -85,9 +85,9 @@ const Q0_COEFFS: [f64; 11] = [
 /// max F(x) = F(0.9241…) (Dawson's function).
 const DAWSON_MAX: f64 = 0.541_044_248_977_480_5;
 
-/// Ψ(a, b) = ∫₀¹ exp(−(a u + b u²)) du: the mean transmittance along a segment whose
-/// extinction is linear, with a = D·κ_f and b = D·(κ_b − κ_f)/2 (REFERENCES §1.3). See the
-/// module documentation for the branches, the domain and the error (≤ 1e-14 measured).
+/// Ψ(a, b) = ∫₀¹ exp(−(a u + b u²)) du: the mean transmittance along a segment whose extinction is
+/// linear, with a = D·κ_f and b = D·(κ_b − κ_f)/2 (Williams, Max, Stein 1998). See the module
+/// documentation for the branches, the domain and the error (≤ 1e-14 measured).
 #[inline]
 #[must_use]
 pub fn psi(a: f64, b: f64) -> f64 {

@@ -1,5 +1,8 @@
 //! The two tables: the Moreland–Angel Ψ table (partial pre-integration) and the full
-//! pre-integrated table for one transfer function (REFERENCES §1.5).
+//! pre-integrated table for one transfer function (Moreland, Angel, *A fast high accuracy
+//! volume renderer for unstructured data*, IEEE VolVis 2004; Röttger, Kraus, Ertl,
+//! *Hardware-accelerated volume and isosurface rendering based on cell-projection*, IEEE
+//! Visualization 2000).
 //!
 //! **Ψ table** ([`PsiTable`]): Ψ tabulated over (γ_f, γ_b) ∈ [0, 1]², γ = τ/(1 + τ) with
 //! τ = κ·D the optical depth of the end's extinction over the whole segment, at n × n nodes
