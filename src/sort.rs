@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use serde_json::json;
 use tetvis::mesh::io;
-use tetvis::sort::{Method, Order, SortReport, Sorter};
+use tetvis::sort::{Order, SortMethod, SortReport, Sorter};
 
 use crate::load::{load_keeping_grid, InputArgs};
 use crate::progress::Stages;
@@ -27,7 +27,7 @@ pub enum MethodArg {
     Lattice,
 }
 
-impl From<MethodArg> for Method {
+impl From<MethodArg> for SortMethod {
     fn from(m: MethodArg) -> Self {
         match m {
             MethodArg::Mpvo => Self::Mpvo,
@@ -103,15 +103,19 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     stages.stage(format!(
         "sorting {} cells ({})",
         loaded.mesh.num_cells(),
-        Method::from(args.method).name()
+        SortMethod::from(args.method).name()
     ));
     let sorter = match (&loaded.source_grid, args.method) {
         (Some(grid), MethodArg::Lattice) => Sorter::for_grid(grid, &loaded.mesh),
-        (None, MethodArg::Lattice) => Err(tetvis::sort::SortError::Unsupported(
-            "the lattice method needs a structured grid file (VTK STRUCTURED_POINTS, \
-             RECTILINEAR_GRID or STRUCTURED_GRID, or PLOT3D); use mpvo for unstructured meshes"
-                .into(),
-        )),
+        (None, MethodArg::Lattice) => {
+            return Err(anyhow::anyhow!(
+                "cannot sort this mesh: the lattice method needs a structured grid file (VTK \
+                 STRUCTURED_POINTS, RECTILINEAR_GRID or STRUCTURED_GRID, or PLOT3D); use mpvo \
+                 for unstructured meshes"
+            )
+            .context(format!("{file}: cannot sort"))
+            .into())
+        }
         (_, m) => Sorter::new(&loaded.mesh, m.into()),
     };
     let mut sorter = sorter.with_context(|| format!("{file}: cannot sort"))?;

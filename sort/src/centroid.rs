@@ -4,9 +4,12 @@
 //! under perspective (better than VTK, which projects every centroid onto the one direction
 //! from the camera to the focal point, and so is wrong for off-axis cells under a wide field
 //! of view), or the coordinate along the direction under orthographic viewing. Cells are then
-//! sorted by that depth. This is **not** a visibility order in general (REFERENCES §5.9 lists
-//! how it fails: large cells beside small ones, non-convex meshes, cycles); it exists to be
-//! compared against, and as the fast fallback.
+//! sorted by that depth. This is **not** a visibility order in general: it fails beside a
+//! large cell (a long thin tetrahedron along the view direction has its centroid far back,
+//! behind a small neighbour that it hides), across the gaps of non-convex meshes, and on
+//! cycles, where no order exists; VTK's `vtkVisibilitySort` documents that its subclasses
+//! "are not required to give an absolutely correct sorting". It exists to be compared
+//! against, and as the fast fallback.
 //!
 //! # Determinism
 //! The order is a total order on (depth, cell index): front to back is increasing depth with
@@ -33,8 +36,9 @@ const PARALLEL_MIN: usize = 1 << 16;
 /// is the exact reverse. See the module docs for the depth and the tie rule.
 ///
 /// # Errors
-/// [`SortError::Unsupported`] when a cell names a point that does not exist, or there are
-/// more than 2³² cells (an order holds `u32` cell ids).
+/// [`SortError::BadMesh`] when a cell names a point that does not exist,
+/// [`SortError::TooLarge`] when there are more than 2³² cells (an order holds `u32` cell
+/// ids).
 pub fn centroid_order(
     points: &[[f64; 3]],
     cells: &[[u32; 4]],
@@ -42,10 +46,9 @@ pub fn centroid_order(
     direction: Direction,
 ) -> Result<Vec<u32>, SortError> {
     if u32::try_from(cells.len().saturating_sub(1)).is_err() {
-        return Err(SortError::Unsupported(format!(
-            "{} cells: an order holds at most 2^32 cells",
-            cells.len()
-        )));
+        return Err(SortError::TooLarge {
+            reason: format!("{} cells: an order holds at most 2^32 cells", cells.len()),
+        });
     }
     let b = index_bits(cells.len());
     let low = (1u64 << b) - 1;
@@ -82,10 +85,12 @@ pub fn centroid_order(
             .iter()
             .position(|c| c.iter().any(|&v| v as usize >= np))
         {
-            return Err(SortError::Unsupported(format!(
-                "cell {bad} names a point out of range ({np} points): {:?}",
-                cells[bad]
-            )));
+            return Err(SortError::BadMesh {
+                reason: format!(
+                    "cell {bad} names a point out of range ({np} points): {:?}",
+                    cells[bad]
+                ),
+            });
         }
     }
     // Every point exists: the depth is defined for every cell.
@@ -524,7 +529,7 @@ mod tests {
     fn missing_points_are_an_error_and_empty_is_empty() {
         let p = [[0.0; 3]; 3];
         let e = centroid_order(&p, &[[0, 1, 2, 3]], &views()[0], Direction::BackToFront);
-        assert!(matches!(e, Err(SortError::Unsupported(m)) if m.contains("cell 0")));
+        assert!(matches!(e, Err(SortError::BadMesh { reason: m }) if m.contains("cell 0")));
         let e = centroid_order(&p, &[], &views()[0], Direction::BackToFront);
         assert_eq!(e.expect("empty is fine"), Vec::<u32>::new());
     }

@@ -1,5 +1,8 @@
 //! Visibility orders of structured grids and octrees from the viewpoint alone
-//! (`Method::Lattice`, REFERENCES §5.8): no face graph, no sort of depths.
+//! (`SortMethod::Lattice`): no face graph, no sort of depths. Slices are traversed by the
+//! side of the eye, as in Frieder, Gordon, Reynolds, *Back-to-front display of
+//! voxel-based objects*, IEEE CG&A 5(1), 1985, and split into blocks around the eye under
+//! perspective; octrees order the children of each node the same way.
 //!
 //! # The order of an axis-aligned grid, and why it is exact
 //! Take one axis with coordinates c₀ ≤ c₁ ≤ … ≤ cₙ (a decreasing axis is negated first: the
@@ -48,7 +51,7 @@
 //! [`Grid::to_mixed`] and [`Grid::to_tet_mesh`] produce (the rounded values are monotone in i,
 //! because rounding is monotone).
 //!
-//! The blocks of REFERENCES §5.8 are the products of the classes: up to 27 blocks (8 octants
+//! The blocks around the eye are the products of the classes: up to 27 blocks (8 octants
 //! around the eye's slab, its faces and edges, and the slab itself). Blocks on opposite sides
 //! of the eye on some axis are never crossed by one ray, so any interleaving of them is valid.
 //!
@@ -121,11 +124,13 @@ impl Kept {
             });
         };
         if vis.len() != grid.num_points() {
-            return Err(SortError::Unsupported(format!(
-                "the grid's visibility has {} entries for {} points",
-                vis.len(),
-                grid.num_points()
-            )));
+            return Err(SortError::GridMismatch {
+                reason: format!(
+                    "the grid's visibility has {} entries for {} points",
+                    vis.len(),
+                    grid.num_points()
+                ),
+            });
         }
         let cd = grid.cell_dims();
         let mut map = Vec::with_capacity(n);
@@ -382,8 +387,16 @@ fn finish(mut o: LatticeOrder, direction: Direction) -> LatticeOrder {
 /// docs for the construction and its proof.
 ///
 /// # Errors
-/// [`SortError::BadView`] for an unusable view; [`SortError::Unsupported`] when the grid's
+/// [`SortError::BadView`] for an unusable view; [`SortError::GridMismatch`] when the grid's
 /// visibility does not have one entry per point.
+#[cfg_attr(
+    not(test),
+    expect(
+        dead_code,
+        reason = "the exact order of the hexahedra themselves: the sorter orders the tetrahedra \
+                  (grid_tet_order); kept, and tested, as the construction that one refines"
+    )
+)]
 pub fn grid_order(
     grid: &Grid,
     view: &View,
@@ -414,7 +427,7 @@ const MAX_TETS_PER_HEX: usize = 6;
 /// (reversed) order, each hexahedron's tetrahedra contiguously.
 ///
 /// # Errors
-/// [`SortError::BadView`] for an unusable view; [`SortError::Unsupported`] when `tets` was
+/// [`SortError::BadView`] for an unusable view; [`SortError::GridMismatch`] when `tets` was
 /// not made from `grid` by `to_tet_mesh` (other points, no parent cells, a parent that is not
 /// a kept cell, more than 6 tetrahedra in a hexahedron, or a tetrahedron with a vertex that
 /// is not a corner of its parent).
@@ -431,31 +444,30 @@ pub fn grid_tet_order(
     if n == 0 {
         return Ok(finish(hexes, direction));
     }
-    let parent = tets.parent_cells().ok_or_else(|| {
-        SortError::Unsupported(
-            "the tetrahedral mesh has no parent cells: it was not made from a grid".into(),
-        )
+    let parent = tets.parent_cells().ok_or_else(|| SortError::GridMismatch {
+        reason: "the tetrahedral mesh has no parent cells: it was not made from a grid".into(),
     })?;
     if parent.len() != n {
-        return Err(SortError::Unsupported(format!(
-            "{} parent ids for {n} tetrahedra",
-            parent.len()
-        )));
+        return Err(SortError::GridMismatch {
+            reason: format!("{} parent ids for {n} tetrahedra", parent.len()),
+        });
     }
     // The tetrahedra of each kept cell, in increasing id: a counting sort by parent.
     let mut start = vec![0usize; kept.count + 1];
     for (t, &p) in parent.iter().enumerate() {
         let Some(s) = start.get_mut(p as usize + 1) else {
-            return Err(SortError::Unsupported(format!(
-                "tetrahedron {t} has parent {p}, but the grid has {} cells",
-                kept.count
-            )));
+            return Err(SortError::GridMismatch {
+                reason: format!(
+                    "tetrahedron {t} has parent {p}, but the grid has {} cells",
+                    kept.count
+                ),
+            });
         };
         *s += 1;
         if *s > MAX_TETS_PER_HEX {
-            return Err(SortError::Unsupported(format!(
-                "cell {p} has more than {MAX_TETS_PER_HEX} tetrahedra"
-            )));
+            return Err(SortError::GridMismatch {
+                reason: format!("cell {p} has more than {MAX_TETS_PER_HEX} tetrahedra"),
+            });
         }
     }
     for h in 0..kept.count {
@@ -538,12 +550,10 @@ fn add_caveat(caveat: &mut Option<String>, c: String) {
 fn same_points(grid: &Grid, tets: &TetMesh) -> Result<(), SortError> {
     let [ni, nj, nk] = grid.dims();
     let pts = tets.points();
-    let differ = || {
-        SortError::Unsupported(
-            "the tetrahedral mesh does not have the grid's points: it was not made from this \
+    let differ = || SortError::GridMismatch {
+        reason: "the tetrahedral mesh does not have the grid's points: it was not made from this \
              grid"
-                .into(),
-        )
+            .into(),
     };
     if pts.len() != grid.num_points() {
         return Err(differ());
@@ -574,9 +584,11 @@ fn check_corners(grid: &Grid, tets: &TetMesh, g: u32, ids: &[u32]) -> Result<(),
     for &t in ids {
         let cell = tets.cells()[t as usize];
         if !cell.iter().all(|v| corner.contains(v)) {
-            return Err(SortError::Unsupported(format!(
-                "tetrahedron {t} {cell:?} has a vertex that is not a corner of its grid cell"
-            )));
+            return Err(SortError::GridMismatch {
+                reason: format!(
+                    "tetrahedron {t} {cell:?} has a vertex that is not a corner of its grid cell"
+                ),
+            });
         }
     }
     Ok(())
@@ -670,8 +682,18 @@ fn local_order(tets: &TetMesh, ids: &[u32], view: &View) -> Local {
 ///
 /// Dropping a tree is iterative, so a tree of any depth can be dropped; because of that
 /// `Drop`, a `Node`'s children cannot be moved out by a pattern (match on a reference).
+///
+/// Crate-private and used by the tests only: nothing in tetvis builds octrees yet. It stays
+/// as the tested form of the octree rule in the module docs, for the renderers to come.
 #[derive(Debug)]
-pub enum Octree {
+#[cfg_attr(
+    not(test),
+    expect(
+        dead_code,
+        reason = "tested, not yet used outside the tests (see the doc)"
+    )
+)]
+pub(crate) enum Octree {
     /// A leaf holding the caller's index.
     Leaf(u32),
     /// An empty region: nothing to draw.
@@ -685,6 +707,13 @@ pub enum Octree {
     },
 }
 
+#[cfg_attr(
+    not(test),
+    expect(
+        dead_code,
+        reason = "tested, not yet used outside the tests (see Octree)"
+    )
+)]
 impl Octree {
     /// An inner node.
     #[must_use]
@@ -747,7 +776,14 @@ fn child_order(c: &[f64; 3], view: &View) -> [usize; 8] {
 /// The order is a visibility order when each node's children tile it (the centre lies in the
 /// node's box): see the module docs.
 #[must_use]
-pub fn octree_order(root: &Octree, view: &View, direction: Direction) -> Vec<u32> {
+#[cfg_attr(
+    not(test),
+    expect(
+        dead_code,
+        reason = "tested, not yet used outside the tests (see Octree)"
+    )
+)]
+pub(crate) fn octree_order(root: &Octree, view: &View, direction: Direction) -> Vec<u32> {
     let mut out = Vec::new();
     let mut stack = vec![root];
     while let Some(n) = stack.pop() {
@@ -1046,7 +1082,7 @@ mod tests {
         g.visible = Some(vec![true; 3]);
         assert!(matches!(
             from_eye(&g, [0.0; 3]),
-            Err(SortError::Unsupported(_))
+            Err(SortError::GridMismatch { .. })
         ));
     }
 
@@ -1067,7 +1103,7 @@ mod tests {
             },
             Direction::BackToFront,
         );
-        assert!(matches!(e, Err(SortError::BadView(_))));
+        assert!(matches!(e, Err(SortError::BadView { .. })));
     }
 
     #[test]
@@ -1422,13 +1458,13 @@ mod tests {
         };
         assert!(matches!(
             grid_tet_order(&g, &tets, &v, Direction::BackToFront),
-            Err(SortError::Unsupported(_))
+            Err(SortError::GridMismatch { .. })
         ));
         // Same points, but plain tetrahedra without parents.
         let plain = TetMesh::new(g.points(), vec![[0, 1, 3, 7]]).expect("valid");
         assert!(matches!(
             grid_tet_order(&g, &plain, &v, Direction::BackToFront),
-            Err(SortError::Unsupported(_))
+            Err(SortError::GridMismatch { .. })
         ));
         // Blanked: the tetrahedra of the kept cells only.
         let mut b = g.clone();

@@ -10,7 +10,7 @@
 //! - `twin` (1): for each face of c, 2 bits: the local index of the same face in the
 //!   neighbour, so the neighbour's bit is found without a search. Built once per mesh.
 //! - `slots` (4): per face of c, only where c < neighbour (each face once): the viewer's side
-//!   and a *safe distance* code ([`code`]) — how far the eye (or the unit direction) may move
+//!   and a *safe distance* code (`code`) — how far the eye (or the unit direction) may move
 //!   from the reference view before that side can change. A re-sort re-evaluates only the
 //!   faces whose safe distance is below the move.
 //! - `mask` (1): per cell, bits 0..4 "viewer strictly outside face i" (out-edges), bits 4..8
@@ -60,16 +60,14 @@ impl Faces {
     /// Builds the table from the mesh's adjacency (built here if the mesh has none yet).
     ///
     /// # Errors
-    /// [`SortError::Unsupported`] when the mesh has non-manifold faces (shared by more than two
+    /// [`SortError::NonManifold`] when the mesh has non-manifold faces (shared by more than two
     /// cells): MPVO needs every face to separate at most two cells.
     pub fn build(mesh: &TetMesh) -> Result<Self, SortError> {
         let adj = mesh.adjacency();
         if !adj.non_manifold_faces().is_empty() {
-            return Err(SortError::Unsupported(format!(
-                "{} faces are shared by more than two cells; MPVO needs a manifold mesh (use \
-                 the nns method)",
-                adj.non_manifold_faces().len()
-            )));
+            return Err(SortError::NonManifold {
+                faces: adj.non_manifold_faces().len(),
+            });
         }
         let nb0 = adj.as_slice();
         let n = mesh.num_cells();
