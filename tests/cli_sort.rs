@@ -1,8 +1,9 @@
 //! Tests of `tetvis sort`: orders that `tetvis sort-check` accepts, the report JSON, the mesh
 //! written with `--mesh-out`, the lattice method on a grid file, and bad input (exit 2).
 
-use tetvis::mesh::delaunay::{samples, triangulate, Options};
+use tetvis::mesh::delaunay::{triangulate, Options};
 use tetvis::mesh::io::{self, WriteOptions};
+use tetvis::mesh::random::samples;
 use tetvis::mesh::TetMesh;
 
 mod common;

@@ -56,8 +56,8 @@ mod orient {
 
 mod delaunay {
     use criterion::{BenchmarkId, Criterion};
-    use tetvis_mesh::delaunay::samples::{lattice, uniform};
     use tetvis_mesh::delaunay::{triangulate, Options};
+    use tetvis_mesh::random::samples::{lattice, uniform};
 
     pub fn bench(c: &mut Criterion) {
         let mut g = c.benchmark_group("delaunay");

@@ -11,7 +11,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let arg = std::env::args().nth(1).unwrap_or_else(|| "1000000".into());
     let threads: usize = std::env::args().nth(2).map_or(Ok(1), |s| s.parse())?;
     let points: Vec<[f64; 3]> = if let Ok(n) = arg.parse::<usize>() {
-        tetvis_mesh::delaunay::samples::uniform(n, 12345)
+        tetvis_mesh::random::samples::uniform(n, 12345)
     } else {
         let bytes = std::fs::read(&arg)?;
         let head = bytes

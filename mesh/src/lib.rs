@@ -42,6 +42,8 @@ pub mod ids;
 pub mod io;
 pub mod locate;
 pub mod predicates;
+pub mod random;
+pub mod spatial;
 pub mod surface;
 pub mod tetmesh;
 pub mod topology;

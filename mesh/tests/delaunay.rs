@@ -9,25 +9,9 @@ use tetvis_mesh::delaunay::{triangulate, DelaunayError, Options, Triangulation};
 
 use crate::common::dataset;
 
-/// A seeded generator of uniform doubles in [0, 1) (SplitMix64; the CGAL counts below were
-/// computed on the same sequence).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn points(&mut self, n: usize) -> Vec<[f64; 3]> {
-        (0..n)
-            .map(|_| [self.next(), self.next(), self.next()])
-            .collect()
-    }
-}
+// A seeded generator of uniform doubles in [0, 1) (SplitMix64; the CGAL counts below were
+// computed on the same sequence).
+use tetvis_mesh::random::Uniform as Rng;
 
 /// Triangulates and checks everything the issue asks of a result; returns it.
 fn verified(points: &[[f64; 3]], opts: &Options) -> Triangulation {
@@ -115,7 +99,7 @@ proptest! {
     /// Uniform random points: the result is the brute-force Delaunay tetrahedralization.
     #[test]
     fn random_points_match_the_definition(seed in any::<u64>(), n in 5usize..24) {
-        let pts = Rng(seed).points(n);
+        let pts = Rng::new(seed).points(n);
         let t = verified(&pts, &Options::DEFAULT.with_seed(seed));
         prop_assert_eq!(cell_set(&t), sorted_cells(brute_force(&pts)));
     }
@@ -123,12 +107,12 @@ proptest! {
     /// Clustered points: a few tight clusters (spread 1e-7) far apart.
     #[test]
     fn clustered_points(seed in any::<u64>(), clusters in 1usize..5, n in 20usize..300) {
-        let mut r = Rng(seed);
+        let mut r = Rng::new(seed);
         let centres: Vec<[f64; 3]> = r.points(clusters);
         let pts: Vec<[f64; 3]> = (0..n)
             .map(|i| {
                 let c = centres[i % clusters];
-                [c[0] + 1e-7 * r.next(), c[1] + 1e-7 * r.next(), c[2] + 1e-7 * r.next()]
+                [c[0] + 1e-7 * r.next_f64(), c[1] + 1e-7 * r.next_f64(), c[2] + 1e-7 * r.next_f64()]
             })
             .collect();
         verified(&pts, &Options::DEFAULT);
@@ -144,9 +128,9 @@ proptest! {
         perm_seed in any::<u64>(),
     ) {
         let mut pts = lattice(a, b, c, spacing, offset);
-        let mut r = Rng(perm_seed);
+        let mut r = Rng::new(perm_seed);
         for i in (1..pts.len()).rev() {
-            pts.swap(i, (r.next() * (i + 1) as f64) as usize);
+            pts.swap(i, (r.next_f64() * (i + 1) as f64) as usize);
         }
         let t = verified(&pts, &Options::DEFAULT);
         let r = check_delaunay(&t.mesh);
@@ -170,10 +154,10 @@ proptest! {
             }
         }
         verified(&exact, &Options::DEFAULT.with_seed(seed));
-        let mut r = Rng(seed);
+        let mut r = Rng::new(seed);
         let near: Vec<[f64; 3]> = (0..n)
             .map(|_| {
-                let (t, u) = (r.next() * std::f64::consts::TAU, 2.0 * r.next() - 1.0);
+                let (t, u) = (r.next_f64() * std::f64::consts::TAU, 2.0 * r.next_f64() - 1.0);
                 let s = (1.0 - u * u).sqrt();
                 [s * t.cos(), s * t.sin(), u]
             })
@@ -184,11 +168,11 @@ proptest! {
     /// Exact duplicates, anywhere in the input, are merged and mapped.
     #[test]
     fn duplicates_are_merged(seed in any::<u64>(), n in 5usize..100, copies in 1usize..200) {
-        let mut r = Rng(seed);
+        let mut r = Rng::new(seed);
         let mut pts = r.points(n);
         for _ in 0..copies {
-            let k = (r.next() * n as f64) as usize;
-            let at = (r.next() * pts.len() as f64) as usize;
+            let k = (r.next_f64() * n as f64) as usize;
+            let at = (r.next_f64() * pts.len() as f64) as usize;
             pts.insert(at, pts[k]);
         }
         let t = verified(&pts, &Options::DEFAULT);
@@ -198,11 +182,11 @@ proptest! {
     /// Coplanar points plus one point off the plane: a cone over a planar triangulation.
     #[test]
     fn coplanar_points_plus_one(seed in any::<u64>(), n in 3usize..200, grid in any::<bool>()) {
-        let mut r = Rng(seed);
+        let mut r = Rng::new(seed);
         let mut pts: Vec<[f64; 3]> = if grid {
             lattice(n.min(12), 4, 1, 1.0, 0.0)
         } else {
-            (0..n).map(|_| [r.next(), r.next(), 0.0]).collect()
+            (0..n).map(|_| [r.next_f64(), r.next_f64(), 0.0]).collect()
         };
         pts.push([0.3, 0.4, if grid { 2.0 } else { 1e-9 }]);
         let t = verified(&pts, &Options::DEFAULT);
@@ -214,7 +198,7 @@ proptest! {
     /// Huge offsets with a small spread, and tiny scales.
     #[test]
     fn extreme_scales(seed in any::<u64>(), n in 5usize..150) {
-        let mut r = Rng(seed);
+        let mut r = Rng::new(seed);
         let base = r.points(n);
         let huge: Vec<[f64; 3]> = base.iter().map(|p| p.map(|x| 1e9 + 1e-3 * x)).collect();
         verified(&huge, &Options::DEFAULT);
@@ -232,7 +216,7 @@ proptest! {
 /// (`Delaunay_triangulation_3`, Epick) gives 133 333 cells on these 20 000 points.
 #[test]
 fn uniform_points_match_cgal() {
-    let pts = Rng(2026).points(20_000);
+    let pts = Rng::new(2026).points(20_000);
     assert_eq!(pts[0][0], 0.8578542230112182);
     let t = verified(&pts, &Options::DEFAULT);
     assert_eq!(t.mesh.num_cells(), 133_333);
@@ -293,7 +277,7 @@ fn degenerate_inputs_get_typed_errors() {
         .map(|i| [f64::from(i % 6), f64::from(i / 6), 5.0])
         .collect();
     assert_eq!(e(&plane), Some(DelaunayError::Coplanar { distinct: 30 }));
-    let mut bad = Rng(1).points(10);
+    let mut bad = Rng::new(1).points(10);
     bad[7][1] = f64::NAN;
     assert!(matches!(
         e(&bad),
@@ -340,10 +324,13 @@ fn adversarial_inputs_terminate() {
         })
         .collect();
     verified(&spiral, &Options::DEFAULT);
-    let mut r = Rng(3);
+    let mut r = Rng::new(3);
     let mut ball: Vec<[f64; 3]> = (0..500)
         .map(|_| {
-            let (t, u) = (r.next() * std::f64::consts::TAU, 2.0 * r.next() - 1.0);
+            let (t, u) = (
+                r.next_f64() * std::f64::consts::TAU,
+                2.0 * r.next_f64() - 1.0,
+            );
             let s = (1.0 - u * u).sqrt();
             [s * t.cos(), s * t.sin(), u]
         })
@@ -356,7 +343,7 @@ fn adversarial_inputs_terminate() {
 /// phases), and that result is Delaunay.
 #[test]
 fn same_cells_at_any_thread_count() {
-    let pts = Rng(77).points(60_000);
+    let pts = Rng::new(77).points(60_000);
     let one = verified(&pts, &Options::DEFAULT.with_threads(1));
     assert!(one.stats.deferred > 0, "the phases ran");
     for threads in [2, 3] {

@@ -6,7 +6,9 @@
 //! E(x) = Σ qᵢ (x − cᵢ) / (|x − cᵢ|² + ε²)^{3/2} of +1 at (−0.45, 0, 0) and −1 at
 //! (0.45, 0, 0), with ε = 0.12. The point fields are `E` (vector) and `density` (|E|).
 
-use tetvis_mesh::delaunay::{samples, triangulate, Options};
+use tetvis_mesh::delaunay::{triangulate, Options};
+
+use tetvis_mesh::random::samples;
 use tetvis_mesh::{Field, TetMesh};
 
 use crate::mapping::Mapping;

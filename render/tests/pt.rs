@@ -4,7 +4,9 @@
 //! round-off" is measured as a difference of at most an ulp or two of f32 (≈ 1.2e-7 for
 //! values below 1).
 
-use tetvis_mesh::delaunay::{samples, triangulate, Options};
+use tetvis_mesh::delaunay::{triangulate, Options};
+
+use tetvis_mesh::random::samples;
 use tetvis_mesh::{Field, Grid, GridGeometry, TetMesh};
 use tetvis_render::mapping::{Mapping, Rescale};
 use tetvis_render::optics::Integration;

@@ -4,7 +4,9 @@
 //! boundary lists, no predicates) and adds up the optical depth of a single material, whose
 //! image does not depend on the order of the cells: I = (C/τ)(1 − exp(−τ∫ρ)).
 
-use tetvis_mesh::delaunay::{samples, triangulate, Options};
+use tetvis_mesh::delaunay::{triangulate, Options};
+
+use tetvis_mesh::random::samples;
 use tetvis_mesh::{Field, Grid, GridGeometry, TetMesh};
 use tetvis_render::mapping::Mapping;
 use tetvis_render::optics::Integration;

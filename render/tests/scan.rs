@@ -1,7 +1,9 @@
 //! Scan conversion (`Method::ScanConvert`) against the exact ray caster and closed forms
 //! (REFERENCES §4, §11.2 cases 3 and 10).
 
-use tetvis_mesh::delaunay::{samples, triangulate, Options};
+use tetvis_mesh::delaunay::{triangulate, Options};
+
+use tetvis_mesh::random::samples;
 use tetvis_mesh::{CellId, Field, Grid, GridGeometry, TetMesh};
 use tetvis_render::mapping::{Mapping, Rescale};
 use tetvis_render::optics::{one_material, Integration, Segment};

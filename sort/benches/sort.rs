@@ -11,7 +11,8 @@
 #![allow(missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use tetvis_mesh::delaunay::{samples, triangulate, Options};
+use tetvis_mesh::delaunay::{triangulate, Options};
+use tetvis_mesh::random::samples;
 use tetvis_mesh::TetMesh;
 use tetvis_sort::{Method, Sorter, View};
 

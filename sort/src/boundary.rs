@@ -587,7 +587,8 @@ pub fn constraints(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tetvis_mesh::delaunay::{samples, triangulate, Options};
+    use tetvis_mesh::delaunay::{triangulate, Options};
+    use tetvis_mesh::random::samples;
 
     #[test]
     fn delaunay_is_convex_and_a_carved_pair_is_not() {

@@ -346,7 +346,7 @@ fn scatter_parallel(src: &[u64], dst: &mut [u64], d: Digit) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tetvis_mesh::delaunay::samples::uniform;
+    use tetvis_mesh::random::samples::uniform;
 
     /// Random points and cells; a few points repeat so that some depths tie.
     fn random_mesh(np: usize, nc: usize, seed: u64) -> (Vec<[f64; 3]>, Vec<[u32; 4]>) {

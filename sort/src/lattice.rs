@@ -770,8 +770,8 @@ pub fn octree_order(root: &Octree, view: &View, direction: Direction) -> Vec<u32
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tetvis_mesh::delaunay::samples::uniform;
     use tetvis_mesh::ids::{CellId, FACE_VERTICES};
+    use tetvis_mesh::random::samples::uniform;
 
     /// An axis-aligned box.
     #[derive(Copy, Clone, Debug)]

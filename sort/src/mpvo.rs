@@ -154,7 +154,7 @@ fn spatial_order(mesh: &TetMesh) -> Vec<u32> {
     let scale: [f64; 3] = std::array::from_fn(|k| {
         let w = b.max[k] - b.min[k];
         if w > 0.0 && w.is_finite() {
-            f64::from((1u32 << 21) - 1) / w
+            f64::from((1u32 << tetvis_mesh::spatial::HILBERT_BITS) - 1) / w
         } else {
             0.0
         }
@@ -166,9 +166,12 @@ fn spatial_order(mesh: &TetMesh) -> Vec<u32> {
         .map(|(c, cell)| {
             let q: [u32; 3] = std::array::from_fn(|k| {
                 let m = cell.iter().map(|&v| pts[v as usize][k]).sum::<f64>() * 0.25;
-                ((m - b.min[k]) * scale[k]).clamp(0.0, f64::from((1u32 << 21) - 1)) as u32
+                ((m - b.min[k]) * scale[k]).clamp(
+                    0.0,
+                    f64::from((1u32 << tetvis_mesh::spatial::HILBERT_BITS) - 1),
+                ) as u32
             });
-            (tetvis_mesh::delaunay::order::hilbert_key(q), c as u32)
+            (tetvis_mesh::spatial::hilbert_key(q), c as u32)
         })
         .collect();
     keyed.par_sort_unstable();

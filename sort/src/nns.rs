@@ -1171,12 +1171,13 @@ pub fn nns_mesh(
 mod tests {
     use super::*;
     use proptest::prelude::*;
-    use tetvis_mesh::delaunay::{samples, triangulate, Options};
+    use tetvis_mesh::delaunay::{triangulate, Options};
+    use tetvis_mesh::random::samples;
     use tetvis_mesh::tet_volume;
 
     type Tet = [[f64; 3]; 4];
 
-    use crate::verify::geom::Uniform as Rng;
+    use tetvis_mesh::random::Uniform as Rng;
 
     /// The cells an order refers to, with their input cell.
     fn ordered_cells(mesh: &TetMesh, order: &Order) -> (Vec<Tet>, Vec<u32>) {
@@ -1223,7 +1224,12 @@ mod tests {
         let mut seen = 0;
         for c in cells {
             for _ in 0..per_cell {
-                let mut w = [rng.next(), rng.next(), rng.next(), rng.next()];
+                let mut w = [
+                    rng.next_f64(),
+                    rng.next_f64(),
+                    rng.next_f64(),
+                    rng.next_f64(),
+                ];
                 let sum: f64 = w.iter().sum();
                 w.iter_mut().for_each(|x| *x /= sum);
                 let mut pt = [0.0; 3];
@@ -1411,7 +1417,7 @@ mod tests {
         let m = delaunay(60, 4);
         let mut rng = Rng::new(5);
         for k in 0..8 {
-            let p = [rng.next(), rng.next(), rng.next()];
+            let p = [rng.next_f64(), rng.next_f64(), rng.next_f64()];
             let view = match k % 4 {
                 0 => View::Orthographic {
                     direction: [p[0] - 0.5, p[1] - 0.5, p[2] - 0.5],
@@ -1842,7 +1848,8 @@ mod tests {
 #[cfg(test)]
 mod timing {
     use super::*;
-    use tetvis_mesh::delaunay::{samples, triangulate, Options};
+    use tetvis_mesh::delaunay::{triangulate, Options};
+    use tetvis_mesh::random::samples;
 
     /// Prints timings (run with `--release --ignored --nocapture`); asserts nothing about time.
     #[test]

@@ -335,8 +335,9 @@ pub fn occlusion(view: &View, a: &[[f64; 3]; 4], b: &[[f64; 3]; 4]) -> Occlusion
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::verify::geom::{self, Tet, Uniform};
+    use crate::verify::geom::{self, Tet};
     use proptest::prelude::*;
+    use tetvis_mesh::random::Uniform;
 
     fn persp(e: [f64; 3]) -> View {
         View::Perspective { eye: e }
@@ -565,7 +566,7 @@ mod tests {
         let mut u = Uniform::new(seed);
         let mut seen = Seen::default();
         for k in 0..samples {
-            let p = u.point_in(if k % 2 == 0 { a } else { b });
+            let p = geom::point_in(&mut u, if k % 2 == 0 { a } else { b });
             let (o, d, half) = geom::ray_through(view, p);
             let (Some(ia), Some(ib)) = (geom::clip(a, o, d, half), geom::clip(b, o, d, half))
             else {
@@ -618,7 +619,7 @@ mod tests {
 
     /// A tetrahedron of random corners in the cube of side `size` around `c`.
     fn random_tet(u: &mut Uniform, c: [f64; 3], size: f64) -> Tet {
-        std::array::from_fn(|_| std::array::from_fn(|k| c[k] + size * (u.next() - 0.5)))
+        std::array::from_fn(|_| std::array::from_fn(|k| c[k] + size * (u.next_f64() - 0.5)))
     }
 
     #[test]
@@ -658,8 +659,9 @@ mod tests {
     fn face_neighbours_agree_with_the_shared_face_plane() {
         // Cross-check against the MPVO rule: across a shared face, the cell on the viewer's
         // side of the face plane is in front; a viewer on the plane sees no ray through both.
-        use tetvis_mesh::delaunay::{samples, triangulate, Options};
+        use tetvis_mesh::delaunay::{triangulate, Options};
         use tetvis_mesh::ids::FACE_VERTICES;
+        use tetvis_mesh::random::samples;
         use tetvis_mesh::CellId;
         let mesh = triangulate(&samples::uniform(150, 3), &Options::DEFAULT)
             .expect("points are valid")

@@ -1,7 +1,8 @@
 //! [`Sorter`]: per-mesh sorting state, the method, and re-sorting for a new view.
 //!
 //! ```
-//! use tetvis_mesh::delaunay::{samples, triangulate, Options};
+//! use tetvis_mesh::delaunay::{triangulate, Options};
+//! use tetvis_mesh::random::samples;
 //! use tetvis_sort::{Method, Sorter, View};
 //!
 //! let mesh = triangulate(&samples::uniform(500, 1), &Options::DEFAULT).expect("points").mesh;

@@ -761,16 +761,16 @@ impl<'m> Splitter<'m> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tetvis_mesh::delaunay::{samples, triangulate, Options};
+    use tetvis_mesh::delaunay::{triangulate, Options};
+    use tetvis_mesh::random::samples;
     use tetvis_mesh::tet_volume;
 
     type Tet = [[f64; 3]; 4];
 
-    // A seeded generator (SplitMix64 through delaunay::samples).
-    use crate::verify::geom::Uniform as Rng;
+    use tetvis_mesh::random::Uniform as Rng;
 
     fn pt(r: &mut Rng) -> [f64; 3] {
-        [r.next(), r.next(), r.next()]
+        [r.next_f64(), r.next_f64(), r.next_f64()]
     }
 
     fn one_tet(t: Tet) -> TetMesh {
@@ -826,7 +826,12 @@ mod tests {
         let mut rng = Rng::new(7);
         let all: Vec<u32> = neg.iter().chain(pos).copied().collect();
         for _ in 0..400 {
-            let mut w = [rng.next(), rng.next(), rng.next(), rng.next()];
+            let mut w = [
+                rng.next_f64(),
+                rng.next_f64(),
+                rng.next_f64(),
+                rng.next_f64(),
+            ];
             let sum: f64 = w.iter().sum();
             w.iter_mut().for_each(|x| *x /= sum);
             if w.iter().any(|&x| x < 1e-3) {
@@ -931,7 +936,7 @@ mod tests {
                 Orientation::Zero,
                 Orientation::Negative,
                 Orientation::Positive,
-            ][(rng.next() * 3.0) as usize % 3];
+            ][(rng.next_f64() * 3.0) as usize % 3];
             let mut s = Splitter::new(&m);
             let (neg, pos) = s.split_toward(0, plane, keep).expect("split");
             check_pieces(&s, &t, &plane, &neg, &pos, sign(keep));

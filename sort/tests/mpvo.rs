@@ -2,9 +2,10 @@
 //! honoured, and a re-sort after a camera move equal to a sort from scratch.
 
 use proptest::prelude::*;
-use tetvis_mesh::delaunay::{samples, triangulate, Options};
+use tetvis_mesh::delaunay::{triangulate, Options};
 use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::predicates::Orientation;
+use tetvis_mesh::random::samples;
 use tetvis_mesh::{CellId, TetMesh};
 use tetvis_sort::verify::{verify_mesh, VerifyOptions};
 use tetvis_sort::{Direction, Method, Sorter, View};

@@ -3,7 +3,8 @@
 //! `occlusion` over all pairs, is drawn back to front.
 
 use proptest::prelude::*;
-use tetvis_mesh::delaunay::{samples, triangulate, Options};
+use tetvis_mesh::delaunay::{triangulate, Options};
+use tetvis_mesh::random::samples;
 use tetvis_mesh::TetMesh;
 use tetvis_sort::occlusion::{occlusion, Occlusion};
 use tetvis_sort::verify::{verify_mesh, VerifyOptions};

@@ -25,7 +25,7 @@ use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 use crate::predicates::{insphere_positive_sos, orient3d_with, Exactness, Orientation, Sphere};
 
-use super::order::SplitMix;
+use crate::random::SplitMix64;
 
 /// The infinite vertex.
 pub(crate) const INF: u32 = u32::MAX;
@@ -370,7 +370,7 @@ pub(crate) struct Kernel<'p, S> {
     pub(crate) free: Vec<u32>,
     edges: EdgeTable,
     pub(crate) last: u32,
-    rng: SplitMix,
+    rng: SplitMix64,
     pub(crate) stats: KernelStats,
 }
 
@@ -394,7 +394,7 @@ impl<'p> Kernel<'p, Plain> {
             free: Vec::new(),
             edges: EdgeTable::new(),
             last: 0,
-            rng: SplitMix(0x2545_F491_4F6C_DD1D),
+            rng: SplitMix64::new(0x2545_F491_4F6C_DD1D),
             stats: KernelStats::default(),
         };
         let [a, b, c, d] = first;
@@ -509,7 +509,7 @@ impl<'p, S: Store> Kernel<'p, S> {
             free: Vec::new(),
             edges: EdgeTable::new(),
             last,
-            rng: SplitMix(0x2545_F491_4F6C_DD1D ^ u64::from(owner.me)),
+            rng: SplitMix64::new(0x2545_F491_4F6C_DD1D ^ u64::from(owner.me)),
             stats: KernelStats::default(),
         }
     }

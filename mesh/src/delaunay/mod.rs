@@ -38,7 +38,6 @@ pub mod check;
 mod kernel;
 pub mod order;
 mod parallel;
-pub mod samples;
 
 use rayon::prelude::*;
 
@@ -545,7 +544,7 @@ mod tests {
     }
 
     fn random_points(n: usize, seed: u64) -> Vec<[f64; 3]> {
-        let mut r = order::SplitMix(seed);
+        let mut r = crate::random::SplitMix64::new(seed);
         (0..n)
             .map(|_| std::array::from_fn(|_| (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64))
             .collect()
@@ -605,7 +604,7 @@ mod tests {
     #[test]
     fn duplicates_map_to_first_occurrences() {
         let base = random_points(200, 5);
-        let mut r = order::SplitMix(6);
+        let mut r = crate::random::SplitMix64::new(6);
         let pts: Vec<[f64; 3]> = (0..500).map(|_| base[r.below(200)]).collect();
         let t = triangulate(&pts, &Options::DEFAULT).expect("triangulates");
         assert_delaunay(&t);

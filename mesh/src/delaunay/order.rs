@@ -10,80 +10,11 @@
 
 use rayon::prelude::*;
 
-/// Bits per axis of the Hilbert keys (3 × 21 = 63 bits).
-const BITS: u32 = 21;
+use crate::random::SplitMix64;
+use crate::spatial::{hilbert_key, HILBERT_BITS as BITS};
+
 /// Ranges at most this long are sorted whole.
 const THRESHOLD: usize = 64;
-
-/// A small, fast, seeded generator (SplitMix64).
-#[derive(Clone, Debug)]
-pub(crate) struct SplitMix(pub(crate) u64);
-
-impl SplitMix {
-    #[inline]
-    pub(crate) fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// A uniform integer in `0..n` (`n > 0`), by multiply-shift.
-    #[inline]
-    pub(crate) fn below(&mut self, n: usize) -> usize {
-        ((u128::from(self.next_u64()) * n as u128) >> 64) as usize
-    }
-}
-
-/// The Hilbert index of a point with integer coordinates below 2^BITS (Skilling's
-/// transpose algorithm, "Programming the Hilbert curve", 2004).
-#[must_use]
-pub fn hilbert_key(mut x: [u32; 3]) -> u64 {
-    // Inverse undo of excess work.
-    let m = 1u32 << (BITS - 1);
-    let mut q = m;
-    while q > 1 {
-        let p = q - 1;
-        for i in 0..3 {
-            if x[i] & q != 0 {
-                x[0] ^= p;
-            } else {
-                let t = (x[0] ^ x[i]) & p;
-                x[0] ^= t;
-                x[i] ^= t;
-            }
-        }
-        q >>= 1;
-    }
-    // Gray encode.
-    x[1] ^= x[0];
-    x[2] ^= x[1];
-    let mut t = 0;
-    q = m;
-    while q > 1 {
-        if x[2] & q != 0 {
-            t ^= q - 1;
-        }
-        q >>= 1;
-    }
-    for v in &mut x {
-        *v ^= t;
-    }
-    // Interleave the transposed bits, most significant first: bit b of x[k] goes to bit
-    // 3b + 2 − k.
-    spread(x[0]) << 2 | spread(x[1]) << 1 | spread(x[2])
-}
-
-/// The low 21 bits of `v`, moved to bits 0, 3, 6, … (magic-number bit spreading).
-fn spread(v: u32) -> u64 {
-    let mut x = u64::from(v) & 0x1f_ffff;
-    x = (x | x << 32) & 0x001f_0000_0000_ffff;
-    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
-    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
-    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
-    (x | x << 2) & 0x1249_2492_4924_9249
-}
 
 /// Hilbert keys of all points, quantized in their bounding box.
 fn keys(points: &[[f64; 3]]) -> Vec<u64> {
@@ -166,7 +97,7 @@ pub fn brio_order_with_regions(
 fn order_by(keys: &[u64], seed: u64) -> Vec<u32> {
     let n = keys.len();
     let mut order: Vec<u32> = (0..n as u32).collect();
-    let mut rng = SplitMix(seed ^ 0x5DEE_CE66_D1CE_4E5B);
+    let mut rng = SplitMix64::new(seed ^ 0x5DEE_CE66_D1CE_4E5B);
     for i in (1..n).rev() {
         order.swap(i, rng.below(i + 1));
     }
@@ -192,40 +123,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn hilbert_keys_walk_a_continuous_curve() {
-        // On a 2^k grid, consecutive keys are face-adjacent cells: that is the curve.
-        let n = 8u32;
-        let mut cells: Vec<(u64, [u32; 3])> = Vec::new();
-        for x in 0..n {
-            for y in 0..n {
-                for z in 0..n {
-                    // Scale to the top bits so that the key uses the full resolution.
-                    let s = 1 << (BITS - 3);
-                    cells.push((hilbert_key([x * s, y * s, z * s]), [x, y, z]));
-                }
-            }
-        }
-        cells.sort_unstable();
-        for w in cells.windows(2) {
-            let d: u32 = (0..3).map(|k| w[0].1[k].abs_diff(w[1].1[k])).sum();
-            assert_eq!(d, 1, "{:?} -> {:?}", w[0].1, w[1].1);
-        }
-        let mut keys: Vec<u64> = cells.iter().map(|c| c.0).collect();
-        keys.dedup();
-        assert_eq!(keys.len(), 512);
-    }
-
-    #[test]
-    fn spread_puts_bit_b_at_3b() {
-        for b in 0..BITS {
-            assert_eq!(spread(1 << b), 1u64 << (3 * b));
-        }
-        assert_eq!(spread((1 << BITS) - 1), 0x1249_2492_4924_9249);
-    }
-
-    #[test]
     fn brio_is_a_seeded_permutation() {
-        let mut rng = SplitMix(1);
+        let mut rng = SplitMix64::new(1);
         let pts: Vec<[f64; 3]> = (0..5000)
             .map(|_| std::array::from_fn(|_| rng.next_u64() as f64 / u64::MAX as f64))
             .collect();

@@ -406,7 +406,7 @@ mod tests {
         // Points on a 2^-10 grid, directions on a 2^-40 grid: scaled to integers the
         // determinant fits an i128, so it is the exact reference. Directions are taken in the
         // plane (exact zero) and then nudged by one unit of 2^-40.
-        let mut rng = crate::delaunay::order::SplitMix(17);
+        let mut rng = crate::random::SplitMix64::new(17);
         let mut int = |bits: u32| (rng.next_u64() % (1 << bits)) as i64 - (1 << (bits - 1));
         let mut zeros = 0;
         for _ in 0..3000 {
@@ -442,7 +442,7 @@ mod tests {
 
     #[test]
     fn face_batches_match_single_predicates() {
-        let mut rng = crate::delaunay::order::SplitMix(5);
+        let mut rng = crate::random::SplitMix64::new(5);
         let mut f = |grid: bool| {
             let x = rng.next_u64() as f64 / u64::MAX as f64 * 4.0 - 2.0;
             if grid {

@@ -25,6 +25,7 @@
 use rayon::prelude::*;
 
 use super::{Surface, SurfaceError, WindingNumber};
+use crate::random::{unit_f64, SplitMix64};
 
 /// The default clearance factor c: fill points stay farther than a quarter of the mean edge
 /// length from the surface (see [`fill_clearance`]).
@@ -136,7 +137,7 @@ pub fn fill_points_with(
             .with_min_len(256)
             .map(|j| {
                 let k = attempts + u64::from(j);
-                let u = [0, 1, 2].map(|j| unit(splitmix64(seed, 3 * k + j)));
+                let u = [0, 1, 2].map(|j| unit_f64(SplitMix64::value_at(seed, 3 * k + j)));
                 let q = [0, 1, 2].map(|a| min[a] + u[a] * ext[a]);
                 (!wn.within(q, clearance) && wn.is_inside(q)).then_some(q)
             })
@@ -158,46 +159,4 @@ pub fn fill_clearance(surface: &Surface, c: f64) -> f64 {
     c * surface
         .mean_edge_length()
         .min(surface.signed_volume().abs().cbrt())
-}
-
-/// Value `i` (from 0) of the SplitMix64 stream of `seed` (Steele, Lea, Flood 2014): the
-/// state advances by the golden-ratio increment and each output is the state, mixed.
-fn splitmix64(seed: u64, i: u64) -> u64 {
-    let mut z = seed.wrapping_add(i.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// The top 53 bits of `x` as a number in [0, 1).
-fn unit(x: u64) -> f64 {
-    (x >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn splitmix_matches_the_reference_stream() {
-        // The first outputs of SplitMix64 seeded with 1234567 (the reference implementation's
-        // test values).
-        let want = [
-            6_457_827_717_110_365_317u64,
-            3_203_168_211_198_807_973,
-            9_817_491_932_198_370_423,
-            4_593_380_528_125_082_431,
-            16_408_922_859_458_223_821,
-        ];
-        for (i, &w) in want.iter().enumerate() {
-            assert_eq!(splitmix64(1_234_567, i as u64), w);
-        }
-    }
-
-    #[test]
-    fn unit_values_are_in_the_half_open_interval() {
-        assert_eq!(unit(0), 0.0);
-        assert!(unit(u64::MAX) < 1.0);
-        assert!(unit(u64::MAX) > 1.0 - 1e-15);
-    }
 }

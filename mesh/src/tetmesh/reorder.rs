@@ -17,7 +17,8 @@ pub struct Renumbering {
     pub cells: Vec<u32>,
 }
 
-/// Quantises the box to a 1024³ grid and returns the Morton (Z-order) index of a point:
+/// Quantises the box to a 1024³ grid and returns the Morton (Z-order) index of a point
+/// ([`crate::spatial::morton_key`]):
 /// neighbours in space get nearby keys, which is all a memory layout needs.
 fn morton(b: &crate::Bounds) -> impl Fn([f64; 3]) -> u64 + Sync + '_ {
     let top = 1023.0;
@@ -29,18 +30,10 @@ fn morton(b: &crate::Bounds) -> impl Fn([f64; 3]) -> u64 + Sync + '_ {
             0.0
         }
     });
-    // Spreads the 10 low bits of v to every third bit.
-    let spread = |v: u64| {
-        let mut x = v & 0x3ff;
-        x = (x | (x << 16)) & 0x0300_00ff;
-        x = (x | (x << 8)) & 0x0300_f00f;
-        x = (x | (x << 4)) & 0x030c_30c3;
-        (x | (x << 2)) & 0x0924_9249
-    };
     move |p| {
         let q: [u64; 3] =
             std::array::from_fn(|k| ((p[k] - b.min[k]) * scale[k]).clamp(0.0, top) as u64);
-        spread(q[0]) | spread(q[1]) << 1 | spread(q[2]) << 2
+        crate::spatial::morton_key(q)
     }
 }
 
@@ -167,7 +160,8 @@ impl TetMesh {
 
 #[cfg(test)]
 mod tests {
-    use crate::delaunay::{samples, triangulate, Options};
+    use crate::delaunay::{triangulate, Options};
+    use crate::random::samples;
     use crate::Field;
 
     #[test]

@@ -17,7 +17,9 @@
 use std::fmt;
 use std::str::FromStr;
 
-use tetvis_mesh::delaunay::{samples, triangulate, Options};
+use tetvis_mesh::delaunay::{triangulate, Options};
+
+use tetvis_mesh::random::samples;
 use tetvis_mesh::{Field, TetMesh};
 
 use crate::RenderError;

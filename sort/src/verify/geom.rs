@@ -1,8 +1,8 @@
 //! Floating-point helpers of the verifier: rays, their clipping by a tetrahedron, sample
-//! points, a seeded generator. They build witnesses and choose which cells a sampled ray
+//! points. They build witnesses and choose which cells a sampled ray
 //! crosses; they never decide an order (that is [`crate::occlusion`]'s, exactly).
 
-use tetvis_mesh::delaunay::samples;
+use tetvis_mesh::random::Uniform;
 
 use crate::view::View;
 
@@ -71,69 +71,9 @@ pub(crate) fn at(t: &Tet, w: [f64; 4]) -> [f64; 3] {
     std::array::from_fn(|c| (0..4).map(|v| w[v] * t[v][c]).sum())
 }
 
-/// A seeded stream of uniform numbers in [0, 1): `tetvis_mesh::delaunay::samples::uniform`
-/// (SplitMix64) read in blocks whose seeds continue the generator's own state sequence, so
-/// the stream is that of one generator seeded with `seed`.
-pub(crate) struct Uniform {
-    seed: u64,
-    blocks: u64,
-    buf: Vec<[f64; 3]>,
-    at: usize,
-}
-
-/// Points per block (three numbers each).
-const BLOCK: usize = 64;
-
-impl Uniform {
-    pub(crate) fn new(seed: u64) -> Self {
-        Self {
-            seed,
-            blocks: 0,
-            buf: Vec::new(),
-            at: 0,
-        }
-    }
-
-    /// The next number.
-    pub(crate) fn next(&mut self) -> f64 {
-        if self.at == 3 * self.buf.len() {
-            // Each number advances SplitMix64's state by the golden-ratio increment.
-            let skip = (3 * BLOCK as u64 * self.blocks).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-            self.buf = samples::uniform(BLOCK, self.seed.wrapping_add(skip));
-            self.blocks += 1;
-            self.at = 0;
-        }
-        let x = self.buf[self.at / 3][self.at % 3];
-        self.at += 1;
-        x
-    }
-
-    /// Uniform in `0..n` (`n > 0`).
-    pub(crate) fn below(&mut self, n: usize) -> usize {
-        ((self.next() * n as f64) as usize).min(n - 1)
-    }
-
-    /// A uniform point inside `t`.
-    pub(crate) fn point_in(&mut self, t: &Tet) -> [f64; 3] {
-        let w: [f64; 4] = std::array::from_fn(|_| -(self.next().max(1e-300)).ln());
-        let s: f64 = w.iter().sum();
-        at(t, w.map(|x| x / s))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_stream_is_one_generator() {
-        let mut u = Uniform::new(5);
-        let flat: Vec<f64> = samples::uniform(3 * BLOCK, 5)
-            .into_iter()
-            .flatten()
-            .collect();
-        let ours: Vec<f64> = (0..flat.len()).map(|_| u.next()).collect();
-        assert_eq!(ours, flat);
-        assert!(ours.iter().all(|x| (0.0..1.0).contains(x)));
-    }
+/// A uniform point inside `t`, from four numbers of `u` (exponential weights, normalised).
+pub(crate) fn point_in(u: &mut Uniform, t: &Tet) -> [f64; 3] {
+    let w: [f64; 4] = std::array::from_fn(|_| -(u.next_f64().max(1e-300)).ln());
+    let s: f64 = w.iter().sum();
+    at(t, w.map(|x| x / s))
 }

@@ -40,6 +40,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use tetvis_mesh::predicates::{orient3d, Orientation};
+use tetvis_mesh::random::Uniform;
 use tetvis_mesh::topology::Adjacency;
 use tetvis_mesh::{CellId, TetMesh};
 
@@ -47,7 +48,7 @@ use crate::occlusion::{occlusion, Occlusion};
 use crate::view::{Direction, View};
 use crate::SortError;
 
-use geom::{Tet, Uniform};
+use geom::Tet;
 use grid::Charts;
 
 /// Which pairs check (b) tests.
@@ -603,7 +604,7 @@ impl Scene<'_> {
                     Uniform::new(opts.seed ^ (r as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
                 // A random live cell, a random point in it.
                 let c = live_ids[u.below(live_ids.len())] as usize;
-                let q = u.point_in(&self.tet(c as u32));
+                let q = geom::point_in(&mut u, &self.tet(c as u32));
                 let Some((chart, bin)) = charts.locate(q) else {
                     return t;
                 };
@@ -656,7 +657,7 @@ fn witness(view: &View, front: &Tet, back: &Tet, intersecting: bool) -> [f64; 3]
     let fixed = weights
         .iter()
         .flat_map(|w| [geom::at(front, *w), geom::at(back, *w)]);
-    let random = (0..400).map(|k| u.point_in(if k % 2 == 0 { front } else { back }));
+    let random = (0..400).map(|k| geom::point_in(&mut u, if k % 2 == 0 { front } else { back }));
     for q in fixed.chain(random) {
         let (o, d, half) = geom::ray_through(view, q);
         let (Some(f), Some(b)) = (geom::clip(front, o, d, half), geom::clip(back, o, d, half))

@@ -1,6 +1,7 @@
 use super::*;
-use tetvis_mesh::delaunay::{samples, triangulate, Options};
+use tetvis_mesh::delaunay::{triangulate, Options};
 use tetvis_mesh::ids::FACE_VERTICES;
+use tetvis_mesh::random::samples;
 
 fn persp(e: [f64; 3]) -> View {
     View::Perspective { eye: e }
@@ -108,7 +109,7 @@ fn random_views(seed: u64, count: usize) -> Vec<View> {
     let mut u = Uniform::new(seed);
     let mut views = Vec::new();
     for k in 0..count {
-        let mut r = |s: f64| s * (u.next() - 0.5);
+        let mut r = |s: f64| s * (u.next_f64() - 0.5);
         views.push(match k % 3 {
             0 => persp([0.5 + r(6.0), 0.5 + r(6.0), 0.5 + r(6.0)]),
             1 => persp([0.5 + r(0.8), 0.5 + r(0.8), 0.5 + r(0.8)]),
@@ -355,13 +356,13 @@ fn the_bins_find_every_overlapping_pair() {
     let mut points = Vec::new();
     let mut cells = Vec::new();
     for c in 0..120u32 {
-        let centre = [u.next() * 4.0, u.next() * 4.0, u.next() * 4.0];
+        let centre = [u.next_f64() * 4.0, u.next_f64() * 4.0, u.next_f64() * 4.0];
         let size = if c % 10 == 0 { 3.0 } else { 0.6 };
         for _ in 0..4 {
             points.push([
-                centre[0] + size * (u.next() - 0.5),
-                centre[1] + size * (u.next() - 0.5),
-                centre[2] + size * (u.next() - 0.5),
+                centre[0] + size * (u.next_f64() - 0.5),
+                centre[1] + size * (u.next_f64() - 0.5),
+                centre[2] + size * (u.next_f64() - 0.5),
             ]);
         }
         cells.push([4 * c, 4 * c + 1, 4 * c + 2, 4 * c + 3]);

@@ -1,15 +1,13 @@
 //! Seeded sample point sets for benchmarks, tests and examples: the same points on every
 //! machine.
 
-use super::order::SplitMix;
+use super::Uniform;
 
 /// `n` uniform points in the unit cube, from SplitMix64 seeded with `seed`: each coordinate
-/// is the top 53 bits of the next value over 2⁵³, x then y then z.
+/// is the top 53 bits of the next value over 2⁵³, x then y then z ([`Uniform::points`]).
 #[must_use]
 pub fn uniform(n: usize, seed: u64) -> Vec<[f64; 3]> {
-    let mut r = SplitMix(seed);
-    let mut next = move || (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-    (0..n).map(|_| [next(), next(), next()]).collect()
+    Uniform::new(seed).points(n)
 }
 
 /// The a × b × c integer lattice, x fastest: every unit cube has eight co-spherical corners.
