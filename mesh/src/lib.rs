@@ -48,6 +48,7 @@ pub mod surface;
 pub mod tetmesh;
 pub mod topology;
 pub mod validate;
+pub mod vector;
 
 pub use cells::{CellType, MixedMesh, TetConversion};
 pub use error::{ImportError, Location, MeshError};

@@ -8,8 +8,8 @@
 //!   direction, and that point plus the unit view direction (rounded once). Rays start on
 //!   that plane; what lies behind it is not drawn.
 
-use crate::vec3::{cross, dot, norm, scale, sub};
 use crate::RenderError;
+use tetvis_mesh::vector::{cross, dot, norm, scale, sub};
 use tetvis_mesh::Bounds;
 
 /// How rays leave the camera.

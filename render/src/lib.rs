@@ -44,7 +44,6 @@ pub mod project;
 pub mod raycast;
 pub mod scan;
 pub mod tf;
-mod vec3;
 
 pub use camera::{Camera, Projection};
 pub use error::RenderError;

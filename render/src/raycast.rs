@@ -53,8 +53,8 @@ use tetvis_mesh::TetMesh;
 use crate::camera::Camera;
 use crate::mapping::Scalar;
 use crate::optics::{self, Segment, SegmentIntegrator};
-use crate::vec3::{cross, dot, norm, sub};
 use crate::RenderError;
+use tetvis_mesh::vector::{cross, dot, norm, sub};
 
 /// Where the ray caster takes its samples.
 #[derive(Copy, Clone, Debug, PartialEq)]

@@ -16,6 +16,7 @@
 
 use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::predicates::{orient3d, Orientation};
+use tetvis_mesh::vector::{cross, dot, normalized};
 use tetvis_mesh::TetMesh;
 
 use crate::occlusion::{occlusion, Occlusion};
@@ -162,32 +163,15 @@ enum Screens {
     Cube { eye: [f64; 3], frame: [[f64; 3]; 3] },
 }
 
-fn normalize(v: [f64; 3]) -> [f64; 3] {
-    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    [v[0] / n, v[1] / n, v[2] / n]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
 /// An orthonormal frame whose third axis is `z`.
 fn frame(z: [f64; 3]) -> [[f64; 3]; 3] {
-    let z = normalize(z);
+    let z = normalized(z);
     let a = if z[0].abs() < 0.6 {
         [1.0, 0.0, 0.0]
     } else {
         [0.0, 1.0, 0.0]
     };
-    let u = normalize(cross(a, z));
+    let u = normalized(cross(a, z));
     let w = cross(z, u);
     [u, w, z]
 }
@@ -395,7 +379,7 @@ pub fn constraints(
                     let r = [p[0] - eye[0], p[1] - eye[1], p[2] - eye[2]];
                     dot(r, r).sqrt()
                 }
-                View::Orthographic { direction } => dot(pts[v as usize], normalize(*direction)),
+                View::Orthographic { direction } => dot(pts[v as usize], normalized(*direction)),
             };
             lo = lo.min(d);
             hi = hi.max(d);

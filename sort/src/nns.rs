@@ -66,9 +66,9 @@ use tetvis_mesh::TetMesh;
 use crate::occlusion::{occlusion, Occlusion};
 use crate::report::Order;
 use crate::split::{Plane, Splitter};
-use crate::verify::geom::{cross, dot, sub};
 use crate::view::{Direction, View};
 use crate::SortError;
+use tetvis_mesh::vector::{cross, dot, sub};
 
 /// Options of [`nns`].
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]

@@ -338,6 +338,7 @@ mod tests {
     use crate::verify::geom::{self, Tet};
     use proptest::prelude::*;
     use tetvis_mesh::random::Uniform;
+    use tetvis_mesh::vector;
 
     fn persp(e: [f64; 3]) -> View {
         View::Perspective { eye: e }
@@ -572,7 +573,7 @@ mod tests {
             else {
                 continue;
             };
-            let scale = geom::dot(d, d).sqrt();
+            let scale = vector::dot(d, d).sqrt();
             let m = 1e-9 * (1.0 + ia.1.abs() + ib.1.abs()) / scale.max(1e-300);
             if ia.1 - ia.0 < m || ib.1 - ib.0 < m {
                 continue;

@@ -65,8 +65,8 @@ use tetvis_mesh::predicates::{orient3d, Orientation};
 use tetvis_mesh::{Field, TetMesh};
 
 use crate::report::SplitMesh;
-use crate::verify::geom::{cross, dot, sub};
 use crate::SortError;
+use tetvis_mesh::vector::{cross, dot, sub};
 
 /// A plane through three points, oriented: the side of x is `orient3d(a, b, c, x)`.
 pub type Plane = [[f64; 3]; 3];

@@ -6,7 +6,8 @@
 use rayon::prelude::*;
 
 use super::bvh::STACK;
-use super::{add, dot, scale, sub, WindingNumber};
+use super::WindingNumber;
+use crate::vector::{add, dot, scale, sub};
 
 /// The point of the surface nearest to a query.
 #[derive(Copy, Clone, Debug, PartialEq)]

@@ -68,6 +68,7 @@ use crate::io::Dataset;
 use crate::predicates::{collinear, orient3d, Orientation};
 use crate::tetmesh::{Bounds, TetMesh};
 use crate::topology::Adjacency;
+use crate::vector::{cross, dot, norm, sub};
 
 pub use carve::{carve_mask, carve_tet_mesh, distance_field};
 pub use distance::Closest;
@@ -568,38 +569,4 @@ fn mean_edge_length(points: &[[f64; 3]], triangles: &[[u32; 3]]) -> f64 {
 
 fn centre(b: &Bounds) -> [f64; 3] {
     [0, 1, 2].map(|a| 0.5 * (b.min[a] + b.max[a]))
-}
-
-#[inline]
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline]
-pub(crate) fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-#[inline]
-pub(crate) fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-
-#[inline]
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-#[inline]
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
 }

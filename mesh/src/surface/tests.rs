@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::io;
+use crate::vector::{add, scale};
 
 type R = Result<(), Box<dyn std::error::Error>>;
 

@@ -32,7 +32,8 @@
 use rayon::prelude::*;
 
 use super::bvh::{Bvh, STACK};
-use super::{add, cross, dot, norm, scale, sub, Surface, SurfaceError};
+use super::{Surface, SurfaceError};
+use crate::vector::{add, cross, dot, norm, scale, sub};
 
 /// The default accuracy parameter β of [`WindingNumber`] (Barill et al.'s choice).
 pub const DEFAULT_BETA: f64 = 2.0;

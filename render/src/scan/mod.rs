@@ -73,9 +73,9 @@ use crate::mapping::Scalar;
 use crate::optics::Segment;
 use crate::ordered::raster::spans;
 use crate::ordered::{CellScene, Painter, Tile};
-use crate::vec3::{cross, dot, norm, sub};
 use crate::RenderError;
 use contour::{Paint, ResolvedContours};
+use tetvis_mesh::vector::{cross, dot, norm, sub};
 
 /// The most contour sets one frame can draw.
 pub const MAX_SETS: usize = 8;

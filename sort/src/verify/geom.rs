@@ -3,32 +3,12 @@
 //! crosses; they never decide an order (that is [`crate::occlusion`]'s, exactly).
 
 use tetvis_mesh::random::Uniform;
+use tetvis_mesh::vector::{cross, dot, sub};
 
 use crate::view::View;
 
 /// A tetrahedron's four corners.
 pub(crate) type Tet = [[f64; 3]; 4];
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub(crate) fn normalized(a: [f64; 3]) -> [f64; 3] {
-    let n = dot(a, a).sqrt();
-    a.map(|x| x / n)
-}
 
 /// The viewer's ray through `q`: origin, direction, and whether it is a half-line (from the
 /// eye) rather than a whole line (orthographic).

@@ -42,6 +42,7 @@ use rayon::prelude::*;
 use tetvis_mesh::predicates::{orient3d, Orientation};
 use tetvis_mesh::random::Uniform;
 use tetvis_mesh::topology::Adjacency;
+use tetvis_mesh::vector;
 use tetvis_mesh::{CellId, TetMesh};
 
 use crate::occlusion::{occlusion, Occlusion};
@@ -681,7 +682,7 @@ fn witness(view: &View, front: &Tet, back: &Tet, intersecting: bool) -> [f64; 3]
 /// `p` in the screen frame of the module docs.
 fn screen(view: &View, points: &[[f64; 3]], p: [f64; 3]) -> [f64; 2] {
     let (w, origin) = match view {
-        View::Orthographic { direction } => (geom::normalized(*direction), None),
+        View::Orthographic { direction } => (vector::normalized(*direction), None),
         View::Perspective { eye } => {
             let centre = tetvis_mesh::Bounds::of(points).map_or(*eye, |b| {
                 let a = b.to_array();
@@ -691,9 +692,9 @@ fn screen(view: &View, points: &[[f64; 3]], p: [f64; 3]) -> [f64; 2] {
                     0.5 * (a[2] + a[5]),
                 ]
             });
-            let axis = geom::sub(centre, *eye);
-            let w = if geom::dot(axis, axis) > 0.0 {
-                geom::normalized(axis)
+            let axis = vector::sub(centre, *eye);
+            let w = if vector::dot(axis, axis) > 0.0 {
+                vector::normalized(axis)
             } else {
                 [0.0, 0.0, 1.0]
             };
@@ -708,15 +709,15 @@ fn screen(view: &View, points: &[[f64; 3]], p: [f64; 3]) -> [f64; 2] {
     } else {
         [0.0, 0.0, 1.0]
     };
-    let u = geom::normalized(geom::cross(w, least));
-    let v = geom::cross(w, u);
+    let u = vector::normalized(vector::cross(w, least));
+    let v = vector::cross(w, u);
     match origin {
-        None => [geom::dot(p, u), geom::dot(p, v)],
+        None => [vector::dot(p, u), vector::dot(p, v)],
         Some(e) => {
-            let r = geom::sub(p, e);
-            let z = geom::dot(r, w);
+            let r = vector::sub(p, e);
+            let z = vector::dot(r, w);
             if z > 0.0 {
-                [geom::dot(r, u) / z, geom::dot(r, v) / z]
+                [vector::dot(r, u) / z, vector::dot(r, v) / z]
             } else {
                 [f64::NAN; 2]
             }

@@ -499,8 +499,8 @@ fn holed_mesh(n: usize, seed: u64) -> TetMesh {
     let keep: Vec<[u32; 4]> = (0..full.num_cells())
         .filter(|&c| {
             let p = geom::at(&full.cell_points(CellId(c as u32)), [0.25; 4]);
-            let d = geom::sub(p, [0.5, 0.5, 0.5]);
-            let in_cavity = geom::dot(d, d) < 0.06;
+            let d = vector::sub(p, [0.5, 0.5, 0.5]);
+            let in_cavity = vector::dot(d, d) < 0.06;
             let in_tunnel = (p[0] - 0.2).abs() < 0.12 && (p[1] - 0.7).abs() < 0.12;
             !in_cavity && !in_tunnel
         })
