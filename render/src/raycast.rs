@@ -46,7 +46,7 @@
 
 use rayon::prelude::*;
 use tetvis_mesh::ids::FACE_VERTICES;
-use tetvis_mesh::predicates::{self, filter::Exactness, Orientation};
+use tetvis_mesh::predicates::{self, filter::Exactness, Domain, Orientation};
 use tetvis_mesh::topology::NO_NEIGHBOR;
 use tetvis_mesh::TetMesh;
 
@@ -281,18 +281,22 @@ pub(crate) fn raycast(
     Ok(stats)
 }
 
+/// Octaves the ray caster keeps below the top of the predicates' range: the walk's
+/// predicates also take the ray's two points, which the camera places from the mesh's
+/// bounding box and which can be larger than every mesh coordinate, so the mesh is held one
+/// octave lower (2²⁰⁰, the range the ray caster has always accepted).
+const RAY_HEADROOM_BITS: u32 = 1;
+
+/// The coordinates the ray caster accepts: [`Domain::EXACT`] less [`RAY_HEADROOM_BITS`].
+const RAY_DOMAIN: Domain = Domain::EXACT.with_headroom(RAY_HEADROOM_BITS);
+
 /// Refuses points the exact predicates cannot decide for: non-finite coordinates, or
 /// magnitudes outside [2⁻¹⁴², 2²⁰⁰] (other than 0), where their evaluation could
-/// overflow or underflow.
+/// overflow or underflow ([`RAY_DOMAIN`]).
 fn check_points(points: &[[f64; 3]]) -> Result<(), RenderError> {
-    let (lo, hi) = (2f64.powi(-142), 2f64.powi(200));
-    let bad = points.par_iter().position_first(|p| {
-        p.iter()
-            .any(|&x| !x.is_finite() || (x != 0.0 && !(lo..=hi).contains(&x.abs())))
-    });
-    match bad {
-        None => Ok(()),
-        Some(i) => Err(RenderError::Unsupported(format!(
+    match RAY_DOMAIN.check_points(points) {
+        Ok(()) => Ok(()),
+        Err((i, _)) => Err(RenderError::Unsupported(format!(
             "point {i} is {:?}: coordinates must be finite, and 0 or of magnitude in [2^-142, 2^200], for the exact ray tests",
             points[i]
         ))),

@@ -75,7 +75,7 @@
 //! an octree whose children tile their parent.
 
 use rayon::prelude::*;
-use tetvis_mesh::predicates::{orient3d, Orientation};
+use tetvis_mesh::predicates::{orient3d, Domain, Orientation};
 use tetvis_mesh::{Grid, GridGeometry, TetMesh};
 
 use crate::{Direction, SortError, View};
@@ -492,13 +492,11 @@ pub fn grid_tet_order(
         cyclic += usize::from(l.cyclic);
     }
     let mut caveat = hexes.caveat;
-    let lo = 2f64.powi(-142);
-    let hi = 2f64.powi(201);
     let out_of_range = tets
         .points()
         .par_iter()
         .with_min_len(1 << 14)
-        .any(|p| p.iter().any(|&x| x != 0.0 && !(lo..=hi).contains(&x.abs())));
+        .any(|p| p.iter().any(|&x| !Domain::EXACT.contains(x)));
     if out_of_range {
         add_caveat(
             &mut caveat,

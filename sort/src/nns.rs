@@ -60,7 +60,7 @@
 use std::collections::{BTreeSet, HashSet};
 
 use tetvis_mesh::ids::FACE_VERTICES;
-use tetvis_mesh::predicates::{orient3d, Orientation};
+use tetvis_mesh::predicates::{check_domain, orient3d, Orientation};
 use tetvis_mesh::TetMesh;
 
 use crate::occlusion::{occlusion, Occlusion};
@@ -1050,13 +1050,12 @@ impl Nns<'_, '_> {
     }
 }
 
-/// Checks that every coordinate is finite and in the exact predicates' range.
+/// Checks that every coordinate is finite and in the exact predicates' range
+/// ([`check_domain`]).
 fn check_coordinates(x: &[[f64; 3]; 4], id: u32) -> Result<(), SortError> {
-    let lo = 2f64.powi(-142);
-    let hi = 2f64.powi(201);
     for p in x {
         for &c in p {
-            if !c.is_finite() || (c != 0.0 && !(lo..=hi).contains(&c.abs())) {
+            if check_domain(c).is_err() {
                 return Err(SortError::Unsupported(format!(
                     "cell {id} has the coordinate {c}, not finite or outside 0 or \
                      [2^-142, 2^201] where exact predicates hold"

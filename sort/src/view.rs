@@ -1,7 +1,7 @@
 //! Views: where the viewer is, and the one exact question every sort asks of it: which side
 //! of a plane the viewer sees.
 
-use tetvis_mesh::predicates::{orient3d, orient_direction, Orientation};
+use tetvis_mesh::predicates::{check_domain, orient3d, orient_direction, Orientation};
 
 use crate::SortError;
 
@@ -33,7 +33,7 @@ pub enum Direction {
 impl View {
     /// Checks that the view is usable: finite coordinates, a nonzero direction, and values in
     /// the range where the exact predicates cannot overflow (0 or magnitudes in
-    /// [2⁻¹⁴², 2²⁰¹]; see `tetvis_mesh::predicates`).
+    /// [2⁻¹⁴², 2²⁰¹]: `tetvis_mesh::predicates::check_domain`).
     ///
     /// # Errors
     /// [`SortError::BadView`] naming the problem.
@@ -47,9 +47,7 @@ impl View {
                 "the {what} {v:?} is not finite"
             )));
         }
-        let lo = 2f64.powi(-142);
-        let hi = 2f64.powi(201);
-        if v.iter().any(|&x| x != 0.0 && !(lo..=hi).contains(&x.abs())) {
+        if v.iter().any(|&x| check_domain(x).is_err()) {
             return Err(SortError::BadView(format!(
                 "the {what} {v:?} has a coordinate outside 0 or [2^-142, 2^201], where exact \
                  predicates could overflow"

@@ -41,7 +41,7 @@ mod parallel;
 
 use rayon::prelude::*;
 
-use crate::predicates::{collinear, orient3d, Exactness, Orientation};
+use crate::predicates::{collinear, orient3d, Domain, DomainError, Exactness, Orientation};
 use crate::TetMesh;
 
 pub use kernel::KernelStats;
@@ -158,31 +158,18 @@ pub struct Triangulation {
     pub stats: KernelStats,
 }
 
-/// Checks that every coordinate is finite and in the range of exact predicates.
+/// Checks that every coordinate is finite and in the range of exact predicates
+/// ([`Domain::EXACT`]).
 ///
 /// # Errors
 /// [`DelaunayError::NotFinite`] or [`DelaunayError::OutOfRange`] for the first bad point.
 pub fn validate_points(points: &[[f64; 3]]) -> Result<(), DelaunayError> {
-    let lo = 2f64.powi(-142);
-    let hi = 2f64.powi(201);
-    let bad = |p: &[f64; 3]| {
-        p.iter()
-            .any(|&x| !x.is_finite() || (x != 0.0 && !(lo..=hi).contains(&x.abs())))
-    };
-    match points.par_iter().with_min_len(4096).position_first(bad) {
-        None => Ok(()),
-        Some(i) => {
-            let value = points[i]
-                .into_iter()
-                .find(|&x| !x.is_finite() || (x != 0.0 && !(lo..=hi).contains(&x.abs())))
-                .unwrap_or(f64::NAN);
-            Err(if value.is_finite() {
-                DelaunayError::OutOfRange { point: i, value }
-            } else {
-                DelaunayError::NotFinite { point: i, value }
-            })
-        }
-    }
+    Domain::EXACT
+        .check_points(points)
+        .map_err(|(point, e)| match e {
+            DomainError::OutOfRange(value) => DelaunayError::OutOfRange { point, value },
+            DomainError::NotFinite(value) => DelaunayError::NotFinite { point, value },
+        })
 }
 
 /// The Delaunay tetrahedralization of `points`.

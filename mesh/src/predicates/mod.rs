@@ -13,7 +13,8 @@
 //! Each predicate first runs a semi-static floating-point filter with a proven error bound
 //! ([`filter`]); only when the filter cannot decide does it call `robust`'s adaptive exact
 //! arithmetic. Results are exact for coordinates that are 0 or of magnitude in
-//! [2⁻¹⁴², 2²⁰¹] (outside that range intermediate values could overflow or underflow).
+//! [2⁻¹⁴², 2²⁰¹] (outside that range intermediate values could overflow or underflow):
+//! [`Domain::EXACT`], checked by [`check_domain`].
 //!
 //! # Symbolic perturbation
 //! [`insphere_sos`] decides as if each point pᵢ were lifted to |pᵢ|² + εᵢ instead of |pᵢ|²,
@@ -30,9 +31,12 @@
 //! depends only on coordinates, any two programs, or the same program at any thread count or
 //! vertex numbering, decide every tie the same way.
 
+mod domain;
 mod expansion;
 pub mod filter;
 mod sos;
+
+pub use domain::{check_domain, Domain, DomainError};
 
 pub use sos::orient3d_sos;
 
