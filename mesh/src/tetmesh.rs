@@ -12,7 +12,6 @@ use crate::cells::{MixedMesh, TetConversion};
 use crate::error::MeshError;
 use crate::field::FieldSet;
 use crate::ids::{CellId, VertexId};
-use crate::io::Dataset;
 use crate::predicates::{orient3d, Orientation};
 use crate::topology::Adjacency;
 
@@ -275,18 +274,6 @@ impl TetMesh {
         };
         mesh.parent = parent;
         Ok((mesh, conv))
-    }
-
-    /// Converts whatever a file held: a mixed mesh as [`TetMesh::from_mixed`], a grid as
-    /// [`crate::Grid::to_tet_mesh`].
-    ///
-    /// # Errors
-    /// As those functions.
-    pub fn from_dataset(d: Dataset) -> Result<(Self, TetConversion), MeshError> {
-        match d {
-            Dataset::Unstructured(m) => Self::from_mixed(m),
-            Dataset::Grid(g) => g.to_tet_mesh(),
-        }
     }
 
     /// The number of points.

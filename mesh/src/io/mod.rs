@@ -47,8 +47,8 @@ pub mod xyz;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::cells::MixedMesh;
-use crate::error::{ImportError, Location};
+use crate::cells::{MixedMesh, TetConversion};
+use crate::error::{ImportError, Location, MeshError};
 use crate::grid::Grid;
 use crate::tetmesh::TetMesh;
 
@@ -59,6 +59,22 @@ pub enum Dataset {
     Unstructured(MixedMesh),
     /// A uniform, rectilinear or curvilinear grid.
     Grid(Grid),
+}
+
+// The conversion lives here, beside `Dataset`, so that `tetmesh` does not depend on `io`
+// (which depends on `tetmesh` to write meshes).
+impl TetMesh {
+    /// Converts whatever a file held: a mixed mesh as [`TetMesh::from_mixed`], a grid as
+    /// [`crate::Grid::to_tet_mesh`].
+    ///
+    /// # Errors
+    /// As those functions.
+    pub fn from_dataset(d: Dataset) -> Result<(Self, TetConversion), MeshError> {
+        match d {
+            Dataset::Unstructured(m) => Self::from_mixed(m),
+            Dataset::Grid(g) => g.to_tet_mesh(),
+        }
+    }
 }
 
 /// The file formats tetvis knows.
