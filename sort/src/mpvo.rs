@@ -24,7 +24,7 @@
 
 use rayon::prelude::*;
 use tetvis_mesh::ids::FACE_VERTICES;
-use tetvis_mesh::predicates::{faces_orient3d_bits, faces_orient_direction, Orientation};
+use tetvis_mesh::predicates::{faces_orient3d_bits, faces_orient_direction, gamma, Orientation};
 use tetvis_mesh::topology::NO_NEIGHBOR;
 use tetvis_mesh::TetMesh;
 
@@ -224,19 +224,47 @@ fn decode(k: u8, base: i32) -> f64 {
     }
 }
 
+/// √3 rounded up: the Euclidean norm of a vector whose components are each at most 1.
+const SQRT3_UP: f64 = 1.7321;
+
+/// The error factor of the face determinants for an eye (see [`cell_sides`]).
+const EYE_DET: f64 = 6.0 * gamma(8) * (1.0 + gamma(16));
+/// The error factor of the face normals for an eye.
+const EYE_NORMAL: f64 = 8.0 * SQRT3_UP * gamma(6) * (1.0 + gamma(16));
+/// The error factor of the face determinants for a direction.
+const DIRECTION_DET: f64 = 24.0 * gamma(8) * (1.0 + gamma(16));
+/// The error factor of the face normals for a direction.
+const DIRECTION_NORMAL: f64 = 8.0 * SQRT3_UP * gamma(4) * (1.0 + gamma(16));
+
 /// The viewer's side of the four faces of cell `t` (exact), and for each the square of a
 /// distance the viewer may move without changing it: to the face plane for an eye, to the plane's great
 /// circle (a chord of the unit sphere) for a unit direction. The distances come from the
 /// float estimates with their error bounds subtracted; 0 where that leaves nothing.
+///
+/// The bounds (γₖ as in [`gamma`], u = 2⁻⁵³; each factor carries 1 + γ₁₆ for the
+/// roundings of the bound's own evaluation, of the maxima, and of γ itself):
+/// - *Eye e.* The determinant is the filter's −pa·(pb × pc) with pₖ = vₖ − e rounded once,
+///   6 monomials of three differences each ≤ m (m: the largest |pₖ| component), 8 roundings
+///   on each path (the orient3d count of `predicates::filter`): error ≤ 6·γ₈·m³.
+///   The normal (pb − pa) × (pc − pa): each component two products of differences of
+///   differences (≤ 2m each, two roundings each), the product and the subtraction: k = 6,
+///   Σ|monomials| ≤ 8m² per component, so the error vector's norm is ≤ √3·8·γ₆·m².
+/// - *Direction v.* The determinant, when the filter certifies it, is det[b − a, c − a, v]
+///   within the filter's 6·γ₈·mₓm_ym_z, with b − a and c − a ≤ 2m (m: the largest
+///   |vₖ − v₀| component) and |vₖ| ≤ |v|: error ≤ 24·γ₈·m²·|v|. (When the filter cannot tell,
+///   the estimate is 0 and so is the margin.) The normal (b − a) × (c − a) from the
+///   coordinates: differences (one rounding each), product, subtraction: k = 4,
+///   Σ|monomials| ≤ 8m² per component: ≤ √3·8·γ₄·m².
+///
+/// (Before these were written with γₖ the factors were a flat 10⁻¹⁴: more than needed for
+/// an eye, less than 24·γ₈ ≈ 2.1·10⁻¹⁴ for a direction.)
 #[inline(always)]
 fn cell_sides(view: &View, t: &[[f64; 3]; 4]) -> (u8, u8, [f64; 4]) {
     match view {
         View::Perspective { eye } => {
-            // Every monomial of a face determinant is below m³ and every normal component
-            // below 2m², m the largest |coordinate difference| to the eye: the rounding
-            // errors are below 1e-14 of those.
+            // m: the largest |coordinate difference| to the eye (bounds in the docs above).
             let (pos, neg, est, m) = faces_orient3d_bits(t, *eye);
-            let (sd, sn) = (1e-14 * m * m * m, 1e-14 * m * m);
+            let (sd, sn) = (EYE_DET * m * m * m, EYE_NORMAL * m * m);
             (pos, neg, est.map(|[det, nn]| margin_sq(det, sd, nn, sn)))
         }
         View::Orthographic { direction: v } => {
@@ -253,8 +281,8 @@ fn cell_sides(view: &View, t: &[[f64; 3]; 4]) -> (u8, u8, [f64; 4]) {
                 .iter()
                 .flat_map(|p| (0..3).map(move |k| (p[k] - t[0][k]).abs()))
                 .fold(0.0, f64::max);
-            let sd = 1e-14 * m * m * vn;
-            let sn = 1e-14 * m * m;
+            let sd = DIRECTION_DET * m * m * vn;
+            let sn = DIRECTION_NORMAL * m * m;
             (
                 pos,
                 neg,

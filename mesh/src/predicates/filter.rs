@@ -44,6 +44,21 @@
 //! for every call on that set, and each filter tries that cheap comparison first (most
 //! determinants of a triangulation's cells are far above it).
 
+/// The unit roundoff of f64, u = 2⁻⁵³.
+const UNIT_ROUNDOFF: f64 = 1.0 / (1u64 << 53) as f64;
+
+/// γₖ = k·u / (1 − k·u), u = 2⁻⁵³: the bound |θ| ≤ γₖ on the relative error θ that k
+/// roundings of products, quotients, sums and differences accumulate, (1 + δ₁)···(1 + δₖ)
+/// = 1 + θ for |δᵢ| ≤ u and k·u < 1 (Higham, *Accuracy and Stability of Numerical
+/// Algorithms*, 2nd ed., Lemma 3.1; the `gamma(n)` of Pharr, Jakob, Humphreys, *Physically
+/// Based Rendering*, §6.8). Evaluated in f64 (one rounding: relative error ≤ u), so callers
+/// that need an upper bound multiply by a factor such as 1 + γⱼ and say so.
+#[must_use]
+pub const fn gamma(k: u32) -> f64 {
+    let ku = k as f64 * UNIT_ROUNDOFF;
+    ku / (1.0 - ku)
+}
+
 /// 6·γ₈ rounded up (see the module docs).
 const ORIENT3D_BOUND: f64 = 5.4e-15;
 /// 24·γ₁₆ rounded up (see the module docs).
@@ -272,5 +287,20 @@ pub fn insphere(t: &[[f64; 3]; 4], e: [f64; 3], ex: &Exactness) -> Option<f64> {
         Some(det)
     } else {
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gamma_is_higham_s_bound_and_the_constants_cover_it() {
+        assert_eq!(gamma(0), 0.0);
+        assert_eq!(gamma(1), 2f64.powi(-53) / (1.0 - 2f64.powi(-53)));
+        assert!(gamma(8) > 8.0 * 2f64.powi(-53));
+        // The filter constants: 6·γ₈ and 24·γ₁₆ with more than 0.5 % to spare.
+        assert!(ORIENT3D_BOUND >= 6.0 * gamma(8) * 1.005);
+        assert!(INSPHERE_BOUND >= 24.0 * gamma(16) * 1.005);
     }
 }

@@ -40,7 +40,7 @@ pub use domain::{check_domain, Domain, DomainError};
 
 pub use sos::orient3d_sos;
 
-pub use filter::Exactness;
+pub use filter::{gamma, Exactness};
 
 use robust::{Coord, Coord3D};
 

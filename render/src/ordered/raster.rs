@@ -18,7 +18,7 @@
 //! floating point and then fixed by the exact test, so the work per row is a few edge
 //! evaluations whatever the span's length.
 
-use tetvis_mesh::predicates::{orient2d, Orientation};
+use tetvis_mesh::predicates::{gamma, orient2d, Orientation};
 
 /// A pixel rectangle: columns `x0..x1`, rows `y0..y1` (ends exclusive).
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -28,6 +28,12 @@ pub(crate) struct Clip {
     pub x1: u32,
     pub y1: u32,
 }
+
+/// The relative error bound of a float edge function (derivation in [`Edge::covers`]).
+const EDGE_ERR: f64 = gamma(16);
+
+/// The relative error bound of a row's float crossings (derivation at its use).
+const CROSSING_ERR: f64 = gamma(32);
 
 /// One directed edge of a positively oriented triangle.
 #[derive(Copy, Clone, Debug)]
@@ -57,9 +63,13 @@ impl Edge {
         let t1 = self.dx * (p[1] - self.a[1]);
         let t2 = self.dy * (p[0] - self.a[0]);
         let e = t1 - t2;
-        // Each product carries the rounding of two differences and itself (≤ 3 ε relative,
-        // with the ε² terms), the difference one more: 8 ε (|t1| + |t2|) bounds the error.
-        let err = 8.0 * f64::EPSILON * (t1.abs() + t2.abs());
+        // Error bound (γₖ of `predicates::gamma`, u = 2⁻⁵³): each product carries the
+        // roundings of its two differences and its own (|tᵢ| ≥ |exact monomial|·(1 − γ₃)),
+        // the subtraction one more: |e − exact| ≤ γ₄·Σ|exact monomials|, which with the two
+        // roundings of `err` itself γ₅·(|t1| + |t2|) covers. EDGE_ERR = γ₁₆ keeps the margin
+        // of the 8ε = 16u used before (γ₁₆ exceeds it by a relative γ₁₆), so the exact test
+        // sees the same centres; every centre it does not see is decided by a certain sign.
+        let err = EDGE_ERR * (t1.abs() + t2.abs());
         if e > err {
             true
         } else if e < -err {
@@ -164,7 +174,9 @@ pub(crate) fn spans(v: [[f64; 2]; 3], clip: &Clip, mut f: impl FnMut(u32, u32, u
         // For centres in the box (within the triangle's extent, widened by one pixel),
         // |p − a| is at most the extent plus one per axis: each edge's error bound, once.
         let (w, h) = (xmax - xmin + 2.0, ymax - ymin + 2.0);
-        let err = e.map(|ed| 8.0 * f64::EPSILON * (ed.dx.abs() * h + ed.dy.abs() * w));
+        // As in `Edge::covers`, with |p − a| ≤ (w, h) per axis (w and h rounded at most
+        // twice each, inside the margin of EDGE_ERR over γ₅).
+        let err = e.map(|ed| EDGE_ERR * (ed.dx.abs() * h + ed.dy.abs() * w));
         let inside = |i: i64, y: f64| {
             let p = [i as f64 + 0.5, y];
             e[0].covers_within(p, err[0])
@@ -196,8 +208,10 @@ pub(crate) fn spans(v: [[f64; 2]; 3], clip: &Clip, mut f: impl FnMut(u32, u32, u
     let xmax_abs = v[0][0].abs().max(v[1][0].abs()).max(v[2][0].abs());
     let dx_abs = e[0].dx.abs().max(e[1].dx.abs()).max(e[2].dx.abs());
     // A bound on the error of a row's float crossings: x = a + (y − a_y)·(dx/dy) with
-    // |(y − a_y)/dy| ≤ 1 carries about 4ε|dx| + ε|x|; twice that and more is kept.
-    let delta = 16.0 * f64::EPSILON * (xmax_abs + dx_abs) + f64::MIN_POSITIVE;
+    // |(y − a_y)/dy| ≤ 1 carries about 4ε|dx| + ε|x| = γ₈|dx| + γ₂|x| to first order; twice
+    // that and more is kept: CROSSING_ERR = γ₃₂ (the 16ε = 32u used before, exceeded by a
+    // relative γ₃₂), plus the smallest normal number against underflow.
+    let delta = CROSSING_ERR * (xmax_abs + dx_abs) + f64::MIN_POSITIVE;
     // Rows whose centre line j + ½ lies in [ymin, ymax] (checked exactly below).
     let row_lo = clamp_index(floor_i(ymin - 0.5) - 1, clip.y0, clip.y1);
     let row_hi = clamp_index(floor_i(ymax - 0.5) + 2, clip.y0, clip.y1);
