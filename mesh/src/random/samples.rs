@@ -38,6 +38,16 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_uniform_stream_is_one_generator() {
+        // (Was the sort verifier's test of its block-reading stream.)
+        let mut u = Uniform::new(5);
+        let flat: Vec<f64> = uniform(3 * 64, 5).into_iter().flatten().collect();
+        let ours: Vec<f64> = (0..flat.len()).map(|_| u.next_f64()).collect();
+        assert_eq!(ours, flat);
+        assert!(ours.iter().all(|x| (0.0..1.0).contains(x)));
+    }
+
+    #[test]
     fn samples_are_fixed() {
         // The CGAL cell count in the integration tests was computed on these points.
         assert_eq!(uniform(20_000, 2026)[0][0], 0.8578542230112182);

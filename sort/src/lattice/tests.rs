@@ -1,4 +1,3 @@
-
 use super::*;
 use tetvis_mesh::ids::{CellId, FACE_VERTICES};
 use tetvis_mesh::random::samples::uniform;

@@ -1,4 +1,3 @@
-
 use super::*;
 use proptest::prelude::*;
 use tetvis_mesh::delaunay::{triangulate, Options};

@@ -1,4 +1,3 @@
-
 use super::*;
 use crate::verify::geom::{self, Tet};
 use proptest::prelude::*;

@@ -1,4 +1,3 @@
-
 use super::*;
 use tetvis_mesh::delaunay::{triangulate, Options};
 use tetvis_mesh::random::samples;
