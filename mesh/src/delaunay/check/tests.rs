@@ -40,16 +40,12 @@ fn cube_corners() -> Vec<[f64; 3]> {
     lattice(2)
 }
 
-/// Points on the unit sphere (a Fibonacci spiral), all co-spherical.
+/// Points on the unit sphere (a Fibonacci spiral about z), all co-spherical.
 fn sphere_points(n: usize) -> Vec<[f64; 3]> {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    (0..n)
-        .map(|i| {
-            let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
-            let r = (1.0 - z * z).sqrt();
-            let t = golden * i as f64;
-            [r * t.cos(), r * t.sin(), z]
-        })
+    // The samples' spiral is about y: swap y and z.
+    crate::random::samples::fibonacci_sphere(n)
+        .into_iter()
+        .map(|[x, y, z]| [x, z, y])
         .collect()
 }
 
