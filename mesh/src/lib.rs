@@ -42,10 +42,13 @@ pub mod ids;
 pub mod io;
 pub mod locate;
 pub mod predicates;
+pub mod random;
+pub mod spatial;
 pub mod surface;
 pub mod tetmesh;
 pub mod topology;
 pub mod validate;
+pub mod vector;
 
 pub use cells::{CellType, MixedMesh, TetConversion};
 pub use error::{ImportError, Location, MeshError};

@@ -3,7 +3,9 @@
 //! scalar functions*, Computer Graphics 24(5), 1990): a globally linear density, and the
 //! contour x + y + z = c coloured by g = x − y, exactly linear on it.
 
-use tetvis_mesh::delaunay::{samples, triangulate, Options};
+use tetvis_mesh::delaunay::{triangulate, Options};
+
+use tetvis_mesh::random::samples;
 use tetvis_mesh::{CellId, Field, Grid, GridGeometry, TetMesh};
 use tetvis_render::mapping::{Mapping, Rescale};
 use tetvis_render::optics::{one_material, Integration, Segment};

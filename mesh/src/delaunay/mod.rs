@@ -38,11 +38,10 @@ pub mod check;
 mod kernel;
 pub mod order;
 mod parallel;
-pub mod samples;
 
 use rayon::prelude::*;
 
-use crate::predicates::{collinear, orient3d, Exactness, Orientation};
+use crate::predicates::{collinear, orient3d, Domain, DomainError, Exactness, Orientation};
 use crate::TetMesh;
 
 pub use kernel::KernelStats;
@@ -159,31 +158,18 @@ pub struct Triangulation {
     pub stats: KernelStats,
 }
 
-/// Checks that every coordinate is finite and in the range of exact predicates.
+/// Checks that every coordinate is finite and in the range of exact predicates
+/// ([`Domain::EXACT`]).
 ///
 /// # Errors
 /// [`DelaunayError::NotFinite`] or [`DelaunayError::OutOfRange`] for the first bad point.
 pub fn validate_points(points: &[[f64; 3]]) -> Result<(), DelaunayError> {
-    let lo = 2f64.powi(-142);
-    let hi = 2f64.powi(201);
-    let bad = |p: &[f64; 3]| {
-        p.iter()
-            .any(|&x| !x.is_finite() || (x != 0.0 && !(lo..=hi).contains(&x.abs())))
-    };
-    match points.par_iter().with_min_len(4096).position_first(bad) {
-        None => Ok(()),
-        Some(i) => {
-            let value = points[i]
-                .into_iter()
-                .find(|&x| !x.is_finite() || (x != 0.0 && !(lo..=hi).contains(&x.abs())))
-                .unwrap_or(f64::NAN);
-            Err(if value.is_finite() {
-                DelaunayError::OutOfRange { point: i, value }
-            } else {
-                DelaunayError::NotFinite { point: i, value }
-            })
-        }
-    }
+    Domain::EXACT
+        .check_points(points)
+        .map_err(|(point, e)| match e {
+            DomainError::OutOfRange(value) => DelaunayError::OutOfRange { point, value },
+            DomainError::NotFinite(value) => DelaunayError::NotFinite { point, value },
+        })
 }
 
 /// The Delaunay tetrahedralization of `points`.
@@ -545,7 +531,7 @@ mod tests {
     }
 
     fn random_points(n: usize, seed: u64) -> Vec<[f64; 3]> {
-        let mut r = order::SplitMix(seed);
+        let mut r = crate::random::SplitMix64::new(seed);
         (0..n)
             .map(|_| std::array::from_fn(|_| (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64))
             .collect()
@@ -605,7 +591,7 @@ mod tests {
     #[test]
     fn duplicates_map_to_first_occurrences() {
         let base = random_points(200, 5);
-        let mut r = order::SplitMix(6);
+        let mut r = crate::random::SplitMix64::new(6);
         let pts: Vec<[f64; 3]> = (0..500).map(|_| base[r.below(200)]).collect();
         let t = triangulate(&pts, &Options::DEFAULT).expect("triangulates");
         assert_delaunay(&t);

@@ -40,14 +40,16 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use tetvis_mesh::predicates::{orient3d, Orientation};
+use tetvis_mesh::random::Uniform;
 use tetvis_mesh::topology::Adjacency;
+use tetvis_mesh::vector;
 use tetvis_mesh::{CellId, TetMesh};
 
 use crate::occlusion::{occlusion, Occlusion};
 use crate::view::{Direction, View};
 use crate::SortError;
 
-use geom::{Tet, Uniform};
+use geom::Tet;
 use grid::Charts;
 
 /// Which pairs check (b) tests.
@@ -610,7 +612,7 @@ impl Scene<'_> {
                     Uniform::new(opts.seed ^ (r as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
                 // A random live cell, a random point in it.
                 let c = live_ids[u.below(live_ids.len())] as usize;
-                let q = u.point_in(&self.tet(c as u32));
+                let q = geom::point_in(&mut u, &self.tet(c as u32));
                 let Some((chart, bin)) = charts.locate(q) else {
                     return t;
                 };
@@ -663,7 +665,7 @@ fn witness(view: &View, front: &Tet, back: &Tet, intersecting: bool) -> [f64; 3]
     let fixed = weights
         .iter()
         .flat_map(|w| [geom::at(front, *w), geom::at(back, *w)]);
-    let random = (0..400).map(|k| u.point_in(if k % 2 == 0 { front } else { back }));
+    let random = (0..400).map(|k| geom::point_in(&mut u, if k % 2 == 0 { front } else { back }));
     for q in fixed.chain(random) {
         let (o, d, half) = geom::ray_through(view, q);
         let (Some(f), Some(b)) = (geom::clip(front, o, d, half), geom::clip(back, o, d, half))
@@ -687,7 +689,7 @@ fn witness(view: &View, front: &Tet, back: &Tet, intersecting: bool) -> [f64; 3]
 /// `p` in the screen frame of the module docs.
 fn screen(view: &View, points: &[[f64; 3]], p: [f64; 3]) -> [f64; 2] {
     let (w, origin) = match view {
-        View::Orthographic { direction } => (geom::normalized(*direction), None),
+        View::Orthographic { direction } => (vector::normalized(*direction), None),
         View::Perspective { eye } => {
             let centre = tetvis_mesh::Bounds::of(points).map_or(*eye, |b| {
                 let a = b.to_array();
@@ -697,9 +699,9 @@ fn screen(view: &View, points: &[[f64; 3]], p: [f64; 3]) -> [f64; 2] {
                     0.5 * (a[2] + a[5]),
                 ]
             });
-            let axis = geom::sub(centre, *eye);
-            let w = if geom::dot(axis, axis) > 0.0 {
-                geom::normalized(axis)
+            let axis = vector::sub(centre, *eye);
+            let w = if vector::dot(axis, axis) > 0.0 {
+                vector::normalized(axis)
             } else {
                 [0.0, 0.0, 1.0]
             };
@@ -714,15 +716,15 @@ fn screen(view: &View, points: &[[f64; 3]], p: [f64; 3]) -> [f64; 2] {
     } else {
         [0.0, 0.0, 1.0]
     };
-    let u = geom::normalized(geom::cross(w, least));
-    let v = geom::cross(w, u);
+    let u = vector::normalized(vector::cross(w, least));
+    let v = vector::cross(w, u);
     match origin {
-        None => [geom::dot(p, u), geom::dot(p, v)],
+        None => [vector::dot(p, u), vector::dot(p, v)],
         Some(e) => {
-            let r = geom::sub(p, e);
-            let z = geom::dot(r, w);
+            let r = vector::sub(p, e);
+            let z = vector::dot(r, w);
             if z > 0.0 {
-                [geom::dot(r, u) / z, geom::dot(r, v) / z]
+                [vector::dot(r, u) / z, vector::dot(r, v) / z]
             } else {
                 [f64::NAN; 2]
             }

@@ -1,15 +1,13 @@
 //! Seeded sample point sets for benchmarks, tests and examples: the same points on every
 //! machine.
 
-use super::order::SplitMix;
+use super::Uniform;
 
 /// `n` uniform points in the unit cube, from SplitMix64 seeded with `seed`: each coordinate
-/// is the top 53 bits of the next value over 2⁵³, x then y then z.
+/// is the top 53 bits of the next value over 2⁵³, x then y then z ([`Uniform::points`]).
 #[must_use]
 pub fn uniform(n: usize, seed: u64) -> Vec<[f64; 3]> {
-    let mut r = SplitMix(seed);
-    let mut next = move || (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-    (0..n).map(|_| [next(), next(), next()]).collect()
+    Uniform::new(seed).points(n)
 }
 
 /// The a × b × c integer lattice, x fastest: every unit cube has eight co-spherical corners.
@@ -38,6 +36,16 @@ pub fn fibonacci_sphere(n: usize) -> Vec<[f64; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_uniform_stream_is_one_generator() {
+        // (Was the sort verifier's test of its block-reading stream.)
+        let mut u = Uniform::new(5);
+        let flat: Vec<f64> = uniform(3 * 64, 5).into_iter().flatten().collect();
+        let ours: Vec<f64> = (0..flat.len()).map(|_| u.next_f64()).collect();
+        assert_eq!(ours, flat);
+        assert!(ours.iter().all(|x| (0.0..1.0).contains(x)));
+    }
 
     #[test]
     fn samples_are_fixed() {
