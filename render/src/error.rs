@@ -32,6 +32,33 @@ pub enum RenderError {
         /// What went wrong.
         reason: String,
     },
+    /// A field the mapping, a contour or a method's inputs name is not on the mesh (point
+    /// fields are looked up first, then cell fields, then `point:`/`cell:` prefixed names).
+    #[error("the mesh has no field {name:?}; {available}")]
+    MissingField {
+        /// The name asked for.
+        name: String,
+        /// The fields the mesh has, in words (`point fields: rho, v (vector); cell fields:
+        /// none`).
+        available: String,
+    },
+    /// A field that has the wrong number of components for its use (a method asked for a
+    /// 3-vector and got a scalar, or the reverse).
+    #[error("{association} field {name:?} has {components} components; {expected} expected")]
+    WrongArity {
+        /// The field.
+        name: String,
+        /// `point` or `cell`.
+        association: &'static str,
+        /// Its components.
+        components: usize,
+        /// What the caller needed (`3 (a vector)`, `1 (a scalar)`).
+        expected: &'static str,
+    },
+    /// A state the renderer should never reach: a bug in tetvis, not a problem with the
+    /// input. Please report it.
+    #[error("internal error (a bug in tetvis-render): {0}")]
+    Internal(String),
     /// A mesh-level failure.
     #[error(transparent)]
     Mesh(#[from] tetvis_mesh::MeshError),

@@ -37,6 +37,7 @@ pub mod demo;
 pub mod error;
 pub mod frame;
 pub mod image;
+pub mod inputs;
 pub mod mapping;
 pub mod optics;
 pub mod ordered;

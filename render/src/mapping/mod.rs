@@ -287,6 +287,18 @@ impl Scalar<'_> {
     }
 }
 
+/// [`RenderError::MissingField`] for `name`, listing the fields `mesh` has.
+pub(crate) fn missing_field(mesh: &TetMesh, name: &str) -> RenderError {
+    RenderError::MissingField {
+        name: name.to_string(),
+        available: format!(
+            "point fields: {}; cell fields: {}",
+            describe(mesh.point_data()),
+            describe(mesh.cell_data())
+        ),
+    }
+}
+
 fn describe(set: &FieldSet) -> String {
     if set.is_empty() {
         return "none".into();
@@ -350,11 +362,7 @@ fn lookup<'m>(mesh: &'m TetMesh, name: &str) -> Result<Scalar<'m>, RenderError> 
     if let Some(f) = name.strip_prefix("cell:").and_then(|n| cd.get(n)) {
         return Ok(Scalar::Cell(values_of(f, "cell")?));
     }
-    Err(RenderError::BadMapping(format!(
-        "the mesh has no field {name:?}; point fields: {}; cell fields: {}",
-        describe(pd),
-        describe(cd)
-    )))
+    Err(missing_field(mesh, name))
 }
 
 /// A data range with a collapsed one widened upward (module docs).
