@@ -34,7 +34,7 @@ pub enum RenderError {
     },
     /// A field the mapping, a contour or a method's inputs name is not on the mesh (point
     /// fields are looked up first, then cell fields, then `point:`/`cell:` prefixed names).
-    #[error("the mesh has no field {name:?}; {available}")]
+    #[error("bad mapping: the mesh has no field {name:?}; {available}")]
     MissingField {
         /// The name asked for.
         name: String,

@@ -14,6 +14,7 @@
 //! assert_eq!(again.cells.len(), mesh.num_cells());
 //! ```
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use tetvis_mesh::{Grid, TetMesh};
@@ -79,7 +80,7 @@ impl Default for SortOptions {
 /// for any number of views, re-using what the previous view established.
 #[derive(Debug)]
 pub struct Sorter<'m> {
-    mesh: &'m TetMesh,
+    mesh: Held<'m>,
     /// The grid the mesh was made from (lattice order only).
     grid: Option<&'m Grid>,
     method: Method,
@@ -91,6 +92,34 @@ pub struct Sorter<'m> {
     convex: bool,
 }
 
+/// The mesh a [`Sorter`] sorts: borrowed from the caller, or shared with it (so that a
+/// cache can own both the mesh and its sorter).
+#[derive(Debug)]
+enum Held<'m> {
+    Borrowed(&'m TetMesh),
+    Shared(Arc<TetMesh>),
+}
+
+impl Held<'_> {
+    fn get(&self) -> &TetMesh {
+        match self {
+            Held::Borrowed(m) => m,
+            Held::Shared(m) => m,
+        }
+    }
+}
+
+impl Sorter<'static> {
+    /// [`Sorter::new`] on a mesh the sorter shares with its caller instead of borrowing:
+    /// for a cache that keeps the mesh and its sorter together.
+    ///
+    /// # Errors
+    /// As [`Sorter::new`].
+    pub fn new_shared(mesh: Arc<TetMesh>, method: Method) -> Result<Self, SortError> {
+        Self::prepare(Held::Shared(mesh), method)
+    }
+}
+
 impl<'m> Sorter<'m> {
     /// Prepares to sort `mesh` with `method`. For MPVO this builds the face table (and the
     /// mesh's adjacency if it has none) and decides, exactly, whether the mesh is convex.
@@ -99,7 +128,27 @@ impl<'m> Sorter<'m> {
     /// [`SortError::Unsupported`] when the method cannot sort this mesh (non-manifold faces
     /// for MPVO; a tetrahedral mesh for the lattice order, which needs a grid).
     pub fn new(mesh: &'m TetMesh, method: Method) -> Result<Self, SortError> {
-        let (faces, convex) = match method {
+        Self::prepare(Held::Borrowed(mesh), method)
+    }
+
+    fn prepare(held: Held<'m>, method: Method) -> Result<Self, SortError> {
+        let mesh = held.get();
+        let (faces, convex) = Self::prepare_parts(mesh, method)?;
+        Ok(Self {
+            mesh: held,
+            grid: None,
+            method,
+            options: SortOptions::default(),
+            faces,
+            sides: Sides::default(),
+            repair: Repair::default(),
+            convex,
+        })
+    }
+
+    /// MPVO's face table and the convexity test (nothing for the other methods).
+    fn prepare_parts(mesh: &TetMesh, method: Method) -> Result<(Option<Faces>, bool), SortError> {
+        Ok(match method {
             Method::Mpvo => {
                 // Independent passes over the mesh (the convexity test's search is
                 // sequential): side by side.
@@ -116,16 +165,6 @@ impl<'m> Sorter<'m> {
                 ))
             }
             _ => (None, false),
-        };
-        Ok(Self {
-            mesh,
-            grid: None,
-            method,
-            options: SortOptions::default(),
-            faces,
-            sides: Sides::default(),
-            repair: Repair::default(),
-            convex,
         })
     }
 
@@ -137,7 +176,7 @@ impl<'m> Sorter<'m> {
     /// None yet; a mismatch between `grid` and `tets` is reported by [`Sorter::sort`].
     pub fn for_grid(grid: &'m Grid, tets: &'m TetMesh) -> Result<Self, SortError> {
         Ok(Self {
-            mesh: tets,
+            mesh: Held::Borrowed(tets),
             grid: Some(grid),
             method: Method::Lattice,
             options: SortOptions::default(),
@@ -150,8 +189,8 @@ impl<'m> Sorter<'m> {
 
     /// The mesh being sorted.
     #[must_use]
-    pub fn mesh(&self) -> &'m TetMesh {
-        self.mesh
+    pub fn mesh(&self) -> &TetMesh {
+        self.mesh.get()
     }
 
     /// The sorting method.
@@ -218,7 +257,7 @@ impl<'m> Sorter<'m> {
                     "centroid depth order: approximate, not a visibility order in general \
                      (large cells, non-convex meshes, cycles)",
                 );
-                let m = self.mesh;
+                let m = self.mesh.get();
                 centroid_order(m.points(), m.cells(), view, self.options.direction)?
             }
             Method::Lattice => {
@@ -227,7 +266,7 @@ impl<'m> Sorter<'m> {
                         "the lattice order needs a grid".into(),
                     ));
                 };
-                let o = grid_tet_order(grid, self.mesh, view, self.options.direction)?;
+                let o = grid_tet_order(grid, self.mesh.get(), view, self.options.direction)?;
                 if let Some(c) = o.caveat {
                     report.caveat(c);
                 }
@@ -237,13 +276,13 @@ impl<'m> Sorter<'m> {
             Method::Nns => {
                 let opts = NnsOptions {
                     direction: self.options.direction,
-                    ..NnsOptions::for_cells(self.mesh.num_cells())
+                    ..NnsOptions::for_cells(self.mesh.get().num_cells())
                 };
-                let (order, res) = nns_mesh(self.mesh, view, &opts)?;
+                let (order, res) = nns_mesh(self.mesh.get(), view, &opts)?;
                 report.constraints = res.comparisons as usize;
                 report.split_cells = res.split_cells;
                 if let Some(s) = &order.split {
-                    (report.split_cells, report.pieces) = pieces(s, self.mesh.num_cells());
+                    (report.split_cells, report.pieces) = pieces(s, self.mesh.get().num_cells());
                 }
                 if res.unordered_pairs > 0 {
                     report.caveat(format!(
@@ -273,7 +312,7 @@ impl<'m> Sorter<'m> {
         view: &View,
         report: &mut SortReport,
     ) -> Result<(Vec<u32>, Option<SplitMesh>), SortError> {
-        let mesh = self.mesh;
+        let mesh = self.mesh.get();
         let Some(faces) = self.faces.as_ref() else {
             return Err(SortError::Unsupported("no face table".into()));
         };
@@ -388,7 +427,7 @@ impl<'m> Sorter<'m> {
         order: &mut Vec<u32>,
         report: &mut SortReport,
     ) -> Result<Option<SplitMesh>, SortError> {
-        let mesh = self.mesh;
+        let mesh = self.mesh.get();
         let Some(faces) = self.faces.as_ref() else {
             return Err(SortError::Unsupported("no face table".into()));
         };

@@ -184,6 +184,9 @@ fn lookup<'m>(mesh: &'m TetMesh, name: &str, what: &str) -> Result<Scalar<'m>, R
     let named = |e: RenderError| {
         RenderError::BadMapping(match e {
             RenderError::BadMapping(m) => format!("{what} field: {m}"),
+            RenderError::MissingField { name, available } => {
+                format!("{what} field: the mesh has no field {name:?}; {available}")
+            }
             e => format!("{what} field: {e}"),
         })
     };
