@@ -9,8 +9,9 @@ use tetvis::mesh::TetMesh;
 use tetvis::render::mapping::{self, Mapping};
 use tetvis::render::optics::Integration;
 use tetvis::render::{
-    demo, render, Camera, CellSort, ContourColor, ContourSet, Method, Projection, PtExp,
-    RenderOptions, RenderStats, Sampling, Scene,
+    demo, render, Camera, CellSort, ContourColor, ContourSet, Numbering, Projection, PtExp,
+    PtSettings, RayCastSettings, RenderMethod, RenderOptions, RenderStats, Sampling, ScanSettings,
+    Scene,
 };
 
 use crate::load::{display_name, load, peak_rss_bytes, InputArgs};
@@ -416,7 +417,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     if !(0.0..=1.0).contains(&a) {
         return Err(anyhow::anyhow!("--contour-opacity {a} must be in [0, 1]").into());
     }
-    let contours = args
+    let contours: Vec<ContourSet> = args
         .contour
         .iter()
         .map(|(field, values)| ContourSet {
@@ -429,27 +430,25 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
                 .map_or(ContourColor::Constant([1.0; 3]), ContourColor::Field),
         })
         .collect();
-    let scene = Scene {
-        mesh: &mesh,
-        mapping,
-        background: bg.map(|v| v as f32),
-        contours,
-    };
+    // The mesh is ours and already in spatial order: drawn as numbered, no copy.
+    let scene = Scene::new(&mesh, mapping).with_numbering(Numbering::AsGiven);
+    let background = bg.map(|v| v as f32);
     let options = RenderOptions {
         method: match args.method {
-            MethodArg::Raycast => Method::RayCast {
+            MethodArg::Raycast => RenderMethod::RayCast(RayCastSettings {
                 sampling: args.sampling,
                 integration: args.integration.unwrap_or(Integration::Exact),
-            },
-            MethodArg::Pt => Method::ProjectedTetrahedra {
+            }),
+            MethodArg::Pt => RenderMethod::ProjectedTetrahedra(PtSettings {
                 exp: args.pt_exp,
                 integration: args.integration.unwrap_or(Integration::PsiTable),
                 sort: args.sort,
-            },
-            MethodArg::Scan => Method::ScanConvert {
+            }),
+            MethodArg::Scan => RenderMethod::ScanConvert(ScanSettings {
                 integration: args.integration.unwrap_or(Integration::Exact),
                 sort: args.sort,
-            },
+                contours,
+            }),
         },
         min_transmittance: args.min_transmittance,
     };
@@ -465,7 +464,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     let frame_s = t0.elapsed().as_secs_f64();
     stages.stage(format!("writing {}", display_name(&args.output)));
     image
-        .write(&args.output, scene.background, args.exposure)
+        .write(&args.output, background, args.exposure)
         .with_context(|| format!("cannot write {}", args.output.display()))?;
     stages.finish();
     let peak = peak_rss_bytes();

@@ -3,98 +3,106 @@
 
 use std::time::Instant;
 
-use tetvis_mesh::TetMesh;
+use tetvis_mesh::{Grid, TetMesh};
 
 use crate::camera::Camera;
 use crate::image::Image;
-use crate::mapping::{Mapping, Resolved};
-use crate::optics::{Integration, SegmentIntegrator};
-use crate::ordered::{self, CellScene, CellSort, FrameCache, Screen, SortStats};
-use crate::project::{PtExp, PtPainter};
-use crate::raycast::{self, RayStats, Sampling};
-use crate::scan::contour::{ContourSet, ResolvedContours};
-use crate::scan::ScanPainter;
+use crate::mapping::Mapping;
+use crate::method::{technique, FrameInputs, RenderMethod};
+use crate::ordered::{self, Drawn, FrameCache, SortStats};
+use crate::raycast::RayStats;
 use crate::RenderError;
 
-/// What to draw: a mesh with its fields, how they map to optics, and what lies behind.
+#[cfg(doc)]
+use crate::scan::ScanSettings;
+
+/// What to draw: a dataset with its fields, and how the fields map to optics.
+///
+/// What lies behind the volume is the image writer's business
+/// ([`Image::write`](crate::image::Image::write) takes the background), and contour
+/// surfaces are settings of the method that draws them ([`ScanSettings`]).
+#[derive(Clone, Debug)]
 pub struct Scene<'m> {
-    /// The mesh, with the fields the mapping names.
-    pub mesh: &'m TetMesh,
+    /// The dataset, with the fields the mapping names.
+    pub data: SceneData<'m>,
     /// Fields to optics.
     pub mapping: Mapping,
-    /// Radiance behind the volume (linear RGB), used when images are written.
-    pub background: [f32; 3],
-    /// Contour surfaces drawn inside the volume ([`Method::ScanConvert`] only).
-    pub contours: Vec<ContourSet>,
+    /// Whether the frame cache renumbers the mesh along a space-filling curve first
+    /// ([`Numbering::Spatial`], the default).
+    pub numbering: Numbering,
 }
 
-/// The rendering technique and its settings.
-#[derive(Copy, Clone, Debug, PartialEq)]
-#[non_exhaustive]
-pub enum Method {
-    /// Per-pixel rays walking cell to cell through the adjacency (exact with
-    /// [`Sampling::Faces`] and [`Integration::Exact`]).
-    RayCast {
-        /// Where samples are taken.
-        sampling: Sampling,
-        /// Which segment integral is used.
-        integration: Integration,
-    },
-    /// Projected tetrahedra (Shirley–Tuchman): each cell, in visibility order, becomes 1
-    /// to 4 screen triangles around its thick point, rasterized with the top-left rule.
-    ProjectedTetrahedra {
-        /// How optical depth becomes transparency per pixel.
-        exp: PtExp,
-        /// The segment integral for colour from a second field (partial pre-integration,
-        /// [`Integration::PsiTable`], by default).
-        integration: Integration,
-        /// The visibility sort.
-        sort: CellSort,
-    },
-    /// Coherent scan conversion (Max–Hanrahan–Crawfis): each cell's front and back faces,
-    /// in visibility order, give every pixel's segment, integrated exactly; contour
-    /// surfaces are inserted into the segments.
-    ScanConvert {
-        /// The segment integral.
-        integration: Integration,
-        /// The visibility sort.
-        sort: CellSort,
-    },
-}
-
-impl Method {
-    /// The exact ray caster: face sampling, exact integrals.
-    pub const RAYCAST_EXACT: Method = Method::RayCast {
-        sampling: Sampling::Faces,
-        integration: Integration::Exact,
-    };
-
-    /// A short name for reports (`raycast`).
+impl<'m> Scene<'m> {
+    /// A tetrahedral mesh, renumbered spatially by the frame cache.
     #[must_use]
-    pub fn name(&self) -> &'static str {
-        match self {
-            Method::RayCast { .. } => "raycast",
-            Method::ProjectedTetrahedra { .. } => "pt",
-            Method::ScanConvert { .. } => "scan",
+    pub fn new(mesh: &'m TetMesh, mapping: Mapping) -> Self {
+        Self {
+            data: SceneData::Tets(mesh),
+            mapping,
+            numbering: Numbering::Spatial,
         }
+    }
+
+    /// A structured grid: the frame cache makes its tetrahedra ([`Grid::to_tet_mesh`])
+    /// once, for the methods that draw tetrahedra.
+    #[must_use]
+    pub fn grid(grid: &'m Grid, mapping: Mapping) -> Self {
+        Self {
+            data: SceneData::Grid(grid),
+            mapping,
+            numbering: Numbering::Spatial,
+        }
+    }
+
+    /// The same scene with `numbering`.
+    #[must_use]
+    pub fn with_numbering(mut self, numbering: Numbering) -> Self {
+        self.numbering = numbering;
+        self
     }
 }
 
+/// The data a scene draws. More kinds (points, surfaces) will join.
+#[derive(Copy, Clone, Debug)]
+#[non_exhaustive]
+pub enum SceneData<'m> {
+    /// Linear tetrahedra.
+    Tets(&'m TetMesh),
+    /// A structured grid (uniform, rectilinear or curvilinear).
+    Grid(&'m Grid),
+}
+
+/// How the frame cache numbers the mesh it draws.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum Numbering {
+    /// Renumber points and cells along a space-filling curve
+    /// ([`TetMesh::into_spatial_order`]) once per cache: cell walks and sorts find their
+    /// neighbours in memory, about 1.3× faster on large meshes. A borrowed mesh is copied
+    /// (the copy lives in the cache); the mesh made from a grid is renumbered in place.
+    #[default]
+    Spatial,
+    /// Draw the mesh as numbered: for a mesh already in spatial order (a caller that owns
+    /// its mesh hands it over as `mesh.into_spatial_order().0`, in place, as `tetvis
+    /// render` and `tetvis bench` do), or when cell ids must stay those of the input.
+    AsGiven,
+}
+
 /// Options of one frame.
-#[derive(Copy, Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct RenderOptions {
     /// The technique.
-    pub method: Method,
+    pub method: RenderMethod,
     /// Rays stop once their transmittance falls below this (0 turns early termination
     /// off). The radiance this drops is at most the threshold times the largest luminance
-    /// behind (REFERENCES §2.4).
+    /// behind: what lies behind reaches the eye attenuated by the transmittance at the stop.
     pub min_transmittance: f64,
 }
 
 impl Default for RenderOptions {
     fn default() -> Self {
         Self {
-            method: Method::RAYCAST_EXACT,
+            method: RenderMethod::RAYCAST_EXACT,
             min_transmittance: 1e-4,
         }
     }
@@ -127,13 +135,19 @@ pub struct RenderStats {
     /// The visibility sort and drawing of cell-projection methods (`None` for the ray
     /// caster).
     pub sort: Option<SortStats>,
+    /// Counters of the method's own, by name (none for the methods of this release).
+    pub counters: Vec<(&'static str, f64)>,
 }
 
 /// Renders `scene` as seen by `camera`.
 ///
+/// A fresh [`FrameCache`] is used: a mesh in [`Numbering::Spatial`] is copied into spatial
+/// order first (use [`render_with`] and one cache for frame sequences).
+///
 /// # Errors
-/// [`RenderError::BadMapping`] for fields that are missing or unusable,
-/// [`RenderError::BadOptions`] for out-of-range options, and what the method reports.
+/// [`RenderError::BadMapping`] and [`RenderError::MissingField`] for fields that are
+/// missing or unusable, [`RenderError::BadOptions`] for out-of-range options, and what the
+/// method reports.
 pub fn render(
     scene: &Scene<'_>,
     camera: &Camera,
@@ -142,9 +156,10 @@ pub fn render(
     render_with(scene, camera, options, &mut FrameCache::new())
 }
 
-/// [`render`], keeping per-mesh state in `cache` for the next frame of the same mesh (the
-/// cell-projection methods' sorter preparation; see [`FrameCache`]). The image is the same
-/// as [`render`]'s.
+/// [`render`], keeping per-mesh state in `cache` for the next frame of the same scene data
+/// (the spatially ordered copy of the mesh, the tetrahedra of a grid, the cell-projection
+/// methods' sorter preparation; see [`FrameCache`]). The image is the same as
+/// [`render`]'s.
 ///
 /// # Errors
 /// As [`render`].
@@ -155,182 +170,52 @@ pub fn render_with<'m>(
     cache: &mut FrameCache<'m>,
 ) -> Result<(Image, RenderStats), RenderError> {
     let start = Instant::now();
-    let mesh = scene.mesh;
-    let resolved = scene.mapping.resolve(mesh)?;
+    let method = technique(&options.method);
+    let needs = method.needs();
+    let drawn = cache.prepare(scene.data, scene.numbering)?;
+    let mesh = drawn.mesh();
+    if let (SceneData::Tets(own), Drawn::Prepared(_)) = (scene.data, &drawn) {
+        // Errors in the inputs name the caller's ids, not the renumbered copy's.
+        method.check(&scene.mapping, own)?;
+    }
     let mut image = Image::new(camera.width(), camera.height())?;
-    // The ray caster walks the adjacency and MPVO sorts on it; the other sorts need none.
-    let needs_adjacency = match options.method {
-        Method::RayCast { .. } => true,
-        Method::ProjectedTetrahedra { sort, .. } | Method::ScanConvert { sort, .. } => {
-            sort == CellSort::Mpvo
-        }
-    };
     let t_adj = Instant::now();
-    if needs_adjacency {
+    if needs.adjacency {
         let _ = mesh.adjacency();
     }
     let adjacency_seconds = t_adj.elapsed().as_secs_f64();
-    let diagonal = mesh.bounds().map_or(1.0, |b| b.diagonal());
-    let (rays, settings, integ_bytes, sort) = match options.method {
-        Method::RayCast {
-            sampling,
-            integration,
-        } => {
-            let integ = integrator(&resolved, integration, diagonal)?;
-            let rays = raycast::raycast(
-                mesh,
-                &resolved.opacity,
-                &resolved.color,
-                &integ,
-                camera,
-                sampling,
-                options.min_transmittance,
-                image.pixels_mut(),
-            )?;
-            let sampling = match sampling {
-                Sampling::Faces => "faces".to_string(),
-                Sampling::Even { step } => format!("even:{step}"),
-            };
-            (
-                rays,
-                format!("sampling={sampling} integration={integration}"),
-                integ.heap_bytes(),
-                None,
-            )
-        }
-        Method::ProjectedTetrahedra {
-            exp,
-            integration,
-            sort,
-        } => {
-            let (stats, bytes) = draw_cells(
-                scene,
-                &resolved,
-                camera,
-                sort,
-                integration,
-                &mut image,
-                cache,
-                Painter::Pt(exp),
-            )?;
-            (
-                RayStats::default(),
-                format!("exp={exp} integration={integration} sort={sort}"),
-                bytes,
-                Some(stats),
-            )
-        }
-        Method::ScanConvert { integration, sort } => {
-            let (stats, bytes) = draw_cells(
-                scene,
-                &resolved,
-                camera,
-                sort,
-                integration,
-                &mut image,
-                cache,
-                Painter::Scan,
-            )?;
-            (
-                RayStats::default(),
-                format!(
-                    "integration={integration} sort={sort} contours={}",
-                    scene.contours.iter().map(|c| c.values.len()).sum::<usize>()
-                ),
-                bytes,
-                Some(stats),
-            )
-        }
+    let order = match needs.order {
+        Some(sort) => Some(ordered::sort(&drawn, camera, sort, cache)?),
+        None => None,
     };
+    let inputs = FrameInputs {
+        mesh,
+        mapping: &scene.mapping,
+        camera,
+        min_transmittance: options.min_transmittance,
+        order: order.as_ref(),
+    };
+    let drew = method.draw(&inputs, &mut image)?;
+    let sort = order.map(|o| {
+        let mut stats = o.stats;
+        stats.fragments = drew.fragments;
+        stats.draw_seconds = drew.draw_seconds;
+        stats
+    });
     let pixels = u64::from(camera.width()) * u64::from(camera.height());
     let stats = RenderStats {
-        method: options.method.name(),
-        settings,
+        method: method.name(),
+        settings: method.settings(),
         cells: mesh.num_cells(),
         pixels,
         seconds: start.elapsed().as_secs_f64(),
         adjacency_seconds,
         mesh_bytes: mesh.heap_bytes(),
-        frame_bytes: pixels as usize * 16 + integ_bytes + mesh.num_cells() / 8,
+        frame_bytes: pixels as usize * 16 + drew.bytes + mesh.num_cells() / 8,
         min_transmittance: options.min_transmittance,
-        rays,
+        rays: drew.rays,
         sort,
+        counters: drew.counters,
     };
     Ok((image, stats))
-}
-
-/// The segment integrator of a resolved mapping, on a mesh whose bounds have `diagonal`.
-fn integrator(
-    resolved: &Resolved<'_>,
-    integration: Integration,
-    diagonal: f64,
-) -> Result<SegmentIntegrator, RenderError> {
-    SegmentIntegrator::new(
-        &resolved.material,
-        integration,
-        resolved.same_scalar,
-        resolved.opacity.range(),
-        diagonal,
-    )
-}
-
-/// Which painter a cell-projection frame draws with.
-#[derive(Copy, Clone)]
-enum Painter {
-    Pt(PtExp),
-    Scan,
-}
-
-/// Sorts, projects and draws the cells of `scene` with the painter `make` builds.
-#[allow(clippy::too_many_arguments)]
-fn draw_cells<'m>(
-    scene: &Scene<'m>,
-    resolved: &Resolved<'_>,
-    camera: &Camera,
-    sort: CellSort,
-    integration: Integration,
-    image: &mut Image,
-    cache: &mut FrameCache<'m>,
-    painter: Painter,
-) -> Result<(SortStats, usize), RenderError> {
-    let order = ordered::sort(scene.mesh, camera, sort, cache)?;
-    let t = Instant::now();
-    let mesh = order.split.as_ref().unwrap_or(scene.mesh);
-    // The mapping was resolved on the input mesh; a split mesh has fields of its own.
-    let resolved_split = match &order.split {
-        Some(m) => Some(scene.mapping.resolve(m)?),
-        None => None,
-    };
-    let resolved = resolved_split.as_ref().unwrap_or(resolved);
-    let diagonal = mesh.bounds().map_or(1.0, |b| b.diagonal());
-    let integ = integrator(resolved, integration, diagonal)?;
-    let screen = Screen::new(mesh, camera)?;
-    let cells = CellScene {
-        mesh,
-        opacity: &resolved.opacity,
-        color: &resolved.color,
-        integ: &integ,
-        camera,
-        screen: &screen,
-    };
-    let fragments = match painter {
-        Painter::Pt(exp) => {
-            let p = PtPainter::new(&cells, exp)?;
-            ordered::draw(mesh, &screen, &order.cells, camera, &p, image.pixels_mut())
-        }
-        Painter::Scan => {
-            let contours = scene
-                .contours
-                .iter()
-                .map(|set| ResolvedContours::new(set, mesh))
-                .collect::<Result<Vec<_>, _>>()?;
-            let p = ScanPainter::new(&cells, &contours)?;
-            ordered::draw(mesh, &screen, &order.cells, camera, &p, image.pixels_mut())
-        }
-    };
-    let mut stats = order.stats;
-    stats.fragments = fragments;
-    stats.draw_seconds = t.elapsed().as_secs_f64();
-    let bytes = integ.heap_bytes() + screen.xy.len() * 24 + order.cells.len() * 8;
-    Ok((stats, bytes))
 }

@@ -1,4 +1,6 @@
-//! The exact cell-walking ray caster (`Method::RayCast`; REFERENCES §2).
+//! The exact cell-walking ray caster ([`RenderMethod::RayCast`](crate::RenderMethod::RayCast)):
+//! Garrity's cell-to-cell walk ("Raytracing irregular volume data", 1990) with exact
+//! entry and exit tests.
 //!
 //! # The walk
 //! A ray is the line through two exactly stored points p and q ([`Camera::ray`]). Where it
@@ -51,8 +53,10 @@ use tetvis_mesh::topology::NO_NEIGHBOR;
 use tetvis_mesh::TetMesh;
 
 use crate::camera::Camera;
+use crate::image::Image;
 use crate::mapping::Scalar;
-use crate::optics::{self, Segment, SegmentIntegrator};
+use crate::method::{FrameInputs, MethodStats, Needs, Technique};
+use crate::optics::{self, Integration, Segment, SegmentIntegrator};
 use crate::vec3::{cross, dot, norm, sub};
 use crate::RenderError;
 
@@ -100,6 +104,62 @@ impl RayStats {
         self.degenerate_rays += o.degenerate_rays;
         self.exact_fallbacks += o.exact_fallbacks;
         self.candidate_faces += o.candidate_faces;
+    }
+}
+
+/// The ray caster's settings ([`RenderMethod::RayCast`](crate::RenderMethod::RayCast)).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct RayCastSettings {
+    /// Where samples are taken.
+    pub sampling: Sampling,
+    /// Which segment integral is used.
+    pub integration: Integration,
+}
+
+impl Technique for RayCastSettings {
+    fn name(&self) -> &'static str {
+        "raycast"
+    }
+
+    fn settings(&self) -> String {
+        let sampling = match self.sampling {
+            Sampling::Faces => "faces".to_string(),
+            Sampling::Even { step } => format!("even:{step}"),
+        };
+        format!("sampling={sampling} integration={}", self.integration)
+    }
+
+    fn needs(&self) -> Needs {
+        // The walk goes through the face adjacency; no order.
+        Needs {
+            adjacency: true,
+            order: None,
+        }
+    }
+
+    fn draw(
+        &self,
+        inputs: &FrameInputs<'_>,
+        image: &mut Image,
+    ) -> Result<MethodStats, RenderError> {
+        let mesh = inputs.mesh;
+        let resolved = inputs.mapping.resolve(mesh)?;
+        let integ = resolved.integrator(self.integration, mesh)?;
+        let rays = raycast(
+            mesh,
+            &resolved.opacity,
+            &resolved.color,
+            &integ,
+            inputs.camera,
+            self.sampling,
+            inputs.min_transmittance,
+            image.pixels_mut(),
+        )?;
+        Ok(MethodStats {
+            rays,
+            bytes: integ.heap_bytes(),
+            ..MethodStats::default()
+        })
     }
 }
 
@@ -153,7 +213,7 @@ struct Entry {
 
 /// Renders `mesh` with the resolved scalars into RGBA pixels (premultiplied, row-major).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn raycast(
+fn raycast(
     mesh: &TetMesh,
     opacity: &Scalar<'_>,
     color: &Scalar<'_>,
@@ -184,8 +244,8 @@ pub(crate) fn raycast(
             adjacency.non_manifold_faces().len()
         );
     }
-    let (so, so_cell) = scalar_parts(opacity);
-    let (sc, sc_cell) = scalar_parts(color);
+    let (so, so_cell) = opacity.parts();
+    let (sc, sc_cell) = color.parts();
     let Some(bounds) = mesh.bounds() else {
         return Ok(RayStats::default());
     };
@@ -296,13 +356,6 @@ fn check_points(points: &[[f64; 3]]) -> Result<(), RenderError> {
             "point {i} is {:?}: coordinates must be finite, and 0 or of magnitude in [2^-142, 2^200], for the exact ray tests",
             points[i]
         ))),
-    }
-}
-
-fn scalar_parts<'a>(s: &'a Scalar<'_>) -> (&'a [f32], bool) {
-    match s {
-        Scalar::Point(v) => (v, false),
-        Scalar::Cell(v) => (v, true),
     }
 }
 

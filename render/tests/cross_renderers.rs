@@ -7,7 +7,9 @@
 use tetvis_render::bench::meshes::{generate, Shape};
 use tetvis_render::bench::{add_constant_field, peer_mapping, MaterialChoice, CONSTANT_FIELD};
 use tetvis_render::optics::Integration;
-use tetvis_render::{render, Camera, CellSort, Method, PtExp, RenderOptions, Scene};
+use tetvis_render::{
+    render, Camera, CellSort, PtExp, PtSettings, RenderMethod, RenderOptions, ScanSettings, Scene,
+};
 
 /// RMSE over all four channels of every pixel, over the largest channel value of `a`.
 fn rel_rmse(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
@@ -28,7 +30,7 @@ fn rel_rmse(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
     (ss / (4 * a.len()) as f64).sqrt() / max.max(f64::MIN_POSITIVE)
 }
 
-fn frame(scene: &Scene<'_>, cam: &Camera, method: Method) -> Vec<[f32; 4]> {
+fn frame(scene: &Scene<'_>, cam: &Camera, method: RenderMethod) -> Vec<[f32; 4]> {
     let (img, _) = render(
         scene,
         cam,
@@ -43,15 +45,16 @@ fn frame(scene: &Scene<'_>, cam: &Camera, method: Method) -> Vec<[f32; 4]> {
 
 #[test]
 fn raycast_pt_and_scan_agree_on_convex_and_non_convex_meshes() {
-    let scan = Method::ScanConvert {
+    let scan = RenderMethod::ScanConvert(ScanSettings {
         integration: Integration::Exact,
         sort: CellSort::Mpvo,
-    };
-    let pt = Method::ProjectedTetrahedra {
+        contours: Vec::new(),
+    });
+    let pt = RenderMethod::ProjectedTetrahedra(PtSettings {
         exp: PtExp::Exact,
         integration: Integration::Exact,
         sort: CellSort::Mpvo,
-    };
+    });
     let mut worst = [0.0f64; 3];
     for shape in Shape::ALL {
         let mut mesh = generate(shape, 2500, 7).expect("mesh");
@@ -62,17 +65,15 @@ fn raycast_pt_and_scan_agree_on_convex_and_non_convex_meshes() {
                 MaterialChoice::Transfer => "rho",
                 MaterialChoice::Constant => CONSTANT_FIELD,
             };
-            let scene = Scene {
-                mesh: &mesh,
-                mapping: peer_mapping(&mesh, field, material).expect("mapping"),
-                background: [0.0; 3],
-                contours: vec![],
-            };
+            let scene = Scene::new(
+                &mesh,
+                peer_mapping(&mesh, field, material).expect("mapping"),
+            );
             for perspective in [false, true] {
                 let cam = Camera::auto(&bounds, perspective, 80, 60).expect("camera");
-                let reference = frame(&scene, &cam, Method::RAYCAST_EXACT);
-                let s = rel_rmse(&reference, &frame(&scene, &cam, scan));
-                let p = rel_rmse(&reference, &frame(&scene, &cam, pt));
+                let reference = frame(&scene, &cam, RenderMethod::RAYCAST_EXACT);
+                let s = rel_rmse(&reference, &frame(&scene, &cam, scan.clone()));
+                let p = rel_rmse(&reference, &frame(&scene, &cam, pt.clone()));
                 let what = format!("{} {material:?} perspective={perspective}", shape.name());
                 assert!(s <= 1e-4, "scan against the ray caster, {what}: {s:e}");
                 if perspective {
@@ -103,23 +104,22 @@ fn a_frame_cache_gives_the_images_of_fresh_frames() {
     let b = generate(Shape::Ball, 1500, 4).expect("mesh");
     let mut cache = tetvis_render::FrameCache::new();
     for mesh in [&a, &a, &b, &a] {
-        let scene = Scene {
+        let scene = Scene::new(
             mesh,
-            mapping: peer_mapping(mesh, "rho", MaterialChoice::Transfer).expect("mapping"),
-            background: [0.0; 3],
-            contours: vec![],
-        };
+            peer_mapping(mesh, "rho", MaterialChoice::Transfer).expect("mapping"),
+        );
         let cam = Camera::auto(&mesh.bounds().expect("bounds"), true, 40, 30).expect("camera");
         for method in [
-            Method::ScanConvert {
+            RenderMethod::ScanConvert(ScanSettings {
                 integration: Integration::Exact,
                 sort: CellSort::Mpvo,
-            },
-            Method::ProjectedTetrahedra {
+                contours: Vec::new(),
+            }),
+            RenderMethod::ProjectedTetrahedra(PtSettings {
                 exp: PtExp::Exact,
                 integration: Integration::PsiTable,
                 sort: CellSort::Centroid,
-            },
+            }),
         ] {
             let options = RenderOptions {
                 method,
@@ -128,7 +128,7 @@ fn a_frame_cache_gives_the_images_of_fresh_frames() {
             let (fresh, _) = render(&scene, &cam, &options).expect("render");
             let (cached, _) =
                 tetvis_render::render_with(&scene, &cam, &options, &mut cache).expect("render");
-            assert!(fresh.pixels() == cached.pixels(), "{method:?}");
+            assert!(fresh.pixels() == cached.pixels(), "{:?}", options.method);
         }
     }
 }
@@ -163,36 +163,34 @@ fn split_meshes_are_drawn_with_their_pieces() {
         .collect();
     mesh.insert_point_field(Field::scalar("rho", rho).expect("field"))
         .expect("length");
-    let scene = Scene {
-        mesh: &mesh,
-        mapping: tetvis_render::mapping::Mapping::constant("rho", [0.7, 0.4, 0.2], 0.0)
-            .expect("mapping"),
-        background: [0.0; 3],
-        contours: vec![],
-    };
+    let scene = Scene::new(
+        &mesh,
+        tetvis_render::mapping::Mapping::constant("rho", [0.7, 0.4, 0.2], 0.0).expect("mapping"),
+    );
     let cam = Camera::auto(&mesh.bounds().expect("bounds"), true, 48, 40).expect("camera");
     for (name, method) in [
         (
             "scan",
-            Method::ScanConvert {
+            RenderMethod::ScanConvert(ScanSettings {
                 integration: Integration::Exact,
                 sort: CellSort::Nns,
-            },
+                contours: Vec::new(),
+            }),
         ),
         (
             "pt",
-            Method::ProjectedTetrahedra {
+            RenderMethod::ProjectedTetrahedra(PtSettings {
                 exp: PtExp::Exact,
                 integration: Integration::Exact,
                 sort: CellSort::Nns,
-            },
+            }),
         ),
     ] {
         let (split, stats) = render(
             &scene,
             &cam,
             &RenderOptions {
-                method,
+                method: method.clone(),
                 min_transmittance: 0.0,
             },
         )
@@ -200,15 +198,18 @@ fn split_meshes_are_drawn_with_their_pieces() {
         let so = stats.sort.expect("sort stats");
         assert!(so.split_cells >= 2 && so.cells_drawn > 3, "{name}: {so:?}");
         let unsplit = match method {
-            Method::ScanConvert { integration, .. } => Method::ScanConvert {
-                integration,
-                sort: CellSort::Centroid,
-            },
-            _ => Method::ProjectedTetrahedra {
+            RenderMethod::ScanConvert(ScanSettings { integration, .. }) => {
+                RenderMethod::ScanConvert(ScanSettings {
+                    integration,
+                    sort: CellSort::Centroid,
+                    contours: Vec::new(),
+                })
+            }
+            _ => RenderMethod::ProjectedTetrahedra(PtSettings {
                 exp: PtExp::Exact,
                 integration: Integration::Exact,
                 sort: CellSort::Centroid,
-            },
+            }),
         };
         let want = frame(&scene, &cam, unsplit);
         let r = rel_rmse(&want, split.pixels());

@@ -10,7 +10,8 @@ use tetvis_render::mapping::{Mapping, Rescale};
 use tetvis_render::optics::Integration;
 use tetvis_render::tf::{Material, Pwl};
 use tetvis_render::{
-    render, Camera, CellSort, Method, Projection, PtExp, RenderOptions, RenderStats, Scene,
+    render, Camera, CellSort, Projection, PtExp, PtSettings, RenderMethod, RenderOptions,
+    RenderStats, Scene,
 };
 
 const GLOW: [f64; 3] = [0.8, 0.5, 0.2];
@@ -109,14 +110,9 @@ fn draw(
     mesh: &TetMesh,
     mapping: &Mapping,
     cam: &Camera,
-    method: Method,
+    method: RenderMethod,
 ) -> (Vec<[f32; 4]>, RenderStats) {
-    let scene = Scene {
-        mesh,
-        mapping: mapping.clone(),
-        background: [0.0; 3],
-        contours: vec![],
-    };
+    let scene = Scene::new(mesh, mapping.clone());
     let opts = RenderOptions {
         method,
         min_transmittance: 0.0,
@@ -125,12 +121,12 @@ fn draw(
     (img.pixels().to_vec(), stats)
 }
 
-fn pt(exp: PtExp) -> Method {
-    Method::ProjectedTetrahedra {
+fn pt(exp: PtExp) -> RenderMethod {
+    RenderMethod::ProjectedTetrahedra(PtSettings {
         exp,
         integration: Integration::Exact,
         sort: CellSort::Mpvo,
-    }
+    })
 }
 
 /// (max abs, RMSE, max abs of the reference) over all channels.
@@ -150,7 +146,7 @@ fn diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> (f64, f64, f64) {
 /// PT (exact) against the ray caster: (max, RMSE, reference max).
 fn against_raycast(mesh: &TetMesh, mapping: &Mapping, cam: &Camera) -> (f64, f64, f64) {
     let (a, stats) = draw(mesh, mapping, cam, pt(PtExp::Exact));
-    let (b, _) = draw(mesh, mapping, cam, Method::RAYCAST_EXACT);
+    let (b, _) = draw(mesh, mapping, cam, RenderMethod::RAYCAST_EXACT);
     let sort = stats.sort.expect("pt sorts");
     assert!(sort.exact, "{:?}", sort.caveats);
     assert!(
@@ -352,12 +348,12 @@ fn images_are_the_same_bits_at_any_thread_count() {
 }
 
 /// Renders `mesh` at 512² with each method (after one warm-up frame) and prints the times.
-fn time_frames(mesh: &TetMesh, methods: &[Method]) {
+fn time_frames(mesh: &TetMesh, methods: &[RenderMethod]) {
     let cam = Camera::auto(&mesh.bounds().expect("points"), true, 512, 512).expect("camera");
     for (name, mapping) in [("constant", constant()), ("tf + colour", transfer())] {
-        for &method in methods {
-            let _ = draw(mesh, &mapping, &cam, method);
-            let (_, stats) = draw(mesh, &mapping, &cam, method);
+        for method in methods {
+            let _ = draw(mesh, &mapping, &cam, method.clone());
+            let (_, stats) = draw(mesh, &mapping, &cam, method.clone());
             let s = stats.sort.expect("sorted");
             eprintln!(
                 "{} cells, {name}, {}: frame {:.3} s (sort {:.3} s, draw {:.3} s), {} fragments, {:.1} M fragments/s of drawing",
@@ -382,11 +378,11 @@ fn timing_100k_cells_at_512() {
         &mesh,
         &[
             pt(PtExp::Exact),
-            Method::ProjectedTetrahedra {
+            RenderMethod::ProjectedTetrahedra(PtSettings {
                 exp: PtExp::Exact,
                 integration: Integration::PsiTable,
                 sort: CellSort::Mpvo,
-            },
+            }),
             pt(PtExp::Table { entries: 1024 }),
             pt(PtExp::Linear),
         ],
@@ -400,10 +396,10 @@ fn timing_1m_cells_at_512() {
     let mesh = fields(unit_cube_delaunay(160_000, 6), linear);
     time_frames(
         &mesh,
-        &[Method::ProjectedTetrahedra {
+        &[RenderMethod::ProjectedTetrahedra(PtSettings {
             exp: PtExp::Exact,
             integration: Integration::PsiTable,
             sort: CellSort::Mpvo,
-        }],
+        })],
     );
 }

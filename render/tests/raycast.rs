@@ -8,7 +8,9 @@ use tetvis_mesh::delaunay::{samples, triangulate, Options};
 use tetvis_mesh::{Field, Grid, GridGeometry, TetMesh};
 use tetvis_render::mapping::Mapping;
 use tetvis_render::optics::Integration;
-use tetvis_render::{render, Camera, Method, Projection, RenderOptions, Sampling, Scene};
+use tetvis_render::{
+    render, Camera, Projection, RayCastSettings, RenderMethod, RenderOptions, Sampling, Scene,
+};
 
 const GLOW: [f64; 3] = [0.8, 0.5, 0.2];
 const ABSORB: f64 = 1.3;
@@ -88,17 +90,15 @@ fn draw(
     sampling: Sampling,
     min_t: f64,
 ) -> (Vec<[f32; 4]>, tetvis_render::RenderStats) {
-    let scene = Scene {
+    let scene = Scene::new(
         mesh,
-        mapping: Mapping::constant("rho", GLOW, ABSORB).expect("mapping"),
-        background: [0.0; 3],
-        contours: Vec::new(),
-    };
+        Mapping::constant("rho", GLOW, ABSORB).expect("mapping"),
+    );
     let opts = RenderOptions {
-        method: Method::RayCast {
+        method: RenderMethod::RayCast(RayCastSettings {
             sampling,
             integration: Integration::Exact,
-        },
+        }),
         min_transmittance: min_t,
     };
     let (img, stats) = render(&scene, cam, &opts).expect("render");
@@ -552,19 +552,14 @@ fn transfer_functions_with_a_colour_field_match_a_cellwise_front_to_back_oracle(
     mapping.material = material.clone();
     mapping.color_field = Some("t".into());
     mapping.rescale = tetvis_render::mapping::Rescale::Fixed;
-    let scene = Scene {
-        mesh: &mesh,
-        mapping,
-        background: [0.0; 3],
-        contours: Vec::new(),
-    };
+    let scene = Scene::new(&mesh, mapping);
     let cam = persp([0.5, 2.2, 1.6], [0.5, 0.5, 0.5], 14);
     for integration in [Integration::Exact, Integration::PsiTable] {
         let opts = RenderOptions {
-            method: Method::RayCast {
+            method: RenderMethod::RayCast(RayCastSettings {
                 sampling: Sampling::Faces,
                 integration,
-            },
+            }),
             min_transmittance: 0.0,
         };
         let (img, stats) = render(&scene, &cam, &opts).expect("render");

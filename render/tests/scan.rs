@@ -4,21 +4,18 @@
 use tetvis_mesh::delaunay::{samples, triangulate, Options};
 use tetvis_mesh::{CellId, Field, Grid, GridGeometry, TetMesh};
 use tetvis_render::mapping::{Mapping, Rescale};
-use tetvis_render::optics::{one_material, Integration, Segment};
+use tetvis_render::optics::{one_material, Segment};
 use tetvis_render::scan::contour::cool_to_warm;
 use tetvis_render::tf::{Material, Pwl};
 use tetvis_render::{
-    render, Camera, CellSort, ContourColor, ContourSet, Method, Projection, RenderError,
-    RenderOptions, Scene,
+    Camera, ContourColor, ContourSet, Image, Projection, RenderError, RenderMethod, RenderOptions,
+    RenderStats, ScanSettings, Scene,
 };
 
 const GLOW: [f64; 3] = [0.8, 0.5, 0.2];
 const ABSORB: f64 = 1.3;
 
-const SCAN: Method = Method::ScanConvert {
-    integration: Integration::Exact,
-    sort: CellSort::Mpvo,
-};
+const SCAN: RenderMethod = RenderMethod::ScanConvert(ScanSettings::EXACT);
 
 fn with_point_field(mut mesh: TetMesh, name: &str, f: impl Fn([f64; 3]) -> f64) -> TetMesh {
     let v: Vec<f32> = mesh.points().iter().map(|&p| f(p) as f32).collect();
@@ -108,16 +105,33 @@ fn constant_mapping() -> Mapping {
     Mapping::constant("rho", GLOW, ABSORB).expect("mapping")
 }
 
-fn scene(mesh: &TetMesh, mapping: Mapping, contours: Vec<ContourSet>) -> Scene<'_> {
-    Scene {
-        mesh,
-        mapping,
-        background: [0.0; 3],
+/// A scene and the contour sets scan conversion draws in it.
+struct Setup<'m> {
+    scene: Scene<'m>,
+    contours: Vec<ContourSet>,
+}
+
+fn scene(mesh: &TetMesh, mapping: Mapping, contours: Vec<ContourSet>) -> Setup<'_> {
+    Setup {
+        scene: Scene::new(mesh, mapping),
         contours,
     }
 }
 
-fn draw(scene: &Scene<'_>, cam: &Camera, method: Method) -> Vec<[f32; 4]> {
+/// Renders `s`, giving scan conversion the setup's contour sets.
+fn render(
+    s: &Setup<'_>,
+    cam: &Camera,
+    opts: &RenderOptions,
+) -> Result<(Image, RenderStats), RenderError> {
+    let mut opts = opts.clone();
+    if let RenderMethod::ScanConvert(settings) = &mut opts.method {
+        settings.contours = s.contours.clone();
+    }
+    tetvis_render::render(&s.scene, cam, &opts)
+}
+
+fn draw(scene: &Setup<'_>, cam: &Camera, method: RenderMethod) -> Vec<[f32; 4]> {
     let opts = RenderOptions {
         method,
         min_transmittance: 0.0,
@@ -145,9 +159,9 @@ fn compare(a: &[[f32; 4]], b: &[[f32; 4]]) -> (f64, f64, f64) {
 
 /// Scan conversion against the exact ray caster on `scene`: asserts RMSE ≤ 1e-4 of the
 /// largest value and returns (RMSE, max).
-fn against_raycast(name: &str, scene: &Scene<'_>, cam: &Camera) -> (f64, f64) {
+fn against_raycast(name: &str, scene: &Setup<'_>, cam: &Camera) -> (f64, f64) {
     let scan = draw(scene, cam, SCAN);
-    let ray = draw(scene, cam, Method::RAYCAST_EXACT);
+    let ray = draw(scene, cam, RenderMethod::RAYCAST_EXACT);
     let (rmse, max, top) = compare(&scan, &ray);
     eprintln!("{name}: RMSE {rmse:.2e}, max {max:.2e} (max intensity {top:.3})");
     assert!(top > 0.05, "{name}: the image must show something");

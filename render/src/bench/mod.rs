@@ -34,14 +34,18 @@ use std::time::Instant;
 use tetvis_mesh::TetMesh;
 
 use crate::camera::Camera;
-use crate::frame::{render_with, Method, RenderOptions, RenderStats, Scene};
+use crate::frame::{render_with, Numbering, RenderOptions, RenderStats, Scene};
 use crate::image::Image;
 use crate::mapping::Mapping;
+use crate::method::RenderMethod;
 use crate::optics::Integration;
 use crate::ordered::CellSort;
 use crate::ordered::FrameCache;
 use crate::project::PtExp;
+use crate::project::PtSettings;
+use crate::raycast::RayCastSettings;
 use crate::raycast::{RayStats, Sampling};
+use crate::scan::ScanSettings;
 use crate::tf::{Material, Pwl};
 use crate::RenderError;
 
@@ -316,37 +320,34 @@ impl Setting {
     #[must_use]
     pub fn options(self, diagonal: f64) -> RenderOptions {
         let faces = |integration, min_transmittance| RenderOptions {
-            method: Method::RayCast {
+            method: RenderMethod::RayCast(RayCastSettings {
                 sampling: Sampling::Faces,
                 integration,
-            },
+            }),
             min_transmittance,
         };
         match self {
             Setting::Reference | Setting::FacesExactNoTermination => faces(Integration::Exact, 0.0),
             Setting::Faces(i) => faces(i, DEFAULT_MIN_TRANSMITTANCE),
             Setting::Even(n) => RenderOptions {
-                method: Method::RayCast {
+                method: RenderMethod::RayCast(RayCastSettings {
                     sampling: Sampling::Even {
                         step: diagonal / f64::from(n.max(1)),
                     },
                     integration: Integration::Exact,
-                },
+                }),
                 min_transmittance: DEFAULT_MIN_TRANSMITTANCE,
             },
             Setting::Pt(exp, sort) => RenderOptions {
-                method: Method::ProjectedTetrahedra {
+                method: RenderMethod::ProjectedTetrahedra(PtSettings {
                     exp,
                     integration: Integration::PsiTable,
                     sort,
-                },
+                }),
                 min_transmittance: 0.0,
             },
             Setting::Scan => RenderOptions {
-                method: Method::ScanConvert {
-                    integration: Integration::Exact,
-                    sort: CellSort::Mpvo,
-                },
+                method: RenderMethod::ScanConvert(ScanSettings::EXACT),
                 min_transmittance: 0.0,
             },
         }
@@ -618,12 +619,8 @@ fn frames(
     repeat: usize,
 ) -> (Mapping, Result<Frames, RenderError>) {
     let _ = mesh.take_adjacency();
-    let scene = Scene {
-        mesh: &*mesh,
-        mapping,
-        background: [0.0; 3],
-        contours: Vec::new(),
-    };
+    // The mesh is drawn as numbered: `tetvis bench` has put it in spatial order already.
+    let scene = Scene::new(&*mesh, mapping).with_numbering(Numbering::AsGiven);
     let run = || -> Result<Frames, RenderError> {
         // Per-mesh state is kept from the first frame to the repeats (as VTK's mappers keep
         // theirs): the first frame is the cold one.
@@ -826,10 +823,10 @@ mod tests {
         let o = Setting::Even(200).options(3.0);
         assert_eq!(
             o.method,
-            Method::RayCast {
+            RenderMethod::RayCast(RayCastSettings {
                 sampling: Sampling::Even { step: 0.015 },
                 integration: Integration::Exact
-            }
+            })
         );
         assert_eq!(Setting::Reference.options(1.0).min_transmittance, 0.0);
         assert_eq!(

@@ -37,6 +37,7 @@ use tetvis_mesh::{Field, FieldSet, TetMesh};
 pub use colorspace::ColorSpace;
 pub use preset::{choose, parse_presets, read_presets, Preset};
 
+use crate::optics::{Integration, SegmentIntegrator};
 use crate::tf::{Material, Pwl};
 use crate::RenderError;
 
@@ -260,7 +261,38 @@ pub enum Scalar<'m> {
     Cell(Cow<'m, [f32]>),
 }
 
+impl Resolved<'_> {
+    /// The segment integrator of this mapping with `integration`, for `mesh` (the mesh it
+    /// was resolved on; its bounds' diagonal sizes the integrator's tables).
+    ///
+    /// # Errors
+    /// What [`SegmentIntegrator::new`] reports.
+    pub(crate) fn integrator(
+        &self,
+        integration: Integration,
+        mesh: &TetMesh,
+    ) -> Result<SegmentIntegrator, RenderError> {
+        let diagonal = mesh.bounds().map_or(1.0, |b| b.diagonal());
+        SegmentIntegrator::new(
+            &self.material,
+            integration,
+            self.same_scalar,
+            self.opacity.range(),
+            diagonal,
+        )
+    }
+}
+
 impl Scalar<'_> {
+    /// The values and whether they are per cell.
+    #[must_use]
+    pub fn parts(&self) -> (&[f32], bool) {
+        match self {
+            Self::Point(v) => (v, false),
+            Self::Cell(v) => (v, true),
+        }
+    }
+
     /// The values.
     #[must_use]
     pub fn values(&self) -> &[f32] {

@@ -1,6 +1,7 @@
 //! Renderers that draw cells one after another in visibility order
-//! ([`Method::ProjectedTetrahedra`](crate::Method::ProjectedTetrahedra) and
-//! [`Method::ScanConvert`](crate::Method::ScanConvert)): the shared frame.
+//! ([`RenderMethod::ProjectedTetrahedra`](crate::RenderMethod::ProjectedTetrahedra) and
+//! [`RenderMethod::ScanConvert`](crate::RenderMethod::ScanConvert)): the shared frame, and
+//! the tile sink ([`CellPainter`], [`Tile`], [`Screen`], [`Px`], [`draw_in_order`]).
 //!
 //! 1. **Sort.** The cells are ordered back to front by `tetvis-sort` ([`CellSort`]: exact
 //!    MPVO by default, which splits cells of visibility cycles; the approximate centroid
@@ -11,21 +12,26 @@
 //! 3. **Bin.** Cells are appended, in drawing order, to the list of every 32×32 tile their
 //!    screen box meets (in parallel over chunks of the order, concatenated in order).
 //! 4. **Draw.** Tiles are drawn in parallel: each walks its list in order and lets the
-//!    `Painter` composite each cell's segments over its pixels ("over", premultiplied,
+//!    [`CellPainter`] composite each cell's segments over its pixels ("over", premultiplied,
 //!    back to front, in f64). A tile's result depends on its list alone, so the image is
 //!    the same at any thread count.
 
 pub(crate) mod raster;
 
+use std::marker::PhantomData;
+use std::sync::Arc;
 use std::time::Instant;
 
 use rayon::prelude::*;
 use tetvis_mesh::TetMesh;
 use tetvis_sort::{Method as SortMethod, Sorter, View};
 
-use crate::camera::Camera;
-use crate::mapping::Scalar;
-use crate::optics::{Segment, SegmentIntegrator};
+use crate::camera::{Camera, Projection};
+use crate::frame::{Numbering, SceneData};
+use crate::image::Image;
+use crate::mapping::{Resolved, Scalar};
+use crate::method::{FrameInputs, MethodStats, Needs};
+use crate::optics::{Integration, Segment, SegmentIntegrator};
 use crate::RenderError;
 
 pub(crate) use raster::Clip;
@@ -117,31 +123,59 @@ pub struct SortStats {
 /// The back-to-front accumulator of one pixel: radiance `e` reaching the eye from what was
 /// drawn so far, and its transmittance `t`.
 #[derive(Copy, Clone, Debug, PartialEq)]
-pub(crate) struct Px {
+pub struct Px {
+    /// Radiance (linear RGB) of what was drawn so far, as it reaches the eye.
     pub e: [f64; 3],
+    /// Transmittance of what was drawn so far.
     pub t: f64,
 }
 
 impl Px {
-    const CLEAR: Px = Px {
+    /// Nothing drawn yet: no radiance, transmittance 1.
+    pub const CLEAR: Px = Px {
         e: [0.0; 3],
         t: 1.0,
     };
 }
 
-/// The pixels of one tile while it is drawn.
-pub(crate) struct Tile<'a> {
+/// The pixels of one tile (at most 32×32) while a [`CellPainter`] draws into it.
+pub struct Tile<'a> {
     /// The tile's pixel rectangle.
-    pub clip: Clip,
+    pub(crate) clip: Clip,
     /// The tile's pixels, row by row (painters' unit tests build tiles from them).
-    pub px: &'a mut [Px],
+    pub(crate) px: &'a mut [Px],
     /// Pixel–cell pairs composited so far.
-    pub fragments: u64,
+    pub(crate) fragments: u64,
 }
 
 impl Tile<'_> {
+    /// The tile's pixel columns (image coordinates).
+    #[must_use]
+    pub fn columns(&self) -> std::ops::Range<u32> {
+        self.clip.x0..self.clip.x1
+    }
+
+    /// The tile's pixel rows (image coordinates, row 0 on top).
+    #[must_use]
+    pub fn rows(&self) -> std::ops::Range<u32> {
+        self.clip.y0..self.clip.y1
+    }
+
+    /// What pixel (`i`, `j`) holds so far.
+    ///
+    /// # Panics
+    /// If the pixel is outside the tile.
+    #[must_use]
+    pub fn get(&self, i: u32, j: u32) -> Px {
+        let w = self.clip.x1 - self.clip.x0;
+        self.px[((j - self.clip.y0) * w + (i - self.clip.x0)) as usize]
+    }
+
     /// Composites `seg` in front of what pixel (`i`, `j`) (image coordinates, inside
-    /// [`Tile::clip`]) holds: premultiplied "over", back to front.
+    /// [`Tile::columns`] × [`Tile::rows`]) holds: premultiplied "over", back to front.
+    ///
+    /// # Panics
+    /// If the pixel is outside the tile.
     #[inline]
     pub fn over(&mut self, i: u32, j: u32, seg: Segment) {
         let w = self.clip.x1 - self.clip.x0;
@@ -156,14 +190,27 @@ impl Tile<'_> {
 }
 
 /// Every point of the drawn mesh projected once: screen column and row (pixel (i, j) has
-/// its centre at (i + ½, j + ½)) and depth along the camera's forward axis.
-pub(crate) struct Screen {
-    pub xy: Vec<[f64; 2]>,
-    pub depth: Vec<f64>,
+/// its centre at (i + ½, j + ½)) and depth along the camera's forward axis. Cells share
+/// their vertices' projections, so coverage decided on them is watertight.
+pub struct Screen {
+    pub(crate) xy: Vec<[f64; 2]>,
+    pub(crate) depth: Vec<f64>,
 }
 
 impl Screen {
-    /// Projects the points of `mesh`.
+    /// Screen column and row of every point.
+    #[must_use]
+    pub fn xy(&self) -> &[[f64; 2]] {
+        &self.xy
+    }
+
+    /// Depth of every point along the camera's forward axis.
+    #[must_use]
+    pub fn depth(&self) -> &[f64] {
+        &self.depth
+    }
+
+    /// Projects the points of `mesh` for `camera`.
     ///
     /// # Errors
     /// [`RenderError::Unsupported`] when a perspective camera has a point of a cell at or
@@ -233,8 +280,9 @@ impl Screen {
     }
 }
 
-/// What a [`Painter`] draws from: the drawn mesh (the split mesh when the sort split cells)
-/// with its resolved scalars, the segment integrator, the camera and the projected points.
+/// What the painters of this crate draw from: the drawn mesh (the split mesh when the sort
+/// split cells) with its resolved scalars, the segment integrator, the camera and the
+/// projected points.
 pub(crate) struct CellScene<'a> {
     pub mesh: &'a TetMesh,
     /// The extinction scalar, per point or per cell of `mesh`.
@@ -244,12 +292,76 @@ pub(crate) struct CellScene<'a> {
     pub integ: &'a SegmentIntegrator,
     pub camera: &'a Camera,
     pub screen: &'a Screen,
+    /// The cells back to front.
+    pub order: &'a [u32],
 }
 
-/// Composites one cell over the pixels of one tile.
-pub(crate) trait Painter: Sync {
+/// The sink of renderers that draw cells in visibility order: composites one cell over the
+/// pixels of one tile.
+///
+/// **Do I need to implement this?** Yes if your method draws cells one after another in
+/// a visibility order (projected tetrahedra, scan conversion, splats of cells): implement
+/// `paint` for one cell and one tile, and [`draw_in_order`] does the binning into 32×32
+/// tiles, the parallelism and the final write. No if your method casts rays (each pixel
+/// walks its own cells) or is order-free (its contributions commute, such as additive
+/// flow volumes): draw into the image directly.
+///
+/// **Contract.** [`draw_in_order`] calls `paint` for the cells of each tile in the order
+/// given, back to front; `paint` composites the cell *in front of* what the tile holds,
+/// with [`Tile::over`], and only at pixels of that tile. Tiles are drawn on different
+/// threads at once (hence `Sync`), but each tile sees its cells in the same order on one
+/// thread whatever the thread count, so the image is the same bits at any thread count as
+/// long as `paint` depends only on its arguments and `self`.
+///
+/// A painter that lays a constant, half-transparent grey over the pixel centres inside each
+/// cell's screen box:
+///
+/// ```
+/// use tetvis_mesh::TetMesh;
+/// use tetvis_render::optics::Segment;
+/// use tetvis_render::{draw_in_order, Camera, CellPainter, Projection, Screen, Tile};
+///
+/// struct Boxes<'a> {
+///     mesh: &'a TetMesh,
+///     screen: &'a Screen,
+/// }
+///
+/// impl CellPainter for Boxes<'_> {
+///     fn paint(&self, cell: u32, tile: &mut Tile<'_>) {
+///         let xy = |v: u32| self.screen.xy()[v as usize];
+///         let vs = self.mesh.cells()[cell as usize];
+///         let lo = |k: usize| vs.iter().map(|&v| xy(v)[k]).fold(f64::INFINITY, f64::min);
+///         let hi = |k: usize| vs.iter().map(|&v| xy(v)[k]).fold(f64::NEG_INFINITY, f64::max);
+///         for j in tile.rows() {
+///             for i in tile.columns() {
+///                 let (x, y) = (f64::from(i) + 0.5, f64::from(j) + 0.5);
+///                 if lo(0) <= x && x <= hi(0) && lo(1) <= y && y <= hi(1) {
+///                     tile.over(i, j, Segment { emitted: [0.25; 3], transmittance: 0.5 });
+///                 }
+///             }
+///         }
+///     }
+/// }
+///
+/// let mesh = TetMesh::new(
+///     vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+///     vec![[0, 1, 2, 3]],
+/// )?;
+/// let camera = Camera::new(
+///     [0.3, 0.3, 5.0], [0.3, 0.3, 0.0], [0.0, 1.0, 0.0],
+///     Projection::Orthographic { height: 2.0 }, 16, 16,
+/// )?;
+/// let screen = Screen::new(&mesh, &camera)?;
+/// let mut pixels = vec![[0.0f32; 4]; 16 * 16];
+/// let painter = Boxes { mesh: &mesh, screen: &screen };
+/// let fragments = draw_in_order(&mesh, &screen, &[0], &camera, &painter, &mut pixels);
+/// assert!(fragments > 0);
+/// assert!(pixels.iter().any(|p| p[3] == 0.5));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub trait CellPainter: Sync {
     /// Composites cell `cell` (of the drawn mesh) over the pixels of `tile` whose centres
-    /// it covers, back to front ([`Tile::over`]); pixels outside `tile.clip` are not touched.
+    /// it covers, back to front ([`Tile::over`]); pixels outside the tile are not touched.
     fn paint(&self, cell: u32, tile: &mut Tile<'_>);
 }
 
@@ -270,51 +382,132 @@ pub(crate) struct FrameOrder {
     pub stats: SortStats,
 }
 
-/// What the cell-projection methods keep from one frame to the next of the same mesh: the
-/// sorter's per-mesh preparation (MPVO's face table and the exact convexity test), so that
-/// only the first frame pays for it. The order itself is recomputed from scratch every
-/// frame, as VTK's projected tetrahedra re-sort every frame.
-///
-/// Pass the same cache to [`render_with`](crate::frame::render_with) for every frame of one
-/// mesh; a cache used with another mesh or sort is rebuilt.
-#[derive(Debug, Default)]
-pub struct FrameCache<'m> {
-    sorter: Option<(CellSort, Sorter<'m>)>,
+/// The mesh a frame draws: the scene's own, or the cache's prepared copy (spatially
+/// ordered, or made from a grid).
+pub(crate) enum Drawn<'m> {
+    Given(&'m TetMesh),
+    Prepared(Arc<TetMesh>),
 }
 
-impl FrameCache<'_> {
+impl Drawn<'_> {
+    /// The mesh.
+    pub(crate) fn mesh(&self) -> &TetMesh {
+        match self {
+            Drawn::Given(m) => m,
+            Drawn::Prepared(m) => m,
+        }
+    }
+}
+
+/// What a frame cache was prepared for: the address of the scene's data and its numbering.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+struct Source {
+    addr: usize,
+    grid: bool,
+    numbering: Numbering,
+}
+
+/// What frames keep from one to the next of the same scene data: the mesh drawn (a
+/// spatially ordered copy of the scene's mesh under [`Numbering::Spatial`], the
+/// tetrahedra of a grid) and the sorter's per-mesh preparation (MPVO's face table and the
+/// exact convexity test), so that only the first frame pays for them. The order itself is
+/// recomputed from scratch every frame, as VTK's projected tetrahedra re-sort every frame.
+///
+/// Pass the same cache to [`render_with`](crate::render_with) for every frame of one
+/// scene; a cache used with other data, numbering or sort is rebuilt.
+#[derive(Debug, Default)]
+pub struct FrameCache<'m> {
+    source: Option<Source>,
+    prepared: Option<Arc<TetMesh>>,
+    sorter: Option<(CellSort, Sorter<'m>)>,
+    /// The scene data outlives the cache, so its address identifies it.
+    data: PhantomData<&'m TetMesh>,
+}
+
+impl<'m> FrameCache<'m> {
     /// An empty cache.
     #[must_use]
     pub fn new() -> Self {
         Self::default()
     }
+
+    /// The mesh to draw for `data` numbered as `numbering`, made once per cache.
+    pub(crate) fn prepare(
+        &mut self,
+        data: SceneData<'m>,
+        numbering: Numbering,
+    ) -> Result<Drawn<'m>, RenderError> {
+        let source = match data {
+            SceneData::Tets(m) => Source {
+                addr: std::ptr::from_ref(m).addr(),
+                grid: false,
+                numbering,
+            },
+            SceneData::Grid(g) => Source {
+                addr: std::ptr::from_ref(g).addr(),
+                grid: true,
+                numbering,
+            },
+        };
+        if self.source != Some(source) {
+            self.sorter = None;
+            self.prepared = None;
+            self.source = None;
+            let prepared = match (data, numbering) {
+                (SceneData::Tets(_), Numbering::AsGiven) => None,
+                (SceneData::Tets(m), Numbering::Spatial) => Some(m.clone().into_spatial_order().0),
+                (SceneData::Grid(g), numbering) => {
+                    let (tets, _) = g.to_tet_mesh()?;
+                    Some(match numbering {
+                        Numbering::AsGiven => tets,
+                        Numbering::Spatial => tets.into_spatial_order().0,
+                    })
+                }
+            };
+            self.prepared = prepared.map(Arc::new);
+            self.source = Some(source);
+        }
+        Ok(match (&self.prepared, data) {
+            (Some(m), _) => Drawn::Prepared(Arc::clone(m)),
+            (None, SceneData::Tets(m)) => Drawn::Given(m),
+            (None, SceneData::Grid(_)) => {
+                return Err(RenderError::Internal(
+                    "a grid scene without its tetrahedra in the frame cache".into(),
+                ))
+            }
+        })
+    }
 }
 
-/// Sorts the cells of `mesh` for `camera`, reusing the sorter in `cache` when it was made
-/// for this mesh and sort.
+/// Sorts the cells of the drawn mesh for `camera`, reusing the sorter in `cache` when it
+/// was made for this mesh and sort.
 ///
 /// # Errors
 /// [`RenderError::Unsupported`] when the sort cannot order this mesh.
 pub(crate) fn sort<'m>(
-    mesh: &'m TetMesh,
+    drawn: &Drawn<'m>,
     camera: &Camera,
     which: CellSort,
     cache: &mut FrameCache<'m>,
 ) -> Result<FrameOrder, RenderError> {
     let t = Instant::now();
+    let mesh = drawn.mesh();
     let unsupported = |e: tetvis_sort::SortError| {
         RenderError::Unsupported(format!("the {which} sort cannot order this mesh: {e}"))
     };
     let fresh =
         !matches!(&cache.sorter, Some((w, s)) if *w == which && std::ptr::eq(s.mesh(), mesh));
     if fresh {
-        cache.sorter = Some((
-            which,
-            Sorter::new(mesh, which.method()).map_err(unsupported)?,
-        ));
+        let sorter = match drawn {
+            Drawn::Given(m) => Sorter::new(m, which.method()),
+            Drawn::Prepared(m) => Sorter::new_shared(Arc::clone(m), which.method()),
+        };
+        cache.sorter = Some((which, sorter.map_err(unsupported)?));
     }
     let Some((_, sorter)) = cache.sorter.as_mut() else {
-        return Err(RenderError::Unsupported("no sorter".into()));
+        return Err(RenderError::Internal(
+            "the frame cache has no sorter after making one".into(),
+        ));
     };
     // The order from scratch: no repair from the previous frame's.
     sorter.forget_view();
@@ -343,10 +536,97 @@ pub(crate) fn sort<'m>(
     })
 }
 
+/// What a cell-projection technique sorting with `sort` needs: the order, and the
+/// adjacency for MPVO (the other sorts need none).
+pub(crate) fn needs(sort: CellSort) -> Needs {
+    Needs {
+        adjacency: sort == CellSort::Mpvo,
+        order: Some(sort),
+    }
+}
+
+impl CellScene<'_> {
+    /// Draws the ordered cells with `painter` into `pixels` ([`draw_in_order`]).
+    pub(crate) fn draw<P: CellPainter>(&self, painter: &P, pixels: &mut [[f32; 4]]) -> u64 {
+        draw_in_order(
+            self.mesh,
+            self.screen,
+            self.order,
+            self.camera,
+            painter,
+            pixels,
+        )
+    }
+}
+
+/// Pixel size on the image plane (perspective: at distance 1), as the camera computes it.
+pub(crate) fn pixel_size(camera: &Camera) -> f64 {
+    let h = f64::from(camera.height());
+    match camera.projection() {
+        Projection::Perspective { fov_deg } => 2.0 * (fov_deg.to_radians() / 2.0).tan() / h,
+        Projection::Orthographic { height } => height / h,
+    }
+}
+
+/// The frame of a cell-projection technique: resolves the mapping on the drawn mesh (the
+/// split mesh when the sort split cells), makes the segment integrator and the screen
+/// projection, and lets `paint` draw the ordered cells into the image (once per frame;
+/// `paint` calls [`draw_in_order`] with its painter, monomorphised).
+///
+/// # Errors
+/// What the mapping, the integrator, the projection and `paint` report;
+/// [`RenderError::Internal`] when the frame prepared no order.
+pub(crate) fn draw_cells(
+    inputs: &FrameInputs<'_>,
+    integration: Integration,
+    image: &mut Image,
+    paint: impl FnOnce(&CellScene<'_>, &mut [[f32; 4]]) -> Result<u64, RenderError>,
+) -> Result<MethodStats, RenderError> {
+    let Some(order) = inputs.order else {
+        return Err(RenderError::Internal(
+            "a cell-projection method was given no order".into(),
+        ));
+    };
+    let t = Instant::now();
+    // The mapping on the input mesh first (its errors name the fields the user gave);
+    // a split mesh has fields of its own.
+    let resolved = inputs.mapping.resolve(inputs.mesh)?;
+    let mesh = order.split.as_ref().unwrap_or(inputs.mesh);
+    let resolved_split: Option<Resolved<'_>> = match &order.split {
+        Some(m) => Some(inputs.mapping.resolve(m)?),
+        None => None,
+    };
+    let resolved = resolved_split.as_ref().unwrap_or(&resolved);
+    let integ = resolved.integrator(integration, mesh)?;
+    let screen = Screen::new(mesh, inputs.camera)?;
+    let cells = CellScene {
+        mesh,
+        opacity: &resolved.opacity,
+        color: &resolved.color,
+        integ: &integ,
+        camera: inputs.camera,
+        screen: &screen,
+        order: &order.cells,
+    };
+    let fragments = paint(&cells, image.pixels_mut())?;
+    Ok(MethodStats {
+        fragments,
+        draw_seconds: t.elapsed().as_secs_f64(),
+        bytes: integ.heap_bytes() + screen.xy.len() * 24 + order.cells.len() * 8,
+        ..MethodStats::default()
+    })
+}
+
 /// Draws the cells of `order` (back to front) of `mesh`, projected as `screen`, into
-/// `pixels` (the image's premultiplied RGBA, row 0 on top), painting with `painter`.
-/// Returns the fragments composited.
-pub(crate) fn draw<P: Painter>(
+/// `pixels` (the image's premultiplied RGBA, row 0 on top, `camera`'s size), painting with
+/// `painter`: the cells are binned, in order, to the 32×32 tiles their screen box meets;
+/// the tiles are drawn in parallel, each from clear pixels, each walking its list in
+/// order. Returns the fragments composited (the calls of [`Tile::over`]).
+///
+/// # Panics
+/// If `pixels` is smaller than the camera's image, or a cell refers to a point `screen`
+/// does not have.
+pub fn draw_in_order<P: CellPainter>(
     mesh: &TetMesh,
     screen: &Screen,
     order: &[u32],
@@ -461,7 +741,7 @@ mod tests {
         }
     }
 
-    impl Painter for BoxPainter<'_> {
+    impl CellPainter for BoxPainter<'_> {
         fn paint(&self, cell: u32, tile: &mut Tile<'_>) {
             let clip = tile.clip;
             for j in clip.y0..clip.y1 {
@@ -543,7 +823,8 @@ mod tests {
                 .build()
                 .expect("pool");
             let mut got = vec![[0.0f32; 4]; (w * h) as usize];
-            let frags = pool.install(|| draw(&mesh, &screen, &order, &camera, &painter, &mut got));
+            let frags =
+                pool.install(|| draw_in_order(&mesh, &screen, &order, &camera, &painter, &mut got));
             assert!(frags > 0);
             assert!(got == want, "{threads} threads");
         }

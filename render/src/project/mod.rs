@@ -1,4 +1,6 @@
-//! Projected tetrahedra (Shirley–Tuchman 1990; REFERENCES §3): `Method::ProjectedTetrahedra`.
+//! Projected tetrahedra (Shirley & Tuchman, "A polygonal approximation to direct scalar
+//! volume rendering", 1990):
+//! [`RenderMethod::ProjectedTetrahedra`](crate::RenderMethod::ProjectedTetrahedra).
 //!
 //! The frame ([`crate::ordered`]) hands the painter (`PtPainter`) the cells back to front, one tile at a
 //! time; each cell is composited over the pixel centres it covers.
@@ -29,7 +31,8 @@
 //!    affine on a plane (perspective-correct interpolation, each surface with its own
 //!    1/depth), scalar = (scalar/depth)/(1/depth), and l = (z_b − z_f)·|d| with d the
 //!    pixel's ray direction of unit forward component. Both are exact up to round-off
-//!    (REFERENCES §3.3). Depths are taken relative to the cell's first vertex, so l keeps
+//!    (the exactness argument of Kraus, Qiao & Ebert, "Projecting tetrahedra without
+//!    rendering artifacts", 2004). Depths are taken relative to the cell's first vertex, so l keeps
 //!    precision relative to the cell's size. Orthographic segments in front of the eye
 //!    plane are clipped at it, as the ray caster's rays start there.
 //! 4. **The segment** of each pixel depends on [`PtExp`]:
@@ -45,7 +48,8 @@
 //!
 //! **Errors** (measured by this module's tests and `render/tests/pt.rs`, which assert
 //! each):
-//! - [`PtExp::Exact`] against the closed form of REFERENCES §11.2 case 9 (f64, one tet of
+//! - [`PtExp::Exact`] against the closed form of a single tetrahedron (α = 1 − e^{−τ l ρ̄},
+//!   with l and ρ̄ interpolated separately; f64, one tet of
 //!   every class: class 1 with the thick vertex in front and behind, class 2, a vertex on
 //!   an edge, an edge-on face, two vertices on one screen point; orthographic and
 //!   perspective; one material and TFs with a colour field): ≤ 6.8e-14 per channel
@@ -81,24 +85,20 @@
 //! 4 plane fits, 2 or 3 triangles for the rasterizer; per pixel: 6 adds, the segment
 //! integral (perspective: 2 divisions and a square root more); no allocation. Cells whose
 //! opacity scalar range maps to nothing are skipped (a bit set built once per frame), and
-//! so are cells whose screen box holds no pixel centre of the tile. Measured (release,
-//! 512², perspective, `timing_*` in `render/tests/pt.rs`, 2 cores shared with other
-//! builds): 107k cells, 11.3M fragments: frame 0.55–0.67 s with one material, 0.93–0.98 s
-//! with TFs and a colour field (load ≈ 2.6); 1.08M cells, 22.3M fragments: frame 1.13 s
-//! (MPVO 0.25 s, drawing 0.88 s) with one material and 1.55 s with TFs (Ψ table) at a
-//! quieter moment, 2.5 s and 3.2 s at load ≈ 3.4. The exact rasterizer is the largest
-//! single cost (about a third of the drawing), then the per-pixel loop and the integral.
+//! so are cells whose screen box holds no pixel centre of the tile. The exact rasterizer is
+//! the largest single cost (about a third of the drawing), then the per-pixel loop and the
+//! integral; measured timings are in `render/benches/README.md`.
 
 mod classify;
 mod table;
 
 use tetvis_mesh::predicates::{orient2d, orient3d, Orientation};
 
-use crate::camera::Projection;
-use crate::mapping::Scalar;
-use crate::optics::Segment;
+use crate::image::Image;
+use crate::method::{FrameInputs, MethodStats, Needs, Technique};
+use crate::optics::{Integration, Segment};
 use crate::ordered::raster::spans;
-use crate::ordered::{CellScene, Painter, Tile};
+use crate::ordered::{self, pixel_size, CellPainter, CellScene, CellSort, Tile};
 use crate::raycast::empty_cells;
 use crate::RenderError;
 use classify::{classify, signs, Class};
@@ -300,14 +300,6 @@ struct Visit {
     signs: [i8; 4],
 }
 
-/// A scalar's values and whether they are per cell.
-fn parts<'s>(s: &'s Scalar<'_>) -> (&'s [f32], bool) {
-    match s {
-        Scalar::Point(v) => (v, false),
-        Scalar::Cell(v) => (v, true),
-    }
-}
-
 /// The least integer ≥ `x`, clamped to `[lo, hi]` (NaN gives `lo`; no libm call).
 fn ceil_col(x: f64, lo: u32, hi: u32) -> u32 {
     if x.is_nan() || x <= f64::from(lo) {
@@ -347,6 +339,47 @@ fn holds_centre(lo: f64, hi: f64) -> bool {
     floor >= lo - 0.5
 }
 
+/// The settings of projected tetrahedra
+/// ([`RenderMethod::ProjectedTetrahedra`](crate::RenderMethod::ProjectedTetrahedra)).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct PtSettings {
+    /// How optical depth becomes transparency per pixel.
+    pub exp: PtExp,
+    /// The segment integral for colour from a second field (partial pre-integration,
+    /// [`Integration::PsiTable`], by default).
+    pub integration: Integration,
+    /// The visibility sort.
+    pub sort: CellSort,
+}
+
+impl Technique for PtSettings {
+    fn name(&self) -> &'static str {
+        "pt"
+    }
+
+    fn settings(&self) -> String {
+        format!(
+            "exp={} integration={} sort={}",
+            self.exp, self.integration, self.sort
+        )
+    }
+
+    fn needs(&self) -> Needs {
+        ordered::needs(self.sort)
+    }
+
+    fn draw(
+        &self,
+        inputs: &FrameInputs<'_>,
+        image: &mut Image,
+    ) -> Result<MethodStats, RenderError> {
+        ordered::draw_cells(inputs, self.integration, image, |cells, pixels| {
+            let p = PtPainter::new(cells, self.exp)?;
+            Ok(cells.draw(&p, pixels))
+        })
+    }
+}
+
 /// Composites cells by projected tetrahedra.
 pub(crate) struct PtPainter<'a> {
     scene: &'a CellScene<'a>,
@@ -373,16 +406,10 @@ impl<'a> PtPainter<'a> {
             PtExp::Table { entries } => Some(ExpTable::new(entries)?),
             PtExp::Exact | PtExp::Linear => None,
         };
-        let (so, cell) = parts(scene.opacity);
+        let (so, cell) = scene.opacity.parts();
         let empty = empty_cells(scene.mesh, so, cell, scene.integ);
         let h = f64::from(scene.camera.height());
-        let (perspective, pix) = match scene.camera.projection() {
-            // As the camera computes it.
-            Projection::Perspective { fov_deg } => {
-                (true, 2.0 * (fov_deg.to_radians() / 2.0).tan() / h)
-            }
-            Projection::Orthographic { height } => (false, height / h),
-        };
+        let (perspective, pix) = (scene.camera.is_perspective(), pixel_size(scene.camera));
         Ok(Self {
             scene,
             exp,
@@ -398,8 +425,8 @@ impl<'a> PtPainter<'a> {
     /// The vertex attributes of cell `c` with vertices `ids` at depths `depth`.
     fn attributes(&self, c: usize, ids: [u32; 4], depth: [f64; 4]) -> (Local, [Attr; 4]) {
         let value = |v: &[f32], i: usize| v.get(i).map_or(f64::NAN, |&x| f64::from(x));
-        let (so, so_cell) = parts(self.scene.opacity);
-        let (sc, sc_cell) = parts(self.scene.color);
+        let (so, so_cell) = self.scene.opacity.parts();
+        let (sc, sc_cell) = self.scene.color.parts();
         let per = |v: &[f32], cell: bool, k: usize| {
             if cell {
                 0.0
@@ -735,7 +762,7 @@ impl<'a> PtPainter<'a> {
     }
 }
 
-impl Painter for PtPainter<'_> {
+impl CellPainter for PtPainter<'_> {
     fn paint(&self, cell: u32, tile: &mut Tile<'_>) {
         let c = cell as usize;
         if self
@@ -951,6 +978,7 @@ mod tests {
             integ: &integ,
             camera: cam,
             screen: &screen,
+            order,
         };
         let painter = PtPainter::new(&scene, exp).expect("painter");
         let mut px = vec![
@@ -978,7 +1006,7 @@ mod tests {
 
     /// Every cell the ray of pixel (i, j) meets, found from the barycentric coordinates of
     /// the ray's points (affine in the ray parameter, all ≥ 0 inside), integrated with
-    /// `integ` and composited front to back: the closed form of REFERENCES §11.2 case 9
+    /// `integ` and composited front to back: the closed form of a single tetrahedron (α = 1 − e^{−τ l ρ̄})
     /// (case 3 for many cells).
     fn oracle(mesh: &TetMesh, cam: &Camera, integ: &SegmentIntegrator, i: u32, j: u32) -> Segment {
         let (p, q) = cam.ray(i, j);

@@ -1,5 +1,7 @@
-//! Coherent scan conversion (Max–Hanrahan–Crawfis 1990; REFERENCES §4): `Method::ScanConvert`,
-//! with contour surfaces intermixed.
+//! Coherent scan conversion (Max, Hanrahan & Crawfis, "Area and volume coherence for
+//! efficient visualization of 3D scalar functions", 1990):
+//! [`RenderMethod::ScanConvert`](crate::RenderMethod::ScanConvert), with contour surfaces
+//! intermixed.
 //!
 //! The driver ([`crate::ordered`]) hands each tile its cells back to front; `ScanPainter`
 //! composites one cell over the tile's pixels:
@@ -31,7 +33,7 @@
 //!    range of the vertices of the face they lie on.
 //! 4. **Integral.** [`SegmentIntegrator::segment`](crate::optics::SegmentIntegrator::segment)
 //!    of the opacity and colour scalars at the two ends: exact for linear fields
-//!    (REFERENCES §1.2, §1.3); cell fields are constant in each cell. Where the integrator
+//!    (Williams & Max 1992, Williams, Max & Stein 1998); cell fields are constant in each cell. Where the integrator
 //!    has per-vertex optics and the cell's four vertices share a transfer-function piece,
 //!    the extinction κ and luminance L are themselves linear in the cell: they are
 //!    interpolated like the scalars and integrated by
@@ -46,36 +48,24 @@
 //! Nothing is allocated per cell: each cell's planes and fields live on the stack. At most
 //! [`MAX_SETS`] contour sets are drawn in one frame.
 //!
-//! **Measured** (`tests/scan.rs`, 64×48 and smaller images, f32 pixels): against the exact
-//! ray caster, a globally linear density on a lattice box, a Delaunay box and a box with a
-//! hole, orthographic and perspective: RMSE 0 and max 0 (the f64 results agree far below
-//! f32's resolution); a kinked transfer function with a second colour field: RMSE ≤ 5.3e-9,
-//! max 6e-8; a single tet from six directions (edge-on face, vertex onto edge and onto
-//! vertex, along an edge): 0. Case 10 against closed forms per pixel: max 1.5e-8 without
-//! density, 3e-8 with ρ = z (front part, surface, back part).
-//!
-//! **Speed** (release, 512², auto camera, 2 cores shared with other builds; "draw" is the
-//! frame after the sort: mapping, projection, binning and painting): a 998k-cell lattice
-//! (19.2 M fragments) draws in 0.80 s with one material, 0.95 s with an exact two-point
-//! transfer function and 0.97 s with three contour surfaces added (quiet moments; 1.4–2 s
-//! under a load of 3); a 113k-cell Delaunay mesh (10.4 M fragments) in 0.67 s and 0.82 s
-//! under load. The exact ray caster renders the same frames about twice as fast: on a
-//! million cells a cell covers about 19 pixels, and the per-cell work (four planes,
-//! gradients, the exact rasterizer's rows) dominates.
+//! Measured accuracy (against the exact ray caster and closed forms) and timings are in
+//! `render/benches/README.md`; `render/tests/scan.rs` asserts the accuracy bounds.
 
 pub mod contour;
 
 use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::predicates::{orient2d, orient3d, Orientation};
+use tetvis_mesh::TetMesh;
 
-use crate::camera::Projection;
-use crate::mapping::Scalar;
-use crate::optics::Segment;
+use crate::image::Image;
+use crate::mapping::Mapping;
+use crate::method::{FrameInputs, MethodStats, Needs, Technique};
+use crate::optics::{Integration, Segment};
 use crate::ordered::raster::spans;
-use crate::ordered::{CellScene, Painter, Tile};
+use crate::ordered::{self, pixel_size, CellPainter, CellScene, CellSort, Tile};
 use crate::vec3::{cross, dot, norm, sub};
 use crate::RenderError;
-use contour::{Paint, ResolvedContours};
+use contour::{ContourSet, Paint, ResolvedContours};
 
 /// The most contour sets one frame can draw.
 pub const MAX_SETS: usize = 8;
@@ -85,6 +75,70 @@ const VOL: usize = 4;
 
 /// All quantity slots: the volume's, then one contoured field per set.
 const NQ: usize = VOL + MAX_SETS;
+
+/// The settings of scan conversion
+/// ([`RenderMethod::ScanConvert`](crate::RenderMethod::ScanConvert)).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScanSettings {
+    /// The segment integral.
+    pub integration: Integration,
+    /// The visibility sort.
+    pub sort: CellSort,
+    /// Contour surfaces drawn inside the volume (at most [`MAX_SETS`]).
+    pub contours: Vec<ContourSet>,
+}
+
+impl ScanSettings {
+    /// Exact integrals on the exact MPVO order, no contours.
+    pub const EXACT: ScanSettings = ScanSettings {
+        integration: Integration::Exact,
+        sort: CellSort::Mpvo,
+        contours: Vec::new(),
+    };
+}
+
+impl Technique for ScanSettings {
+    fn name(&self) -> &'static str {
+        "scan"
+    }
+
+    fn settings(&self) -> String {
+        format!(
+            "integration={} sort={} contours={}",
+            self.integration,
+            self.sort,
+            self.contours.iter().map(|c| c.values.len()).sum::<usize>()
+        )
+    }
+
+    fn needs(&self) -> Needs {
+        ordered::needs(self.sort)
+    }
+
+    fn check(&self, mapping: &Mapping, mesh: &TetMesh) -> Result<(), RenderError> {
+        mapping.resolve(mesh)?;
+        for set in &self.contours {
+            ResolvedContours::new(set, mesh)?;
+        }
+        Ok(())
+    }
+
+    fn draw(
+        &self,
+        inputs: &FrameInputs<'_>,
+        image: &mut Image,
+    ) -> Result<MethodStats, RenderError> {
+        ordered::draw_cells(inputs, self.integration, image, |cells, pixels| {
+            let contours = self
+                .contours
+                .iter()
+                .map(|set| ResolvedContours::new(set, cells.mesh))
+                .collect::<Result<Vec<_>, _>>()?;
+            let p = ScanPainter::new(cells, &contours)?;
+            Ok(cells.draw(&p, pixels))
+        })
+    }
+}
 
 /// Composites cells by exact scan conversion of their front and back faces.
 pub(crate) struct ScanPainter<'a> {
@@ -108,13 +162,6 @@ pub(crate) struct ScanPainter<'a> {
     vopt: Vec<([f64; 4], u32)>,
 }
 
-fn parts<'a>(s: &'a Scalar<'_>) -> (&'a [f32], bool) {
-    match s {
-        Scalar::Point(v) => (v, false),
-        Scalar::Cell(v) => (v, true),
-    }
-}
-
 impl<'a> ScanPainter<'a> {
     /// Prepares scan conversion for one frame.
     ///
@@ -134,8 +181,8 @@ impl<'a> ScanPainter<'a> {
         }
         let mesh = scene.mesh;
         let (np, nc) = (mesh.num_points(), mesh.num_cells());
-        let so = parts(scene.opacity);
-        let sc = parts(scene.color);
+        let so = scene.opacity.parts();
+        let sc = scene.color.parts();
         let fits = |(v, cell): (&[f32], bool)| v.len() == if cell { nc } else { np };
         if !fits(so) || !fits(sc) {
             return Err(RenderError::BadMapping(
@@ -157,12 +204,7 @@ impl<'a> ScanPainter<'a> {
         }
         let camera = scene.camera;
         let (right, up, fwd) = camera.basis();
-        let pix = match camera.projection() {
-            Projection::Perspective { fov_deg } => {
-                2.0 * (fov_deg.to_radians() / 2.0).tan() / f64::from(camera.height())
-            }
-            Projection::Orthographic { height } => height / f64::from(camera.height()),
-        };
+        let pix = pixel_size(camera);
         let same = so.1 == sc.1 && std::ptr::eq(so.0.as_ptr(), sc.0.as_ptr());
         let vopt = if scene.integ.has_vertex_optics() && !so.1 && !sc.1 {
             use rayon::prelude::*;
@@ -382,7 +424,7 @@ fn clamp(v: f64, r: [f64; 2]) -> f64 {
     v.max(r[0]).min(r[1])
 }
 
-impl Painter for ScanPainter<'_> {
+impl CellPainter for ScanPainter<'_> {
     fn paint(&self, cell: u32, tile: &mut Tile<'_>) {
         let c = cell as usize;
         let scene = self.scene;

@@ -1,0 +1,138 @@
+//! The renderer contract: [`RenderMethod`], the closed set of techniques, and what each
+//! declares to the frame.
+//!
+//! Each technique lives wholly in its own module (`raycast`, `project`, `scan`) with a
+//! settings struct that implements the crate-internal [`Technique`] trait: what it needs
+//! ([`Needs`]: the face adjacency, a visibility order), its name and settings string, and
+//! `draw`, which resolves its own inputs from the mesh (its mapping, its fields), draws the
+//! whole image and returns its [`MethodStats`]. The frame ([`crate::render_with`]) prepares
+//! what the method asks for, times the phases, and calls `draw` once per frame: the per-cell
+//! and per-pixel loops inside stay monomorphised.
+//!
+//! **Adding a method** touches its own module and one line of [`technique`], the
+//! registration, plus its variant of [`RenderMethod`].
+
+use crate::camera::Camera;
+use crate::image::Image;
+use crate::mapping::Mapping;
+use crate::optics::Integration;
+use crate::ordered::{CellSort, FrameOrder};
+use crate::project::PtSettings;
+use crate::raycast::{RayCastSettings, RayStats, Sampling};
+use crate::scan::ScanSettings;
+use crate::RenderError;
+use tetvis_mesh::TetMesh;
+
+/// The rendering technique and its settings (one variant per technique, each carrying its
+/// module's settings).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum RenderMethod {
+    /// Per-pixel rays walking cell to cell through the adjacency (exact with
+    /// [`Sampling::Faces`] and [`Integration::Exact`]).
+    RayCast(RayCastSettings),
+    /// Projected tetrahedra (Shirley–Tuchman): each cell, in visibility order, becomes 1
+    /// to 4 screen triangles around its thick point, rasterized with the top-left rule.
+    ProjectedTetrahedra(PtSettings),
+    /// Coherent scan conversion (Max–Hanrahan–Crawfis): each cell's front and back faces,
+    /// in visibility order, give every pixel's segment, integrated exactly; contour
+    /// surfaces are inserted into the segments.
+    ScanConvert(ScanSettings),
+}
+
+impl RenderMethod {
+    /// The exact ray caster: face sampling, exact integrals.
+    pub const RAYCAST_EXACT: RenderMethod = RenderMethod::RayCast(RayCastSettings {
+        sampling: Sampling::Faces,
+        integration: Integration::Exact,
+    });
+
+    /// A short name for reports (`raycast`, `pt`, `scan`).
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        technique(self).name()
+    }
+
+    /// Its settings, in words (`sampling=faces integration=exact`), as
+    /// [`RenderStats::settings`](crate::RenderStats::settings) reports them.
+    #[must_use]
+    pub fn settings(&self) -> String {
+        technique(self).settings()
+    }
+}
+
+/// The registration: the one place that lists the techniques.
+pub(crate) fn technique(method: &RenderMethod) -> &dyn Technique {
+    match method {
+        RenderMethod::RayCast(s) => s,
+        RenderMethod::ProjectedTetrahedra(s) => s,
+        RenderMethod::ScanConvert(s) => s,
+    }
+}
+
+/// What a technique asks the frame to prepare before it draws.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
+pub(crate) struct Needs {
+    /// The face adjacency of the drawn mesh (built and timed by the frame).
+    pub adjacency: bool,
+    /// A visibility order of the cells, by this sort ([`FrameInputs::order`]).
+    pub order: Option<CellSort>,
+}
+
+/// What the frame hands a technique: the mesh to draw (spatially ordered, or made from a
+/// grid, by the frame cache), the scene's mapping, the camera, the order when the technique
+/// asked for one.
+pub(crate) struct FrameInputs<'a> {
+    /// The mesh to draw, with its fields.
+    pub mesh: &'a TetMesh,
+    /// Fields to optics (the emission–absorption methods resolve it on the drawn mesh).
+    pub mapping: &'a Mapping,
+    /// The view.
+    pub camera: &'a Camera,
+    /// Rays stop once their transmittance falls below this.
+    pub min_transmittance: f64,
+    /// The cells back to front (and the split mesh, when the sort split cells), when
+    /// [`Needs::order`] asked for it.
+    pub order: Option<&'a FrameOrder>,
+}
+
+/// What a technique reports about its frame.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct MethodStats {
+    /// Ray-caster counters (zero for the others).
+    pub rays: RayStats,
+    /// Pixel–cell pairs composited (cell-projection methods).
+    pub fragments: u64,
+    /// Seconds of projection, binning and drawing (cell-projection methods).
+    pub draw_seconds: f64,
+    /// Bytes the technique allocated for the frame (tables, projected points, lists).
+    pub bytes: usize,
+    /// Counters of its own, by name, passed on in
+    /// [`RenderStats::counters`](crate::RenderStats::counters).
+    pub counters: Vec<(&'static str, f64)>,
+}
+
+/// A rendering technique, as the frame sees it (implemented by each settings struct).
+pub(crate) trait Technique {
+    /// Its short name (`raycast`).
+    fn name(&self) -> &'static str;
+    /// Its settings, in words.
+    fn settings(&self) -> String;
+    /// What the frame must prepare.
+    fn needs(&self) -> Needs;
+    /// Checks the technique's inputs on `mesh` (the scene's own mesh, when the frame draws
+    /// a renumbered copy of it), so that errors name the ids of the caller's mesh. The
+    /// default resolves the mapping.
+    ///
+    /// # Errors
+    /// What resolving the inputs reports.
+    fn check(&self, mapping: &Mapping, mesh: &TetMesh) -> Result<(), RenderError> {
+        mapping.resolve(mesh).map(|_| ())
+    }
+    /// Draws the whole frame into `image` (premultiplied RGBA, cleared).
+    ///
+    /// # Errors
+    /// What the technique refuses: its inputs, options, or the mesh.
+    fn draw(&self, inputs: &FrameInputs<'_>, image: &mut Image)
+        -> Result<MethodStats, RenderError>;
+}
