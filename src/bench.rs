@@ -5,12 +5,12 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use tetvis::render::bench::report::{self, Machine};
-use tetvis::render::bench::{
+use tetvis::render::image::Image;
+use tetvis::render::internals::bench::report::{self, Machine};
+use tetvis::render::internals::bench::{
     self as rbench, svg, Config, MaterialChoice, MeshInfo, Observer, Outcome, Report, Row, Setting,
     Shape,
 };
-use tetvis::render::image::Image;
 
 use crate::load::{display_name, load, peak_rss_bytes, InputArgs};
 use crate::progress::Stages;

@@ -9,9 +9,9 @@ use tetvis::mesh::TetMesh;
 use tetvis::render::mapping::{self, Mapping};
 use tetvis::render::optics::Integration;
 use tetvis::render::{
-    demo, render, Camera, CellSort, ContourColor, ContourSet, Numbering, Projection, PtExp,
-    PtSettings, RayCastSettings, RenderMethod, RenderOptions, RenderStats, Sampling, ScanSettings,
-    Scene,
+    internals::demo, render, Camera, CellSort, ContourColor, ContourSet, Numbering, Projection,
+    PtExp, PtSettings, RayCastSettings, RenderMethod, RenderOptions, RenderStats, Sampling,
+    ScanSettings, Scene,
 };
 
 use crate::load::{display_name, load, peak_rss_bytes, InputArgs};

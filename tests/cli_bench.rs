@@ -147,8 +147,12 @@ fn bench_writes_every_setting_for_every_mesh_with_exact_reference_rows() {
 #[test]
 fn bench_reads_meshes_from_a_directory_and_picks_settings() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let mesh = tetvis::render::bench::generate(tetvis::render::bench::Shape::Torus, 1500, 9)
-        .expect("mesh");
+    let mesh = tetvis::render::internals::bench::generate(
+        tetvis::render::internals::bench::Shape::Torus,
+        1500,
+        9,
+    )
+    .expect("mesh");
     tetvis::mesh::io::write(
         &mesh,
         &dir.path().join("torus_1.5k.vtu"),

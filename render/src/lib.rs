@@ -1,11 +1,12 @@
 //! tetvis-render: volume rendering of tetrahedral meshes with exact segment integrals.
 //!
 //! ```
-//! use tetvis_render::{demo, render, Camera, RenderOptions, Scene};
+//! use tetvis_render::internals::demo;
+//! use tetvis_render::{render, Camera, RenderOptions, Scene};
 //!
 //! // The default scene: a ball with the field of two point charges.
 //! let mesh = demo::charges_ball(2000)?;
-//! let scene = Scene { mesh: &mesh, mapping: demo::default_mapping(&mesh)?, background: [0.0; 3], contours: vec![] };
+//! let scene = Scene::new(&mesh, demo::default_mapping(&mesh)?);
 //! let bounds = mesh.bounds().expect("the mesh has points");
 //! let camera = Camera::auto(&bounds, true, 64, 48)?;
 //! // The exact ray caster: face sampling, exact integrals, early termination at 1e-4.
@@ -16,35 +17,39 @@
 //! # Ok::<(), tetvis_render::RenderError>(())
 //! ```
 //!
-//! | module | holds |
+//! The types you will meet first:
+//! - [`Scene`] (a [`SceneData`]: a `TetMesh` or a `Grid`, and a [`mapping::Mapping`] from
+//!   fields to optics), a [`Camera`], [`RenderOptions`] with a [`RenderMethod`];
+//! - [`render`] / [`render_with`] (with a [`FrameCache`] for frame sequences), giving an
+//!   [`Image`] and [`RenderStats`];
+//! - the methods' settings: [`RayCastSettings`], [`PtSettings`], [`ScanSettings`] (with
+//!   [`ContourSet`]s), and the visibility sort [`CellSort`];
+//! - for new methods: the ordered tile sink ([`CellPainter`], [`Tile`], [`Screen`],
+//!   [`draw_in_order`]) and the [`inputs`] (vector fields, a point sampler);
+//! - [`RenderError`], every way a render fails.
+//!
+//! | public module | holds |
 //! |---|---|
 //! | [`tf`] | piecewise-linear functions ([`tf::Pwl`]) and the optical [`tf::Material`] |
 //! | [`optics`] | the density-emitter model and every segment integral |
 //! | [`mapping`] | fields to optics: density, colour and opacity fields; ParaView presets |
-//! | [`image`] | f32 premultiplied RGBA images; PNG and OpenEXR output |
-//! | [`camera`] | perspective and orthographic cameras, pixel-centre rays, auto framing |
-//! | [`raycast`] | the exact cell-walking ray caster (faces or even sampling) |
-//! | [`ordered`] | the frame of the cell-projection methods: visibility sort, projection, tiles |
-//! | [`project`] | projected tetrahedra (Shirley–Tuchman) with three per-pixel exponentials |
-//! | [`scan`] | exact scan conversion (Max–Hanrahan–Crawfis) with contour surfaces |
-//! | [`demo`] | the embedded default scene: a ball with the field of two point charges |
-//! | [`frame`] | [`render`]: the entry point, [`Scene`], [`RenderOptions`], [`RenderStats`] |
-//! | [`bench`](mod@bench) | run time against error for every setting (`tetvis bench`): meshes, reports, plot |
+//! | [`image`] | f32 premultiplied RGBA images; PNG and OpenEXR output, comparison |
+//! | [`inputs`] | resolved scalar and vector fields, a sampler of fields at any point |
+//! | [`internals`] | the CLI's benchmark harness and default scene (not stable) |
 
-pub mod bench;
-pub mod camera;
-pub mod demo;
-pub mod error;
-pub mod frame;
+mod camera;
+mod error;
+mod frame;
 pub mod image;
 pub mod inputs;
+pub mod internals;
 pub mod mapping;
 mod method;
 pub mod optics;
-pub mod ordered;
-pub mod project;
-pub mod raycast;
-pub mod scan;
+mod ordered;
+mod project;
+mod raycast;
+mod scan;
 pub mod tf;
 mod vec3;
 
@@ -56,5 +61,5 @@ pub use method::RenderMethod;
 pub use ordered::{draw_in_order, CellPainter, CellSort, FrameCache, Px, Screen, SortStats, Tile};
 pub use project::{PtExp, PtSettings};
 pub use raycast::{RayCastSettings, RayStats, Sampling};
-pub use scan::contour::{ContourColor, ContourSet};
-pub use scan::ScanSettings;
+pub use scan::contour::{cool_to_warm, ContourColor, ContourSet};
+pub use scan::{ScanSettings, MAX_SETS as MAX_CONTOUR_SETS};

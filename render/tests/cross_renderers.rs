@@ -4,8 +4,10 @@
 //! convex and non-convex meshes, orthographic and perspective; PT under perspective within
 //! the bound its module documents.
 
-use tetvis_render::bench::meshes::{generate, Shape};
-use tetvis_render::bench::{add_constant_field, peer_mapping, MaterialChoice, CONSTANT_FIELD};
+use tetvis_render::internals::bench::meshes::{generate, Shape};
+use tetvis_render::internals::bench::{
+    add_constant_field, peer_mapping, MaterialChoice, CONSTANT_FIELD,
+};
 use tetvis_render::optics::Integration;
 use tetvis_render::{
     render, Camera, CellSort, PtExp, PtSettings, RenderMethod, RenderOptions, ScanSettings, Scene,

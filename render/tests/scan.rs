@@ -3,9 +3,9 @@
 
 use tetvis_mesh::delaunay::{samples, triangulate, Options};
 use tetvis_mesh::{CellId, Field, Grid, GridGeometry, TetMesh};
+use tetvis_render::cool_to_warm;
 use tetvis_render::mapping::{Mapping, Rescale};
 use tetvis_render::optics::{one_material, Segment};
-use tetvis_render::scan::contour::cool_to_warm;
 use tetvis_render::tf::{Material, Pwl};
 use tetvis_render::{
     Camera, ContourColor, ContourSet, Image, Projection, RenderError, RenderMethod, RenderOptions,
@@ -669,7 +669,7 @@ fn bad_contour_specs_are_named_errors() {
         }
     }
     // More sets than the painter draws.
-    let many = vec![good.clone(); tetvis_render::scan::MAX_SETS + 1];
+    let many = vec![good.clone(); tetvis_render::MAX_CONTOUR_SETS + 1];
     let s = scene(&mesh, constant_mapping(), many);
     let opts = RenderOptions {
         method: SCAN,
