@@ -219,3 +219,107 @@ pub fn render_with<'m>(
     };
     Ok((image, stats))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::raycast::RayCastSettings;
+    use crate::scan::ScanSettings;
+    use crate::Projection;
+    use tetvis_mesh::{Field, GridGeometry};
+
+    /// A 5×4×3-point uniform grid with a linear point field `rho`.
+    fn grid() -> Grid {
+        let mut g = Grid::new(
+            [5, 4, 3],
+            GridGeometry::Uniform {
+                origin: [0.0; 3],
+                spacing: [0.25, 0.3, 0.5],
+            },
+        )
+        .expect("grid");
+        let rho: Vec<f32> = g
+            .points()
+            .iter()
+            .map(|p| (0.2 + p[0] + 0.5 * p[1] + 0.25 * p[2]) as f32)
+            .collect();
+        g.point_data
+            .insert(Field::scalar("rho", rho).expect("field"));
+        g
+    }
+
+    fn camera() -> Camera {
+        Camera::new(
+            [2.5, 1.8, 3.0],
+            [0.5, 0.45, 0.5],
+            [0.0, 1.0, 0.0],
+            Projection::Perspective { fov_deg: 35.0 },
+            40,
+            32,
+        )
+        .expect("camera")
+    }
+
+    fn methods() -> [RenderMethod; 2] {
+        [
+            RenderMethod::RAYCAST_EXACT,
+            RenderMethod::ScanConvert(ScanSettings::EXACT),
+        ]
+    }
+
+    /// A grid scene draws the tetrahedra the cache makes from it: the same bits as the
+    /// caller converting the grid by hand.
+    #[test]
+    fn a_grid_renders_as_its_tetrahedra_converted_by_hand() {
+        let g = grid();
+        let (tets, _) = g.to_tet_mesh().expect("tets");
+        let mapping = Mapping::constant("rho", [0.9, 0.6, 0.3], 1.5).expect("mapping");
+        let cam = camera();
+        for method in methods() {
+            let options = RenderOptions {
+                method,
+                min_transmittance: 0.0,
+            };
+            let native = Scene::grid(&g, mapping.clone());
+            let by_hand = Scene::new(&tets, mapping.clone());
+            let (a, sa) = render(&native, &cam, &options).expect("grid");
+            let (b, sb) = render(&by_hand, &cam, &options).expect("tets");
+            assert!(a.pixels().iter().any(|p| p[3] > 0.0));
+            assert!(a.pixels() == b.pixels(), "{}", sa.method);
+            assert_eq!(sa.cells, sb.cells);
+        }
+    }
+
+    /// The cache's spatial copy and the mesh drawn as given make the same image where the
+    /// exact methods decide nothing by numbering (no ray through a vertex here), and a
+    /// cache kept across frames changes no pixel.
+    #[test]
+    fn the_spatial_copy_and_the_cache_change_no_pixel() {
+        let g = grid();
+        let (tets, _) = g.to_tet_mesh().expect("tets");
+        let mapping = Mapping::constant("rho", [0.9, 0.6, 0.3], 1.5).expect("mapping");
+        let cam = camera();
+        let mut cache = FrameCache::new();
+        let scene = Scene::new(&tets, mapping.clone());
+        for method in methods() {
+            let options = RenderOptions {
+                method,
+                min_transmittance: 0.0,
+            };
+            let (fresh, _) = render(&scene, &cam, &options).expect("fresh");
+            for _ in 0..2 {
+                let (again, _) = render_with(&scene, &cam, &options, &mut cache).expect("cached");
+                assert!(again.pixels() == fresh.pixels());
+            }
+            let as_given = Scene::new(&tets, mapping.clone()).with_numbering(Numbering::AsGiven);
+            let (given, _) = render(&as_given, &cam, &options).expect("as given");
+            let worst = given
+                .pixels()
+                .iter()
+                .zip(fresh.pixels())
+                .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+                .fold(0.0f32, f32::max);
+            assert!(worst <= 1e-6, "{worst}");
+        }
+    }
+}
