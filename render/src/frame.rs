@@ -223,7 +223,6 @@ pub fn render_with<'m>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::raycast::RayCastSettings;
     use crate::scan::ScanSettings;
     use crate::Projection;
     use tetvis_mesh::{Field, GridGeometry};
