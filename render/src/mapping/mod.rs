@@ -1,5 +1,8 @@
 //! Fields to optics: which fields give density, colour and opacity, and the transfer
-//! functions that map them (REFERENCES §4.2, §10.7).
+//! functions that map them: one field for density or opacity and another for colour, as in
+//! Crawfis, Max, Becker & Cabral, "Volume rendering of 3D scalar and vector fields at
+//! LLNL" (1993); transfer functions from ParaView's colour-map presets (JSON, or the legacy
+//! XML).
 //!
 //! A [`Mapping`] names fields; [`Mapping::resolve`] looks them up in a mesh and returns the
 //! per-point or per-cell scalars and the [`Material`] the renderer reads, with the transfer

@@ -1,4 +1,5 @@
-//! Shirley–Tuchman classification of a projected tetrahedron (REFERENCES §3.1), from the
+//! Shirley–Tuchman classification of a projected tetrahedron (Shirley & Tuchman, "A
+//! polygonal approximation to direct scalar volume rendering", 1990), from the
 //! exact signs of the affine dependency of its four projected vertices.
 //!
 //! Four points p₀…p₃ of the plane satisfy Σ cₖ·(pₖ, 1) = 0 with cₖ = (−1)ᵏ·orient2d(the

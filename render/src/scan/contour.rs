@@ -1,5 +1,7 @@
-//! Contour surfaces (isosurfaces of a point field, planar in each tetrahedron; REFERENCES
-//! §4.3–4.4) drawn intermixed with the density cloud by [`Method::ScanConvert`](crate::Method::ScanConvert).
+//! Contour surfaces (isosurfaces of a point field, planar in each tetrahedron, as marching
+//! tetrahedra finds them; coloured by a second field as in Max, Hanrahan & Crawfis 1990)
+//! drawn intermixed with the density cloud by
+//! [`RenderMethod::ScanConvert`](crate::RenderMethod::ScanConvert).
 //!
 //! A surface f = c of a [`ContourSet`] is composited, where a pixel's ray crosses it, as a
 //! premultiplied layer of opacity α: emitted α·colour, transmittance 1 − α, between the two

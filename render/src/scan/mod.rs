@@ -48,8 +48,18 @@
 //! Nothing is allocated per cell: each cell's planes and fields live on the stack. At most
 //! [`MAX_SETS`] contour sets are drawn in one frame.
 //!
-//! Measured accuracy (against the exact ray caster and closed forms) and timings are in
-//! `render/benches/README.md`; `render/tests/scan.rs` asserts the accuracy bounds.
+//! **Measured** (`tests/scan.rs`, 64×48 and smaller images, f32 pixels): against the exact
+//! ray caster, a globally linear density on a lattice box, a Delaunay box and a box with a
+//! hole, orthographic and perspective: RMSE 0 and max 0 (the f64 results agree far below
+//! f32's resolution); a kinked transfer function with a second colour field: RMSE ≤ 5.3e-9,
+//! max 6e-8; a single tet from six directions (edge-on face, vertex onto edge and onto
+//! vertex, along an edge): 0. Contours against closed forms per pixel (f = x + y + z on a
+//! cube, whose isosurfaces are planes): max 1.5e-8 without density, 3e-8 with ρ = z (front
+//! part, surface, back part).
+//!
+//! **Cost.** On a million cells a cell covers about 19 pixels, and the per-cell work (four
+//! planes, gradients, the exact rasterizer's rows) dominates; the exact ray caster renders
+//! the same frames about twice as fast. Timings are in `render/benches/README.md`.
 
 pub mod contour;
 

@@ -1,7 +1,7 @@
 //! The benchmark meshes: seeded Delaunay meshes of the peers' three shapes, carrying the
 //! peers' point field `rho`.
 //!
-//! The shapes and the field are those of `../shared/peers/make_meshes.py` (gmsh meshes),
+//! The shapes and the field are those of the VTK comparison meshes (made with gmsh there),
 //! built here without gmsh:
 //! - `ball`: the Delaunay mesh of uniform points inside the unit ball plus a Fibonacci
 //!   sphere of radius 1 (convex up to the facets of the sphere);

@@ -1,11 +1,12 @@
-//! Run time against error, for every method and setting (`tetvis bench`; REFERENCES §11.1
-//! and §12).
+//! Run time against error, for every method and setting (`tetvis bench`): errors against a
+//! converged reference as RMSE, PSNR and max abs (the metrics of Etiene et al., "Verifying
+//! volume rendering using discretization error analysis", TVCG 2014).
 //!
 //! For each mesh, a **reference** frame is made with the exact ray caster (face sampling,
 //! exact integrals, no early termination), and every other [`Setting`] is timed and
 //! compared with it over premultiplied RGBA ([`compare`]: RMSE, max abs, PSNR). All frames
-//! use [`Camera::auto`] with perspective, the fixed camera of the VTK peer
-//! (`../shared/peers/vtk_render.py`), and by default the peer's transfer function
+//! use [`Camera::auto`] with perspective, the fixed camera of the VTK comparison renders,
+//! and by default the peer's transfer function
 //! ([`peer_mapping`]): grey ramp black → white and opacity 0 → 1 over the range of `rho`,
 //! opacity unit distance 0.5 (VTK's extinction is opacity / unit distance). The one-material
 //! alternative renders ρ + 0.1 ≥ 0 (the field [`CONSTANT_FIELD`], added to the mesh), so that
