@@ -24,6 +24,29 @@ pub enum RenderError {
     /// the cell-walking ray caster).
     #[error("cannot render this mesh: {0}")]
     Unsupported(String),
+    /// A cell-projection method was asked for a perspective view with a point of the mesh
+    /// at or behind the eye's depth (projection would need clipping; the ray caster handles
+    /// eyes inside meshes), or a point that projects beyond the rasterizer's exact range.
+    #[error(
+        "cannot render this mesh: point {point} at {at:?} is at or behind the eye's depth, or \
+         projects too far off screen, for a cell-projection method (which needs the whole \
+         mesh in front of the eye); use --method raycast, or move the camera back"
+    )]
+    EyeInsideMesh {
+        /// The point's id in the drawn mesh.
+        point: usize,
+        /// Its coordinates.
+        at: [f64; 3],
+    },
+    /// The visibility sort a cell-projection method asked for cannot order this mesh (MPVO
+    /// on non-manifold faces, cycles it could not split within its limit, a bad view).
+    #[error("cannot render this mesh: the {sort} sort cannot order this mesh: {reason}")]
+    BadSort {
+        /// The sort.
+        sort: crate::CellSort,
+        /// What the sort reported.
+        reason: String,
+    },
     /// Writing an image failed; nothing was left at the destination.
     #[error("cannot write {path}: {reason}")]
     Write {

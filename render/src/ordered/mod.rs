@@ -213,7 +213,7 @@ impl Screen {
     /// Projects the points of `mesh` for `camera`.
     ///
     /// # Errors
-    /// [`RenderError::Unsupported`] when a perspective camera has a point of a cell at or
+    /// [`RenderError::EyeInsideMesh`] when a perspective camera has a point of a cell at or
     /// behind the eye's depth (projection would need clipping; the ray caster handles eyes
     /// inside meshes) or a point projects farther than the rasterizer's exact range.
     pub fn new(mesh: &TetMesh, camera: &Camera) -> Result<Self, RenderError> {
@@ -239,12 +239,10 @@ impl Screen {
                 })
         });
         if let Some(v) = bad {
-            return Err(RenderError::Unsupported(format!(
-                "point {v} at {:?} is at or behind the eye's depth, or projects too far off \
-                 screen, for a cell-projection method (which needs the whole mesh in front \
-                 of the eye); use --method raycast, or move the camera back",
-                pts[v]
-            )));
+            return Err(RenderError::EyeInsideMesh {
+                point: v,
+                at: pts[v],
+            });
         }
         Ok(Self { xy, depth })
     }
@@ -483,7 +481,7 @@ impl<'m> FrameCache<'m> {
 /// was made for this mesh and sort.
 ///
 /// # Errors
-/// [`RenderError::Unsupported`] when the sort cannot order this mesh.
+/// [`RenderError::BadSort`] when the sort cannot order this mesh.
 pub(crate) fn sort<'m>(
     drawn: &Drawn<'m>,
     camera: &Camera,
@@ -492,8 +490,9 @@ pub(crate) fn sort<'m>(
 ) -> Result<FrameOrder, RenderError> {
     let t = Instant::now();
     let mesh = drawn.mesh();
-    let unsupported = |e: tetvis_sort::SortError| {
-        RenderError::Unsupported(format!("the {which} sort cannot order this mesh: {e}"))
+    let unsupported = |e: tetvis_sort::SortError| RenderError::BadSort {
+        sort: which,
+        reason: e.to_string(),
     };
     let fresh =
         !matches!(&cache.sorter, Some((w, s)) if *w == which && std::ptr::eq(s.mesh(), mesh));
