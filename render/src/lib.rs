@@ -53,7 +53,7 @@ mod scan;
 pub mod tf;
 mod vec3;
 
-pub use camera::{Camera, Projection};
+pub use camera::{Camera, Projection, AUTO_VIEW_FROM};
 pub use error::RenderError;
 pub use frame::{render, render_with, Numbering, RenderOptions, RenderStats, Scene, SceneData};
 pub use image::Image;
@@ -61,5 +61,5 @@ pub use method::RenderMethod;
 pub use ordered::{draw_in_order, CellPainter, CellSort, FrameCache, Px, Screen, SortStats, Tile};
 pub use project::{PtExp, PtSettings};
 pub use raycast::{RayCastSettings, RayStats, Sampling};
-pub use scan::contour::{cool_to_warm, ContourColor, ContourSet};
+pub use scan::contour::{cool_to_warm, ContourColor, ContourSet, COOL_TO_WARM};
 pub use scan::{ScanSettings, MAX_SETS as MAX_CONTOUR_SETS};
