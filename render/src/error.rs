@@ -24,6 +24,29 @@ pub enum RenderError {
     /// the cell-walking ray caster).
     #[error("cannot render this mesh: {0}")]
     Unsupported(String),
+    /// A cell-projection method was asked for a perspective view with a point of the mesh
+    /// at or behind the eye's depth (projection would need clipping; the ray caster handles
+    /// eyes inside meshes), or a point that projects beyond the rasterizer's exact range.
+    #[error(
+        "cannot render this mesh: point {point} at {at:?} is at or behind the eye's depth, or \
+         projects too far off screen, for a cell-projection method (which needs the whole \
+         mesh in front of the eye); use --method raycast, or move the camera back"
+    )]
+    EyeInsideMesh {
+        /// The point's id in the drawn mesh.
+        point: usize,
+        /// Its coordinates.
+        at: [f64; 3],
+    },
+    /// The visibility sort a cell-projection method asked for cannot order this mesh (MPVO
+    /// on non-manifold faces, cycles it could not split within its limit, a bad view).
+    #[error("cannot render this mesh: the {sort} sort cannot order this mesh: {reason}")]
+    BadSort {
+        /// The sort.
+        sort: crate::CellSort,
+        /// What the sort reported.
+        reason: String,
+    },
     /// Writing an image failed; nothing was left at the destination.
     #[error("cannot write {path}: {reason}")]
     Write {
@@ -32,6 +55,33 @@ pub enum RenderError {
         /// What went wrong.
         reason: String,
     },
+    /// A field the mapping, a contour or a method's inputs name is not on the mesh (point
+    /// fields are looked up first, then cell fields, then `point:`/`cell:` prefixed names).
+    #[error("bad mapping: the mesh has no field {name:?}; {available}")]
+    MissingField {
+        /// The name asked for.
+        name: String,
+        /// The fields the mesh has, in words (`point fields: rho, v (vector); cell fields:
+        /// none`).
+        available: String,
+    },
+    /// A field that has the wrong number of components for its use (a method asked for a
+    /// 3-vector and got a scalar, or the reverse).
+    #[error("{association} field {name:?} has {components} components; {expected} expected")]
+    WrongArity {
+        /// The field.
+        name: String,
+        /// `point` or `cell`.
+        association: &'static str,
+        /// Its components.
+        components: usize,
+        /// What the caller needed (`3 (a vector)`, `1 (a scalar)`).
+        expected: &'static str,
+    },
+    /// A state the renderer should never reach: a bug in tetvis, not a problem with the
+    /// input. Please report it.
+    #[error("internal error (a bug in tetvis-render): {0}")]
+    Internal(String),
     /// A mesh-level failure.
     #[error(transparent)]
     Mesh(#[from] tetvis_mesh::MeshError),

@@ -15,6 +15,7 @@
 //! assert_eq!(again.cells.len(), mesh.num_cells());
 //! ```
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use tetvis_mesh::{Grid, TetMesh};
@@ -80,7 +81,7 @@ impl Default for SortOptions {
 /// for any number of views, re-using what the previous view established.
 #[derive(Debug)]
 pub struct Sorter<'m> {
-    mesh: &'m TetMesh,
+    mesh: Held<'m>,
     /// The grid the mesh was made from (lattice order only).
     grid: Option<&'m Grid>,
     method: SortMethod,
@@ -92,6 +93,34 @@ pub struct Sorter<'m> {
     convex: bool,
 }
 
+/// The mesh a [`Sorter`] sorts: borrowed from the caller, or shared with it (so that a
+/// cache can own both the mesh and its sorter).
+#[derive(Debug)]
+enum Held<'m> {
+    Borrowed(&'m TetMesh),
+    Shared(Arc<TetMesh>),
+}
+
+impl Held<'_> {
+    fn get(&self) -> &TetMesh {
+        match self {
+            Held::Borrowed(m) => m,
+            Held::Shared(m) => m,
+        }
+    }
+}
+
+impl Sorter<'static> {
+    /// [`Sorter::new`] on a mesh the sorter shares with its caller instead of borrowing:
+    /// for a cache that keeps the mesh and its sorter together.
+    ///
+    /// # Errors
+    /// As [`Sorter::new`].
+    pub fn new_shared(mesh: Arc<TetMesh>, method: SortMethod) -> Result<Self, SortError> {
+        Self::prepare(Held::Shared(mesh), method)
+    }
+}
+
 impl<'m> Sorter<'m> {
     /// Prepares to sort `mesh` with `method`. For MPVO this builds the face table (and the
     /// mesh's adjacency if it has none) and decides, exactly, whether the mesh is convex.
@@ -100,7 +129,27 @@ impl<'m> Sorter<'m> {
     /// [`SortError::NonManifold`] for MPVO on a mesh with non-manifold faces;
     /// [`SortError::NeedsGrid`] for the lattice order, which needs a grid.
     pub fn new(mesh: &'m TetMesh, method: SortMethod) -> Result<Self, SortError> {
-        let (faces, convex) = match method {
+        Self::prepare(Held::Borrowed(mesh), method)
+    }
+
+    fn prepare(held: Held<'m>, method: SortMethod) -> Result<Self, SortError> {
+        let mesh = held.get();
+        let (faces, convex) = Self::prepare_parts(mesh, method)?;
+        Ok(Self {
+            mesh: held,
+            grid: None,
+            method,
+            options: SortOptions::default(),
+            faces,
+            sides: Sides::default(),
+            repair: Repair::default(),
+            convex,
+        })
+    }
+
+    /// MPVO's face table and the convexity test (nothing for the other methods).
+    fn prepare_parts(mesh: &TetMesh, method: SortMethod) -> Result<(Option<Faces>, bool), SortError> {
+        Ok(match method {
             SortMethod::Mpvo => {
                 // Independent passes over the mesh (the convexity test's search is
                 // sequential): side by side.
@@ -111,16 +160,6 @@ impl<'m> Sorter<'m> {
             }
             SortMethod::Lattice => return Err(SortError::NeedsGrid),
             _ => (None, false),
-        };
-        Ok(Self {
-            mesh,
-            grid: None,
-            method,
-            options: SortOptions::default(),
-            faces,
-            sides: Sides::default(),
-            repair: Repair::default(),
-            convex,
         })
     }
 
@@ -132,7 +171,7 @@ impl<'m> Sorter<'m> {
     /// None yet; a mismatch between `grid` and `tets` is reported by [`Sorter::sort`].
     pub fn for_grid(grid: &'m Grid, tets: &'m TetMesh) -> Result<Self, SortError> {
         Ok(Self {
-            mesh: tets,
+            mesh: Held::Borrowed(tets),
             grid: Some(grid),
             method: SortMethod::Lattice,
             options: SortOptions::default(),
@@ -145,8 +184,8 @@ impl<'m> Sorter<'m> {
 
     /// The mesh being sorted.
     #[must_use]
-    pub fn mesh(&self) -> &'m TetMesh {
-        self.mesh
+    pub fn mesh(&self) -> &TetMesh {
+        self.mesh.get()
     }
 
     /// The sorting method.
@@ -213,14 +252,14 @@ impl<'m> Sorter<'m> {
                     "centroid depth order: approximate, not a visibility order in general \
                      (large cells, non-convex meshes, cycles)",
                 );
-                let m = self.mesh;
+                let m = self.mesh.get();
                 centroid_order(m.points(), m.cells(), view, self.options.direction)?
             }
             SortMethod::Lattice => {
                 let Some(grid) = self.grid else {
                     return Err(SortError::Internal("the lattice order needs a grid".into()));
                 };
-                let o = grid_tet_order(grid, self.mesh, view, self.options.direction)?;
+                let o = grid_tet_order(grid, self.mesh.get(), view, self.options.direction)?;
                 if let Some(c) = o.caveat {
                     report.caveat(c);
                 }
@@ -230,13 +269,13 @@ impl<'m> Sorter<'m> {
             SortMethod::Nns => {
                 let opts = NnsOptions {
                     direction: self.options.direction,
-                    ..NnsOptions::for_cells(self.mesh.num_cells())
+                    ..NnsOptions::for_cells(self.mesh.get().num_cells())
                 };
-                let (order, res) = nns_mesh(self.mesh, view, &opts)?;
+                let (order, res) = nns_mesh(self.mesh.get(), view, &opts)?;
                 report.constraints = res.comparisons as usize;
                 report.split_cells = res.split_cells;
                 if let Some(s) = &order.split {
-                    (report.split_cells, report.pieces) = pieces(s, self.mesh.num_cells());
+                    (report.split_cells, report.pieces) = pieces(s, self.mesh.get().num_cells());
                 }
                 if res.unordered_pairs > 0 {
                     report.caveat(format!(
@@ -266,7 +305,7 @@ impl<'m> Sorter<'m> {
         view: &View,
         report: &mut SortReport,
     ) -> Result<(Vec<u32>, Option<SplitMesh>), SortError> {
-        let mesh = self.mesh;
+        let mesh = self.mesh.get();
         let Some(faces) = self.faces.as_ref() else {
             return Err(SortError::Internal("no face table".into()));
         };
@@ -381,7 +420,7 @@ impl<'m> Sorter<'m> {
         order: &mut Vec<u32>,
         report: &mut SortReport,
     ) -> Result<Option<SplitMesh>, SortError> {
-        let mesh = self.mesh;
+        let mesh = self.mesh.get();
         let Some(faces) = self.faces.as_ref() else {
             return Err(SortError::Internal("no face table".into()));
         };

@@ -39,6 +39,7 @@ use tetvis_mesh::{Field, FieldSet, TetMesh};
 pub use colorspace::ColorSpace;
 pub use preset::{choose, parse_presets, read_presets, Preset};
 
+use crate::optics::{Integration, SegmentIntegrator};
 use crate::tf::{Material, Pwl};
 use crate::RenderError;
 
@@ -262,7 +263,38 @@ pub enum Scalar<'m> {
     Cell(Cow<'m, [f32]>),
 }
 
+impl Resolved<'_> {
+    /// The segment integrator of this mapping with `integration`, for `mesh` (the mesh it
+    /// was resolved on; its bounds' diagonal sizes the integrator's tables).
+    ///
+    /// # Errors
+    /// What [`SegmentIntegrator::new`] reports.
+    pub(crate) fn integrator(
+        &self,
+        integration: Integration,
+        mesh: &TetMesh,
+    ) -> Result<SegmentIntegrator, RenderError> {
+        let diagonal = mesh.bounds().map_or(1.0, |b| b.diagonal());
+        SegmentIntegrator::new(
+            &self.material,
+            integration,
+            self.same_scalar,
+            self.opacity.range(),
+            diagonal,
+        )
+    }
+}
+
 impl Scalar<'_> {
+    /// The values and whether they are per cell.
+    #[must_use]
+    pub fn parts(&self) -> (&[f32], bool) {
+        match self {
+            Self::Point(v) => (v, false),
+            Self::Cell(v) => (v, true),
+        }
+    }
+
     /// The values.
     #[must_use]
     pub fn values(&self) -> &[f32] {
@@ -286,6 +318,18 @@ impl Scalar<'_> {
         } else {
             r
         }
+    }
+}
+
+/// [`RenderError::MissingField`] for `name`, listing the fields `mesh` has.
+pub(crate) fn missing_field(mesh: &TetMesh, name: &str) -> RenderError {
+    RenderError::MissingField {
+        name: name.to_string(),
+        available: format!(
+            "point fields: {}; cell fields: {}",
+            describe(mesh.point_data()),
+            describe(mesh.cell_data())
+        ),
     }
 }
 
@@ -352,11 +396,7 @@ fn lookup<'m>(mesh: &'m TetMesh, name: &str) -> Result<Scalar<'m>, RenderError> 
     if let Some(f) = name.strip_prefix("cell:").and_then(|n| cd.get(n)) {
         return Ok(Scalar::Cell(values_of(f, "cell")?));
     }
-    Err(RenderError::BadMapping(format!(
-        "the mesh has no field {name:?}; point fields: {}; cell fields: {}",
-        describe(pd),
-        describe(cd)
-    )))
+    Err(missing_field(mesh, name))
 }
 
 /// A data range with a collapsed one widened upward (module docs).
