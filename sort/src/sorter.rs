@@ -148,7 +148,10 @@ impl<'m> Sorter<'m> {
     }
 
     /// MPVO's face table and the convexity test (nothing for the other methods).
-    fn prepare_parts(mesh: &TetMesh, method: SortMethod) -> Result<(Option<Faces>, bool), SortError> {
+    fn prepare_parts(
+        mesh: &TetMesh,
+        method: SortMethod,
+    ) -> Result<(Option<Faces>, bool), SortError> {
         Ok(match method {
             SortMethod::Mpvo => {
                 // Independent passes over the mesh (the convexity test's search is
