@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use tetvis::mesh::cells::TetConversion;
 use tetvis::mesh::io::{self, Dataset};
+use tetvis::mesh::TetConversion;
 use tetvis::mesh::{Association, CellType, FieldSet, TetMesh};
 
 use crate::progress::Stages;

@@ -2,8 +2,8 @@
 //! `cargo run --release -p tetvis-mesh --example adjacency_timing -- MESH`.
 use std::time::Instant;
 
-use tetvis_mesh::topology::{Adjacency, VertexCells};
 use tetvis_mesh::{io, CellId, TetMesh};
+use tetvis_mesh::{Adjacency, VertexCells};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::env::args()

@@ -35,27 +35,28 @@
 
 pub mod cells;
 pub mod delaunay;
-pub mod error;
+mod error;
 pub mod field;
-pub mod grid;
-pub mod ids;
+mod grid;
+mod ids;
 pub mod io;
 pub mod locate;
 pub mod predicates;
 pub mod random;
 pub mod spatial;
 pub mod surface;
-pub mod tetmesh;
-pub mod topology;
+mod tetmesh;
+mod topology;
 pub mod validate;
 pub mod vector;
 
-pub use cells::{CellType, MixedMesh, TetConversion};
+pub use cells::{CellType, MixedMesh, TetConversion, Tetrahedralized, VertexCount};
 pub use error::{ImportError, Location, MeshError};
 pub use field::{Association, Field, FieldSet};
 pub use grid::{Grid, GridGeometry};
-pub use ids::{CellId, FaceId, VertexId};
+pub use ids::{CellId, FaceId, VertexId, FACE_VERTICES};
 pub use io::{Dataset, Format};
 pub use surface::Surface;
 pub use tetmesh::{tet_volume, Bounds, Renumbering, TetMesh};
-pub use topology::Adjacency;
+pub use topology::{Adjacency, VertexCells, NO_NEIGHBOR};
+pub use validate::{validate_mesh, validate_parts, Counts, Problem, Report as ValidationReport};

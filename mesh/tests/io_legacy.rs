@@ -5,8 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
-use tetvis_mesh::cells::CellType;
 use tetvis_mesh::io::{read_bytes, vtk_legacy, Dataset, Format, WriteOptions};
+use tetvis_mesh::CellType;
 use tetvis_mesh::{Field, FieldSet, Grid, GridGeometry, ImportError, MixedMesh, TetMesh};
 
 type R = Result<(), Box<dyn std::error::Error>>;

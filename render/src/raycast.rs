@@ -47,10 +47,10 @@
 //! in a fixed order, so images are the same bits at any thread count.
 
 use rayon::prelude::*;
-use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::predicates::{self, filter::Exactness, Domain, Orientation};
-use tetvis_mesh::topology::NO_NEIGHBOR;
 use tetvis_mesh::TetMesh;
+use tetvis_mesh::FACE_VERTICES;
+use tetvis_mesh::NO_NEIGHBOR;
 
 use crate::camera::Camera;
 use crate::image::Image;

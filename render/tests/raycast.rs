@@ -129,7 +129,7 @@ fn clip_cells(mesh: &TetMesh, p: [f64; 3], dir: [f64; 3]) -> Vec<(usize, f64, f6
     for (ci, c) in mesh.cells().iter().enumerate() {
         let x = c.map(|v| mesh.points()[v as usize]);
         let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
-        for f in tetvis_mesh::ids::FACE_VERTICES {
+        for f in tetvis_mesh::FACE_VERTICES {
             let [a, b, cc] = f.map(|k| x[k]);
             let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
             let v = [cc[0] - a[0], cc[1] - a[1], cc[2] - a[2]];

@@ -14,10 +14,10 @@
 //!
 //! [`occlusion`]: crate::occlusion::occlusion
 
-use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::predicates::{orient3d, Orientation};
 use tetvis_mesh::vector::{cross, dot, normalized};
 use tetvis_mesh::TetMesh;
+use tetvis_mesh::FACE_VERTICES;
 
 use crate::occlusion::{occlusion, Occlusion};
 use crate::View;
@@ -44,7 +44,7 @@ pub fn is_convex(mesh: &TetMesh) -> bool {
     let mut count = 1usize;
     while let Some(c) = stack.pop() {
         for &t in &nb[4 * c as usize..4 * c as usize + 4] {
-            if t != tetvis_mesh::topology::NO_NEIGHBOR && !seen[t as usize] {
+            if t != tetvis_mesh::NO_NEIGHBOR && !seen[t as usize] {
                 seen[t as usize] = true;
                 count += 1;
                 stack.push(t);

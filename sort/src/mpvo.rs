@@ -23,10 +23,10 @@
 //! the views sorted before.
 
 use rayon::prelude::*;
-use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::predicates::{faces_orient3d_bits, faces_orient_direction, gamma, Orientation};
-use tetvis_mesh::topology::NO_NEIGHBOR;
 use tetvis_mesh::TetMesh;
+use tetvis_mesh::FACE_VERTICES;
+use tetvis_mesh::NO_NEIGHBOR;
 
 use crate::{SortError, View};
 

@@ -3,9 +3,9 @@
 
 use proptest::prelude::*;
 use tetvis_mesh::delaunay::{triangulate, Options};
-use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::predicates::Orientation;
 use tetvis_mesh::random::samples;
+use tetvis_mesh::FACE_VERTICES;
 use tetvis_mesh::{CellId, TetMesh};
 use tetvis_sort::verify::{verify_mesh, VerifyOptions};
 use tetvis_sort::{Direction, SortMethod, Sorter, View};

@@ -63,9 +63,9 @@
 
 pub mod contour;
 
-use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::predicates::{orient2d, orient3d, Orientation};
 use tetvis_mesh::TetMesh;
+use tetvis_mesh::FACE_VERTICES;
 
 use crate::image::Image;
 use crate::mapping::Mapping;

@@ -1,6 +1,6 @@
 use super::*;
-use tetvis_mesh::ids::{CellId, FACE_VERTICES};
 use tetvis_mesh::random::samples::uniform;
+use tetvis_mesh::{CellId, FACE_VERTICES};
 
 /// An axis-aligned box.
 #[derive(Copy, Clone, Debug)]

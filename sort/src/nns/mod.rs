@@ -59,9 +59,9 @@
 
 use std::collections::{BTreeSet, HashSet};
 
-use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::predicates::{check_domain, orient3d, Orientation};
 use tetvis_mesh::TetMesh;
+use tetvis_mesh::FACE_VERTICES;
 
 use crate::occlusion::{occlusion, Occlusion};
 use crate::report::Order;

@@ -324,9 +324,9 @@ fn face_neighbours_agree_with_the_shared_face_plane() {
     // Cross-check against the MPVO rule: across a shared face, the cell on the viewer's
     // side of the face plane is in front; a viewer on the plane sees no ray through both.
     use tetvis_mesh::delaunay::{triangulate, Options};
-    use tetvis_mesh::ids::FACE_VERTICES;
     use tetvis_mesh::random::samples;
     use tetvis_mesh::CellId;
+    use tetvis_mesh::FACE_VERTICES;
     let mesh = triangulate(&samples::uniform(150, 3), &Options::DEFAULT)
         .expect("points are valid")
         .mesh;

@@ -60,8 +60,8 @@
 
 use std::collections::HashMap;
 
-use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::predicates::{orient3d, Orientation};
+use tetvis_mesh::FACE_VERTICES;
 use tetvis_mesh::{Field, TetMesh};
 
 use crate::report::SplitMesh;

@@ -41,8 +41,8 @@ use std::time::Instant;
 use rayon::prelude::*;
 use tetvis_mesh::predicates::{orient3d, Orientation};
 use tetvis_mesh::random::Uniform;
-use tetvis_mesh::topology::Adjacency;
 use tetvis_mesh::vector;
+use tetvis_mesh::Adjacency;
 use tetvis_mesh::{CellId, TetMesh};
 
 use crate::occlusion::{occlusion, Occlusion};

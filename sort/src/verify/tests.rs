@@ -1,7 +1,7 @@
 use super::*;
 use tetvis_mesh::delaunay::{triangulate, Options};
-use tetvis_mesh::ids::FACE_VERTICES;
 use tetvis_mesh::random::samples;
+use tetvis_mesh::FACE_VERTICES;
 
 fn persp(e: [f64; 3]) -> View {
     View::Perspective { eye: e }
