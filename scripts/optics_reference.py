@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""High-precision reference values for tetvis_render::optics (REFERENCES §1.2, §1.3, §11.2 case 4).
+"""High-precision reference values for tetvis_render::optics (the homogeneous φ1 and the
+linear-extinction Ψ of Williams, Max and Stein, IEEE TVCG 1998).
 
 Writes fixtures/render/optics_reference.txt: whitespace-separated rows, 20 significant digits,
 every value computed with mpmath at 40 decimal digits.
@@ -11,7 +12,7 @@ every value computed with mpmath at 40 decimal digits.
       each integrated directly (tanh-sinh quadrature of the integrand, not of the difference of
       two integrals), and Psi cross-checked against the erfcx / Dawson closed forms at 60 digits.
       Rows cover a in {0, 1e-12 .. 1e4} and b in {0, +-1e-14 .. +-1e4} with a + 2b >= 0
-      (both extinctions >= 0), plus the stress points of the REFERENCES §1.3 pitfalls table.
+      (both extinctions >= 0), plus stress points (cancellation, the b -> 0 series, erfcx / Dawson overflow).
 
 Run: python3 scripts/optics_reference.py  (about a minute; needs mpmath 1.3).
 """
@@ -77,7 +78,7 @@ def main():
             pairs.append((a, m))
             if mp.mpf(a) - 2 * mp.mpf(m) >= 0:
                 pairs.append((a, "-" + m))
-    # REFERENCES §1.3 pitfalls table and §11.2 case 4 stress points.
+    # Stress points: cancellation, the b -> 0 series, erfcx / Dawson overflow.
     for p in [("1", "1e-4"), ("1", "1e-8"), ("1", "1e-12"), ("30", "1e-3"), ("30", "1"),
               ("3", "50"), ("5", "-2"), ("1e-6", "1e-14"), ("1e-6", "1e-12"), ("1e-3", "1e-14"),
               ("0.3", "-0.15"), ("20", "-10"), ("2", "-0.999")]:

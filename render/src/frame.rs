@@ -184,7 +184,7 @@ pub fn render_with<'m>(
         let _ = mesh.adjacency();
     }
     let adjacency_seconds = t_adj.elapsed().as_secs_f64();
-    let order = match needs.order {
+    let order = match needs.order() {
         Some(sort) => Some(ordered::sort(&drawn, camera, sort, cache)?),
         None => None,
     };

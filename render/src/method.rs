@@ -3,7 +3,8 @@
 //!
 //! Each technique lives wholly in its own module (`raycast`, `project`, `scan`) with a
 //! settings struct that implements the crate-internal [`Technique`] trait: what it needs
-//! ([`Needs`]: the face adjacency, a visibility order), its name and settings string, and
+//! ([`Needs`]: the face adjacency, and how it draws — by rays, in visibility order into the
+//! tile sink, or order-free ([`Drawing`])), its name and settings string, and
 //! `draw`, which resolves its own inputs from the mesh (its mapping, its fields), draws the
 //! whole image and returns its [`MethodStats`]. The frame ([`crate::render_with`]) prepares
 //! what the method asks for, times the phases, and calls `draw` once per frame: the per-cell
@@ -71,12 +72,39 @@ pub(crate) fn technique(method: &RenderMethod) -> &dyn Technique {
 }
 
 /// What a technique asks the frame to prepare before it draws.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub(crate) struct Needs {
     /// The face adjacency of the drawn mesh (built and timed by the frame).
     pub adjacency: bool,
-    /// A visibility order of the cells, by this sort ([`FrameInputs::order`]).
-    pub order: Option<CellSort>,
+    /// How the technique draws, and so whether the frame sorts the cells first.
+    pub drawing: Drawing,
+}
+
+impl Needs {
+    /// The visibility sort the frame runs before `draw` ([`FrameInputs::order`]), if any.
+    #[must_use]
+    pub fn order(self) -> Option<CellSort> {
+        match self.drawing {
+            Drawing::InOrder(sort) => Some(sort),
+            Drawing::Rays | Drawing::OrderFree => None,
+        }
+    }
+}
+
+/// How a technique turns the mesh into pixels.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub(crate) enum Drawing {
+    /// Rays from the camera through the mesh (the ray caster): no order; the technique
+    /// writes the image itself.
+    Rays,
+    /// Cells composited back to front into the ordered tile sink
+    /// ([`CellPainter`](crate::CellPainter) through `ordered::draw_cells`): the frame sorts
+    /// the cells with this sort first, and draws the split mesh when the sort split cells.
+    InOrder(CellSort),
+    /// Contributions accumulated in any order (additive splats, emission-only volumes):
+    /// no sort.
+    #[expect(dead_code, reason = "the order-free methods (splats) register next")]
+    OrderFree,
 }
 
 /// What the frame hands a technique: the mesh to draw (spatially ordered, or made from a

@@ -55,7 +55,7 @@ use tetvis_mesh::NO_NEIGHBOR;
 use crate::camera::Camera;
 use crate::image::Image;
 use crate::mapping::Scalar;
-use crate::method::{FrameInputs, MethodStats, Needs, Technique};
+use crate::method::{Drawing, FrameInputs, MethodStats, Needs, Technique};
 use crate::optics::{self, Integration, Segment, SegmentIntegrator};
 use crate::RenderError;
 use tetvis_mesh::vector::{cross, dot, norm, sub};
@@ -133,7 +133,7 @@ impl Technique for RayCastSettings {
         // The walk goes through the face adjacency; no order.
         Needs {
             adjacency: true,
-            order: None,
+            drawing: Drawing::Rays,
         }
     }
 

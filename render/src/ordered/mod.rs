@@ -30,7 +30,7 @@ use crate::camera::{Camera, Projection};
 use crate::frame::{Numbering, SceneData};
 use crate::image::Image;
 use crate::mapping::{Resolved, Scalar};
-use crate::method::{FrameInputs, MethodStats, Needs};
+use crate::method::{Drawing, FrameInputs, MethodStats, Needs};
 use crate::optics::{Integration, Segment, SegmentIntegrator};
 use crate::RenderError;
 
@@ -540,7 +540,7 @@ pub(crate) fn sort<'m>(
 pub(crate) fn needs(sort: CellSort) -> Needs {
     Needs {
         adjacency: sort == CellSort::Mpvo,
-        order: Some(sort),
+        drawing: Drawing::InOrder(sort),
     }
 }
 
