@@ -5,11 +5,12 @@ use std::time::Instant;
 
 use tetvis_mesh::{Grid, TetMesh};
 
+use crate::cache::{Drawn, FrameCache};
 use crate::camera::Camera;
 use crate::image::Image;
 use crate::mapping::Mapping;
 use crate::method::{technique, FrameInputs, RenderMethod};
-use crate::ordered::{self, Drawn, FrameCache, SortStats};
+use crate::ordered::{self, SortStats};
 use crate::raycast::RayStats;
 use crate::RenderError;
 

@@ -37,6 +37,7 @@
 //! | [`inputs`] | resolved scalar and vector fields, a sampler of fields at any point |
 //! | [`internals`] | the CLI's benchmark harness and default scene (not stable) |
 
+mod cache;
 mod camera;
 mod error;
 mod frame;
@@ -52,12 +53,13 @@ mod raycast;
 mod scan;
 pub mod tf;
 
+pub use cache::FrameCache;
 pub use camera::{Camera, Projection, AUTO_VIEW_FROM};
 pub use error::RenderError;
 pub use frame::{render, render_with, Numbering, RenderOptions, RenderStats, Scene, SceneData};
 pub use image::Image;
 pub use method::RenderMethod;
-pub use ordered::{draw_in_order, CellPainter, CellSort, FrameCache, Px, Screen, SortStats, Tile};
+pub use ordered::{draw_in_order, CellPainter, CellSort, Px, Screen, SortStats, Tile};
 pub use project::{PtExp, PtSettings};
 pub use raycast::{RayCastSettings, RayStats, Sampling};
 pub use scan::contour::{cool_to_warm, ContourColor, ContourSet, COOL_TO_WARM};

@@ -34,6 +34,7 @@ use std::time::Instant;
 
 use tetvis_mesh::TetMesh;
 
+use crate::cache::FrameCache;
 use crate::camera::Camera;
 use crate::frame::{render_with, Numbering, RenderOptions, RenderStats, Scene};
 use crate::image::Image;
@@ -41,7 +42,6 @@ use crate::mapping::Mapping;
 use crate::method::RenderMethod;
 use crate::optics::Integration;
 use crate::ordered::CellSort;
-use crate::ordered::FrameCache;
 use crate::project::PtExp;
 use crate::project::PtSettings;
 use crate::raycast::RayCastSettings;
