@@ -34,12 +34,20 @@ fn main() -> Result<(), Box<dyn Error>> {
     let (mesh, _) = TetMesh::from_dataset(io::read(&path)?)?;
     println!("{}: {} cells", path.display(), mesh.num_cells());
 
-    // One material: the field glows warm white and absorbs with a fixed coefficient.
-    let mapping = Mapping::constant(&field, [1.0, 0.8, 0.6], 2.0)?;
-    let scene = Scene::new(&mesh, mapping);
-
     // Frame the mesh's bounding box from the default direction, in perspective.
     let bounds = mesh.bounds().ok_or("the mesh has no finite points")?;
+
+    // One material: the field glows warm white and absorbs in proportion. The coefficient
+    // is scaled so that the densest value gives an optical depth of about 4 across the
+    // mesh: thin enough to see into, thick enough to see structure.
+    let largest = (mesh.point_data().get(&field))
+        .or_else(|| mesh.cell_data().get(&field))
+        .map_or(1.0, |f| f.range()[1].abs())
+        .max(f64::MIN_POSITIVE);
+    let absorb = 4.0 / (largest * bounds.diagonal());
+    let glow = [1.0, 0.8, 0.6].map(|c| c * absorb);
+    let mapping = Mapping::constant(&field, glow, absorb)?;
+    let scene = Scene::new(&mesh, mapping);
     let camera = Camera::auto(&bounds, true, 512, 512)?;
 
     // The default options: the exact ray caster, early termination at 1e-4.
