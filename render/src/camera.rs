@@ -187,6 +187,12 @@ impl Camera {
     pub fn basis(&self) -> ([f64; 3], [f64; 3], [f64; 3]) {
         (self.right, self.true_up, self.forward)
     }
+    /// The side of a pixel on the image plane (perspective: on the plane at distance 1
+    /// from the eye; orthographic: in world units).
+    #[must_use]
+    pub fn pixel_size(&self) -> f64 {
+        self.pixel
+    }
     /// Whether the projection is perspective.
     #[must_use]
     pub fn is_perspective(&self) -> bool {

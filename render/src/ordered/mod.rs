@@ -26,7 +26,7 @@ use tetvis_mesh::TetMesh;
 use tetvis_sort::{SortMethod, Sorter, View};
 
 use crate::cache::{Drawn, FrameCache};
-use crate::camera::{Camera, Projection};
+use crate::camera::Camera;
 use crate::image::Image;
 use crate::mapping::{Resolved, Scalar};
 use crate::method::{Drawing, FrameInputs, MethodStats, Needs};
@@ -457,15 +457,6 @@ impl CellScene<'_> {
             painter,
             pixels,
         )
-    }
-}
-
-/// Pixel size on the image plane (perspective: at distance 1), as the camera computes it.
-pub(crate) fn pixel_size(camera: &Camera) -> f64 {
-    let h = f64::from(camera.height());
-    match camera.projection() {
-        Projection::Perspective { fov_deg } => 2.0 * (fov_deg.to_radians() / 2.0).tan() / h,
-        Projection::Orthographic { height } => height / h,
     }
 }
 

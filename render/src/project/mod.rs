@@ -98,7 +98,7 @@ use crate::image::Image;
 use crate::method::{FrameInputs, MethodStats, Needs, Technique};
 use crate::optics::{Integration, Segment};
 use crate::ordered::raster::spans;
-use crate::ordered::{self, pixel_size, CellPainter, CellScene, CellSort, Tile};
+use crate::ordered::{self, CellPainter, CellScene, CellSort, Tile};
 use crate::raycast::empty_cells;
 use crate::RenderError;
 use classify::{classify, signs, Class};
@@ -409,7 +409,7 @@ impl<'a> PtPainter<'a> {
         let (so, cell) = scene.opacity.parts();
         let empty = empty_cells(scene.mesh, so, cell, scene.integ);
         let h = f64::from(scene.camera.height());
-        let (perspective, pix) = (scene.camera.is_perspective(), pixel_size(scene.camera));
+        let (perspective, pix) = (scene.camera.is_perspective(), scene.camera.pixel_size());
         Ok(Self {
             scene,
             exp,

@@ -72,7 +72,7 @@ use crate::mapping::Mapping;
 use crate::method::{FrameInputs, MethodStats, Needs, Technique};
 use crate::optics::{Integration, Segment};
 use crate::ordered::raster::spans;
-use crate::ordered::{self, pixel_size, CellPainter, CellScene, CellSort, Tile};
+use crate::ordered::{self, CellPainter, CellScene, CellSort, Tile};
 use crate::RenderError;
 use contour::{ContourSet, Paint, ResolvedContours};
 use tetvis_mesh::vector::{cross, dot, norm, sub};
@@ -214,7 +214,7 @@ impl<'a> ScanPainter<'a> {
         }
         let camera = scene.camera;
         let (right, up, fwd) = camera.basis();
-        let pix = pixel_size(camera);
+        let pix = camera.pixel_size();
         let same = so.1 == sc.1 && std::ptr::eq(so.0.as_ptr(), sc.0.as_ptr());
         let vopt = if scene.integ.has_vertex_optics() && !so.1 && !sc.1 {
             use rayon::prelude::*;
