@@ -34,8 +34,9 @@ use crate::mapping::missing_field;
 use crate::RenderError;
 
 /// Looks a field up by name: point fields first, then cell fields, then the `point:` and
-/// `cell:` prefixes (the rule of [`Mapping`](crate::mapping::Mapping)).
-fn lookup<'m>(mesh: &'m TetMesh, name: &str) -> Option<(&'m Field, Association)> {
+/// `cell:` prefixes (the one rule for every field a scene names: the mapping's, the
+/// contours', the methods' inputs).
+pub(crate) fn find_field<'m>(mesh: &'m TetMesh, name: &str) -> Option<(&'m Field, Association)> {
     let (pd, cd) = (mesh.point_data(), mesh.cell_data());
     pd.get(name)
         .map(|f| (f, Association::Point))
@@ -59,7 +60,7 @@ fn resolve<'m>(
     components: usize,
     expected: &'static str,
 ) -> Result<(&'m Field, Association), RenderError> {
-    let (field, association) = lookup(mesh, name).ok_or_else(|| missing_field(mesh, name))?;
+    let (field, association) = find_field(mesh, name).ok_or_else(|| missing_field(mesh, name))?;
     if field.components() != components {
         return Err(RenderError::WrongArity {
             name: field.name().to_string(),

@@ -34,11 +34,12 @@ pub mod preset;
 
 use std::borrow::Cow;
 
-use tetvis_mesh::{Field, FieldSet, TetMesh};
+use tetvis_mesh::{Association, Field, FieldSet, TetMesh};
 
 pub use colorspace::ColorSpace;
 pub use preset::{choose, parse_presets, read_presets, Preset};
 
+use crate::inputs::find_field;
 use crate::optics::{Integration, SegmentIntegrator};
 use crate::tf::{Material, Pwl};
 use crate::RenderError;
@@ -381,22 +382,14 @@ fn values_of<'m>(f: &'m Field, kind: &str) -> Result<Cow<'m, [f32]>, RenderError
     Ok(vals)
 }
 
-/// Looks a field up: point fields first, then cell fields, then `point:`/`cell:` prefixes.
+/// Looks a field up ([`find_field`]: point fields first, then cell fields, then
+/// `point:`/`cell:` prefixes) and reads it as a scalar.
 fn lookup<'m>(mesh: &'m TetMesh, name: &str) -> Result<Scalar<'m>, RenderError> {
-    let (pd, cd) = (mesh.point_data(), mesh.cell_data());
-    if let Some(f) = pd.get(name) {
-        return Ok(Scalar::Point(values_of(f, "point")?));
+    match find_field(mesh, name) {
+        Some((f, Association::Point)) => Ok(Scalar::Point(values_of(f, "point")?)),
+        Some((f, Association::Cell)) => Ok(Scalar::Cell(values_of(f, "cell")?)),
+        None => Err(missing_field(mesh, name)),
     }
-    if let Some(f) = cd.get(name) {
-        return Ok(Scalar::Cell(values_of(f, "cell")?));
-    }
-    if let Some(f) = name.strip_prefix("point:").and_then(|n| pd.get(n)) {
-        return Ok(Scalar::Point(values_of(f, "point")?));
-    }
-    if let Some(f) = name.strip_prefix("cell:").and_then(|n| cd.get(n)) {
-        return Ok(Scalar::Cell(values_of(f, "cell")?));
-    }
-    Err(missing_field(mesh, name))
 }
 
 /// A data range with a collapsed one widened upward (module docs).
