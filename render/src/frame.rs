@@ -175,10 +175,6 @@ pub fn render_with<'m>(
     let needs = method.needs();
     let drawn = cache.prepare(scene.data, scene.numbering)?;
     let mesh = drawn.mesh();
-    if let (SceneData::Tets(own), Drawn::Prepared(_)) = (scene.data, &drawn) {
-        // Errors in the inputs name the caller's ids, not the renumbered copy's.
-        method.check(&scene.mapping, own)?;
-    }
     let mut image = Image::new(camera.width(), camera.height())?;
     let t_adj = Instant::now();
     if needs.adjacency {
@@ -196,7 +192,17 @@ pub fn render_with<'m>(
         min_transmittance: options.min_transmittance,
         order: order.as_ref(),
     };
-    let drew = method.draw(&inputs, &mut image)?;
+    let drew = match method.draw(&inputs, &mut image) {
+        Ok(drew) => drew,
+        Err(e) => {
+            // The draw resolved its inputs on the renumbered copy: an error in them is
+            // reported again from the caller's own mesh, so it names the caller's ids.
+            if let (SceneData::Tets(own), Drawn::Prepared(_)) = (scene.data, &drawn) {
+                method.check(&scene.mapping, own)?;
+            }
+            return Err(e);
+        }
+    };
     let sort = order.map(|o| {
         let mut stats = o.stats;
         stats.fragments = drew.fragments;

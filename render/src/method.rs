@@ -148,9 +148,10 @@ pub(crate) trait Technique {
     fn settings(&self) -> String;
     /// What the frame must prepare.
     fn needs(&self) -> Needs;
-    /// Checks the technique's inputs on `mesh` (the scene's own mesh, when the frame draws
-    /// a renumbered copy of it), so that errors name the ids of the caller's mesh. The
-    /// default resolves the mapping.
+    /// Checks the technique's inputs on `mesh`, the scene's own mesh. The frame calls it only
+    /// when `draw` failed on a renumbered copy of that mesh, so that an error in the inputs
+    /// names the ids of the caller's mesh (a frame that draws pays for no second
+    /// resolution). The default resolves the mapping.
     ///
     /// # Errors
     /// What resolving the inputs reports.
