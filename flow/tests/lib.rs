@@ -1,0 +1,1 @@
+//! The integration tests of tetvis-flow, one module per topic.
