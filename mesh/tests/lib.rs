@@ -7,4 +7,5 @@ mod delaunay;
 mod io_legacy;
 mod io_misc;
 mod io_msh;
+mod io_vti;
 mod io_vtu;

@@ -40,6 +40,7 @@ pub mod ply;
 pub mod stl;
 pub mod tetgen;
 mod text;
+pub mod vti;
 pub mod vtk_legacy;
 pub mod vtu;
 pub mod xyz;
@@ -85,6 +86,10 @@ pub enum Format {
     VtkLegacy,
     /// VTK XML unstructured grid `.vtu` (and poly data `.vtp`).
     Vtu,
+    /// VTK XML image data `.vti` (uniform grids).
+    Vti,
+    /// VTK XML rectilinear grid `.vtr`.
+    Vtr,
     /// Gmsh `.msh`, 2.2 and 4.1.
     Msh,
     /// TetGen `.node` / `.ele`.
@@ -109,7 +114,7 @@ pub enum Format {
 
 /// The extensions [`Format::from_path`] knows, for messages.
 pub const KNOWN_EXTENSIONS: &str =
-    ".vtk .vtu .vtp .msh .node .ele .mesh .meshb .obj .gltf .glb .off .ply .stl .xyz .pts .bin .x .q";
+    ".vtk .vtu .vtp .vti .vtr .msh .node .ele .mesh .meshb .obj .gltf .glb .off .ply .stl .xyz .pts .bin .x .q";
 
 impl Format {
     /// The format a file name says, from its extension.
@@ -119,6 +124,8 @@ impl Format {
         Some(match ext.as_str() {
             "vtk" => Self::VtkLegacy,
             "vtu" | "vtp" => Self::Vtu,
+            "vti" => Self::Vti,
+            "vtr" => Self::Vtr,
             "msh" => Self::Msh,
             "node" | "ele" => Self::TetGen,
             "mesh" | "meshb" => Self::Medit,
@@ -139,6 +146,8 @@ impl Format {
         match self {
             Self::VtkLegacy => "vtk",
             Self::Vtu => "vtu",
+            Self::Vti => "vti",
+            Self::Vtr => "vtr",
             Self::Msh => "msh",
             Self::TetGen => "tetgen",
             Self::Medit => "medit",
@@ -225,6 +234,7 @@ pub fn read_bytes(format: Format, path: &Path, bytes: &[u8]) -> Result<Dataset, 
     match format {
         Format::VtkLegacy => vtk_legacy::read(path, bytes),
         Format::Vtu => vtu::read(path, bytes),
+        Format::Vti | Format::Vtr => vti::read(path, bytes),
         Format::Msh => msh::read(path, bytes),
         Format::TetGen => tetgen::read_node_only(path, bytes),
         Format::Medit => medit::read(path, bytes),
@@ -279,6 +289,14 @@ pub fn write(mesh: &TetMesh, path: &Path, opts: &WriteOptions) -> Result<(), Imp
         Format::Vtu => write_atomic(path, |w| vtu::write(mesh, w, opts)),
         Format::Msh => write_atomic(path, |w| msh::write(mesh, w, opts)),
         Format::VtkLegacy => write_atomic(path, |w| vtk_legacy::write(mesh, w, opts)),
+        Format::Vti | Format::Vtr => Err(ImportError::unsupported(
+            path,
+            Location::File,
+            format!(
+                "a .{} holds a structured grid; this is an unstructured mesh (write .vtu, .msh or .vtk)",
+                format.name()
+            ),
+        )),
         f => Err(ImportError::unsupported(
             path,
             Location::File,
@@ -286,6 +304,75 @@ pub fn write(mesh: &TetMesh, path: &Path, opts: &WriteOptions) -> Result<(), Imp
                 "tetvis does not write {} files (it writes .vtu, .msh and .vtk)",
                 f.name()
             ),
+        )),
+    }
+}
+
+/// Writes `grid` to `path` in the format its extension names, atomically: `.vti` (image
+/// data, uniform grids only), `.vtr` (rectilinear grid: uniform or rectilinear), `.vtk`
+/// (legacy `STRUCTURED_POINTS`, `RECTILINEAR_GRID` or `STRUCTURED_GRID`, as the geometry
+/// is) keep it a grid; `.vtu` and `.msh` write its tetrahedralization
+/// ([`Grid::to_tet_mesh`]).
+///
+/// # Errors
+/// [`ImportError::Unsupported`] for a grid the format cannot hold (a rectilinear or
+/// curvilinear grid to `.vti`, a curvilinear one to `.vtr`) and for formats tetvis does not
+/// write, [`ImportError::Mesh`] when the fields do not match the grid or the grid does not
+/// tetrahedralize, [`ImportError::Io`] when writing fails (the target is then left as it was).
+pub fn write_grid(grid: &Grid, path: &Path, opts: &WriteOptions) -> Result<(), ImportError> {
+    let format = Format::from_path(path).ok_or_else(|| ImportError::UnknownFormat {
+        path: path.to_path_buf(),
+        known: ".vti .vtr .vtk .vtu .msh",
+    })?;
+    let mesh_err = |e| ImportError::mesh(path, e);
+    grid.point_data
+        .check_len(grid.num_points())
+        .map_err(mesh_err)?;
+    grid.cell_data
+        .check_len(grid.num_cells())
+        .map_err(mesh_err)?;
+    if grid
+        .visible
+        .as_ref()
+        .is_some_and(|v| v.len() != grid.num_points())
+    {
+        return Err(mesh_err(MeshError::BadGrid(format!(
+            "the visibility has {} entries for {} points",
+            grid.visible.as_ref().map_or(0, Vec::len),
+            grid.num_points()
+        ))));
+    }
+    let kind = match grid.geometry() {
+        crate::GridGeometry::Uniform { .. } => "uniform",
+        crate::GridGeometry::Rectilinear { .. } => "rectilinear",
+        crate::GridGeometry::Curvilinear { .. } => "curvilinear",
+    };
+    let refuse = |why: String| Err(ImportError::unsupported(path, Location::File, why));
+    match format {
+        Format::Vti if kind != "uniform" => refuse(format!(
+            "a .vti holds a uniform grid (one origin and spacing), and this grid is {kind}; \
+             write .vtk (legacy {}) or .vtu (its tetrahedra) instead",
+            if kind == "rectilinear" {
+                "RECTILINEAR_GRID"
+            } else {
+                "STRUCTURED_GRID"
+            }
+        )),
+        Format::Vti => write_atomic(path, |w| vti::write(grid, w, opts)),
+        Format::Vtr if kind == "curvilinear" => refuse(
+            "a .vtr holds a rectilinear grid (one coordinate list per axis), and this grid is \
+             curvilinear; write .vtk (legacy STRUCTURED_GRID) or .vtu (its tetrahedra) instead"
+                .into(),
+        ),
+        Format::Vtr => write_atomic(path, |w| vti::write_rectilinear(grid, w, opts)),
+        Format::VtkLegacy => write_atomic(path, |w| vtk_legacy::write_grid(grid, w, opts)),
+        Format::Vtu | Format::Msh => {
+            let (mesh, _) = grid.to_tet_mesh().map_err(mesh_err)?;
+            write(&mesh, path, opts)
+        }
+        f => refuse(format!(
+            "tetvis does not write {} files (it writes grids as .vti, .vtr, .vtk, .vtu and .msh)",
+            f.name()
         )),
     }
 }

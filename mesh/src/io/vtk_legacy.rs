@@ -30,10 +30,17 @@
 //! double, `CELLS n 5n` and `CELL_TYPES` of 10, then `POINT_DATA` / `CELL_DATA` with a
 //! `SCALARS … float 1` per scalar field, `VECTORS … float` per 3-component field and one
 //! `FIELD` with the others. Text numbers are the shortest that read back exactly.
+//!
+//! [`write_grid`] writes a [`Grid`](crate::Grid) as version 4.2 `STRUCTURED_POINTS`
+//! (`DIMENSIONS`, `ORIGIN`, `SPACING`), `RECTILINEAR_GRID` (`X_`/`Y_`/`Z_COORDINATES` as
+//! double) or `STRUCTURED_GRID` (`POINTS` as double), with the same encodings and fields;
+//! hidden points (PLOT3D IBLANK) become VTK's blanking, an `unsigned_char` point scalar
+//! `vtkGhostType` that is 2 where a point is hidden.
 use std::io::Write;
 use std::path::Path;
 
 use crate::error::ImportError;
+use crate::grid::Grid;
 use crate::io::{Dataset, WriteOptions};
 use crate::tetmesh::TetMesh;
 
@@ -59,4 +66,14 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
 /// or more (legacy cell lists are 32-bit).
 pub fn write(mesh: &TetMesh, w: &mut dyn Write, opts: &WriteOptions) -> std::io::Result<()> {
     writer::write(mesh, w, opts)
+}
+
+/// Writes `grid` as a legacy 4.2 `.vtk` structured points, rectilinear or structured grid
+/// (as its geometry is).
+///
+/// # Errors
+/// Whatever `w` reports, and [`std::io::ErrorKind::InvalidInput`] for grids of 2³¹ points
+/// or more.
+pub fn write_grid(grid: &Grid, w: &mut dyn Write, opts: &WriteOptions) -> std::io::Result<()> {
+    writer::write_grid(grid, w, opts)
 }

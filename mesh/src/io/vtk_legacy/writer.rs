@@ -1,9 +1,11 @@
-//! The legacy writer: version 4.2 `UNSTRUCTURED_GRID` of tetrahedra.
+//! The legacy writer: version 4.2 `UNSTRUCTURED_GRID` of tetrahedra, and grids as
+//! `STRUCTURED_POINTS`, `RECTILINEAR_GRID` or `STRUCTURED_GRID`.
 
 use std::fmt::Write as _;
 use std::io::{self, Write};
 
 use crate::field::FieldSet;
+use crate::grid::{Grid, GridGeometry};
 use crate::io::WriteOptions;
 use crate::tetmesh::TetMesh;
 
@@ -84,6 +86,17 @@ impl Out<'_> {
             per_line,
             |v, b| b.extend_from_slice(&v.to_be_bytes()),
             fmt_f32,
+        )
+    }
+
+    fn u8s(&mut self, vals: impl Iterator<Item = u8>, per_line: usize) -> io::Result<()> {
+        self.values(
+            vals,
+            per_line,
+            |v, b| b.push(v),
+            |v, s| {
+                let _ = write!(s, "{v}");
+            },
         )
     }
 
@@ -177,19 +190,89 @@ pub(super) fn write(mesh: &TetMesh, w: &mut dyn Write, opts: &WriteOptions) -> i
     )?;
     o.text(&format!("CELL_TYPES {nc}\n"))?;
     o.i32s(std::iter::repeat_n(10, nc), 1)?;
-    write_fields(&mut o, "POINT_DATA", np, mesh.point_data())?;
-    write_fields(&mut o, "CELL_DATA", nc, mesh.cell_data())?;
+    write_fields(&mut o, "POINT_DATA", np, mesh.point_data(), None)?;
+    write_fields(&mut o, "CELL_DATA", nc, mesh.cell_data(), None)?;
+    o.finish()
+}
+
+/// The text of three numbers that read back exactly.
+fn triple(v: [f64; 3]) -> String {
+    let mut s = String::new();
+    for (i, x) in v.into_iter().enumerate() {
+        if i > 0 {
+            s.push(' ');
+        }
+        fmt_f64(x, &mut s);
+    }
+    s
+}
+
+/// Writes `grid` as version 4.2 `STRUCTURED_POINTS` (uniform), `RECTILINEAR_GRID` or
+/// `STRUCTURED_GRID` (curvilinear), with its point and cell data; hidden points become an
+/// `unsigned_char` point scalar `vtkGhostType` (2 where hidden), VTK's blanking.
+pub(super) fn write_grid(grid: &Grid, w: &mut dyn Write, opts: &WriteOptions) -> io::Result<()> {
+    let np = grid.num_points();
+    if i32::try_from(np).is_err() {
+        return Err(too_large("points", np));
+    }
+    let mut o = Out {
+        w,
+        buf: Vec::with_capacity(1 << 20),
+        ascii: opts.ascii,
+    };
+    let [nx, ny, nz] = grid.dims();
+    o.text("# vtk DataFile Version 4.2\nwritten by tetvis\n")?;
+    o.text(if opts.ascii { "ASCII\n" } else { "BINARY\n" })?;
+    match grid.geometry() {
+        GridGeometry::Uniform { origin, spacing } => {
+            o.text(&format!(
+                "DATASET STRUCTURED_POINTS\nDIMENSIONS {nx} {ny} {nz}\nORIGIN {}\nSPACING {}\n",
+                triple(*origin),
+                triple(*spacing)
+            ))?;
+        }
+        GridGeometry::Rectilinear { x, y, z } => {
+            o.text(&format!(
+                "DATASET RECTILINEAR_GRID\nDIMENSIONS {nx} {ny} {nz}\n"
+            ))?;
+            for (axis, v) in [("X", x), ("Y", y), ("Z", z)] {
+                o.text(&format!("{axis}_COORDINATES {} double\n", v.len()))?;
+                o.f64s(v.iter().copied(), 9)?;
+            }
+        }
+        GridGeometry::Curvilinear { points } => {
+            o.text(&format!(
+                "DATASET STRUCTURED_GRID\nDIMENSIONS {nx} {ny} {nz}\nPOINTS {np} double\n"
+            ))?;
+            o.f64s(points.iter().flat_map(|p| p.iter().copied()), 3)?;
+        }
+    }
+    let ghost = crate::io::vti::ghost_values(grid);
+    write_fields(&mut o, "POINT_DATA", np, &grid.point_data, ghost.as_deref())?;
+    write_fields(&mut o, "CELL_DATA", grid.num_cells(), &grid.cell_data, None)?;
     o.finish()
 }
 
 /// `POINT_DATA n` / `CELL_DATA n` with `SCALARS` for 1 component, `VECTORS` for 3 and one
-/// `FIELD` with the rest.
-fn write_fields(o: &mut Out<'_>, section: &str, n: usize, fields: &FieldSet) -> io::Result<()> {
-    if fields.is_empty() {
+/// `FIELD` with the rest; `ghost`, when given, as the `unsigned_char` scalar `vtkGhostType`
+/// (in place of a field of that name).
+fn write_fields(
+    o: &mut Out<'_>,
+    section: &str,
+    n: usize,
+    fields: &FieldSet,
+    ghost: Option<&[u8]>,
+) -> io::Result<()> {
+    if fields.is_empty() && ghost.is_none() {
         return Ok(());
     }
     o.text(&format!("{section} {n}\n"))?;
-    for f in fields {
+    if let Some(g) = ghost {
+        o.text("SCALARS vtkGhostType unsigned_char 1\nLOOKUP_TABLE default\n")?;
+        o.u8s(g.iter().copied(), 9)?;
+    }
+    let keep = |name: &str| ghost.is_none() || name != "vtkGhostType";
+    for f in fields.iter().filter(|f| keep(f.name())) {
         let name = encode_name(f.name());
         match f.components() {
             1 => {
@@ -205,7 +288,7 @@ fn write_fields(o: &mut Out<'_>, section: &str, n: usize, fields: &FieldSet) -> 
     }
     let rest: Vec<_> = fields
         .iter()
-        .filter(|f| f.components() != 1 && f.components() != 3)
+        .filter(|f| keep(f.name()) && f.components() != 1 && f.components() != 3)
         .collect();
     if !rest.is_empty() {
         o.text(&format!("FIELD FieldData {}\n", rest.len()))?;

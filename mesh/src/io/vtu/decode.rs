@@ -22,7 +22,7 @@ const MAX_RATIO: u64 = 1032;
 /// and of every element size), so that it is converted in parallel too.
 const RAW_CHUNK: usize = 3 * 8 * 8192;
 /// A lenient standard-alphabet base64 engine: padding optional, trailing bits allowed.
-pub(super) const B64: GeneralPurpose = GeneralPurpose::new(
+pub(in crate::io) const B64: GeneralPurpose = GeneralPurpose::new(
     &base64::alphabet::STANDARD,
     GeneralPurposeConfig::new()
         .with_decode_padding_mode(DecodePaddingMode::Indifferent)
@@ -33,7 +33,7 @@ pub(super) const B64: GeneralPurpose = GeneralPurpose::new(
 
 /// A DataArray's scalar type.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub(super) enum DType {
+pub(in crate::io) enum DType {
     I8,
     U8,
     I16,
@@ -48,7 +48,7 @@ pub(super) enum DType {
 
 impl DType {
     /// The type named by a `type` attribute, with the old names VTK once wrote.
-    pub(super) fn parse(s: &str) -> Option<Self> {
+    pub(in crate::io) fn parse(s: &str) -> Option<Self> {
         Some(match s {
             "Int8" | "Char" | "SignedChar" => Self::I8,
             "UInt8" | "UnsignedChar" | "UChar" => Self::U8,
@@ -83,7 +83,7 @@ impl DType {
 }
 
 /// A type the reader converts into, with a validity flag for each conversion.
-pub(super) trait Elem: Copy + Default + Send + Sync {
+pub(in crate::io) trait Elem: Copy + Default + Send + Sync {
     fn from_i64(v: i64) -> (Self, bool);
     fn from_u64(v: u64) -> (Self, bool);
     fn from_f64(v: f64) -> (Self, bool);
@@ -150,7 +150,7 @@ int_elem!(u8);
 
 /// Converts `src` (values of `dt`, `out.len()` of them) into `out`. Returns whether every
 /// value fitted the target type.
-pub(super) fn convert<T: Elem>(src: &[u8], dt: DType, be: bool, out: &mut [T]) -> bool {
+pub(in crate::io) fn convert<T: Elem>(src: &[u8], dt: DType, be: bool, out: &mut [T]) -> bool {
     macro_rules! run {
         ($t:ty, $f:ident, $widen:expr) => {{
             const N: usize = std::mem::size_of::<$t>();
@@ -192,7 +192,7 @@ pub(super) fn convert<T: Elem>(src: &[u8], dt: DType, be: bool, out: &mut [T]) -
 // Array plans: where each array's values are, and how many
 
 /// A base64 text (starting at `start`, as one stream) or raw bytes.
-pub(super) enum Stream<'a> {
+pub(in crate::io) enum Stream<'a> {
     Raw(&'a [u8]),
     B64(Cow<'a, [u8]>, usize),
 }
@@ -235,18 +235,18 @@ enum Source<'a> {
 }
 
 /// A planned array: its type, value count and where the values are.
-pub(super) struct Plan<'a> {
-    pub(super) what: String,
+pub(in crate::io) struct Plan<'a> {
+    pub(in crate::io) what: String,
     dtype: DType,
-    pub(super) n: usize,
+    pub(in crate::io) n: usize,
     source: Source<'a>,
     /// File offset of the `<DataArray` tag.
-    pub(super) pos: usize,
+    pub(in crate::io) pos: usize,
     big_endian: bool,
 }
 
 /// Reads `len` bytes at decoded offset `s` of a stream into `buf` (base64) or borrows them.
-pub(super) fn stream_bytes<'s>(
+pub(in crate::io) fn stream_bytes<'s>(
     stream: &'s Stream<'_>,
     s: usize,
     len: usize,
@@ -325,7 +325,7 @@ fn trim(t: &[u8]) -> (&[u8], usize) {
 
 impl<'a> Doc<'a> {
     /// Plans the array `a`: reads its header and checks its size against the bytes there.
-    pub(super) fn plan(
+    pub(in crate::io) fn plan(
         &self,
         ctx: &Ctx<'_>,
         a: &ArrayDesc<'a>,
@@ -678,7 +678,7 @@ fn decode_block<T: Elem>(
 impl Plan<'_> {
     /// Decodes the values into `out` (`self.n` of them). `range` names the target type for
     /// messages about values that do not fit it.
-    pub(super) fn decode<T: Elem>(
+    pub(in crate::io) fn decode<T: Elem>(
         &self,
         ctx: &Ctx<'_>,
         out: &mut [T],

@@ -28,9 +28,9 @@
 //! appended data, headers, zlib and LZ4 blocks) and `write` writes; this module assembles
 //! the pieces into one [`MixedMesh`].
 
-mod decode;
-mod parse;
-mod write;
+pub(super) mod decode;
+pub(super) mod parse;
+pub(super) mod write;
 
 use std::path::Path;
 
@@ -48,14 +48,14 @@ pub use write::write;
 // Context and messages
 
 /// The file being read, for messages.
-struct Ctx<'a> {
-    path: &'a Path,
-    bytes: &'a [u8],
+pub(super) struct Ctx<'a> {
+    pub(super) path: &'a Path,
+    pub(super) bytes: &'a [u8],
 }
 
 impl Ctx<'_> {
     /// The 1-based line of byte `pos`.
-    fn line_of(&self, pos: usize) -> u64 {
+    pub(super) fn line_of(&self, pos: usize) -> u64 {
         let end = pos.min(self.bytes.len());
         let nl = self
             .bytes
@@ -64,19 +64,19 @@ impl Ctx<'_> {
         nl as u64 + 1
     }
 
-    fn at_line(&self, pos: usize, reason: impl Into<String>) -> ImportError {
+    pub(super) fn at_line(&self, pos: usize, reason: impl Into<String>) -> ImportError {
         ImportError::malformed(self.path, Location::Line(self.line_of(pos)), reason)
     }
 
-    fn unsupported_at(&self, pos: usize, what: impl Into<String>) -> ImportError {
+    pub(super) fn unsupported_at(&self, pos: usize, what: impl Into<String>) -> ImportError {
         ImportError::unsupported(self.path, Location::Line(self.line_of(pos)), what)
     }
 
-    fn at_byte(&self, pos: usize, reason: impl Into<String>) -> ImportError {
+    pub(super) fn at_byte(&self, pos: usize, reason: impl Into<String>) -> ImportError {
         ImportError::malformed(self.path, Location::Byte(pos as u64), reason)
     }
 
-    fn mesh_err(&self, source: crate::error::MeshError) -> ImportError {
+    pub(super) fn mesh_err(&self, source: crate::error::MeshError) -> ImportError {
         ImportError::Mesh {
             path: self.path.to_path_buf(),
             source,
@@ -88,10 +88,10 @@ impl Ctx<'_> {
 // Assembling the mesh
 
 /// A planned field of one piece.
-struct FieldPlan<'a> {
-    name: String,
-    ncomp: usize,
-    plan: Plan<'a>,
+pub(super) struct FieldPlan<'a> {
+    pub(super) name: String,
+    pub(super) ncomp: usize,
+    pub(super) plan: Plan<'a>,
 }
 
 /// How a group of cells gets its types.
@@ -122,7 +122,9 @@ fn find<'x, 'a>(arrays: &'x [ArrayDesc<'a>], name: &str) -> Option<&'x ArrayDesc
     arrays.iter().find(|a| a.name.as_deref() == Some(name))
 }
 
-fn plan_fields<'a>(
+/// Plans the numeric arrays of a `<PointData>` or `<CellData>` (string arrays are skipped),
+/// each with `tuples` tuples.
+pub(super) fn plan_fields<'a>(
     ctx: &Ctx<'_>,
     doc: &Doc<'a>,
     arrays: &[ArrayDesc<'a>],
@@ -251,6 +253,8 @@ fn plan_piece<'a>(
                 groups.push(g);
             }
         }
+        // Grids are assembled by `io::vti`; `read` never plans their pieces here.
+        Kind::Image | Kind::Rectilinear => {}
         Kind::Poly => {
             // VTK's cell order: verts, lines, polys, strips.
             for (sec, label) in [(0usize, "Verts"), (1, "Lines"), (3, "Polys"), (2, "Strips")] {
@@ -288,7 +292,8 @@ fn unknown_type_name(code: u8) -> String {
     }
 }
 
-/// Reads a `.vtu` or `.vtp` file's bytes.
+/// Reads a `.vtu` or `.vtp` file's bytes (an `ImageData` or `RectilinearGrid` document is
+/// read as [`crate::io::vti::read`] reads it: the XML says what the file holds).
 ///
 /// # Errors
 /// [`ImportError::Malformed`] naming the line (XML) or byte (binary data) and the reason;
@@ -298,6 +303,9 @@ fn unknown_type_name(code: u8) -> String {
 pub fn read(path: &Path, bytes: &[u8]) -> Result<Dataset, ImportError> {
     let ctx = Ctx { path, bytes };
     let doc = parse_doc(&ctx)?;
+    if matches!(doc.kind, Kind::Image | Kind::Rectilinear) {
+        return super::vti::assemble(&ctx, &doc);
+    }
     let plans = doc
         .pieces
         .iter()

@@ -12,14 +12,30 @@ use crate::error::ImportError;
 
 /// The kind of data set.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub(super) enum Kind {
+pub(in crate::io) enum Kind {
     Unstructured,
     Poly,
+    /// `ImageData` (`.vti`).
+    Image,
+    /// `RectilinearGrid` (`.vtr`).
+    Rectilinear,
+}
+
+impl Kind {
+    /// The `type` attribute of `<VTKFile>`, which is also the name of the data set element.
+    pub(in crate::io) const fn tag(self) -> &'static str {
+        match self {
+            Self::Unstructured => "UnstructuredGrid",
+            Self::Poly => "PolyData",
+            Self::Image => "ImageData",
+            Self::Rectilinear => "RectilinearGrid",
+        }
+    }
 }
 
 /// A compressor named by the `compressor` attribute.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub(super) enum Compressor {
+pub(in crate::io) enum Compressor {
     None,
     Zlib,
     Lz4,
@@ -29,7 +45,7 @@ pub(super) enum Compressor {
 
 /// Where a DataArray's values are.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub(super) enum Format {
+pub(in crate::io) enum Format {
     Ascii,
     Binary,
     Appended(usize),
@@ -37,17 +53,17 @@ pub(super) enum Format {
 
 /// A `<DataArray>` as the XML describes it.
 #[derive(Debug)]
-pub(super) struct ArrayDesc<'a> {
-    pub(super) name: Option<String>,
-    pub(super) dtype: Option<DType>,
-    pub(super) type_name: String,
-    pub(super) is_string: bool,
-    pub(super) ncomp: usize,
-    pub(super) format: Format,
+pub(in crate::io) struct ArrayDesc<'a> {
+    pub(in crate::io) name: Option<String>,
+    pub(in crate::io) dtype: Option<DType>,
+    pub(in crate::io) type_name: String,
+    pub(in crate::io) is_string: bool,
+    pub(in crate::io) ncomp: usize,
+    pub(in crate::io) format: Format,
     /// Text children: (bytes, file offset).
-    pub(super) text: Vec<(&'a [u8], usize)>,
+    pub(in crate::io) text: Vec<(&'a [u8], usize)>,
     /// File offset of the `<DataArray` tag.
-    pub(super) pos: usize,
+    pub(in crate::io) pos: usize,
 }
 
 /// The sections of a piece that hold arrays.
@@ -61,6 +77,7 @@ enum Section {
     Lines,
     Strips,
     Polys,
+    Coordinates,
 }
 
 impl Section {
@@ -74,6 +91,7 @@ impl Section {
             b"Lines" => Self::Lines,
             b"Strips" => Self::Strips,
             b"Polys" => Self::Polys,
+            b"Coordinates" => Self::Coordinates,
             _ => return None,
         })
     }
@@ -81,30 +99,38 @@ impl Section {
 
 /// A `<Piece>` as the XML describes it.
 #[derive(Debug, Default)]
-pub(super) struct PieceDesc<'a> {
-    pub(super) pos: usize,
-    pub(super) npoints: u64,
+pub(in crate::io) struct PieceDesc<'a> {
+    pub(in crate::io) pos: usize,
+    pub(in crate::io) npoints: u64,
     /// NumberOfCells, or for poly data [verts, lines, strips, polys].
-    pub(super) ncells: u64,
-    pub(super) npoly: [u64; 4],
-    pub(super) point_data: Vec<ArrayDesc<'a>>,
-    pub(super) cell_data: Vec<ArrayDesc<'a>>,
-    pub(super) points: Vec<ArrayDesc<'a>>,
-    pub(super) cells: Vec<ArrayDesc<'a>>,
+    pub(in crate::io) ncells: u64,
+    pub(in crate::io) npoly: [u64; 4],
+    pub(in crate::io) point_data: Vec<ArrayDesc<'a>>,
+    pub(in crate::io) cell_data: Vec<ArrayDesc<'a>>,
+    pub(in crate::io) points: Vec<ArrayDesc<'a>>,
+    pub(in crate::io) cells: Vec<ArrayDesc<'a>>,
     /// Verts, lines, strips, polys.
-    pub(super) poly: [Vec<ArrayDesc<'a>>; 4],
+    pub(in crate::io) poly: [Vec<ArrayDesc<'a>>; 4],
+    /// Image data and rectilinear grids: the `Extent` attribute, as written.
+    pub(in crate::io) extent: Option<String>,
+    /// Rectilinear grids: the x, y and z arrays of `<Coordinates>`.
+    pub(in crate::io) coords: Vec<ArrayDesc<'a>>,
 }
 
 /// What the XML says.
-pub(super) struct Doc<'a> {
-    pub(super) kind: Kind,
-    pub(super) big_endian: bool,
-    pub(super) header_size: usize,
-    pub(super) compressor: Compressor,
+pub(in crate::io) struct Doc<'a> {
+    pub(in crate::io) kind: Kind,
+    pub(in crate::io) big_endian: bool,
+    pub(in crate::io) header_size: usize,
+    pub(in crate::io) compressor: Compressor,
     vtkfile_pos: usize,
-    pub(super) pieces: Vec<PieceDesc<'a>>,
+    /// The attributes of the data set element (`WholeExtent`, `Origin`, … of image data) and
+    /// its file offset.
+    pub(in crate::io) dataset_attrs: Vec<(Vec<u8>, String)>,
+    pub(in crate::io) dataset_pos: usize,
+    pub(in crate::io) pieces: Vec<PieceDesc<'a>>,
     /// The appended blob (after the `_`), its file offset and whether it is base64.
-    pub(super) appended: Option<(&'a [u8], usize, bool)>,
+    pub(in crate::io) appended: Option<(&'a [u8], usize, bool)>,
 }
 
 /// The attributes of a tag, unescaped where they can be (VTK writes `&` unescaped in names).
@@ -125,7 +151,7 @@ fn attributes(
     Ok(out)
 }
 
-fn attr<'v>(attrs: &'v [(Vec<u8>, String)], key: &str) -> Option<&'v str> {
+pub(in crate::io) fn attr<'v>(attrs: &'v [(Vec<u8>, String)], key: &str) -> Option<&'v str> {
     attrs
         .iter()
         .find(|(k, _)| k.as_slice() == key.as_bytes())
@@ -192,7 +218,7 @@ fn name_of(n: &[u8]) -> String {
 
 /// Parses the XML up to `<AppendedData>` (or the end).
 #[allow(clippy::too_many_lines)]
-pub(super) fn parse_doc<'a>(ctx: &Ctx<'a>) -> Result<Doc<'a>, ImportError> {
+pub(in crate::io) fn parse_doc<'a>(ctx: &Ctx<'a>) -> Result<Doc<'a>, ImportError> {
     let bytes = ctx.bytes;
     let mut r = Reader::from_reader(bytes);
     r.config_mut().trim_text(false);
@@ -203,6 +229,8 @@ pub(super) fn parse_doc<'a>(ctx: &Ctx<'a>) -> Result<Doc<'a>, ImportError> {
         header_size: 4,
         compressor: Compressor::None,
         vtkfile_pos: 0,
+        dataset_attrs: Vec::new(),
+        dataset_pos: 0,
         pieces: Vec::new(),
         appended: None,
     };
@@ -279,10 +307,12 @@ pub(super) fn parse_doc<'a>(ctx: &Ctx<'a>) -> Result<Doc<'a>, ImportError> {
                     match attr(&attrs, "type") {
                         Some("UnstructuredGrid") => doc.kind = Kind::Unstructured,
                         Some("PolyData") => doc.kind = Kind::Poly,
+                        Some("ImageData") => doc.kind = Kind::Image,
+                        Some("RectilinearGrid") => doc.kind = Kind::Rectilinear,
                         Some(t) => {
                             return Err(ctx.unsupported_at(
                                 pos,
-                                format!("VTK XML type \"{t}\" (tetvis reads UnstructuredGrid .vtu and PolyData .vtp)"),
+                                format!("VTK XML type \"{t}\" (tetvis reads UnstructuredGrid .vtu, PolyData .vtp, ImageData .vti and RectilinearGrid .vtr)"),
                             ))
                         }
                         None => return Err(ctx.at_line(pos, "<VTKFile> has no type attribute")),
@@ -308,20 +338,12 @@ pub(super) fn parse_doc<'a>(ctx: &Ctx<'a>) -> Result<Doc<'a>, ImportError> {
                         return Err(ctx.at_line(pos, "<VTKFile/> is empty"));
                     }
                 }
-                1 => {
-                    let want: &[u8] = match doc.kind {
-                        Kind::Unstructured => b"UnstructuredGrid",
-                        Kind::Poly => b"PolyData",
-                    };
-                    if name == want {
-                        seen_dataset = true;
-                    }
+                1 if name == doc.kind.tag().as_bytes() && !seen_dataset => {
+                    seen_dataset = true;
+                    doc.dataset_attrs = attributes(ctx, e, pos)?;
+                    doc.dataset_pos = pos;
                 }
-                2 if stack.get(1).map(Vec::as_slice)
-                    == Some(match doc.kind {
-                        Kind::Unstructured => b"UnstructuredGrid".as_slice(),
-                        Kind::Poly => b"PolyData".as_slice(),
-                    })
+                2 if stack.get(1).map(Vec::as_slice) == Some(doc.kind.tag().as_bytes())
                     && name == b"Piece" =>
                 {
                     let attrs = attributes(ctx, e, pos)?;
@@ -331,6 +353,9 @@ pub(super) fn parse_doc<'a>(ctx: &Ctx<'a>) -> Result<Doc<'a>, ImportError> {
                         ..PieceDesc::default()
                     };
                     match doc.kind {
+                        Kind::Image | Kind::Rectilinear => {
+                            p.extent = attr(&attrs, "Extent").map(str::to_string);
+                        }
                         Kind::Unstructured => {
                             p.ncells = attr_u64(ctx, &attrs, "NumberOfCells", pos)?.unwrap_or(0);
                         }
@@ -430,13 +455,7 @@ pub(super) fn parse_doc<'a>(ctx: &Ctx<'a>) -> Result<Doc<'a>, ImportError> {
     if !seen_dataset {
         return Err(ctx.at_line(
             doc.vtkfile_pos,
-            format!(
-                "no <{}> element inside <VTKFile>",
-                match doc.kind {
-                    Kind::Unstructured => "UnstructuredGrid",
-                    Kind::Poly => "PolyData",
-                }
-            ),
+            format!("no <{}> element inside <VTKFile>", doc.kind.tag()),
         ));
     }
     Ok(doc)
@@ -452,5 +471,6 @@ fn push_array<'a>(p: &mut PieceDesc<'a>, s: Section, a: ArrayDesc<'a>) {
         Section::Lines => p.poly[1].push(a),
         Section::Strips => p.poly[2].push(a),
         Section::Polys => p.poly[3].push(a),
+        Section::Coordinates => p.coords.push(a),
     }
 }

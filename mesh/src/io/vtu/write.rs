@@ -1,4 +1,6 @@
-//! The `.vtu` writer: one piece, appended raw binary with zlib-compressed blocks, or ascii.
+//! The VTK XML writer: one piece, appended raw binary with zlib-compressed blocks, or ascii.
+//! [`write`] writes `.vtu`; [`write_document`] is the part every VTK XML type shares (the
+//! `.vti` and `.vtr` writers in [`crate::io::vti`] use it too).
 
 use std::io::Write;
 use std::ops::Range;
@@ -18,9 +20,10 @@ const WRITE_BLOCK: usize = 32_768;
 const ZLIB_LEVEL: u32 = 3;
 
 /// The values of an array to write.
-enum Data<'m> {
+pub(in crate::io) enum Data<'m> {
     F32(&'m [f32]),
     F64(&'m [f64]),
+    U8(&'m [u8]),
     Ids(&'m [u32]),
     /// Offsets 4, 8, … of this many tetrahedra.
     Offsets(usize),
@@ -33,6 +36,7 @@ impl Data<'_> {
         match self {
             Self::F32(v) => v.len(),
             Self::F64(v) => v.len(),
+            Self::U8(v) => v.len(),
             Self::Ids(v) => v.len(),
             Self::Offsets(n) | Self::Types(n) => *n,
         }
@@ -41,7 +45,7 @@ impl Data<'_> {
     const fn elem_size(&self) -> usize {
         match self {
             Self::F32(_) => 4,
-            Self::Types(_) => 1,
+            Self::Types(_) | Self::U8(_) => 1,
             _ => 8,
         }
     }
@@ -51,7 +55,7 @@ impl Data<'_> {
             Self::F32(_) => "Float32",
             Self::F64(_) => "Float64",
             Self::Ids(_) | Self::Offsets(_) => "Int64",
-            Self::Types(_) => "UInt8",
+            Self::Types(_) | Self::U8(_) => "UInt8",
         }
     }
 
@@ -68,6 +72,7 @@ impl Data<'_> {
                 .unwrap_or(&[])
                 .iter()
                 .for_each(|x| buf.extend_from_slice(&x.to_le_bytes())),
+            Self::U8(v) => buf.extend_from_slice(v.get(r).unwrap_or(&[])),
             Self::Ids(v) => v
                 .get(r)
                 .unwrap_or(&[])
@@ -101,6 +106,7 @@ impl Data<'_> {
                     v.get(i).copied().unwrap_or(0.0),
                     v.get(i).copied().map(FloatText::F64),
                 ),
+                Self::U8(v) => push_int(&mut s, i64::from(v.get(i).copied().unwrap_or(0))),
                 Self::Ids(v) => push_int(&mut s, i64::from(v.get(i).copied().unwrap_or(0))),
                 Self::Offsets(_) => push_int(&mut s, 4 * (i as i64 + 1)),
                 Self::Types(_) => push_int(&mut s, i64::from(CellType::Tetra.vtk_code())),
@@ -139,11 +145,18 @@ fn push_float(s: &mut String, mag: f64, v: Option<FloatText>) {
     };
 }
 
+/// The text of an `f64` that reads back to the same bits (for attributes such as `Origin`).
+pub(in crate::io) fn float_text(v: f64) -> String {
+    let mut s = String::new();
+    push_float(&mut s, v, Some(FloatText::F64(v)));
+    s
+}
+
 /// One array to write.
-struct OutArray<'m> {
-    name: String,
-    ncomp: usize,
-    data: Data<'m>,
+pub(in crate::io) struct OutArray<'m> {
+    pub(in crate::io) name: String,
+    pub(in crate::io) ncomp: usize,
+    pub(in crate::io) data: Data<'m>,
 }
 
 /// Escapes text for an XML attribute value.
@@ -240,7 +253,7 @@ fn compressed_blob(d: &Data<'_>) -> std::io::Result<Blob> {
     Ok(Blob { header, blocks })
 }
 
-fn out_fields(fs: &FieldSet) -> Vec<OutArray<'_>> {
+pub(in crate::io) fn out_fields(fs: &FieldSet) -> Vec<OutArray<'_>> {
     fs.iter()
         .map(|f| OutArray {
             name: f.name().to_string(),
@@ -289,6 +302,31 @@ pub fn write(mesh: &TetMesh, w: &mut dyn Write, opts: &WriteOptions) -> std::io:
         ("Cells", &cells),
     ];
 
+    write_document(
+        w,
+        "UnstructuredGrid",
+        "",
+        &format!(" NumberOfPoints=\"{np}\" NumberOfCells=\"{nc}\""),
+        &sections,
+        opts,
+    )
+}
+
+/// Writes a VTK XML file of one piece: `<VTKFile type="{kind}">`, the data set element with
+/// the attributes `dataset_attrs` (each with a leading space), one `<Piece{piece_attrs}>`
+/// with the given sections of arrays, and the appended blob of their zlib blocks (unless
+/// [`WriteOptions::ascii`]).
+///
+/// # Errors
+/// Whatever writing to `w` reports.
+pub(in crate::io) fn write_document(
+    w: &mut dyn Write,
+    kind: &str,
+    dataset_attrs: &str,
+    piece_attrs: &str,
+    sections: &[(&str, &[OutArray<'_>])],
+    opts: &WriteOptions,
+) -> std::io::Result<()> {
     let blobs: Vec<Blob> = if opts.ascii {
         Vec::new()
     } else {
@@ -301,18 +339,16 @@ pub fn write(mesh: &TetMesh, w: &mut dyn Write, opts: &WriteOptions) -> std::io:
 
     let mut head = String::new();
     head.push_str("<?xml version=\"1.0\"?>\n");
-    head.push_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\"");
+    head.push_str(&format!("<VTKFile type=\"{kind}\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\""));
     if !opts.ascii {
         head.push_str(" compressor=\"vtkZLibDataCompressor\"");
     }
-    head.push_str(">\n  <UnstructuredGrid>\n");
-    head.push_str(&format!(
-        "    <Piece NumberOfPoints=\"{np}\" NumberOfCells=\"{nc}\">\n"
-    ));
+    head.push_str(&format!(">\n  <{kind}{dataset_attrs}>\n"));
+    head.push_str(&format!("    <Piece{piece_attrs}>\n"));
     w.write_all(head.as_bytes())?;
     let mut offset = 0usize;
     let mut k = 0usize;
-    for (sec, arrs) in sections {
+    for &(sec, arrs) in sections {
         w.write_all(format!("      <{sec}>\n").as_bytes())?;
         for a in arrs {
             let mut tag = format!(
@@ -337,7 +373,7 @@ pub fn write(mesh: &TetMesh, w: &mut dyn Write, opts: &WriteOptions) -> std::io:
         }
         w.write_all(format!("      </{sec}>\n").as_bytes())?;
     }
-    w.write_all(b"    </Piece>\n  </UnstructuredGrid>\n")?;
+    w.write_all(format!("    </Piece>\n  </{kind}>\n").as_bytes())?;
     if !opts.ascii {
         w.write_all(b"  <AppendedData encoding=\"raw\">\n   _")?;
         for b in &blobs {
