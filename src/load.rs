@@ -61,8 +61,8 @@ fn summaries(point: &FieldSet, cell: &FieldSet) -> Vec<FieldSummary> {
 /// Options shared by the subcommands that read a mesh.
 #[derive(clap::Args, Debug, Clone)]
 pub struct InputArgs {
-    /// The mesh file (.vtk .vtu .vtp .msh .node/.ele .mesh .obj .gltf/.glb .off .ply .stl .xyz/.pts,
-    /// PLOT3D .bin/.x/.q).
+    /// The mesh file (.vtk .vtu .vtp .vti .vtr .msh .node/.ele .mesh .obj .gltf/.glb .off .ply
+    /// .stl .xyz/.pts, PLOT3D .bin/.x/.q).
     pub file: PathBuf,
     /// PLOT3D only: the Q (solution) file; by default the grid file's name with `xyz`
     /// replaced by `q` is used when it exists.

@@ -51,7 +51,7 @@ struct Cli {
 enum Command {
     /// Print a mesh's points, cells, fields, bounds, boundary and validation summary.
     Info(info::Args),
-    /// Convert a mesh to another format (.vtu, .msh, .vtk), keeping every field.
+    /// Convert a mesh or grid to another format (.vtu, .msh, .vtk, .vti, .vtr), keeping every field.
     Convert(convert::Args),
     /// Check a mesh and list every problem found; exits 1 when there is one.
     Validate(validate::Args),

@@ -273,3 +273,122 @@ fn a_closed_stdout_pipe_is_not_a_crash() -> Result<(), Box<dyn std::error::Error
     );
     Ok(())
 }
+
+#[test]
+fn convert_keeps_a_grid_a_grid_in_vti_vtr_and_vtk_and_tetrahedralizes_it_in_vtu(
+) -> Result<(), Box<dyn std::error::Error>> {
+    let dir = tempfile::tempdir()?;
+    let src = fixture("vti/image_appended_raw.vti");
+    let want = info_json(&src);
+    assert_eq!(want["grid"]["kind"], "uniform");
+    assert_eq!(want["grid"]["dims"], serde_json::json!([4, 3, 2]));
+    assert_eq!(want["cells"], 6 * 3 * 2);
+    for (name, ascii, grid) in [
+        ("a.vtk", false, true),
+        ("b.vtk", true, true),
+        ("c.vti", false, true),
+        ("d.vti", true, true),
+        ("e.vtr", false, true),
+        ("f.vtu", false, false),
+    ] {
+        let out = dir.path().join(name);
+        let (s, o) = (src.to_string_lossy(), out.to_string_lossy());
+        let mut args = vec!["convert", "-q", &s, &o];
+        if ascii {
+            args.push("--ascii");
+        }
+        let r = tetvis(&args);
+        assert_eq!(r.status.code(), Some(0), "{name}: {}", stderr(&r));
+        let got = info_json(&out);
+        if grid {
+            let kind = if name.ends_with(".vtr") {
+                "rectilinear"
+            } else {
+                "uniform"
+            };
+            assert_eq!(got["grid"]["kind"], kind, "{name}");
+            assert_eq!(got["grid"]["dims"], want["grid"]["dims"], "{name}");
+        } else {
+            assert!(got["grid"].is_null(), "{name}: {}", got["grid"]);
+            // 6 tetrahedra per hexahedron.
+            assert_eq!(got["input_cells"]["tetra"], 6 * 3 * 2, "{name}");
+        }
+        for key in ["points", "cells", "bounds", "boundary_faces", "valid"] {
+            assert_eq!(got[key], want[key], "{name}: {key}");
+        }
+        for f in want["fields"]
+            .as_array()
+            .map(Vec::as_slice)
+            .unwrap_or_default()
+        {
+            let g = field(&got, f["name"].as_str().unwrap_or_default());
+            for key in ["association", "components", "min", "max"] {
+                assert_eq!(g[key], f[key], "{name}: field {} {key}", f["name"]);
+            }
+        }
+    }
+    let legacy = std::fs::read(dir.path().join("b.vtk"))?;
+    assert!(
+        String::from_utf8_lossy(&legacy).contains("DATASET STRUCTURED_POINTS\nDIMENSIONS 4 3 2\n")
+    );
+    Ok(())
+}
+
+#[test]
+fn convert_refuses_what_a_vti_cannot_hold_with_exit_2_and_writes_nothing(
+) -> Result<(), Box<dyn std::error::Error>> {
+    let dir = tempfile::tempdir()?;
+    let cases = [
+        (
+            "vti/rect_appended_zlib.vtr",
+            "r.vti",
+            "this grid is rectilinear",
+        ),
+        ("legacy/sg_ascii.vtk", "s.vti", "this grid is curvilinear"),
+        ("legacy/sg_ascii.vtk", "s.vtr", "this grid is curvilinear"),
+        (
+            "core/two_tets.vtk",
+            "t.vti",
+            "this input is an unstructured mesh",
+        ),
+    ];
+    for (src, name, msg) in cases {
+        let out = dir.path().join(name);
+        let r = tetvis(&[
+            "convert",
+            "-q",
+            &fixture(src).to_string_lossy(),
+            &out.to_string_lossy(),
+        ]);
+        assert_eq!(r.status.code(), Some(2), "{src} → {name}: {}", stderr(&r));
+        assert!(stderr(&r).contains(msg), "{src} → {name}: {}", stderr(&r));
+        assert_eq!(stderr(&r).lines().count(), 1, "{}", stderr(&r));
+    }
+    assert_eq!(
+        std::fs::read_dir(dir.path())?.count(),
+        0,
+        "something was written"
+    );
+    Ok(())
+}
+
+#[test]
+fn a_curvilinear_grid_converts_to_legacy_structured_grid() -> Result<(), Box<dyn std::error::Error>>
+{
+    let dir = tempfile::tempdir()?;
+    let src = fixture("legacy/sg_binary.vtk");
+    let out = dir.path().join("sg.vtk");
+    let r = tetvis(&[
+        "convert",
+        "-q",
+        &src.to_string_lossy(),
+        &out.to_string_lossy(),
+    ]);
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    let (want, got) = (info_json(&src), info_json(&out));
+    assert_eq!(got["grid"], want["grid"]);
+    assert_eq!(got["grid"]["kind"], "curvilinear");
+    assert_eq!(got["fields"], want["fields"]);
+    assert_eq!(got["bounds"], want["bounds"]);
+    Ok(())
+}
