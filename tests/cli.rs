@@ -172,6 +172,24 @@ fn validate_exits_1_on_a_flat_cell_and_0_on_a_good_mesh() {
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
 }
 
+/// `got` (the `info --json` of a converted file) has `want`'s points, cells, bounds, boundary,
+/// validity and fields (association, components, range).
+fn assert_same_mesh_and_fields(want: &serde_json::Value, got: &serde_json::Value, name: &str) {
+    for key in ["points", "cells", "bounds", "boundary_faces", "valid"] {
+        assert_eq!(got[key], want[key], "{name}: {key}");
+    }
+    for f in want["fields"]
+        .as_array()
+        .map(Vec::as_slice)
+        .unwrap_or_default()
+    {
+        let g = field(got, f["name"].as_str().unwrap_or_default());
+        for key in ["association", "components", "min", "max"] {
+            assert_eq!(g[key], f[key], "{name}: field {} {key}", f["name"]);
+        }
+    }
+}
+
 #[test]
 fn convert_round_trips_every_output_format_with_all_fields(
 ) -> Result<(), Box<dyn std::error::Error>> {
@@ -197,19 +215,7 @@ fn convert_round_trips_every_output_format_with_all_fields(
         let r = tetvis(&args);
         assert_eq!(r.status.code(), Some(0), "{name}: {}", stderr(&r));
         let got = info_json(&out);
-        for key in ["points", "cells", "bounds", "boundary_faces", "valid"] {
-            assert_eq!(got[key], want[key], "{name}: {key}");
-        }
-        for f in want["fields"]
-            .as_array()
-            .map(Vec::as_slice)
-            .unwrap_or_default()
-        {
-            let g = field(&got, f["name"].as_str().unwrap_or_default());
-            for key in ["association", "components", "min", "max"] {
-                assert_eq!(g[key], f[key], "{name}: field {} {key}", f["name"]);
-            }
-        }
+        assert_same_mesh_and_fields(&want, &got, name);
         // Written cells are already positive: nothing to re-orient on the way back.
         assert_eq!(got["reoriented_cells"], 0, "{name}");
     }
@@ -313,19 +319,7 @@ fn convert_keeps_a_grid_a_grid_in_vti_vtr_and_vtk_and_tetrahedralizes_it_in_vtu(
             // 6 tetrahedra per hexahedron.
             assert_eq!(got["input_cells"]["tetra"], 6 * 3 * 2, "{name}");
         }
-        for key in ["points", "cells", "bounds", "boundary_faces", "valid"] {
-            assert_eq!(got[key], want[key], "{name}: {key}");
-        }
-        for f in want["fields"]
-            .as_array()
-            .map(Vec::as_slice)
-            .unwrap_or_default()
-        {
-            let g = field(&got, f["name"].as_str().unwrap_or_default());
-            for key in ["association", "components", "min", "max"] {
-                assert_eq!(g[key], f[key], "{name}: field {} {key}", f["name"]);
-            }
-        }
+        assert_same_mesh_and_fields(&want, &got, name);
     }
     let legacy = std::fs::read(dir.path().join("b.vtk"))?;
     assert!(
