@@ -60,10 +60,12 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     let out = args.output.as_path();
     let format = match Format::from_path(out) {
         Some(f @ (Format::Vtu | Format::Msh | Format::VtkLegacy | Format::Vti | Format::Vtr)) => f,
-        _ => return Err(bad(format!(
+        _ => {
+            return Err(bad(format!(
             "{}: tetvis writes .vtu, .msh, .vtk, .vti and .vtr files; pick one of those extensions",
             out.display()
-        ))),
+        )))
+        }
     };
     let opts = WriteOptions::DEFAULT.with_ascii(args.ascii);
     let input = args.input.file.as_path();

@@ -367,22 +367,28 @@ fn convert_refuses_what_a_vti_cannot_hold_with_exit_2_and_writes_nothing(
 }
 
 #[test]
-fn a_curvilinear_grid_converts_to_legacy_structured_grid() -> Result<(), Box<dyn std::error::Error>>
-{
+fn curvilinear_grids_convert_to_legacy_structured_grids_with_their_blanking(
+) -> Result<(), Box<dyn std::error::Error>> {
     let dir = tempfile::tempdir()?;
-    let src = fixture("legacy/sg_binary.vtk");
-    let out = dir.path().join("sg.vtk");
-    let r = tetvis(&[
-        "convert",
-        "-q",
-        &src.to_string_lossy(),
-        &out.to_string_lossy(),
-    ]);
-    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
-    let (want, got) = (info_json(&src), info_json(&out));
-    assert_eq!(got["grid"], want["grid"]);
-    assert_eq!(got["grid"]["kind"], "curvilinear");
-    assert_eq!(got["fields"], want["fields"]);
-    assert_eq!(got["bounds"], want["bounds"]);
+    // The PLOT3D grid blanks a point (IBLANK 0): the legacy file keeps it blanked, so the
+    // same cells are left out of the tetrahedra.
+    for (src, name) in [
+        ("legacy/sg_binary.vtk", "sg.vtk"),
+        ("misc/tiny_bexyz.bin", "blanked.vtk"),
+    ] {
+        let src = fixture(src);
+        let out = dir.path().join(name);
+        let r = tetvis(&[
+            "convert",
+            "-q",
+            &src.to_string_lossy(),
+            &out.to_string_lossy(),
+        ]);
+        assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+        let (want, got) = (info_json(&src), info_json(&out));
+        assert_eq!(got["grid"], want["grid"], "{name}");
+        assert_eq!(got["grid"]["kind"], "curvilinear", "{name}");
+        assert_same_mesh_and_fields(&want, &got, name);
+    }
     Ok(())
 }

@@ -207,19 +207,19 @@ fn rectilinear_and_curvilinear_grids_round_trip_through_legacy_vtk() -> R {
     for ascii in [false, true] {
         assert_eq!(round_trip(&rect, "g.vtr", ascii)?, rect, "ascii {ascii}");
     }
-    // Blanked points: the XML formats keep them as the visibility (through vtkGhostType);
-    // the legacy file holds VTK's ghost array, which reads back as a field.
+    // Blanked points (PLOT3D IBLANK) travel as VTK's ghost array and come back as the
+    // visibility, in every grid format.
     curv.visible = Some((0..12).map(|i| i != 4).collect());
     let mut rect_blanked = rect.clone();
     rect_blanked.visible = Some((0..24).map(|i| i % 5 != 0).collect());
-    assert_eq!(round_trip(&rect_blanked, "b.vtr", false)?, rect_blanked);
-    let back = round_trip(&curv, "b.vtk", true)?;
-    let ghost = back
-        .point_data
-        .get("vtkGhostType")
-        .ok_or("no ghost array")?;
-    let want: Vec<f32> = (0..12).map(|i| if i == 4 { 2.0 } else { 0.0 }).collect();
-    assert_eq!(ghost.values(), want);
+    for ascii in [false, true] {
+        assert_eq!(round_trip(&rect_blanked, "b.vtr", ascii)?, rect_blanked);
+        assert_eq!(round_trip(&rect_blanked, "b.vtk", ascii)?, rect_blanked);
+        assert_eq!(round_trip(&curv, "c.vtk", ascii)?, curv);
+    }
+    let mut img = sample([3, 2, 2], uniform([0.0; 3], [1.0; 3]))?;
+    img.visible = Some((0..12).map(|i| i != 0).collect());
+    assert_eq!(round_trip(&img, "i.vti", false)?, img);
     Ok(())
 }
 

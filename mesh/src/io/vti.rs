@@ -18,10 +18,9 @@
 //! and cover every cell of the whole extent, so every point lies in a piece (a piece that
 //! repeats another's extent, as VTK writes when it streams an unsplittable input, counts
 //! once). Points shared by neighbouring pieces are read from each, and the last piece's
-//! value is kept. Empty pieces
-//! (an extent with an upper bound below its lower bound, as VTK writes them) are skipped. A
-//! point array `vtkGhostType` becomes the grid's visibility (a point is hidden where bit 2,
-//! VTK's `HIDDENPOINT`, is set) instead of a field.
+//! value is kept. Empty pieces (an extent with an upper bound below its lower bound, as VTK
+//! writes them) are skipped. A point array `vtkGhostType` that hides points (bit 2, VTK's
+//! `HIDDENPOINT`) becomes the grid's visibility instead of a field, as VTK blanks points.
 //!
 //! Refused with a typed error, never a panic: a `Direction` other than the identity (tetvis
 //! grids are axis aligned), a spacing that is not finite or not positive on an axis with more
@@ -462,7 +461,6 @@ pub(super) fn assemble(ctx: &Ctx<'_>, doc: &Doc<'_>) -> Result<Dataset, ImportEr
     let single = pieces.len() == 1;
     let mut point_data = Vec::new();
     let mut cell_data = Vec::new();
-    let mut visible = None;
     for assoc in [0usize, 1] {
         fn fields_of<'p, 'a>(p: &'p GridPiece<'a>, assoc: usize) -> &'p [FieldPlan<'a>] {
             if assoc == 0 {
@@ -528,15 +526,6 @@ pub(super) fn assemble(ctx: &Ctx<'_>, doc: &Doc<'_>) -> Result<Dataset, ImportEr
                     scatter(&mut values, wdims, &buf, sub, off, f0.ncomp);
                 }
             }
-            if assoc == 0 && f0.name == GHOST && f0.ncomp == 1 {
-                #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-                let v: Vec<bool> = values
-                    .iter()
-                    .map(|&g| (g as u8) & HIDDEN_POINT == 0)
-                    .collect();
-                visible = v.contains(&false).then_some(v);
-                continue;
-            }
             let field =
                 Field::new(f0.name.clone(), f0.ncomp, values).map_err(|e| ctx.mesh_err(e))?;
             if assoc == 0 {
@@ -546,6 +535,7 @@ pub(super) fn assemble(ctx: &Ctx<'_>, doc: &Doc<'_>) -> Result<Dataset, ImportEr
             }
         }
     }
+    let visible = take_ghost(&mut point_data);
     if point_data.is_empty()
         && cell_data.is_empty()
         && visible.is_none()
@@ -570,6 +560,28 @@ pub(super) fn assemble(ctx: &Ctx<'_>, doc: &Doc<'_>) -> Result<Dataset, ImportEr
         .check_len(g.num_cells())
         .map_err(|e| ctx.mesh_err(e))?;
     Ok(Dataset::Grid(g))
+}
+
+/// Takes VTK's blanking out of a grid's point fields: a one-component `vtkGhostType` field
+/// with a hidden point (bit 2, `HIDDENPOINT`, set) is removed and returned as the
+/// visibility (`false` where hidden). A ghost array that hides nothing (one that marks
+/// duplicate points of a parallel data set, say) stays a field.
+pub(super) fn take_ghost(point_data: &mut Vec<Field>) -> Option<Vec<bool>> {
+    let i = point_data
+        .iter()
+        .rposition(|f| f.name() == GHOST && f.components() == 1)?;
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let visible: Vec<bool> = point_data
+        .get(i)?
+        .values()
+        .iter()
+        .map(|&g| (g as u8) & HIDDEN_POINT == 0)
+        .collect();
+    if !visible.contains(&false) {
+        return None;
+    }
+    point_data.remove(i);
+    Some(visible)
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -24,6 +24,8 @@
 //! - A `STRUCTURED_POINTS` or `RECTILINEAR_GRID` without any point or cell data may have at
 //!   most 2^20 points: nothing in such a file backs a larger point count (a few bytes could
 //!   otherwise ask for billions of points and tetrahedra).
+//! - A grid's `vtkGhostType` point scalars that hide points (bit 2, VTK's `HIDDENPOINT`)
+//!   become its visibility, as VTK blanks points, instead of a field.
 //!
 //! # Writing
 //! Version 4.2 `UNSTRUCTURED_GRID`, BINARY unless [`WriteOptions::ascii`]: `POINTS` as

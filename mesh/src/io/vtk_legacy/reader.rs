@@ -913,7 +913,9 @@ impl Reader<'_> {
                     ));
                 }
                 let mut g = Grid::new(dims, geometry).map_err(me)?;
-                g.point_data = fields(std::mem::take(&mut self.point_data));
+                let mut point_data = std::mem::take(&mut self.point_data);
+                g.visible = crate::io::vti::take_ghost(&mut point_data);
+                g.point_data = fields(point_data);
                 g.cell_data = fields(std::mem::take(&mut self.cell_data));
                 g.point_data.check_len(g.num_points()).map_err(me)?;
                 g.cell_data.check_len(g.num_cells()).map_err(me)?;
