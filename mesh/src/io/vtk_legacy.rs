@@ -6,7 +6,7 @@
 //!   `CONNECTIVITY`, told apart by the keyword after `CELLS`) and `POLYDATA` (`VERTICES`,
 //!   `LINES`, `POLYGONS`, `TRIANGLE_STRIPS`, either layout) become a
 //!   [`MixedMesh`](crate::MixedMesh); `STRUCTURED_POINTS` (`SPACING` or the old
-//!   `ASPECT_RATIO`), `STRUCTURED_GRID` and `RECTILINEAR_GRID` become a [`Grid`](crate::Grid).
+//!   `ASPECT_RATIO`), `STRUCTURED_GRID` and `RECTILINEAR_GRID` become a [`Grid`].
 //!   Poly data cells come in VTK's cell order (vertices, lines, polygons, strips), whatever
 //!   the order of the blocks in the file; polygons of 3 and 4 points are triangles and quads.
 //! - Attributes after `POINT_DATA n` / `CELL_DATA n` (n must be the point / cell count):
@@ -33,7 +33,7 @@
 //! `SCALARS … float 1` per scalar field, `VECTORS … float` per 3-component field and one
 //! `FIELD` with the others. Text numbers are the shortest that read back exactly.
 //!
-//! [`write_grid`] writes a [`Grid`](crate::Grid) as version 4.2 `STRUCTURED_POINTS`
+//! [`write_grid`] writes a [`Grid`] as version 4.2 `STRUCTURED_POINTS`
 //! (`DIMENSIONS`, `ORIGIN`, `SPACING`), `RECTILINEAR_GRID` (`X_`/`Y_`/`Z_COORDINATES` as
 //! double) or `STRUCTURED_GRID` (`POINTS` as double), with the same encodings and fields;
 //! hidden points (PLOT3D IBLANK) become VTK's blanking, an `unsigned_char` point scalar
