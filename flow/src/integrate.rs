@@ -284,15 +284,60 @@ impl Default for TraceOptions {
     }
 }
 
-/// One piece of a trace: the chord from `a` to `b`, over the arc-length interval
-/// `[s0, s1]` (measured from the seed) and ending at parameter `tau`.
+/// One step of a trace: the cubic Hermite curve from `a` to `b` with end tangents `ma`,
+/// `mb` (f at the ends times the parameter step; equal to `b − a` for a straight step),
+/// used over t ∈ [0, t1] (t1 < 1 where the step was cut at the length budget), which
+/// covers the arc-length interval `[s0, s1]` (measured from the seed) linearly and ends at
+/// parameter `tau`.
+///
+/// The curve interpolates the Runge–Kutta points and their tangents to fourth order, so
+/// where it crosses a plane is known to the integrator's accuracy; the chord would be off by
+/// h²κ/8, and where a streamline runs nearly along a plane that moves the crossing by
+/// ~√(h²κ/8 · 1/κ).
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub(crate) struct Piece {
     pub a: DVec3,
     pub b: DVec3,
+    pub ma: DVec3,
+    pub mb: DVec3,
+    pub straight: bool,
+    pub t1: f64,
     pub s0: f64,
     pub s1: f64,
     pub tau: f64,
+}
+
+impl Piece {
+    /// The point at t ∈ [0, 1].
+    #[inline]
+    pub fn at(&self, t: f64) -> DVec3 {
+        if self.straight {
+            return self.a + (self.b - self.a) * t;
+        }
+        let [c0, c1, c2, c3] = self.power();
+        c0 + (c1 + (c2 + c3 * t) * t) * t
+    }
+
+    /// The curve in the power basis: c0 + c1·t + c2·t² + c3·t³.
+    #[inline]
+    pub fn power(&self) -> [DVec3; 4] {
+        let (a, b, ma, mb) = (self.a, self.b, self.ma, self.mb);
+        [
+            a,
+            ma,
+            (b - a) * 3.0 - ma * 2.0 - mb,
+            (a - b) * 2.0 + ma + mb,
+        ]
+    }
+
+    /// The end point.
+    pub fn end(&self) -> DVec3 {
+        if self.t1 == 1.0 {
+            self.b
+        } else {
+            self.at(self.t1)
+        }
+    }
 }
 
 /// The field evaluation of a trace.
@@ -426,41 +471,48 @@ impl<S: VectorSource> Walker<'_, S> {
         (stop, st.steps)
     }
 
-    /// Hands the chord `a → b` (parameter step `dtau`) to the sink, cut at the length budget;
-    /// true when the budget is reached.
+    /// Hands the step `a → b` (parameter step `dtau`, end tangents `m`, `None` for a
+    /// straight step) to the sink, cut at the length budget; true when the budget is
+    /// reached.
     #[inline]
-    fn advance(&self, st: &mut State, b: DVec3, dtau: f64, sink: &mut impl FnMut(&Piece)) -> bool {
+    fn advance(
+        &self,
+        st: &mut State,
+        b: DVec3,
+        dtau: f64,
+        m: Option<[DVec3; 2]>,
+        sink: &mut impl FnMut(&Piece),
+    ) -> bool {
         let a = st.p;
         let c = match self.opts.parameter {
             Parameter::ArcLength => dtau,
             Parameter::Time => (b - a).length(),
         };
-        let room = self.opts.max_length - st.arc;
-        if c >= room {
-            let f = if c > 0.0 { room / c } else { 0.0 };
-            sink(&Piece {
-                a,
-                b: a + (b - a) * f,
-                s0: st.arc,
-                s1: self.opts.max_length,
-                tau: st.tau + dtau * f,
-            });
-            st.arc = self.opts.max_length;
-            st.tau += dtau * f;
-            st.p = a + (b - a) * f;
-            return true;
-        }
-        sink(&Piece {
+        let [ma, mb] = m.unwrap_or([b - a; 2]);
+        let mut piece = Piece {
             a,
             b,
+            ma,
+            mb,
+            straight: m.is_none(),
+            t1: 1.0,
             s0: st.arc,
             s1: st.arc + c,
             tau: st.tau + dtau,
-        });
-        st.arc += c;
-        st.tau += dtau;
-        st.p = b;
-        false
+        };
+        let room = self.opts.max_length - st.arc;
+        let cut = c >= room;
+        if cut {
+            let f = if c > 0.0 { room / c } else { 0.0 };
+            piece.t1 = f;
+            piece.s1 = self.opts.max_length;
+            piece.tau = st.tau + dtau * f;
+        }
+        sink(&piece);
+        st.arc = piece.s1;
+        st.tau = piece.tau;
+        st.p = piece.end();
+        cut
     }
 
     fn euler(
@@ -478,7 +530,7 @@ impl<S: VectorSource> Walker<'_, S> {
                 return Stop::ZeroVector;
             };
             st.steps += 1;
-            if self.advance(st, e.point, e.t, sink) {
+            if self.advance(st, e.point, e.t, None, sink) {
                 return Stop::Length;
             }
             if e.leaves {
@@ -538,7 +590,7 @@ impl<S: VectorSource> Walker<'_, S> {
                         h = h0;
                     }
                     st.steps += 1;
-                    if self.advance(st, q, hh, sink) {
+                    if self.advance(st, q, hh, Some([k1 * hh, k_end * hh]), sink) {
                         return Stop::Length;
                     }
                     k1 = k_end;
@@ -552,7 +604,7 @@ impl<S: VectorSource> Walker<'_, S> {
                     let t = self.source.boundary_distance(st.p, k1, 4.0 * hh, cur);
                     if t > 0.0 {
                         st.steps += 1;
-                        if self.advance(st, st.p + k1 * t, t, sink) {
+                        if self.advance(st, st.p + k1 * t, t, None, sink) {
                             return Stop::Length;
                         }
                     }

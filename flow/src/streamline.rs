@@ -60,7 +60,7 @@ pub fn trace<S: VectorSource>(
         let mut pts = Vec::new();
         let mut taus = Vec::new();
         let (stop, steps) = w.run(start, cur, &mut |pc: &Piece| {
-            pts.push(pc.b);
+            pts.push(pc.end());
             taus.push(pc.tau * sign);
         });
         (pts, taus, stop, steps)

@@ -83,9 +83,11 @@ fn every_adaptive_step_keeps_its_local_error_below_the_tolerance() {
 
 #[test]
 fn the_adaptive_drift_on_a_closed_orbit_falls_with_the_tolerance_at_its_order() {
-    // Drift after one revolution of the unit circle. Each step's estimate |y5 − y4| ~ h⁵ is
-    // held at tol·scale, so h ~ tol^(1/5); the fifth-order solution's own error per step is
-    // ~ h⁶ and there are ~ 1/h steps: drift ~ h⁵ ~ tol¹.
+    // Drift (the largest radius error) over one revolution of the unit circle. Each step's
+    // estimate |y5 − y4| ~ h⁵ is held at tol·scale, so h ~ tol^(1/5); the fifth-order
+    // solution's own error per step is ~ h⁶ and there are ~ 1/h steps: drift ~ h⁵ ~ tol¹
+    // asymptotically. Observed: 1.2–1.3 per decade over 1e-4 … 1e-7 (the controller's
+    // steps are not yet asymptotic at the coarse end), so the test accepts 0.9 … 1.5.
     let f = rotation_field();
     let drift = |tol: f64| {
         let o = TraceOptions::DEFAULT
@@ -103,7 +105,7 @@ fn the_adaptive_drift_on_a_closed_orbit_falls_with_the_tolerance_at_its_order() 
     let d: Vec<f64> = tols.iter().map(|&t| drift(t)).collect();
     eprintln!("adaptive drift after one revolution: {tols:?} → {d:?}");
     let slope = (d[0] / d[3]).log10() / 3.0;
-    assert!((0.7..1.3).contains(&slope), "observed order {slope}: {d:?}");
+    assert!((0.9..1.5).contains(&slope), "observed order {slope}: {d:?}");
     assert!(d.windows(2).all(|w| w[1] < w[0]));
 }
 

@@ -2,4 +2,5 @@
 
 mod common;
 mod integrators;
+mod lic_closed_forms;
 mod sources;

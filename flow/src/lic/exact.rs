@@ -1,8 +1,9 @@
 //! `exact`: one streamline per output point, integrated exactly against the texture.
 //!
-//! Each step of the trace is a chord with an arc-length interval (the integrator's
-//! parameter, so arc length is that of the solution, not of the polygon). The chord is
-//! split where it crosses the planes midway between output grid points, and each piece
+//! Each step of the trace is a cubic Hermite curve (a straight chord for Euler steps) with
+//! an arc-length interval (the integrator's parameter, so arc length is that of the
+//! solution, not of a polygon). It is split where it crosses the planes midway between
+//! output grid points, and each piece
 //! contributes T(box)·∫k over its arc-length interval, the integral in closed form
 //! ([`super::kernel`]). The backward half runs over s ∈ [−L, 0].
 
@@ -39,8 +40,12 @@ impl<S: VectorSource> Conv<'_, S> {
             let mut c = cur.clone();
             let (_, n) = w.run(x, &mut c, &mut |p: &Piece| {
                 let ds = p.s1 - p.s0;
-                self.out.split(p.a, p.b, |t0, t1, b| {
-                    let (sa, sb) = (p.s0 + t0 * ds, p.s0 + t1 * ds);
+                if ds <= 0.0 || p.t1 <= 0.0 {
+                    return;
+                }
+                let per_t = ds / p.t1;
+                self.out.split_piece(p, |t0, t1, b| {
+                    let (sa, sb) = (p.s0 + t0 * per_t, p.s0 + t1 * per_t);
                     let k = if sign > 0.0 {
                         self.kernel.integral(sa, sb)
                     } else {

@@ -134,15 +134,16 @@ impl<'a, S: VectorSource> Fast<'a, S> {
             let mut next = 1usize;
             let (stop, n) = w.run(x, &mut cur.clone(), &mut |p: &Piece| {
                 let ds = p.s1 - p.s0;
-                if ds <= 0.0 {
+                if ds <= 0.0 || p.t1 <= 0.0 {
                     return;
                 }
+                let per_s = p.t1 / ds;
                 loop {
                     let s = next as f64 * h;
                     if s > p.s1 {
                         break;
                     }
-                    pts.push(p.a + (p.b - p.a) * ((s - p.s0) / ds));
+                    pts.push(p.at((s - p.s0) * per_s));
                     next += 1;
                 }
             });

@@ -2,6 +2,11 @@
 
 use glam::DVec3;
 
+use crate::integrate::Piece;
+
+/// Crossings kept on the stack per span of a curved step; a span with more is halved.
+const MAX_CUTS: usize = 24;
+
 /// A uniform grid of `dims` points from `lo` to `hi`, corners included.
 #[derive(Copy, Clone, Debug)]
 pub(crate) struct OutGrid {
@@ -118,4 +123,145 @@ impl OutGrid {
             next[ax] = (self.lo[ax] + plane[ax] * self.h[ax] - a[ax]) / d[ax];
         }
     }
+
+    /// Splits the step `p` over t ∈ [0, t1] where it crosses the box boundaries, calling
+    /// `f(t0, t1, box)` for each piece in order: the chord's crossings for a straight
+    /// step, the cubic's (each root found by safeguarded Newton on an interval where the
+    /// coordinate is monotone) for a curved one.
+    pub fn split_piece(&self, p: &Piece, mut f: impl FnMut(f64, f64, usize)) {
+        if p.t1 <= 0.0 {
+            return;
+        }
+        if p.straight {
+            let t1 = p.t1;
+            self.split(p.a, p.end(), |a, b, bx| f(a * t1, b * t1, bx));
+        } else {
+            let c = p.power();
+            self.split_span(p, &c, 0.0, p.t1, &mut f);
+        }
+    }
+
+    fn split_span(
+        &self,
+        p: &Piece,
+        c: &[DVec3; 4],
+        ta: f64,
+        tb: f64,
+        f: &mut impl FnMut(f64, f64, usize),
+    ) {
+        let mut cuts = [0f64; MAX_CUTS];
+        let mut n = 0;
+        for ax in 0..3 {
+            let (c0, c1, c2, c3) = (c[0][ax], c[1][ax], c[2][ax], c[3][ax]);
+            let x = |t: f64| c0 + (c1 + (c2 + c3 * t) * t) * t;
+            let dx = |t: f64| c1 + (2.0 * c2 + 3.0 * c3 * t) * t;
+            // The interval split where the coordinate turns (roots of x').
+            let mut knots = [ta, tb, tb, tb];
+            let mut nk = 1;
+            for r in quadratic_roots(3.0 * c3, 2.0 * c2, c1) {
+                if r > ta && r < tb {
+                    knots[nk] = r;
+                    nk += 1;
+                }
+            }
+            knots[..nk].sort_by(f64::total_cmp);
+            knots[nk] = tb;
+            for w in knots[..=nk].windows(2) {
+                let (u0, u1) = (w[0], w[1]);
+                let (x0, x1) = (x(u0), x(u1));
+                let (lo, hi) = (x0.min(x1), x0.max(x1));
+                // Planes lo_a + (k + ½)h strictly inside (lo, hi).
+                let g0 = ((lo - self.lo[ax]) * self.inv[ax] - 0.5).floor() + 1.0;
+                let g1 = ((hi - self.lo[ax]) * self.inv[ax] - 0.5).ceil() - 1.0;
+                let mut k = g0.max(-1.0);
+                while k <= g1.min(self.dims[ax] as f64) {
+                    let plane = self.lo[ax] + (k + 0.5) * self.h[ax];
+                    if plane > lo && plane < hi {
+                        if n == MAX_CUTS {
+                            let mid = 0.5 * (ta + tb);
+                            self.split_span(p, c, ta, mid, f);
+                            self.split_span(p, c, mid, tb, f);
+                            return;
+                        }
+                        cuts[n] = monotone_root(&x, &dx, plane, u0, u1);
+                        n += 1;
+                    }
+                    k += 1.0;
+                }
+            }
+        }
+        let cuts = &mut cuts[..n];
+        cuts.sort_by(f64::total_cmp);
+        let mut prev = ta;
+        for &t in cuts.iter().chain(std::iter::once(&tb)) {
+            if t > prev {
+                let m = p.at(0.5 * (prev + t));
+                f(prev, t, self.box_of(m));
+                prev = t;
+            }
+        }
+    }
+}
+
+/// The real roots of a·t² + b·t + c (none, one or two; a linear or constant polynomial
+/// when a = 0).
+fn quadratic_roots(a: f64, b: f64, c: f64) -> impl Iterator<Item = f64> {
+    let mut r = [f64::NAN; 2];
+    if a == 0.0 {
+        if b != 0.0 {
+            r[0] = -c / b;
+        }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            // The stable form: q = −(b + sign(b)√disc)/2, roots q/a and c/q.
+            let q = -0.5 * (b + disc.sqrt().copysign(b));
+            r[0] = q / a;
+            if q != 0.0 {
+                r[1] = c / q;
+            }
+        }
+    }
+    r.into_iter().filter(|t| t.is_finite())
+}
+
+/// The t in [u0, u1] where the monotone x(t) equals `target` (x(u0), x(u1) on either side):
+/// Newton steps kept inside the bracket, bisection when one would leave it.
+fn monotone_root(
+    x: &impl Fn(f64) -> f64,
+    dx: &impl Fn(f64) -> f64,
+    target: f64,
+    u0: f64,
+    u1: f64,
+) -> f64 {
+    let g0 = x(u0) - target;
+    let g1 = x(u1) - target;
+    let (mut lo, mut hi) = (u0, u1);
+    let rising = g1 > g0;
+    let mut t = if g1 != g0 {
+        u0 + (u1 - u0) * (g0 / (g0 - g1))
+    } else {
+        0.5 * (u0 + u1)
+    };
+    for _ in 0..64 {
+        let g = x(t) - target;
+        if g == 0.0 {
+            return t;
+        }
+        if (g < 0.0) == rising {
+            lo = t;
+        } else {
+            hi = t;
+        }
+        let d = dx(t);
+        let mut next = t - g / d;
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - t).abs() <= 4.0 * f64::EPSILON * t.abs().max(1e-300) || hi - lo <= f64::EPSILON {
+            return next;
+        }
+        t = next;
+    }
+    t
 }
