@@ -1,1 +1,6 @@
 //! The integration tests of tetvis-flow, one module per topic.
+
+mod common;
+mod integrators;
+mod lic_closed_forms;
+mod sources;
