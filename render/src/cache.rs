@@ -1,30 +1,48 @@
 //! [`FrameCache`]: what frames keep from one to the next of the same scene data — the mesh
 //! drawn (a spatially ordered copy, or a grid's tetrahedra) and the sorter's per-mesh
 //! preparation.
+//!
+//! A grid is tetrahedralized only for methods that draw tetrahedra: when the method draws
+//! grids itself ([`Needs::grids`](crate::method::Needs)) and the grid is uniform or
+//! rectilinear ([`draws_natively`]), the grid is drawn as it is and the cache holds nothing
+//! for it (no tetrahedra are ever made, so the frame's memory is the grid's and the
+//! image's).
 
 use std::marker::PhantomData;
 use std::sync::Arc;
 
-use tetvis_mesh::TetMesh;
+use tetvis_mesh::{Grid, TetMesh};
 use tetvis_sort::Sorter;
 
 use crate::frame::{Numbering, SceneData};
+use crate::method::{draws_natively, DrawnData};
 use crate::ordered::CellSort;
 use crate::RenderError;
 
-/// The mesh a frame draws: the scene's own, or the cache's prepared copy (spatially
-/// ordered, or made from a grid).
+/// What a frame draws: the scene's own mesh, the cache's prepared copy (spatially
+/// ordered, or made from a grid), or the scene's grid as it is.
 pub(crate) enum Drawn<'m> {
     Given(&'m TetMesh),
     Prepared(Arc<TetMesh>),
+    Grid(&'m Grid),
 }
 
 impl Drawn<'_> {
-    /// The mesh.
-    pub(crate) fn mesh(&self) -> &TetMesh {
+    /// The tetrahedra drawn (`None` for a grid drawn as it is).
+    pub(crate) fn mesh(&self) -> Option<&TetMesh> {
         match self {
-            Drawn::Given(m) => m,
-            Drawn::Prepared(m) => m,
+            Drawn::Given(m) => Some(m),
+            Drawn::Prepared(m) => Some(m),
+            Drawn::Grid(_) => None,
+        }
+    }
+
+    /// The data as the technique sees it.
+    pub(crate) fn data(&self) -> DrawnData<'_> {
+        match self {
+            Drawn::Given(m) => DrawnData::Tets(m),
+            Drawn::Prepared(m) => DrawnData::Tets(m),
+            Drawn::Grid(g) => DrawnData::Grid(g),
         }
     }
 }
@@ -63,12 +81,21 @@ impl<'m> FrameCache<'m> {
         Self::default()
     }
 
-    /// The mesh to draw for `data` numbered as `numbering`, made once per cache.
+    /// What to draw for `data` numbered as `numbering`, made once per cache. `grids`: the
+    /// method draws uniform and rectilinear grids itself, so such a grid is handed over as
+    /// it is (and never tetrahedralized).
     pub(crate) fn prepare(
         &mut self,
         data: SceneData<'m>,
         numbering: Numbering,
+        grids: bool,
     ) -> Result<Drawn<'m>, RenderError> {
+        if let SceneData::Grid(g) = data {
+            if grids && draws_natively(g) {
+                // Nothing to keep: a method that draws tetrahedra later makes them then.
+                return Ok(Drawn::Grid(g));
+            }
+        }
         let source = match data {
             SceneData::Tets(m) => Source {
                 addr: std::ptr::from_ref(m).addr(),

@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use tetvis_mesh::{Grid, TetMesh};
+use tetvis_mesh::{Grid, GridGeometry, TetMesh};
 
 use crate::cache::{Drawn, FrameCache};
 use crate::camera::Camera;
@@ -44,8 +44,10 @@ impl<'m> Scene<'m> {
         }
     }
 
-    /// A structured grid: the frame cache makes its tetrahedra ([`Grid::to_tet_mesh`])
-    /// once, for the methods that draw tetrahedra.
+    /// A structured grid. The ray caster draws a solid uniform or rectilinear grid as it is
+    /// (its cells walked, each hexahedron integrated exactly with the interpolant of its
+    /// tetrahedra); for the other methods and grids, the frame cache makes its tetrahedra
+    /// ([`Grid::to_tet_mesh`]) once.
     #[must_use]
     pub fn grid(grid: &'m Grid, mapping: Mapping) -> Self {
         Self {
@@ -116,7 +118,7 @@ pub struct RenderStats {
     pub method: &'static str,
     /// Its settings, in words (`sampling=faces integration=exact`).
     pub settings: String,
-    /// Cells in the mesh.
+    /// Cells drawn: tetrahedra, or the hexahedra of a grid drawn as it is.
     pub cells: usize,
     /// Pixels in the image.
     pub pixels: u64,
@@ -125,7 +127,8 @@ pub struct RenderStats {
     pub seconds: f64,
     /// Seconds spent building the face adjacency (0 when the mesh had it already).
     pub adjacency_seconds: f64,
-    /// Bytes of the mesh in memory (points, cells, fields, adjacency).
+    /// Bytes of the drawn data in memory: a mesh's points, cells, fields and adjacency, or a
+    /// grid's coordinates and fields.
     pub mesh_bytes: usize,
     /// Bytes the frame allocated beyond the mesh (tables, image), an estimate.
     pub frame_bytes: usize,
@@ -173,11 +176,10 @@ pub fn render_with<'m>(
     let start = Instant::now();
     let method = technique(&options.method);
     let needs = method.needs();
-    let drawn = cache.prepare(scene.data, scene.numbering)?;
-    let mesh = drawn.mesh();
+    let drawn = cache.prepare(scene.data, scene.numbering, needs.grids)?;
     let mut image = Image::new(camera.width(), camera.height())?;
     let t_adj = Instant::now();
-    if needs.adjacency {
+    if let (true, Some(mesh)) = (needs.adjacency, drawn.mesh()) {
         let _ = mesh.adjacency();
     }
     let adjacency_seconds = t_adj.elapsed().as_secs_f64();
@@ -186,7 +188,7 @@ pub fn render_with<'m>(
         None => None,
     };
     let inputs = FrameInputs {
-        mesh,
+        data: drawn.data(),
         mapping: &scene.mapping,
         camera,
         min_transmittance: options.min_transmittance,
@@ -210,15 +212,21 @@ pub fn render_with<'m>(
         stats
     });
     let pixels = u64::from(camera.width()) * u64::from(camera.height());
+    // A grid drawn as it is: its hexahedra, and its coordinates and fields.
+    let (cells, mesh_bytes) = match (&drawn, drawn.mesh()) {
+        (_, Some(mesh)) => (mesh.num_cells(), mesh.heap_bytes()),
+        (Drawn::Grid(g), None) => (g.num_cells(), grid_bytes(g)),
+        _ => (0, 0),
+    };
     let stats = RenderStats {
         method: method.name(),
         settings: method.settings(),
-        cells: mesh.num_cells(),
+        cells,
         pixels,
         seconds: start.elapsed().as_secs_f64(),
         adjacency_seconds,
-        mesh_bytes: mesh.heap_bytes(),
-        frame_bytes: pixels as usize * 16 + drew.bytes + mesh.num_cells() / 8,
+        mesh_bytes,
+        frame_bytes: pixels as usize * 16 + drew.bytes + cells / 8,
         min_transmittance: options.min_transmittance,
         rays: drew.rays,
         sort,
@@ -227,12 +235,25 @@ pub fn render_with<'m>(
     Ok((image, stats))
 }
 
+/// The bytes a grid holds: its coordinates (rectilinear and curvilinear), fields and mask.
+fn grid_bytes(g: &Grid) -> usize {
+    let coords = match g.geometry() {
+        GridGeometry::Uniform { .. } => 0,
+        GridGeometry::Rectilinear { x, y, z } => 8 * (x.capacity() + y.capacity() + z.capacity()),
+        GridGeometry::Curvilinear { points } => 24 * points.capacity(),
+    };
+    coords
+        + g.point_data.heap_bytes()
+        + g.cell_data.heap_bytes()
+        + g.visible.as_ref().map_or(0, Vec::capacity)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::scan::ScanSettings;
     use crate::Projection;
-    use tetvis_mesh::{Field, GridGeometry};
+    use tetvis_mesh::Field;
 
     /// A 5×4×3-point uniform grid with a linear point field `rho`.
     fn grid() -> Grid {
@@ -273,8 +294,10 @@ mod tests {
         ]
     }
 
-    /// A grid scene draws the tetrahedra the cache makes from it: the same bits as the
-    /// caller converting the grid by hand.
+    /// A grid scene draws the tetrahedra the cache makes from it with the methods that draw
+    /// tetrahedra (the same bits as the caller converting the grid by hand), and the ray
+    /// caster draws it as it is with the same interpolant (the same image to round-off, and
+    /// no tetrahedra in memory).
     #[test]
     fn a_grid_renders_as_its_tetrahedra_converted_by_hand() {
         let g = grid();
@@ -291,8 +314,15 @@ mod tests {
             let (a, sa) = render(&native, &cam, &options).expect("grid");
             let (b, sb) = render(&by_hand, &cam, &options).expect("tets");
             assert!(a.pixels().iter().any(|p| p[3] > 0.0));
-            assert!(a.pixels() == b.pixels(), "{}", sa.method);
-            assert_eq!(sa.cells, sb.cells);
+            if sa.method == "raycast" {
+                let worst = crate::image::compare(&a, &b).expect("same size").max_abs;
+                assert!(worst <= 1e-6, "{worst}");
+                assert_eq!(sa.cells, g.num_cells());
+                assert!(sa.mesh_bytes < sb.mesh_bytes);
+            } else {
+                assert!(a.pixels() == b.pixels(), "{}", sa.method);
+                assert_eq!(sa.cells, sb.cells);
+            }
         }
     }
 

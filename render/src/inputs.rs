@@ -28,16 +28,18 @@
 
 use tetvis_mesh::field::interpolate;
 use tetvis_mesh::locate::locate;
-use tetvis_mesh::{Association, CellId, Field, TetMesh};
+use tetvis_mesh::{Association, CellId, Field, FieldSet, TetMesh};
 
 use crate::mapping::missing_field;
 use crate::RenderError;
 
-/// Looks a field up by name: point fields first, then cell fields, then the `point:` and
-/// `cell:` prefixes (the one rule for every field a scene names: the mapping's, the
-/// contours', the methods' inputs).
-pub(crate) fn find_field<'m>(mesh: &'m TetMesh, name: &str) -> Option<(&'m Field, Association)> {
-    let (pd, cd) = (mesh.point_data(), mesh.cell_data());
+/// Looks a field up by name among a point and a cell field set (a mesh's or a grid's):
+/// point fields first, then cell fields, then the `point:` and `cell:` prefixes (the one
+/// rule for every field a scene names: the mapping's, the contours', the methods' inputs).
+pub(crate) fn find_field<'m>(
+    (pd, cd): (&'m FieldSet, &'m FieldSet),
+    name: &str,
+) -> Option<(&'m Field, Association)> {
     pd.get(name)
         .map(|f| (f, Association::Point))
         .or_else(|| cd.get(name).map(|f| (f, Association::Cell)))
@@ -60,7 +62,8 @@ fn resolve<'m>(
     components: usize,
     expected: &'static str,
 ) -> Result<(&'m Field, Association), RenderError> {
-    let (field, association) = find_field(mesh, name).ok_or_else(|| missing_field(mesh, name))?;
+    let sets = (mesh.point_data(), mesh.cell_data());
+    let (field, association) = find_field(sets, name).ok_or_else(|| missing_field(sets, name))?;
     if field.components() != components {
         return Err(RenderError::WrongArity {
             name: field.name().to_string(),

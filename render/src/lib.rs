@@ -61,6 +61,6 @@ pub use image::Image;
 pub use method::RenderMethod;
 pub use ordered::{draw_in_order, CellPainter, CellSort, Px, Screen, SortStats, Tile};
 pub use project::{PtExp, PtSettings};
-pub use raycast::{RayCastSettings, RayStats, Sampling};
+pub use raycast::{Interp, RayCastSettings, RayStats, Sampling};
 pub use scan::contour::{cool_to_warm, ContourColor, ContourSet, COOL_TO_WARM};
 pub use scan::{ScanSettings, MAX_SETS as MAX_CONTOUR_SETS};

@@ -3,12 +3,20 @@
 //!
 //! Each technique lives wholly in its own module (`raycast`, `project`, `scan`) with a
 //! settings struct that implements the crate-internal [`Technique`] trait: what it needs
-//! ([`Needs`]: the face adjacency, and how it draws — by rays, in visibility order into the
-//! tile sink, or order-free ([`Drawing`])), its name and settings string, and
-//! `draw`, which resolves its own inputs from the mesh (its mapping, its fields), draws the
-//! whole image and returns its [`MethodStats`]. The frame ([`crate::render_with`]) prepares
-//! what the method asks for, times the phases, and calls `draw` once per frame: the per-cell
-//! and per-pixel loops inside stay monomorphised.
+//! ([`Needs`]: the face adjacency, how it draws — by rays, in visibility order into the
+//! tile sink, or order-free ([`Drawing`]) — and whether it draws uniform and rectilinear
+//! grids as they are), its name and settings string, and `draw`, which resolves its own
+//! inputs from the drawn data (its mapping, its fields), draws the whole image and returns
+//! its [`MethodStats`]. The frame ([`crate::render_with`]) prepares what the method asks
+//! for, times the phases, and calls `draw` once per frame: the per-cell and per-pixel loops
+//! inside stay monomorphised.
+//!
+//! **What is drawn** ([`DrawnData`]): tetrahedra (the scene's mesh, its spatially ordered copy,
+//! or a grid's [`Grid::to_tet_mesh`]), or a grid itself. A grid is handed over as it is
+//! only when the method says so ([`Needs::grids`]) and the grid is one the native walks
+//! draw ([`draws_natively`]: a solid uniform or rectilinear grid with strictly monotone
+//! axes and no IBLANK mask); every other grid is tetrahedralized by the frame cache, once.
+//! Methods that only draw tetrahedra take their mesh through [`FrameInputs::mesh`].
 //!
 //! **Adding a method** touches its own module and one line of [`technique`], the
 //! registration, plus its variant of [`RenderMethod`].
@@ -19,10 +27,10 @@ use crate::mapping::Mapping;
 use crate::optics::Integration;
 use crate::ordered::{CellSort, FrameOrder};
 use crate::project::PtSettings;
-use crate::raycast::{RayCastSettings, RayStats, Sampling};
+use crate::raycast::{Interp, RayCastSettings, RayStats, Sampling};
 use crate::scan::ScanSettings;
 use crate::RenderError;
-use tetvis_mesh::TetMesh;
+use tetvis_mesh::{Grid, GridGeometry, TetMesh};
 
 /// The rendering technique and its settings (one variant per technique, each carrying its
 /// module's settings).
@@ -46,6 +54,7 @@ impl RenderMethod {
     pub const RAYCAST_EXACT: RenderMethod = RenderMethod::RayCast(RayCastSettings {
         sampling: Sampling::Faces,
         integration: Integration::Exact,
+        interp: Interp::Linear,
     });
 
     /// A short name for reports (`raycast`, `pt`, `scan`).
@@ -78,6 +87,42 @@ pub(crate) struct Needs {
     pub adjacency: bool,
     /// How the technique draws, and so whether the frame sorts the cells first.
     pub drawing: Drawing,
+    /// The technique draws uniform and rectilinear grids as they are ([`DrawnData::Grid`]):
+    /// the frame cache then does not tetrahedralize a grid that [`draws_natively`] accepts.
+    pub grids: bool,
+}
+
+/// Whether the native grid walks draw `grid` as it is: a solid grid (more than one point
+/// on every axis), without an IBLANK mask, uniform with finite non-zero spacings or
+/// rectilinear with finite, strictly monotone coordinates on every axis. Curvilinear,
+/// blanked, flat or folded grids are drawn through their tetrahedra.
+#[must_use]
+pub(crate) fn draws_natively(grid: &Grid) -> bool {
+    if !grid.is_solid() || grid.visible.is_some() {
+        return false;
+    }
+    let monotone = |c: &[f64]| {
+        c.iter().all(|v| v.is_finite())
+            && (c.windows(2).all(|w| w[0] < w[1]) || c.windows(2).all(|w| w[0] > w[1]))
+    };
+    match grid.geometry() {
+        GridGeometry::Uniform { origin, spacing } => {
+            origin.iter().all(|v| v.is_finite())
+                && spacing.iter().all(|h| h.is_finite() && *h != 0.0)
+        }
+        GridGeometry::Rectilinear { x, y, z } => monotone(x) && monotone(y) && monotone(z),
+        GridGeometry::Curvilinear { .. } => false,
+    }
+}
+
+/// The data a technique draws: tetrahedra, or a grid as it is (only for techniques whose
+/// [`Needs::grids`] is set, and grids that [`draws_natively`] accepts).
+#[derive(Copy, Clone, Debug)]
+pub(crate) enum DrawnData<'a> {
+    /// Linear tetrahedra.
+    Tets(&'a TetMesh),
+    /// A solid uniform or rectilinear grid, not tetrahedralized.
+    Grid(&'a Grid),
 }
 
 impl Needs {
@@ -107,13 +152,13 @@ pub(crate) enum Drawing {
     OrderFree,
 }
 
-/// What the frame hands a technique: the mesh to draw (spatially ordered, or made from a
-/// grid, by the frame cache), the scene's mapping, the camera, the order when the technique
-/// asked for one.
+/// What the frame hands a technique: the data to draw (a mesh spatially ordered or made
+/// from a grid by the frame cache, or a grid as it is), the scene's mapping, the camera,
+/// the order when the technique asked for one.
 pub(crate) struct FrameInputs<'a> {
-    /// The mesh to draw, with its fields.
-    pub mesh: &'a TetMesh,
-    /// Fields to optics (the emission–absorption methods resolve it on the drawn mesh).
+    /// The data to draw, with its fields.
+    pub data: DrawnData<'a>,
+    /// Fields to optics (the emission–absorption methods resolve it on the drawn data).
     pub mapping: &'a Mapping,
     /// The view.
     pub camera: &'a Camera,
@@ -122,6 +167,22 @@ pub(crate) struct FrameInputs<'a> {
     /// The cells back to front (and the split mesh, when the sort split cells), when
     /// [`Needs::order`] asked for it.
     pub order: Option<&'a FrameOrder>,
+}
+
+impl<'a> FrameInputs<'a> {
+    /// The tetrahedra to draw, for the techniques that draw only tetrahedra.
+    ///
+    /// # Errors
+    /// [`RenderError::Internal`] when the frame handed over a grid (it does so only to
+    /// techniques that set [`Needs::grids`]).
+    pub fn mesh(&self) -> Result<&'a TetMesh, RenderError> {
+        match self.data {
+            DrawnData::Tets(m) => Ok(m),
+            DrawnData::Grid(_) => Err(RenderError::Internal(
+                "a method that draws tetrahedra was handed a grid".into(),
+            )),
+        }
+    }
 }
 
 /// What a technique reports about its frame.

@@ -13,7 +13,8 @@ use tetvis_mesh::{Field, Grid, GridGeometry, TetMesh};
 use tetvis_render::mapping::Mapping;
 use tetvis_render::optics::Integration;
 use tetvis_render::{
-    render, Camera, Projection, RayCastSettings, RenderMethod, RenderOptions, Sampling, Scene,
+    render, Camera, Interp, Projection, RayCastSettings, RenderMethod, RenderOptions, Sampling,
+    Scene,
 };
 
 const GLOW: [f64; 3] = [0.8, 0.5, 0.2];
@@ -102,6 +103,7 @@ fn draw(
         method: RenderMethod::RayCast(RayCastSettings {
             sampling,
             integration: Integration::Exact,
+            interp: Interp::Linear,
         }),
         min_transmittance: min_t,
     };
@@ -437,9 +439,15 @@ fn even_sampling_converges_at_first_order_or_better() {
         }
         errs.push(sum / img.len() as f64);
     }
+    assert_first_order(&errs);
+}
+
+/// Errors of five halvings of the step fall at first order or better (mean observed order
+/// above 0.9, and by more than 8 over the four halvings).
+pub(crate) fn assert_first_order(errs: &[f64]) {
     let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
     let mean = orders.iter().sum::<f64>() / orders.len() as f64;
-    assert!(errs[4] < errs[0] / 8.0, "{errs:?}");
+    assert!(errs[errs.len() - 1] < errs[0] / 8.0, "{errs:?}");
     assert!(
         mean > 0.9,
         "observed order {mean} ({orders:?}, errors {errs:?})"
@@ -563,6 +571,7 @@ fn transfer_functions_with_a_colour_field_match_a_cellwise_front_to_back_oracle(
             method: RenderMethod::RayCast(RayCastSettings {
                 sampling: Sampling::Faces,
                 integration,
+                interp: Interp::Linear,
             }),
             min_transmittance: 0.0,
         };

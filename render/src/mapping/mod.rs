@@ -34,7 +34,7 @@ pub mod preset;
 
 use std::borrow::Cow;
 
-use tetvis_mesh::{Association, Field, FieldSet, TetMesh};
+use tetvis_mesh::{Association, Field, FieldSet, Grid, TetMesh};
 
 pub use colorspace::ColorSpace;
 pub use preset::{choose, parse_presets, read_presets, Preset};
@@ -161,6 +161,29 @@ impl Mapping {
     /// material, optical constants out of range, or transfer functions with negative
     /// values.
     pub fn resolve<'m>(&self, mesh: &'m TetMesh) -> Result<Resolved<'m>, RenderError> {
+        self.resolve_fields(mesh.point_data(), mesh.cell_data())
+    }
+
+    /// [`Mapping::resolve`] on a grid's point and cell fields (the values stay per grid
+    /// point and per hexahedron, in the grid's numbering).
+    ///
+    /// # Errors
+    /// As [`Mapping::resolve`].
+    pub fn resolve_grid<'m>(&self, grid: &'m Grid) -> Result<Resolved<'m>, RenderError> {
+        self.resolve_fields(&grid.point_data, &grid.cell_data)
+    }
+
+    /// [`Mapping::resolve`] on any pair of point and cell field sets (the one lookup rule,
+    /// [`find_field`], for meshes and grids alike).
+    ///
+    /// # Errors
+    /// As [`Mapping::resolve`].
+    pub fn resolve_fields<'m>(
+        &self,
+        point: &'m FieldSet,
+        cell: &'m FieldSet,
+    ) -> Result<Resolved<'m>, RenderError> {
+        let mesh = (point, cell);
         match &self.material {
             Material::Constant { glow, absorb } => {
                 if glow.iter().any(|g| !g.is_finite() || *g < 0.0) {
@@ -265,17 +288,17 @@ pub enum Scalar<'m> {
 }
 
 impl Resolved<'_> {
-    /// The segment integrator of this mapping with `integration`, for `mesh` (the mesh it
-    /// was resolved on; its bounds' diagonal sizes the integrator's tables).
+    /// The segment integrator of this mapping with `integration`, for data whose bounding
+    /// box has the diagonal `diagonal` (the data it was resolved on; the diagonal sizes the
+    /// integrator's tables).
     ///
     /// # Errors
     /// What [`SegmentIntegrator::new`] reports.
     pub(crate) fn integrator(
         &self,
         integration: Integration,
-        mesh: &TetMesh,
+        diagonal: f64,
     ) -> Result<SegmentIntegrator, RenderError> {
-        let diagonal = mesh.bounds().map_or(1.0, |b| b.diagonal());
         SegmentIntegrator::new(
             &self.material,
             integration,
@@ -322,14 +345,14 @@ impl Scalar<'_> {
     }
 }
 
-/// [`RenderError::MissingField`] for `name`, listing the fields `mesh` has.
-pub(crate) fn missing_field(mesh: &TetMesh, name: &str) -> RenderError {
+/// [`RenderError::MissingField`] for `name`, listing the point and cell fields there are.
+pub(crate) fn missing_field((point, cell): (&FieldSet, &FieldSet), name: &str) -> RenderError {
     RenderError::MissingField {
         name: name.to_string(),
         available: format!(
             "point fields: {}; cell fields: {}",
-            describe(mesh.point_data()),
-            describe(mesh.cell_data())
+            describe(point),
+            describe(cell)
         ),
     }
 }
@@ -384,7 +407,7 @@ fn values_of<'m>(f: &'m Field, kind: &str) -> Result<Cow<'m, [f32]>, RenderError
 
 /// Looks a field up ([`find_field`]: point fields first, then cell fields, then
 /// `point:`/`cell:` prefixes) and reads it as a scalar.
-fn lookup<'m>(mesh: &'m TetMesh, name: &str) -> Result<Scalar<'m>, RenderError> {
+fn lookup<'m>(mesh: (&'m FieldSet, &'m FieldSet), name: &str) -> Result<Scalar<'m>, RenderError> {
     match find_field(mesh, name) {
         Some((f, Association::Point)) => Ok(Scalar::Point(values_of(f, "point")?)),
         Some((f, Association::Cell)) => Ok(Scalar::Cell(values_of(f, "cell")?)),

@@ -391,7 +391,11 @@ pub(crate) fn sort<'m>(
     cache: &mut FrameCache<'m>,
 ) -> Result<FrameOrder, RenderError> {
     let t = Instant::now();
-    let mesh = drawn.mesh();
+    let Some(mesh) = drawn.mesh() else {
+        return Err(RenderError::Internal(
+            "a cell-projection sort was handed a grid, not tetrahedra".into(),
+        ));
+    };
     let unsupported = |e: tetvis_sort::SortError| RenderError::BadSort {
         sort: which,
         reason: e.to_string(),
@@ -402,6 +406,11 @@ pub(crate) fn sort<'m>(
         let sorter = match drawn {
             Drawn::Given(m) => Sorter::new(m, which.method()),
             Drawn::Prepared(m) => Sorter::new_shared(Arc::clone(m), which.method()),
+            Drawn::Grid(_) => {
+                return Err(RenderError::Internal(
+                    "a cell-projection sort was handed a grid".into(),
+                ))
+            }
         };
         cache.sorter = Some((which, sorter.map_err(unsupported)?));
     }
@@ -443,6 +452,7 @@ pub(crate) fn needs(sort: CellSort) -> Needs {
     Needs {
         adjacency: sort == CellSort::Mpvo,
         drawing: Drawing::InOrder(sort),
+        grids: false,
     }
 }
 
@@ -482,14 +492,15 @@ pub(crate) fn draw_cells(
     let t = Instant::now();
     // The mapping on the input mesh first (its errors name the fields the user gave);
     // a split mesh has fields of its own.
-    let resolved = inputs.mapping.resolve(inputs.mesh)?;
-    let mesh = order.split.as_ref().unwrap_or(inputs.mesh);
+    let own = inputs.mesh()?;
+    let resolved = inputs.mapping.resolve(own)?;
+    let mesh = order.split.as_ref().unwrap_or(own);
     let resolved_split: Option<Resolved<'_>> = match &order.split {
         Some(m) => Some(inputs.mapping.resolve(m)?),
         None => None,
     };
     let resolved = resolved_split.as_ref().unwrap_or(&resolved);
-    let integ = resolved.integrator(integration, mesh)?;
+    let integ = resolved.integrator(integration, mesh.bounds().map_or(1.0, |b| b.diagonal()))?;
     let screen = Screen::new(mesh, inputs.camera)?;
     let cells = CellScene {
         mesh,

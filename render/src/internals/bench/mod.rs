@@ -44,7 +44,7 @@ use crate::optics::Integration;
 use crate::ordered::CellSort;
 use crate::project::PtExp;
 use crate::project::PtSettings;
-use crate::raycast::RayCastSettings;
+use crate::raycast::{Interp, RayCastSettings};
 use crate::raycast::{RayStats, Sampling};
 use crate::scan::ScanSettings;
 use crate::tf::{Material, Pwl};
@@ -324,6 +324,7 @@ impl Setting {
             method: RenderMethod::RayCast(RayCastSettings {
                 sampling: Sampling::Faces,
                 integration,
+                interp: Interp::Linear,
             }),
             min_transmittance,
         };
@@ -336,6 +337,7 @@ impl Setting {
                         step: diagonal / f64::from(n.max(1)),
                     },
                     integration: Integration::Exact,
+                    interp: Interp::Linear,
                 }),
                 min_transmittance: DEFAULT_MIN_TRANSMITTANCE,
             },
@@ -826,7 +828,8 @@ mod tests {
             o.method,
             RenderMethod::RayCast(RayCastSettings {
                 sampling: Sampling::Even { step: 0.015 },
-                integration: Integration::Exact
+                integration: Integration::Exact,
+                interp: Interp::Linear,
             })
         );
         assert_eq!(Setting::Reference.options(1.0).min_transmittance, 0.0);

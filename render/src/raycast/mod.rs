@@ -55,10 +55,12 @@ use tetvis_mesh::NO_NEIGHBOR;
 use crate::camera::Camera;
 use crate::image::Image;
 use crate::mapping::Scalar;
-use crate::method::{Drawing, FrameInputs, MethodStats, Needs, Technique};
+use crate::method::{Drawing, DrawnData, FrameInputs, MethodStats, Needs, Technique};
 use crate::optics::{self, Integration, Segment, SegmentIntegrator};
 use crate::RenderError;
 use tetvis_mesh::vector::{cross, dot, norm, sub};
+
+mod grid;
 
 /// Where the ray caster takes its samples.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -107,6 +109,30 @@ impl RayStats {
     }
 }
 
+/// How the scalars are reconstructed between the points of a grid.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
+pub enum Interp {
+    /// Linear in each of the tetrahedra of [`tetvis_mesh::Grid::to_tet_mesh`] (the Kuhn
+    /// split of each hexahedron), exactly as the tetrahedralized grid: the only
+    /// interpolant of tetrahedral meshes, and the default.
+    #[default]
+    Linear,
+    /// Trilinear in each hexahedron of a uniform or rectilinear grid (what ParaView and VTK's
+    /// volume mappers reconstruct), sampled with [`Sampling::Even`].
+    Trilinear,
+}
+
+impl Interp {
+    /// Its name (`linear`, `trilinear`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Interp::Linear => "linear",
+            Interp::Trilinear => "trilinear",
+        }
+    }
+}
+
 /// The ray caster's settings ([`RenderMethod::RayCast`](crate::RenderMethod::RayCast)).
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct RayCastSettings {
@@ -114,6 +140,39 @@ pub struct RayCastSettings {
     pub sampling: Sampling,
     /// Which segment integral is used.
     pub integration: Integration,
+    /// How grid scalars are reconstructed ([`Interp::Trilinear`] needs a uniform or
+    /// rectilinear grid and [`Sampling::Even`]).
+    pub interp: Interp,
+}
+
+impl RayCastSettings {
+    /// Face sampling, exact integrals, the linear interpolant: the exact ray caster.
+    pub const EXACT: RayCastSettings = RayCastSettings {
+        sampling: Sampling::Faces,
+        integration: Integration::Exact,
+        interp: Interp::Linear,
+    };
+
+    /// The same settings with `sampling`.
+    #[must_use]
+    pub const fn with_sampling(mut self, sampling: Sampling) -> Self {
+        self.sampling = sampling;
+        self
+    }
+
+    /// The same settings with `integration`.
+    #[must_use]
+    pub const fn with_integration(mut self, integration: Integration) -> Self {
+        self.integration = integration;
+        self
+    }
+
+    /// The same settings with `interp`.
+    #[must_use]
+    pub const fn with_interp(mut self, interp: Interp) -> Self {
+        self.interp = interp;
+        self
+    }
 }
 
 impl Technique for RayCastSettings {
@@ -126,14 +185,22 @@ impl Technique for RayCastSettings {
             Sampling::Faces => "faces".to_string(),
             Sampling::Even { step } => format!("even:{step}"),
         };
-        format!("sampling={sampling} integration={}", self.integration)
+        match self.interp {
+            Interp::Linear => format!("sampling={sampling} integration={}", self.integration),
+            Interp::Trilinear => format!(
+                "sampling={sampling} integration={} interp=trilinear",
+                self.integration
+            ),
+        }
     }
 
     fn needs(&self) -> Needs {
-        // The walk goes through the face adjacency; no order.
+        // The walk of tetrahedra goes through the face adjacency (built only when tetrahedra
+        // are drawn); uniform and rectilinear grids are walked as they are; no order.
         Needs {
             adjacency: true,
             drawing: Drawing::Rays,
+            grids: true,
         }
     }
 
@@ -142,9 +209,29 @@ impl Technique for RayCastSettings {
         inputs: &FrameInputs<'_>,
         image: &mut Image,
     ) -> Result<MethodStats, RenderError> {
-        let mesh = inputs.mesh;
+        if self.interp == Interp::Trilinear && self.sampling == Sampling::Faces {
+            return Err(RenderError::BadOptions(
+                "trilinear interpolation is sampled: it needs even sampling (even:STEP); \
+                 the exact face integrals are those of the linear interpolant"
+                    .into(),
+            ));
+        }
+        let mesh = match inputs.data {
+            DrawnData::Tets(mesh) => mesh,
+            DrawnData::Grid(grid) => return grid::draw(self, grid, inputs, image),
+        };
+        if self.interp == Interp::Trilinear {
+            return Err(RenderError::BadOptions(
+                "trilinear interpolation needs a uniform or rectilinear grid (without IBLANK \
+                 blanking); tetrahedra are linear in each cell: use linear interpolation"
+                    .into(),
+            ));
+        }
         let resolved = inputs.mapping.resolve(mesh)?;
-        let integ = resolved.integrator(self.integration, mesh)?;
+        let integ = resolved.integrator(
+            self.integration,
+            mesh.bounds().map_or(1.0, |b| b.diagonal()),
+        )?;
         let rays = raycast(
             mesh,
             &resolved.opacity,
@@ -223,18 +310,7 @@ fn raycast(
     min_transmittance: f64,
     pixels: &mut [[f32; 4]],
 ) -> Result<RayStats, RenderError> {
-    if let Sampling::Even { step } = sampling {
-        if !(step > 0.0 && step.is_finite()) {
-            return Err(RenderError::BadOptions(format!(
-                "the sampling step must be positive and finite, not {step}"
-            )));
-        }
-    }
-    if !(0.0..1.0).contains(&min_transmittance) {
-        return Err(RenderError::BadOptions(format!(
-            "the transmittance threshold must be in [0, 1), not {min_transmittance}"
-        )));
-    }
+    check_options(sampling, min_transmittance)?;
     let (w, h) = (camera.width(), camera.height());
     check_points(mesh.points())?;
     let adjacency = mesh.adjacency();
@@ -273,15 +349,7 @@ fn raycast(
                 .into(),
         ));
     }
-    if let Sampling::Even { step } = sampling {
-        let diagonal = bounds.diagonal();
-        if step < diagonal * 1e-5 {
-            return Err(RenderError::BadOptions(format!(
-                "the sampling step {step} is below 1e-5 of the mesh's diagonal ({diagonal}): \
-                 at most 100 000 samples per ray"
-            )));
-        }
-    }
+    check_step(sampling, bounds.diagonal())?;
     let frame = Frame {
         points: mesh.points(),
         cells: mesh.cells(),
@@ -339,6 +407,38 @@ fn raycast(
         stats.add(s);
     }
     Ok(stats)
+}
+
+/// Refuses a sampling step that is not positive and finite, and a transmittance threshold
+/// outside [0, 1).
+fn check_options(sampling: Sampling, min_transmittance: f64) -> Result<(), RenderError> {
+    if let Sampling::Even { step } = sampling {
+        if !(step > 0.0 && step.is_finite()) {
+            return Err(RenderError::BadOptions(format!(
+                "the sampling step must be positive and finite, not {step}"
+            )));
+        }
+    }
+    if !(0.0..1.0).contains(&min_transmittance) {
+        return Err(RenderError::BadOptions(format!(
+            "the transmittance threshold must be in [0, 1), not {min_transmittance}"
+        )));
+    }
+    Ok(())
+}
+
+/// Refuses a sampling step below 1e-5 of the data's diagonal (at most 100 000 samples per
+/// ray).
+fn check_step(sampling: Sampling, diagonal: f64) -> Result<(), RenderError> {
+    if let Sampling::Even { step } = sampling {
+        if step < diagonal * 1e-5 {
+            return Err(RenderError::BadOptions(format!(
+                "the sampling step {step} is below 1e-5 of the mesh's diagonal ({diagonal}): \
+                 at most 100 000 samples per ray"
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Octaves the ray caster keeps below the top of the predicates' range: the walk's
@@ -731,7 +831,7 @@ fn render_tile(
 }
 
 /// Front-to-back accumulation of one ray.
-struct Accum {
+pub(super) struct Accum {
     e: [f64; 3],
     t: f64,
     done: bool,

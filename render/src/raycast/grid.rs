@@ -1,0 +1,626 @@
+//! The ray caster on solid uniform and rectilinear grids, walked as they are: no tetrahedra
+//! are made.
+//!
+//! # The walk
+//! Each pixel's ray x(t) = p + t·d̂ (p and q the camera's two stored points, d̂ the unit
+//! direction of q − p, t the distance from p, as the walk of tetrahedra measures it) is
+//! clipped to the grid's box (slabs; t ≥ 0, so the integral starts at the ray start when
+//! the camera is inside the box), and the cells it crosses are visited in order by a 3D DDA
+//! (Amanatides & Woo, "A fast voxel traversal algorithm for ray tracing", Eurographics
+//! 1987): per axis the depth at which the ray crosses the next coordinate plane, and the
+//! axis with the smallest one is stepped. The planes are the grid's own coordinates
+//! (`origin + i·spacing` as [`Grid::point`] computes them, or the rectilinear arrays), read
+//! from a table, never accumulated; a uniform grid finds the first cell by one division,
+//! a rectilinear one by a binary search.
+//!
+//! # The interpolant: the tetrahedra of `Grid::to_tet_mesh`, implicit
+//! [`Grid::to_tet_mesh`] fans every quadrilateral face from its vertex of smallest global id
+//! and cones every hexahedron from its smallest vertex ([`tetvis_mesh::cells`]). With the
+//! points numbered i fastest, the smallest vertex of cell (i, j, k) is its corner
+//! (i, j, k), and the smallest vertex of each of the three faces opposite it is the one
+//! nearest that corner, so the three fan diagonals all end at (i+1, j+1, k+1): the six
+//! tetrahedra are the Kuhn (Freudenthal) simplices around that diagonal, one per order of
+//! the local coordinates u = (u₀, u₁, u₂) ∈ [0, 1]³ (per axis affine in x, also on a
+//! rectilinear or decreasing axis, so barycentric coordinates carry over). In the simplex
+//! u_a ≥ u_b ≥ u_c the barycentric interpolant is
+//!
+//! ```text
+//! f(u) = f₀₀₀ + u_a·(f[e_a] − f₀₀₀) + u_b·(f[e_a + e_b] − f[e_a]) + u_c·(f₁₁₁ − f[e_a + e_b])
+//! ```
+//!
+//! The ray's local coordinates are affine in t inside a cell, so its segment there is cut
+//! into at most four linear pieces by the planes u_a = u_b it crosses (each pair changes
+//! order at most once: at most three breakpoints); the fields are evaluated at the
+//! breakpoints with the formula (continuous, so a tie gives the same value either way), and
+//! each piece is integrated with the frame's [`SegmentIntegrator::segment`]. Those pieces
+//! are exactly the segments the walk of the tetrahedralized grid integrates, with the same
+//! values at their ends, so the image is the tetrahedralized grid's to round-off. Cell
+//! fields are constant per hexahedron (its tetrahedra inherit the value).
+//!
+//! One material (glow C·ρ, extinction τ·ρ): E = (C/τ)(1 − T) depends only on ∫ρ, so the
+//! pieces of one cell add their ∫ρ (the trapezoid of the clamped end densities, as each
+//! segment integral takes them) and the cell is integrated once; the result is the
+//! composite of the pieces' integrals up to rounding.
+//!
+//! # Even sampling and the trilinear interpolant
+//! `even:H` takes samples at depths (k + ½)·H as the walk of tetrahedra does, of the
+//! linear interpolant above ([`Interp::Linear`]) or of the trilinear one
+//! ([`Interp::Trilinear`], f = Σ f_c·Π(u or 1 − u) over the eight corners), each standing
+//! for a step H with the glow and extinction at the sample.
+//!
+//! # Empty space and early termination
+//! A per-frame bit per cell (computed in parallel) marks the cells whose opacity scalar
+//! range (over the eight corners, which bounds both interpolants) maps to zero extinction
+//! and glow ([`SegmentIntegrator::is_empty_over`]); the walk steps over them without
+//! reading their corners. Rays stop once the transmittance falls below the threshold.
+//! Memory: the grid and its fields, one bit per cell, and O(image).
+
+use rayon::prelude::*;
+use tetvis_mesh::{Grid, GridGeometry};
+
+use super::{check_options, check_step, Accum, Interp, RayCastSettings, RayStats, Sampling, TILE};
+use crate::image::Image;
+use crate::method::{FrameInputs, MethodStats};
+use crate::optics::{self, SegmentIntegrator};
+use crate::tf::Material;
+use crate::RenderError;
+use tetvis_mesh::vector::{norm, sub};
+
+/// One axis of the grid: its plane coordinates and the inverse widths of its cells.
+struct Axis {
+    /// The coordinate of plane i, for i in 0..n (as [`Grid::point`] gives it).
+    c: Vec<f64>,
+    /// 1 / (c[i + 1] − c[i]), for the n − 1 cells.
+    inv_w: Vec<f64>,
+    /// A uniform axis: (origin, 1 / spacing), for locating the first cell by a division.
+    uniform: Option<(f64, f64)>,
+    /// The coordinates increase with the index.
+    increasing: bool,
+    lo: f64,
+    hi: f64,
+}
+
+impl Axis {
+    fn new(c: Vec<f64>, uniform: Option<(f64, f64)>) -> Self {
+        let inv_w = c.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
+        let (first, last) = (c[0], c[c.len() - 1]);
+        Self {
+            inv_w,
+            uniform,
+            increasing: last > first,
+            lo: first.min(last),
+            hi: first.max(last),
+            c,
+        }
+    }
+
+    /// The cell (0..n − 1) whose slab holds x (clamped to the grid).
+    #[inline]
+    fn locate(&self, x: f64) -> usize {
+        let cells = self.inv_w.len();
+        let i = match self.uniform {
+            Some((o, inv_h)) => {
+                let r = ((x - o) * inv_h).floor();
+                if r > 0.0 {
+                    r as usize
+                } else {
+                    0
+                }
+            }
+            None if self.increasing => self.c.partition_point(|&v| v <= x).saturating_sub(1),
+            None => self.c.partition_point(|&v| v >= x).saturating_sub(1),
+        };
+        i.min(cells - 1)
+    }
+}
+
+/// Per-frame, read-only state shared by all rows.
+struct Frame<'a> {
+    axes: [Axis; 3],
+    /// Point strides along j and k.
+    sj: usize,
+    sk: usize,
+    /// Cells along i, and along i and j together.
+    ci: usize,
+    cij: usize,
+    so: &'a [f32],
+    sc: &'a [f32],
+    so_cell: bool,
+    sc_cell: bool,
+    /// Colour and opacity read the same point values (one set of corners).
+    same: bool,
+    /// One material: a cell's pieces add their ∫ρ and are integrated once.
+    one_material: bool,
+    integ: &'a SegmentIntegrator,
+    /// Bit c set: cell c has zero extinction and glow.
+    empty: Vec<u64>,
+    sampling: Sampling,
+    interp: Interp,
+    min_t: f64,
+}
+
+/// Draws `grid` (accepted by [`crate::method::draws_natively`]) into `image`.
+pub(super) fn draw(
+    settings: &RayCastSettings,
+    grid: &Grid,
+    inputs: &FrameInputs<'_>,
+    image: &mut Image,
+) -> Result<MethodStats, RenderError> {
+    check_options(settings.sampling, inputs.min_transmittance)?;
+    grid.point_data.check_len(grid.num_points())?;
+    grid.cell_data.check_len(grid.num_cells())?;
+    let resolved = inputs.mapping.resolve_grid(grid)?;
+    let dims = grid.dims();
+    let axes: [Axis; 3] = match grid.geometry() {
+        GridGeometry::Uniform { origin, spacing } => std::array::from_fn(|a| {
+            // The same coordinates as `Grid::point` (and so as the tetrahedra's points).
+            let c = (0..dims[a])
+                .map(|i| origin[a] + i as f64 * spacing[a])
+                .collect();
+            Axis::new(c, Some((origin[a], 1.0 / spacing[a])))
+        }),
+        GridGeometry::Rectilinear { x, y, z } => {
+            [x.clone(), y.clone(), z.clone()].map(|c| Axis::new(c, None))
+        }
+        GridGeometry::Curvilinear { .. } => {
+            return Err(RenderError::Internal(
+                "the grid ray caster was handed a curvilinear grid".into(),
+            ))
+        }
+    };
+    let diagonal = norm(std::array::from_fn(|a| axes[a].hi - axes[a].lo));
+    check_step(settings.sampling, diagonal)?;
+    let integ = resolved.integrator(settings.integration, diagonal)?;
+    let (so, so_cell) = resolved.opacity.parts();
+    let (sc, sc_cell) = resolved.color.parts();
+    let cells = [dims[0] - 1, dims[1] - 1, dims[2] - 1];
+    let mut frame = Frame {
+        sj: dims[0],
+        sk: dims[0] * dims[1],
+        ci: cells[0],
+        cij: cells[0] * cells[1],
+        so,
+        sc,
+        so_cell,
+        sc_cell,
+        same: resolved.same_scalar && so_cell == sc_cell,
+        one_material: matches!(resolved.material, Material::Constant { .. }),
+        integ: &integ,
+        empty: Vec::new(),
+        sampling: settings.sampling,
+        interp: settings.interp,
+        min_t: inputs.min_transmittance,
+        axes,
+    };
+    frame.empty = empty_cells(&frame, cells[0] * cells[1] * cells[2]);
+    let camera = inputs.camera;
+    let w = camera.width();
+    let tiles_x = w.div_ceil(TILE);
+    let pixels = image.pixels_mut();
+    // One task per row of tiles, writing straight into its rows of the image; inside, tile
+    // by tile (neighbouring rays cross neighbouring cells).
+    let row_stats: Vec<RayStats> = pixels
+        .par_chunks_mut((TILE * w) as usize)
+        .enumerate()
+        .map(|(ty, rows)| {
+            let mut s = RayStats::default();
+            let y0 = ty as u32 * TILE;
+            let th = (rows.len() / w as usize) as u32;
+            for tx in 0..tiles_x {
+                let x0 = tx * TILE;
+                for j in 0..th {
+                    for i in x0..(x0 + TILE).min(w) {
+                        let (p, q) = camera.ray(i, y0 + j);
+                        let acc = trace(&frame, p, q, &mut s);
+                        rows[(j * w + i) as usize] = [
+                            acc.e[0] as f32,
+                            acc.e[1] as f32,
+                            acc.e[2] as f32,
+                            (1.0 - acc.t) as f32,
+                        ];
+                    }
+                }
+            }
+            s
+        })
+        .collect();
+    let mut rays = RayStats::default();
+    for s in &row_stats {
+        rays.add(s);
+    }
+    let axis_bytes: usize = frame
+        .axes
+        .iter()
+        .map(|a| 8 * (a.c.len() + a.inv_w.len()))
+        .sum();
+    Ok(MethodStats {
+        rays,
+        // (The frame counts the bit per cell.)
+        bytes: integ.heap_bytes() + axis_bytes,
+        ..MethodStats::default()
+    })
+}
+
+/// The cells whose opacity scalar range over their corners maps to nothing, as a bit set.
+fn empty_cells(frame: &Frame<'_>, n: usize) -> Vec<u64> {
+    (0..n.div_ceil(64))
+        .into_par_iter()
+        .map(|wi| {
+            let mut word = 0u64;
+            for b in 0..64 {
+                let c = wi * 64 + b;
+                if c >= n {
+                    break;
+                }
+                let (lo, hi) = if frame.so_cell {
+                    let v = f64::from(frame.so[c]);
+                    (v, v)
+                } else {
+                    let (i, j, k) = (
+                        c % frame.ci,
+                        (c / frame.ci) % (frame.cij / frame.ci),
+                        c / frame.cij,
+                    );
+                    let f = corners(
+                        frame.so,
+                        i + frame.sj * j + frame.sk * k,
+                        frame.sj,
+                        frame.sk,
+                    );
+                    let lo = f.iter().fold(f64::INFINITY, |m, &v| m.min(v));
+                    let hi = f.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+                    (lo, hi)
+                };
+                if frame.integ.is_empty_over(lo, hi) {
+                    word |= 1 << b;
+                }
+            }
+            word
+        })
+        .collect()
+}
+
+/// The eight corner values of the cell whose corner (i, j, k) is point `base`, indexed by
+/// the bits (i, j, k) of the corner.
+#[inline(always)]
+fn corners(v: &[f32], base: usize, sj: usize, sk: usize) -> [f64; 8] {
+    let g = |o: usize| f64::from(v[base + o]);
+    [
+        g(0),
+        g(1),
+        g(sj),
+        g(sj + 1),
+        g(sk),
+        g(sk + 1),
+        g(sk + sj),
+        g(sk + sj + 1),
+    ]
+}
+
+/// The interpolant of the cell's six Kuhn tetrahedra at local coordinates u (module docs).
+#[inline(always)]
+fn kuhn(u: [f64; 3], f: &[f64; 8]) -> f64 {
+    let (mut a, mut b, mut c) = (0, 1, 2);
+    if u[b] > u[a] {
+        std::mem::swap(&mut a, &mut b);
+    }
+    if u[c] > u[b] {
+        std::mem::swap(&mut b, &mut c);
+        if u[b] > u[a] {
+            std::mem::swap(&mut a, &mut b);
+        }
+    }
+    let ea = 1 << a;
+    let eab = ea | 1 << b;
+    f[0] + u[a] * (f[ea] - f[0]) + u[b] * (f[eab] - f[ea]) + u[c] * (f[7] - f[eab])
+}
+
+/// The trilinear interpolant of the cell at local coordinates u.
+#[inline(always)]
+fn trilinear(u: [f64; 3], f: &[f64; 8]) -> f64 {
+    let x = |a: f64, b: f64| a + u[0] * (b - a);
+    let y0 = x(f[0], f[1]) + u[1] * (x(f[2], f[3]) - x(f[0], f[1]));
+    let y1 = x(f[4], f[5]) + u[1] * (x(f[6], f[7]) - x(f[4], f[5]));
+    y0 + u[2] * (y1 - y0)
+}
+
+/// Both scalars of a cell: the eight corners of a point field, or the cell's value.
+struct CellValues {
+    so: [f64; 8],
+    sc: [f64; 8],
+    so_c: f64,
+    sc_c: f64,
+}
+
+impl CellValues {
+    #[inline(always)]
+    fn load(frame: &Frame<'_>, cell: usize, base: usize) -> Self {
+        let (sj, sk) = (frame.sj, frame.sk);
+        let (so, so_c) = if frame.so_cell {
+            ([0.0; 8], f64::from(frame.so[cell]))
+        } else {
+            (corners(frame.so, base, sj, sk), 0.0)
+        };
+        let (sc, sc_c) = if frame.same {
+            (so, so_c)
+        } else if frame.sc_cell {
+            ([0.0; 8], f64::from(frame.sc[cell]))
+        } else {
+            (corners(frame.sc, base, sj, sk), 0.0)
+        };
+        Self { so, sc, so_c, sc_c }
+    }
+
+    /// The opacity and colour scalars at local coordinates u.
+    #[inline(always)]
+    fn at(&self, frame: &Frame<'_>, u: [f64; 3], trilin: bool) -> (f64, f64) {
+        let eval = |f: &[f64; 8]| if trilin { trilinear(u, f) } else { kuhn(u, f) };
+        let so = if frame.so_cell {
+            self.so_c
+        } else {
+            eval(&self.so)
+        };
+        let sc = if frame.same {
+            so
+        } else if frame.sc_cell {
+            self.sc_c
+        } else {
+            eval(&self.sc)
+        };
+        (so, sc)
+    }
+}
+
+/// The ray state per axis: cell index, step (+1, −1 or 0), the depth of the next plane.
+struct Dda {
+    idx: [usize; 3],
+    step: [i8; 3],
+    t_next: [f64; 3],
+}
+
+/// One pixel's ray through the grid, front to back.
+fn trace(frame: &Frame<'_>, p: [f64; 3], q: [f64; 3], stats: &mut RayStats) -> Accum {
+    let mut acc = Accum::new();
+    let d = sub(q, p);
+    let n = norm(d);
+    let dir = d.map(|x| x / n);
+    let inv = dir.map(|x| 1.0 / x);
+    // Clip to the box (slabs), in front of the ray start.
+    let (mut t_in, mut t_out) = (0.0f64, f64::INFINITY);
+    for a in 0..3 {
+        let ax = &frame.axes[a];
+        if dir[a] == 0.0 {
+            if !(ax.lo <= p[a] && p[a] <= ax.hi) {
+                return acc;
+            }
+            continue;
+        }
+        let (t0, t1) = ((ax.lo - p[a]) * inv[a], (ax.hi - p[a]) * inv[a]);
+        t_in = t_in.max(t0.min(t1));
+        t_out = t_out.min(t0.max(t1));
+    }
+    // NaN-safe: a ray that meets no interior point of the box (or NaN depths) is a miss.
+    if t_in.partial_cmp(&t_out) != Some(std::cmp::Ordering::Less) {
+        return acc;
+    }
+    stats.rays_hit += 1;
+    stats.entries += 1;
+    let x: [f64; 3] = std::array::from_fn(|a| p[a] + t_in * dir[a]);
+    let mut dda = Dda {
+        idx: [0; 3],
+        step: [0; 3],
+        t_next: [f64::INFINITY; 3],
+    };
+    for a in 0..3 {
+        let ax = &frame.axes[a];
+        dda.idx[a] = ax.locate(x[a]);
+        if dir[a] != 0.0 {
+            dda.step[a] = if (dir[a] > 0.0) == ax.increasing {
+                1
+            } else {
+                -1
+            };
+            dda.t_next[a] = next_plane(ax, dda.idx[a], dda.step[a], p[a], inv[a]);
+        }
+    }
+    let mut t = t_in;
+    let mut steps = 0u64;
+    let mut segments = 0u64;
+    loop {
+        let m = if dda.t_next[0] <= dda.t_next[1] {
+            if dda.t_next[0] <= dda.t_next[2] {
+                0
+            } else {
+                2
+            }
+        } else if dda.t_next[1] <= dda.t_next[2] {
+            1
+        } else {
+            2
+        };
+        let t_next = dda.t_next[m];
+        let last = t_next.partial_cmp(&t_out) != Some(std::cmp::Ordering::Less);
+        let t1 = if last { t_out } else { t_next };
+        steps += 1;
+        if t1 > t {
+            let [i, j, k] = dda.idx;
+            let cell = i + frame.ci * j + frame.cij * k;
+            if frame.empty[cell / 64] >> (cell % 64) & 1 == 0 {
+                segments += integrate_cell(frame, &mut acc, &dda, cell, p, dir, [t, t1]);
+                if acc.done {
+                    break;
+                }
+            }
+            t = t1;
+        }
+        if last {
+            break;
+        }
+        // Step across the plane (never outside the grid: the box exit comes first, and the
+        // index range guards rounding).
+        let ax = &frame.axes[m];
+        let i = dda.idx[m];
+        let ni = if dda.step[m] > 0 {
+            if i + 1 >= ax.inv_w.len() {
+                break;
+            }
+            i + 1
+        } else {
+            if i == 0 {
+                break;
+            }
+            i - 1
+        };
+        dda.idx[m] = ni;
+        dda.t_next[m] = next_plane(ax, ni, dda.step[m], p[m], inv[m]);
+    }
+    stats.steps += steps;
+    stats.segments += segments;
+    if acc.done && acc.t < frame.min_t {
+        stats.terminated_early += 1;
+    }
+    acc
+}
+
+/// The depth at which the ray leaves cell `i` of axis `ax` going `step`.
+#[inline(always)]
+fn next_plane(ax: &Axis, i: usize, step: i8, p: f64, inv: f64) -> f64 {
+    let plane = if step > 0 { ax.c[i + 1] } else { ax.c[i] };
+    (plane - p) * inv
+}
+
+/// The local coordinates in the current cell of the ray point at depth t, clamped to [0, 1].
+#[inline(always)]
+fn local(frame: &Frame<'_>, dda: &Dda, p: [f64; 3], dir: [f64; 3], t: f64) -> [f64; 3] {
+    std::array::from_fn(|a| {
+        let ax = &frame.axes[a];
+        let i = dda.idx[a];
+        ((p[a] + t * dir[a] - ax.c[i]) * ax.inv_w[i]).clamp(0.0, 1.0)
+    })
+}
+
+/// Integrates the ray over [t0, t1] in `cell`; returns the segments integrated.
+#[inline(always)]
+fn integrate_cell(
+    frame: &Frame<'_>,
+    acc: &mut Accum,
+    dda: &Dda,
+    cell: usize,
+    p: [f64; 3],
+    dir: [f64; 3],
+    [t0, t1]: [f64; 2],
+) -> u64 {
+    let len = t1 - t0;
+    match frame.sampling {
+        Sampling::Faces => {
+            let [i, j, k] = dda.idx;
+            let base = i + frame.sj * j + frame.sk * k;
+            let v = CellValues::load(frame, cell, base);
+            let u0 = local(frame, dda, p, dir, t0);
+            let u1 = local(frame, dda, p, dir, t1);
+            // The breakpoints: where the ray crosses a plane u_a = u_b of the Kuhn split
+            // (only point fields change between the pieces).
+            let mut s = [0.0f64; 5];
+            let mut n = 1;
+            if !(frame.so_cell && (frame.same || frame.sc_cell)) {
+                for (a, b) in [(0, 1), (1, 2), (0, 2)] {
+                    let g0 = u0[a] - u0[b];
+                    let g1 = u1[a] - u1[b];
+                    if g0 * g1 < 0.0 {
+                        let x = g0 / (g0 - g1);
+                        // Keep sorted (at most three).
+                        let mut m = n;
+                        while m > 1 && s[m - 1] > x {
+                            s[m] = s[m - 1];
+                            m -= 1;
+                        }
+                        s[m] = x;
+                        n += 1;
+                    }
+                }
+            }
+            s[n] = 1.0;
+            let at = |x: f64| {
+                let u = std::array::from_fn(|a| u0[a] + x * (u1[a] - u0[a]));
+                v.at(frame, u, false)
+            };
+            let mut front = at(0.0);
+            if frame.one_material {
+                // E = (C/τ)(1 − T) depends only on ∫ρ: add the pieces' trapezoids.
+                let mut depth = 0.0;
+                for w in 1..=n {
+                    let back = if w == n { at(1.0) } else { at(s[w]) };
+                    let l = (s[w] - s[w - 1]) * len;
+                    depth += l * 0.5 * (nonneg(front.0) + nonneg(back.0));
+                    front = back;
+                }
+                if depth > 0.0 {
+                    acc.add(
+                        frame.integ.segment([depth, depth], [depth, depth], 1.0),
+                        frame.min_t,
+                    );
+                }
+                return n as u64;
+            }
+            for w in 1..=n {
+                let back = if w == n { at(1.0) } else { at(s[w]) };
+                let l = (s[w] - s[w - 1]) * len;
+                if l > 0.0 {
+                    acc.add(
+                        frame.integ.segment([front.0, back.0], [front.1, back.1], l),
+                        frame.min_t,
+                    );
+                    if acc.done {
+                        return w as u64;
+                    }
+                }
+                front = back;
+            }
+            n as u64
+        }
+        Sampling::Even { step } => {
+            // Samples at (k + ½)·step in [t0, t1); `next_sample` never goes back, so a
+            // sample on a face is taken once.
+            let first = ((t0 / step) - 0.5).ceil().max(0.0) as u64;
+            let mut kk = first.max(acc.next_sample);
+            if (kk as f64 + 0.5) * step >= t1 {
+                return 0;
+            }
+            let [i, j, k] = dda.idx;
+            let base = i + frame.sj * j + frame.sk * k;
+            let v = CellValues::load(frame, cell, base);
+            let trilin = frame.interp == Interp::Trilinear;
+            let u0 = local(frame, dda, p, dir, t0);
+            let u1 = local(frame, dda, p, dir, t1);
+            let mut taken = 0;
+            loop {
+                let tk = (kk as f64 + 0.5) * step;
+                if tk >= t1 {
+                    break;
+                }
+                let x = if len > 0.0 { (tk - t0) / len } else { 0.0 };
+                let u = std::array::from_fn(|a| u0[a] + x * (u1[a] - u0[a]));
+                let (so, sc) = v.at(frame, u, trilin);
+                let (g, kappa) = frame.integ.point(so, sc);
+                acc.add(optics::constant(g, kappa, step), frame.min_t);
+                taken += 1;
+                kk += 1;
+                if acc.done {
+                    break;
+                }
+            }
+            acc.next_sample = kk;
+            taken
+        }
+    }
+}
+
+/// `x` when it is > 0, else 0 (NaN becomes 0): the segment integrals' density clamp.
+#[inline(always)]
+fn nonneg(x: f64) -> f64 {
+    if x > 0.0 {
+        x
+    } else {
+        0.0
+    }
+}
