@@ -6,7 +6,7 @@ use std::time::Instant;
 use anyhow::Context;
 use tetvis::mesh::io::{self, Dataset};
 use tetvis::mesh::TetConversion;
-use tetvis::mesh::{Association, CellType, FieldSet, TetMesh};
+use tetvis::mesh::{Association, CellType, FieldSet, Grid, TetMesh};
 
 use crate::progress::Stages;
 
@@ -106,14 +106,53 @@ pub fn load_keeping_grid(args: &InputArgs, stages: &Stages) -> anyhow::Result<Lo
     load_inner(args, stages, true)
 }
 
+/// What a renderer draws: tetrahedra, or a grid kept as it is.
+pub enum Drawable {
+    /// The input converted to tetrahedra.
+    Tets(TetMesh),
+    /// A grid drawn as it is (never tetrahedralized).
+    Grid(Grid),
+}
+
+/// Reads the input and converts it to tetrahedra, unless it holds a grid that `keep`
+/// accepts: that grid is returned as it is, and no tetrahedra are ever made of it. Also
+/// returns the fields of the file.
+pub fn load_drawable(
+    args: &InputArgs,
+    stages: &Stages,
+    keep: impl FnOnce(&Grid) -> bool,
+) -> anyhow::Result<(Drawable, Vec<FieldSummary>)> {
+    let (_, data, _) = read_dataset(args, stages)?;
+    let fields = fields_of(&data);
+    let drawable = match data {
+        Dataset::Grid(g) if keep(&g) => Drawable::Grid(g),
+        data => Drawable::Tets(convert(args.file.as_path(), data, stages)?.0),
+    };
+    Ok((drawable, fields))
+}
+
+fn fields_of(data: &Dataset) -> Vec<FieldSummary> {
+    match data {
+        Dataset::Unstructured(m) => summaries(&m.point_data, &m.cell_data),
+        Dataset::Grid(g) => summaries(&g.point_data, &g.cell_data),
+    }
+}
+
+/// Converts what was read to tetrahedra.
+fn convert(
+    path: &Path,
+    data: Dataset,
+    stages: &Stages,
+) -> anyhow::Result<(TetMesh, TetConversion)> {
+    stages.stage(format!("converting {} to tetrahedra", display_name(path)));
+    TetMesh::from_dataset(data).with_context(|| format!("{}: not a valid mesh", path.display()))
+}
+
 fn load_inner(args: &InputArgs, stages: &Stages, keep_grid: bool) -> anyhow::Result<Loaded> {
     let path = args.file.as_path();
     let t0 = Instant::now();
     let (format, data, _) = read_dataset(args, stages)?;
-    let fields = match &data {
-        Dataset::Unstructured(m) => summaries(&m.point_data, &m.cell_data),
-        Dataset::Grid(g) => summaries(&g.point_data, &g.cell_data),
-    };
+    let fields = fields_of(&data);
     let (input_cells, grid) = match &data {
         Dataset::Unstructured(m) => (m.type_counts(), None),
         Dataset::Grid(g) => {
@@ -138,9 +177,7 @@ fn load_inner(args: &InputArgs, stages: &Stages, keep_grid: bool) -> anyhow::Res
         Dataset::Grid(g) if keep_grid => Some(g.clone()),
         _ => None,
     };
-    stages.stage(format!("converting {} to tetrahedra", display_name(path)));
-    let (mesh, conversion) = TetMesh::from_dataset(data)
-        .with_context(|| format!("{}: not a valid mesh", path.display()))?;
+    let (mesh, conversion) = convert(path, data, stages)?;
     let read_seconds = t0.elapsed().as_secs_f64();
     Ok(Loaded {
         format,

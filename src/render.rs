@@ -5,16 +5,16 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde_json::json;
-use tetvis::mesh::TetMesh;
+use tetvis::mesh::{Bounds, Grid};
 use tetvis::render::mapping::{self, Mapping};
 use tetvis::render::optics::Integration;
 use tetvis::render::{
-    internals::demo, render, Camera, CellSort, ContourColor, ContourSet, Numbering, Projection,
-    PtExp, PtSettings, RayCastSettings, RenderMethod, RenderOptions, RenderStats, Sampling,
-    ScanSettings, Scene,
+    internals::demo, render, Camera, CellSort, ContourColor, ContourSet, Interp, Numbering,
+    Projection, PtExp, PtSettings, RayCastSettings, RenderMethod, RenderOptions, RenderStats,
+    Sampling, ScanSettings, Scene,
 };
 
-use crate::load::{display_name, load, peak_rss_bytes, InputArgs};
+use crate::load::{display_name, load_drawable, peak_rss_bytes, Drawable, InputArgs};
 use crate::progress::Stages;
 use crate::view_args::parse_vec3;
 use crate::Failure;
@@ -32,6 +32,16 @@ pub enum MethodArg {
     /// Exact scan conversion of front and back faces (Max–Hanrahan–Crawfis), in visibility
     /// order, with optional contour surfaces.
     Scan,
+}
+
+/// How grid scalars are reconstructed, as named on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InterpArg {
+    /// Linear in the tetrahedra of each hexahedron (the grid's tetrahedralization), exact
+    /// with `--sampling faces`.
+    Linear,
+    /// Trilinear in each hexahedron (as ParaView), sampled with `--sampling even:STEP`.
+    Trilinear,
 }
 
 /// `FIELD=VALUE[,VALUE...]`.
@@ -107,12 +117,18 @@ Methods: raycast (exact cell-walking rays, the default), pt (projected tetrahedr
 the cells in a visibility order (--sort, exact MPVO by default) and need the whole mesh in \
 front of a perspective eye.
 
+Uniform and rectilinear grids (legacy STRUCTURED_POINTS and RECTILINEAR_GRID, VTK image \
+data) are ray cast as they are, without tetrahedra: the same image as their \
+tetrahedralization, or --interp trilinear with --sampling even:STEP. The other methods, and \
+curvilinear or blanked grids, draw the grid's tetrahedra.
+
 Examples:
   tetvis render
   tetvis render ball.vtu --field rho --glow 1,0.8,0.6 --absorb 2 -o ball.png
   tetvis render ball.vtu --field rho --tf cool-warm.json --size 1024x768 -o ball.exr
   tetvis render torus.vtu --field rho --eye 0,3,1 --look-at 0,0,0 --fov 35 --sampling even:0.005
   tetvis render ball.vtu --field rho --tf cool-warm.json --method pt --pt-exp table:256
+  tetvis render volume.vtk --field rho --tf cool-warm.json --interp trilinear --sampling even:0.01
   tetvis render ball.vtu --field rho --glow 1,1,1 --absorb 2 --method scan --contour rho=0.3,0.6 \
       --contour-opacity 0.4 --contour-color temperature")]
 pub struct Args {
@@ -132,6 +148,10 @@ pub struct Args {
     /// in world units).
     #[arg(long, value_parser = parse_sampling, default_value = "faces", value_name = "faces|even:STEP")]
     sampling: Sampling,
+    /// --method raycast on uniform and rectilinear grids: the interpolant between grid
+    /// points (trilinear needs --sampling even:STEP).
+    #[arg(long, value_enum, default_value_t = InterpArg::Linear)]
+    interp: InterpArg,
     /// The segment integral: exact, psi-table (partial pre-integration), preintegrated
     /// (3D table; colour and opacity from one field), moreland (cheap approximation).
     /// Default: exact, except psi-table for --method pt.
@@ -229,11 +249,9 @@ fn finite3(v: [f64; 3], what: &str) -> anyhow::Result<[f64; 3]> {
     Ok(v)
 }
 
-fn camera(args: &Args, mesh: &TetMesh) -> anyhow::Result<Camera> {
+fn camera(args: &Args, bounds: &Bounds) -> anyhow::Result<Camera> {
     let (w, h) = args.size;
-    let bounds = mesh
-        .bounds()
-        .context("the mesh has no finite points to frame")?;
+    let bounds = *bounds;
     let centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (bounds.min[k] + bounds.max[k]));
     let cam = match args.eye {
         None => {
@@ -268,14 +286,14 @@ fn camera(args: &Args, mesh: &TetMesh) -> anyhow::Result<Camera> {
     Ok(cam)
 }
 
-fn mapping(args: &Args, mesh: &TetMesh, field: &str) -> anyhow::Result<Mapping> {
+fn mapping(args: &Args, bounds: &Bounds, field: &str) -> anyhow::Result<Mapping> {
     if let Some(path) = &args.tf {
         let presets =
             mapping::read_presets(path).with_context(|| format!("--tf {}", path.display()))?;
         let preset = mapping::choose(&presets, args.preset.as_deref())?;
         let absorb = match args.absorb {
             Some(a) => a,
-            None => default_absorb(mesh),
+            None => default_absorb(bounds),
         };
         return Ok(Mapping::from_preset(
             field,
@@ -292,13 +310,65 @@ fn mapping(args: &Args, mesh: &TetMesh, field: &str) -> anyhow::Result<Mapping> 
 
 /// 4 / the bounding-box diagonal: a ray through the middle sees an optical depth of a few
 /// units where the opacity is 1, whatever the mesh's size.
-fn default_absorb(mesh: &TetMesh) -> f64 {
-    let d = mesh.bounds().map_or(1.0, |b| b.diagonal());
+fn default_absorb(bounds: &Bounds) -> f64 {
+    let d = bounds.diagonal();
     if d > 0.0 && d.is_finite() {
         4.0 / d
     } else {
         1.0
     }
+}
+
+/// The box of a grid: its eight corners (the box of a uniform or rectilinear grid).
+fn grid_bounds(g: &Grid) -> Option<Bounds> {
+    let [a, b, c] = g.dims().map(|n| n.saturating_sub(1));
+    let corners: Vec<[f64; 3]> = (0..8)
+        .map(|k| {
+            g.point(
+                if k & 1 == 0 { 0 } else { a },
+                if k & 2 == 0 { 0 } else { b },
+                if k & 4 == 0 { 0 } else { c },
+            )
+        })
+        .collect();
+    Bounds::of(&corners)
+}
+
+/// The method and its settings from the arguments.
+fn method_of(args: &Args, contours: Vec<ContourSet>) -> anyhow::Result<RenderMethod> {
+    let interp = match args.interp {
+        InterpArg::Linear => Interp::Linear,
+        InterpArg::Trilinear => Interp::Trilinear,
+    };
+    if interp == Interp::Trilinear {
+        anyhow::ensure!(
+            args.method == MethodArg::Raycast,
+            "--interp trilinear is for --method raycast on uniform and rectilinear grids"
+        );
+        anyhow::ensure!(
+            matches!(args.sampling, Sampling::Even { .. }),
+            "--interp trilinear is sampled: it needs --sampling even:STEP (the exact face \
+             integrals are those of the linear interpolant)"
+        );
+    }
+    Ok(match args.method {
+        MethodArg::Raycast => RenderMethod::RayCast(
+            RayCastSettings::EXACT
+                .with_sampling(args.sampling)
+                .with_integration(args.integration.unwrap_or(Integration::Exact))
+                .with_interp(interp),
+        ),
+        MethodArg::Pt => RenderMethod::ProjectedTetrahedra(PtSettings {
+            exp: args.pt_exp,
+            integration: args.integration.unwrap_or(Integration::PsiTable),
+            sort: args.sort,
+        }),
+        MethodArg::Scan => RenderMethod::ScanConvert(ScanSettings {
+            integration: args.integration.unwrap_or(Integration::Exact),
+            sort: args.sort,
+            contours,
+        }),
+    })
 }
 
 /// The statistics as JSON (the keys `--stats-json` promises, and more).
@@ -361,51 +431,6 @@ fn stats_json(
 /// Runs `tetvis render`.
 pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     let stages = Stages::new(quiet);
-    let (mesh, file, field, default_scene) = match &args.file {
-        Some(path) => {
-            let input = InputArgs {
-                file: path.clone(),
-                q: args.q.clone(),
-            };
-            let loaded = load(&input, &stages)?;
-            let field = args.field.clone().with_context(|| {
-                let names: Vec<String> = loaded.fields.iter().map(|f| f.name.clone()).collect();
-                format!(
-                    "--field NAME is required with a mesh ({} has: {})",
-                    display_name(path),
-                    if names.is_empty() {
-                        "no fields".to_string()
-                    } else {
-                        names.join(", ")
-                    }
-                )
-            })?;
-            (loaded.mesh, path.display().to_string(), field, false)
-        }
-        None => {
-            stages.stage("building the default scene (two point charges in a ball)");
-            let mesh = demo::charges_ball(DEFAULT_SCENE_POINTS)?;
-            let field = args.field.clone().unwrap_or_else(|| "density".into());
-            (mesh, "default scene".to_string(), field, true)
-        }
-    };
-    // Cell and point ids do not matter to an image: renumber along a space-filling curve, so the
-    // rays' walks find their next cells in cache.
-    stages.stage(format!(
-        "ordering {} cells along a space-filling curve",
-        mesh.num_cells()
-    ));
-    let t_prep = Instant::now();
-    let (mesh, _) = mesh.into_spatial_order();
-    let prepare_seconds = t_prep.elapsed().as_secs_f64();
-    let cam = camera(args, &mesh).with_context(|| format!("{file}: cannot render"))?;
-    let use_demo_mapping =
-        default_scene && args.tf.is_none() && args.glow.is_none() && args.absorb.is_none();
-    let mapping = if use_demo_mapping {
-        demo::default_mapping(&mesh)?
-    } else {
-        mapping(args, &mesh, &field).with_context(|| format!("{file}: cannot render"))?
-    };
     let bg = args.background;
     if !bg.iter().all(|v| v.is_finite() && *v >= 0.0) {
         return Err(anyhow::anyhow!("--background {bg:?} must be finite and non-negative").into());
@@ -430,34 +455,96 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
                 .map_or(ContourColor::Constant([1.0; 3]), ContourColor::Field),
         })
         .collect();
-    // The mesh is ours and already in spatial order: drawn as numbered, no copy.
-    let scene = Scene::new(&mesh, mapping).with_numbering(Numbering::AsGiven);
+    // The method first: a grid it draws as it is is never tetrahedralized.
+    let method = method_of(args, contours)?;
+    let (data, file, field, default_scene) = match &args.file {
+        Some(path) => {
+            let input = InputArgs {
+                file: path.clone(),
+                q: args.q.clone(),
+            };
+            let (data, fields) = load_drawable(&input, &stages, |g| method.draws_natively(g))?;
+            let field = args.field.clone().with_context(|| {
+                let names: Vec<String> = fields.iter().map(|f| f.name.clone()).collect();
+                format!(
+                    "--field NAME is required with a mesh ({} has: {})",
+                    display_name(path),
+                    if names.is_empty() {
+                        "no fields".to_string()
+                    } else {
+                        names.join(", ")
+                    }
+                )
+            })?;
+            (data, path.display().to_string(), field, false)
+        }
+        None => {
+            stages.stage("building the default scene (two point charges in a ball)");
+            let mesh = demo::charges_ball(DEFAULT_SCENE_POINTS)?;
+            let field = args.field.clone().unwrap_or_else(|| "density".into());
+            (
+                Drawable::Tets(mesh),
+                "default scene".to_string(),
+                field,
+                true,
+            )
+        }
+    };
+    let t_prep = Instant::now();
+    let data = match data {
+        Drawable::Tets(mesh) => {
+            // Cell and point ids do not matter to an image: renumber along a space-filling
+            // curve, so the rays' walks find their next cells in cache.
+            stages.stage(format!(
+                "ordering {} cells along a space-filling curve",
+                mesh.num_cells()
+            ));
+            Drawable::Tets(mesh.into_spatial_order().0)
+        }
+        grid => grid,
+    };
+    let prepare_seconds = t_prep.elapsed().as_secs_f64();
+    let bounds = match &data {
+        Drawable::Tets(mesh) => mesh.bounds(),
+        Drawable::Grid(g) => grid_bounds(g),
+    }
+    .with_context(|| format!("{file}: cannot render: the mesh has no finite points to frame"))?;
+    let cam = camera(args, &bounds).with_context(|| format!("{file}: cannot render"))?;
+    let mapping = match &data {
+        Drawable::Tets(mesh)
+            if default_scene
+                && args.tf.is_none()
+                && args.glow.is_none()
+                && args.absorb.is_none() =>
+        {
+            demo::default_mapping(mesh)?
+        }
+        _ => mapping(args, &bounds, &field).with_context(|| format!("{file}: cannot render"))?,
+    };
+    let scene = match &data {
+        // The mesh is ours and already in spatial order: drawn as numbered, no copy.
+        Drawable::Tets(mesh) => Scene::new(mesh, mapping).with_numbering(Numbering::AsGiven),
+        Drawable::Grid(g) => Scene::grid(g, mapping),
+    };
     let background = bg.map(|v| v as f32);
     let options = RenderOptions {
-        method: match args.method {
-            MethodArg::Raycast => RenderMethod::RayCast(RayCastSettings {
-                sampling: args.sampling,
-                integration: args.integration.unwrap_or(Integration::Exact),
-            }),
-            MethodArg::Pt => RenderMethod::ProjectedTetrahedra(PtSettings {
-                exp: args.pt_exp,
-                integration: args.integration.unwrap_or(Integration::PsiTable),
-                sort: args.sort,
-            }),
-            MethodArg::Scan => RenderMethod::ScanConvert(ScanSettings {
-                integration: args.integration.unwrap_or(Integration::Exact),
-                sort: args.sort,
-                contours,
-            }),
-        },
+        method,
         min_transmittance: args.min_transmittance,
     };
-    stages.stage(format!(
-        "rendering {} cells at {}x{}",
-        mesh.num_cells(),
-        cam.width(),
-        cam.height()
-    ));
+    stages.stage(match &data {
+        Drawable::Tets(mesh) => format!(
+            "rendering {} cells at {}x{}",
+            mesh.num_cells(),
+            cam.width(),
+            cam.height()
+        ),
+        Drawable::Grid(g) => format!(
+            "rendering the {:?} grid as it is at {}x{}",
+            g.dims(),
+            cam.width(),
+            cam.height()
+        ),
+    });
     let t0 = Instant::now();
     let (image, stats) =
         render(&scene, &cam, &options).with_context(|| format!("{file}: cannot render"))?;

@@ -249,35 +249,221 @@ fn a_paraview_preset_renders_and_stdout_stays_empty() {
     }
 }
 
+/// Runs `tetvis ARGS --stats-json STATS`, which must succeed, and reads the statistics.
+fn run_with_stats(args: &[&str], stats: &std::path::Path) -> serde_json::Value {
+    let mut args = args.to_vec();
+    args.extend_from_slice(&["--stats-json", stats.to_str().expect("utf-8")]);
+    let o = tetvis(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_str(&std::fs::read_to_string(stats).expect("stats")).expect("json")
+}
+
 #[test]
-fn a_rectilinear_grid_renders_through_its_tetrahedralization() {
+fn a_rectilinear_grid_renders_as_it_is_and_through_its_tetrahedra_with_scan() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = dir.path().join("grid.png");
     let grid = fixture("legacy/rg_ascii.vtk");
     let stats = dir.path().join("s.json");
+    let cells_with = |extra: &[&str]| {
+        let mut args = vec![
+            "render",
+            grid.to_str().expect("utf-8"),
+            "--field",
+            "pid",
+            "--glow",
+            "0.05,0.05,0.05",
+            "--absorb",
+            "0.02",
+            "--size",
+            "24x24",
+            "-o",
+            out.to_str().expect("utf-8"),
+        ];
+        args.extend_from_slice(extra);
+        let j = run_with_stats(&args, &stats);
+        assert!(j["rays"]["hit"].as_u64().is_some());
+        j["cells"].clone()
+    };
+    // Ray cast as it is: its 6 hexahedra; scan converted: their 36 tetrahedra.
+    assert_eq!(cells_with(&[]), 6);
+    assert_eq!(cells_with(&["--method", "scan"]), 36);
+}
+
+/// A 6×5×4 legacy STRUCTURED_POINTS grid with a non-linear point field `rho` (the six
+/// tetrahedra of each cell interpolate it differently from the trilinear interpolant).
+fn structured_points(dir: &std::path::Path) -> std::path::PathBuf {
+    let (dims, origin, spacing) = ([6usize, 5, 4], [0.1, -0.2, 0.0], [0.2, 0.25, 0.3]);
+    let mut text = format!(
+        "# vtk DataFile Version 3.0\ngrid\nASCII\nDATASET STRUCTURED_POINTS\n\
+         DIMENSIONS {} {} {}\nSPACING {} {} {}\nORIGIN {} {} {}\nPOINT_DATA {}\n\
+         SCALARS rho float 1\nLOOKUP_TABLE default\n",
+        dims[0],
+        dims[1],
+        dims[2],
+        spacing[0],
+        spacing[1],
+        spacing[2],
+        origin[0],
+        origin[1],
+        origin[2],
+        dims.iter().product::<usize>()
+    );
+    for k in 0..dims[2] {
+        for j in 0..dims[1] {
+            for i in 0..dims[0] {
+                let p = [
+                    origin[0] + i as f64 * spacing[0],
+                    origin[1] + j as f64 * spacing[1],
+                    origin[2] + k as f64 * spacing[2],
+                ];
+                let rho = 0.6 + 0.5 * (3.0 * p[0]).sin() * (2.0 * p[1]).cos() + 0.4 * p[2] * p[2];
+                text.push_str(&format!("{rho}\n"));
+            }
+        }
+    }
+    let path = dir.join("grid.vtk");
+    std::fs::write(&path, text).expect("write");
+    path
+}
+
+#[test]
+fn a_structured_points_grid_renders_natively_as_its_tetrahedralization_does() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let grid = structured_points(dir.path());
+    let vtu = dir.path().join("grid.vtu");
     let o = tetvis(&[
-        "render",
+        "convert",
         grid.to_str().expect("utf-8"),
-        "--field",
-        "pid",
-        "--glow",
-        "0.05,0.05,0.05",
-        "--absorb",
-        "0.02",
-        "--size",
-        "24x24",
-        "--stats-json",
-        stats.to_str().expect("utf-8"),
-        "-o",
-        out.to_str().expect("utf-8"),
+        vtu.to_str().expect("utf-8"),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let j: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&stats).expect("stats")).expect("json");
-    // 6 hexahedra, 6 tetrahedra each.
-    assert_eq!(j["cells"], 36);
-    assert!(j["rays"]["hit"].as_u64().expect("count") > 0);
-    assert_eq!(j["rays"]["degenerate"], 0);
+    let draw = |input: &std::path::Path, name: &str, extra: &[&str]| {
+        let out = dir.path().join(format!("{name}.exr"));
+        let stats = dir.path().join(format!("{name}.json"));
+        let mut args = vec![
+            "render",
+            input.to_str().expect("utf-8"),
+            "--field",
+            "rho",
+            "--tf",
+        ];
+        let tf = fixture("render/presets/rgb_with_opacity.json");
+        args.push(tf.to_str().expect("utf-8"));
+        args.extend_from_slice(&[
+            "--absorb",
+            "2.5",
+            "--size",
+            "20x16",
+            "--min-transmittance",
+            "0",
+            "-o",
+            out.to_str().expect("utf-8"),
+        ]);
+        args.extend_from_slice(extra);
+        let j = run_with_stats(&args, &stats);
+        let (_, _, px) = tetvis::render::image::Image::read_exr(&out).expect("exr");
+        (px, j)
+    };
+    for extra in [&[][..], &["--ortho", "1.8"][..]] {
+        let (native, jn) = draw(&grid, "native", extra);
+        let (tets, jt) = draw(&vtu, "tets", extra);
+        assert_eq!(jn["cells"], 60);
+        assert_eq!(jt["cells"], 360);
+        for key in [
+            "file",
+            "method",
+            "settings",
+            "seconds",
+            "mesh_bytes",
+            "frame_bytes",
+            "rays",
+        ] {
+            assert!(jn.get(key).is_some(), "{key}");
+        }
+        let max = tets
+            .iter()
+            .flat_map(|p| p.iter())
+            .fold(0.0f32, |m, &v| m.max(v.abs()));
+        assert!(max > 0.01);
+        let worst = native
+            .iter()
+            .zip(&tets)
+            .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+            .fold(0.0f32, f32::max);
+        assert!(worst <= 1e-6 * max, "{worst} of {max}");
+    }
+    // Trilinear, sampled evenly, renders too.
+    let (tri, jt) = draw(
+        &grid,
+        "tri",
+        &["--interp", "trilinear", "--sampling", "even:0.01"],
+    );
+    assert!(jt["settings"]
+        .as_str()
+        .expect("settings")
+        .contains("interp=trilinear"));
+    assert!(tri.iter().any(|p| p[3] > 0.01));
+}
+
+#[test]
+fn trilinear_without_even_sampling_or_on_tetrahedra_exits_2() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let grid = structured_points(dir.path());
+    let mesh = slab(dir.path());
+    let out = dir.path().join("x.png");
+    let o = out.to_str().expect("utf-8");
+    let g = grid.to_str().expect("utf-8");
+    for args in [
+        vec![
+            "render",
+            g,
+            "--field",
+            "rho",
+            "--interp",
+            "trilinear",
+            "-o",
+            o,
+        ],
+        vec![
+            "render",
+            g,
+            "--field",
+            "rho",
+            "--interp",
+            "trilinear",
+            "--sampling",
+            "even:0.01",
+            "--method",
+            "pt",
+            "-o",
+            o,
+        ],
+        vec![
+            "render",
+            mesh.as_str(),
+            "--field",
+            "rho",
+            "--interp",
+            "trilinear",
+            "--sampling",
+            "even:0.01",
+            "-o",
+            o,
+        ],
+    ] {
+        assert_refused(&args, &out);
+    }
+    let e = stderr(&tetvis(&[
+        "render",
+        g,
+        "--field",
+        "rho",
+        "--interp",
+        "trilinear",
+        "-o",
+        o,
+    ]));
+    assert!(e.contains("even"), "{e}");
 }
 
 #[test]

@@ -63,6 +63,15 @@ impl RenderMethod {
         technique(self).name()
     }
 
+    /// Whether this method draws `grid` as it is, without making its tetrahedra: the ray
+    /// caster on a solid uniform or rectilinear grid with strictly monotone axes and no
+    /// IBLANK mask. Otherwise a grid scene is drawn through [`Grid::to_tet_mesh`] (a caller
+    /// that owns the grid may then convert it itself, and free the grid).
+    #[must_use]
+    pub fn draws_natively(&self, grid: &Grid) -> bool {
+        technique(self).needs().grids && draws_natively(grid)
+    }
+
     /// Its settings, in words (`sampling=faces integration=exact`), as
     /// [`RenderStats::settings`](crate::RenderStats::settings) reports them.
     #[must_use]
