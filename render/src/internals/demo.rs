@@ -15,25 +15,7 @@ use crate::mapping::Mapping;
 use crate::tf::{Material, Pwl};
 use crate::RenderError;
 
-/// The charges: (position, charge).
-pub const CHARGES: [([f64; 3], f64); 2] = [([-0.45, 0.0, 0.0], 1.0), ([0.45, 0.0, 0.0], -1.0)];
-/// The softening length of the field.
-pub const SOFTENING: f64 = 0.12;
-
-/// The softened field of [`CHARGES`] at x.
-#[must_use]
-pub fn field_at(x: [f64; 3]) -> [f64; 3] {
-    let mut e = [0.0; 3];
-    for (c, q) in CHARGES {
-        let d = [x[0] - c[0], x[1] - c[1], x[2] - c[2]];
-        let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + SOFTENING * SOFTENING;
-        let s = q / (r2 * r2.sqrt());
-        for k in 0..3 {
-            e[k] += s * d[k];
-        }
-    }
-    e
-}
+pub use tetvis_flow::demo::{field_at, CHARGES, SOFTENING};
 
 /// The ball mesh with about `points` vertices (a quarter of them on the sphere), with the
 /// fields `E` and `density`. The same mesh on every machine.
