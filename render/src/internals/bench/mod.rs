@@ -26,6 +26,7 @@
 
 pub mod meshes;
 pub mod report;
+pub mod suites;
 pub mod svg;
 
 use std::fmt;
@@ -149,10 +150,21 @@ pub fn peer_mapping(
     field: &str,
     material: MaterialChoice,
 ) -> Result<Mapping, RenderError> {
-    let f = mesh
-        .point_data()
-        .get(field)
-        .ok_or_else(|| RenderError::BadMapping(format!("the mesh has no point field '{field}'")))?;
+    peer_mapping_fields(mesh.point_data(), field, material)
+}
+
+/// [`peer_mapping`] for the point fields `points` of any data set (a mesh's or a grid's).
+///
+/// # Errors
+/// As [`peer_mapping`].
+pub fn peer_mapping_fields(
+    points: &tetvis_mesh::FieldSet,
+    field: &str,
+    material: MaterialChoice,
+) -> Result<Mapping, RenderError> {
+    let f = points.get(field).ok_or_else(|| {
+        RenderError::BadMapping(format!("the data set has no point field '{field}'"))
+    })?;
     let mut m = Mapping::constant(field, CONSTANT_GLOW, CONSTANT_ABSORB)?;
     if material == MaterialChoice::Transfer {
         let [lo, hi] = f.range();
