@@ -231,6 +231,10 @@ pub struct Args {
     /// Write the frame's statistics as JSON.
     #[arg(long, value_name = "F")]
     stats_json: Option<PathBuf>,
+    /// Render the frame N times (the image of the last is written); the statistics give
+    /// every render's time and their median (`median_seconds`), for timing runs.
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    repeat: u32,
     /// The image: .png (8-bit) or .exr (f32 linear RGBA).
     #[arg(
         short,
@@ -428,6 +432,17 @@ fn stats_json(
     })
 }
 
+/// The median of the frame times (the mean of the middle two for an even count).
+fn median(times: &[f64]) -> f64 {
+    let mut t = times.to_vec();
+    t.sort_by(f64::total_cmp);
+    match t.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => t[n / 2],
+        n => 0.5 * (t[n / 2 - 1] + t[n / 2]),
+    }
+}
+
 /// Runs `tetvis render`.
 pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     let stages = Stages::new(quiet);
@@ -545,10 +560,17 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
             cam.height()
         ),
     });
-    let t0 = Instant::now();
-    let (image, stats) =
-        render(&scene, &cam, &options).with_context(|| format!("{file}: cannot render"))?;
-    let frame_s = t0.elapsed().as_secs_f64();
+    let mut times = Vec::with_capacity(args.repeat as usize);
+    let (image, stats) = loop {
+        let t0 = Instant::now();
+        let frame =
+            render(&scene, &cam, &options).with_context(|| format!("{file}: cannot render"))?;
+        times.push(t0.elapsed().as_secs_f64());
+        if times.len() >= args.repeat as usize {
+            break frame;
+        }
+    };
+    let frame_s = median(&times);
     stages.stage(format!("writing {}", display_name(&args.output)));
     image
         .write(&args.output, background, args.exposure)
@@ -561,6 +583,9 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         j["seconds"] = json!(prepare_seconds + stats.seconds);
         j["render_seconds"] = json!(stats.seconds);
         j["prepare_seconds"] = json!(prepare_seconds);
+        j["repeat"] = json!(args.repeat);
+        j["median_seconds"] = json!(frame_s);
+        j["all_seconds"] = json!(times);
         tetvis::mesh::io::write_atomic(path, |w| w.write_all(format!("{j:#}\n").as_bytes()))?;
     }
     if !quiet {
