@@ -23,6 +23,7 @@ mod check_delaunay;
 mod convert;
 mod delaunay;
 mod info;
+mod lic;
 mod load;
 mod progress;
 mod render;
@@ -65,6 +66,9 @@ enum Command {
     SortCheck(sort_check::Args),
     /// Volume-render a mesh (or, with no file, the embedded default scene) to PNG or EXR.
     Render(Box<render::Args>),
+    /// Line integral convolution of a vector field (or, with no file, the embedded two-charge
+    /// field) onto a uniform grid, written as .vti.
+    Lic(Box<lic::Args>),
     /// Time every ray-casting setting against its error on seeded meshes; JSON, markdown and SVG.
     Bench(bench::Args),
 }
@@ -106,6 +110,7 @@ fn main() -> ExitCode {
         Command::Sort(a) => sort::run(a, cli.quiet),
         Command::SortCheck(a) => sort_check::run(a, cli.quiet),
         Command::Render(a) => render::run(a, cli.quiet),
+        Command::Lic(a) => lic::run(a, cli.quiet),
         Command::Bench(a) => bench::run(a, cli.quiet),
     };
     match result {
