@@ -7,6 +7,7 @@ use std::time::Instant;
 use anyhow::Context;
 use tetvis::render::image::Image;
 use tetvis::render::internals::bench::report::{self, Machine};
+use tetvis::render::internals::bench::suites::{self, SuiteReport};
 use tetvis::render::internals::bench::{
     self as rbench, svg, Config, MaterialChoice, MeshInfo, Observer, Outcome, Report, Row, Setting,
     Shape,
@@ -22,6 +23,18 @@ fn parse_size_label(s: &str) -> Result<(String, usize), String> {
     Ok((s.trim().to_ascii_lowercase(), n))
 }
 
+/// The benchmark's suites.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Suite {
+    /// Every ray-casting, projected-tetrahedra and scan setting on the meshes.
+    Meshes,
+    /// The native grid ray caster: linear exact, trilinear and linear sampled evenly, and the
+    /// grid's tetrahedralization, on a Marschner–Lobb grid.
+    Grids,
+    /// 3D LIC of the two-charge field: exact and fast, box and ripple kernels.
+    Lic,
+}
+
 /// Arguments of `tetvis bench`.
 #[derive(clap::Args, Debug)]
 #[command(after_help = "\
@@ -32,12 +45,19 @@ defaults are even-50, even-100, even-200, even-400). Each setting is timed with 
 frame (adjacency rebuilt) and the median of --repeat more. A setting the integrator refuses \
 is reported as skipped.
 
-Writes OUT/bench.json, OUT/bench.md and OUT/bench.svg (rewritten after every mesh).
+Suites (--suites): meshes (the settings above on each mesh), grids (a Marschner–Lobb grid of \
+--grid-n³ points: linear-exact, the reference without early termination; trilinear-even-k and \
+linear-even-k, k samples per spacing; tets-exact, the same grid tetrahedralized), lic (the \
+two-charge field on --lic-n³ points, L = 10 spacings: exact and fast for the box and ripple \
+kernels, fast's RMSE against exact).
+
+Writes OUT/bench.json, OUT/bench.md and OUT/bench.svg (rewritten after every mesh and suite).
 
 Examples:
   tetvis bench
   tetvis bench --sizes 10k --shapes torus --settings faces-exact,even-100 --size 256
-  tetvis bench --meshes ~/tetvis-peers/.data/meshes --sizes 1m --settings faces-exact")]
+  tetvis bench --meshes ~/tetvis-peers/.data/meshes --sizes 1m --settings faces-exact
+  tetvis bench --suites grids,lic --grid-n 128 --lic-n 128 --repeat 1")]
 pub struct Args {
     /// Read `{shape}_{size}.vtu` from this directory (e.g. the peers' gmsh meshes, which
     /// carry the point field `rho`) instead of generating the meshes.
@@ -74,6 +94,20 @@ pub struct Args {
     /// Also write each setting's first frame as OUT/{mesh}_{setting}.png.
     #[arg(long)]
     images: bool,
+    /// The suites to run, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "meshes,grids,lic",
+        value_name = "meshes,grids,lic"
+    )]
+    suites: Vec<Suite>,
+    /// Points per axis of the grid suite's Marschner–Lobb grid.
+    #[arg(long, default_value_t = 128, value_parser = clap::value_parser!(u32).range(2..=1024), value_name = "N")]
+    grid_n: u32,
+    /// Points per axis of the LIC suite's grid.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(2..=1024), value_name = "N")]
+    lic_n: u32,
     /// The output directory.
     #[arg(long, value_name = "DIR", default_value = "bench-out")]
     out: PathBuf,
@@ -155,11 +189,40 @@ fn write_text(dir: &Path, name: &str, text: &str) -> anyhow::Result<()> {
         .with_context(|| format!("cannot write {}", path.display()))
 }
 
-fn write_outputs(dir: &Path, report: &Report, machine: &Machine) -> anyhow::Result<()> {
-    let json = report::to_json(report, machine);
+fn write_outputs(
+    dir: &Path,
+    report: &Report,
+    machine: &Machine,
+    suites: &[SuiteReport],
+) -> anyhow::Result<()> {
+    let mut json = report::to_json(report, machine);
+    let mut md = report::to_markdown(report, machine);
+    for s in suites {
+        json[s.suite] = s.to_json();
+        md.push_str(&s.to_markdown());
+    }
     write_text(dir, "bench.json", &format!("{json:#}\n"))?;
-    write_text(dir, "bench.md", &report::to_markdown(report, machine))?;
+    write_text(dir, "bench.md", &md)?;
     write_text(dir, "bench.svg", &svg::to_svg(report))
+}
+
+/// Prints a suite's rows as they are measured.
+fn print_suite(s: &SuiteReport) {
+    for r in &s.rows {
+        let errors: Vec<String> = r
+            .errors
+            .iter()
+            .map(|(k, v)| format!("{k} {v:.2e}"))
+            .collect();
+        errln!(
+            "bench: {} {}: first {:.4} s, median {:.4} s, {}",
+            s.suite,
+            r.name,
+            r.first_s,
+            r.median_s,
+            errors.join(", ")
+        );
+    }
 }
 
 /// Generates or loads one mesh.
@@ -249,8 +312,14 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         image_dir: args.images.then(|| args.out.clone()),
         image_error: None,
     };
+    let mut suite_reports: Vec<SuiteReport> = Vec::new();
     let mut done = std::collections::HashSet::new();
-    for (label, cells) in &args.sizes {
+    let meshes = if args.suites.contains(&Suite::Meshes) {
+        args.sizes.as_slice()
+    } else {
+        &[]
+    };
+    for (label, cells) in meshes {
         for &shape in &shapes {
             if !done.insert((shape, label.clone())) {
                 continue;
@@ -273,16 +342,47 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
                 .with_context(|| format!("{name}: cannot render the reference"))?;
             drop(mesh);
             report.meshes.push(m);
-            write_outputs(&args.out, &report, &machine)?;
+            write_outputs(&args.out, &report, &machine, &suite_reports)?;
         }
+    }
+    let repeat = args.repeat as usize;
+    if args.suites.contains(&Suite::Grids) {
+        let n = args.grid_n as usize;
+        if !quiet {
+            errln!(
+                "bench: grids: Marschner–Lobb on {n}³ points at {0}×{0}",
+                args.size
+            );
+        }
+        let s = suites::run_grids(n, args.size, repeat)
+            .with_context(|| format!("the grid suite ({n}³ points)"))?;
+        if !quiet {
+            print_suite(&s);
+        }
+        suite_reports.push(s);
+        write_outputs(&args.out, &report, &machine, &suite_reports)?;
+    }
+    if args.suites.contains(&Suite::Lic) {
+        let n = args.lic_n as usize;
+        if !quiet {
+            errln!("bench: lic: the two-charge field on {n}³ points");
+        }
+        let s =
+            suites::run_lic(n, repeat).with_context(|| format!("the LIC suite ({n}³ points)"))?;
+        if !quiet {
+            print_suite(&s);
+        }
+        suite_reports.push(s);
+        write_outputs(&args.out, &report, &machine, &suite_reports)?;
     }
     if let Some(e) = progress.image_error {
         return Err(anyhow::anyhow!("cannot write the images: {e}").into());
     }
     if !quiet {
         errln!(
-            "bench: {} meshes -> {}/bench.json, bench.md, bench.svg",
+            "bench: {} meshes, {} suites -> {}/bench.json, bench.md, bench.svg",
             report.meshes.len(),
+            suite_reports.len(),
             args.out.display()
         );
     }
