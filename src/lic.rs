@@ -69,7 +69,7 @@ pub struct Args {
     grid: Option<[usize; 3]>,
     /// The kernel's half-length L: in world units, or `Nv` for N spacings of the output
     /// grid (the smallest).
-    #[arg(long, value_parser = flow_value::<Length>, default_value = "10v", value_name = "L|Nv")]
+    #[arg(long, value_parser = flow_value::<Length>, default_value = "10v", value_name = "L|Nv", allow_hyphen_values = true)]
     length: Length,
     /// box, or the Hanning ripple ½(1 + cos(πs/L))·½(1 + cos(F·πs/L + PHASE)) for
     /// animation (F = 4 by default).

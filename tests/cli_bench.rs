@@ -31,6 +31,9 @@ fn run_bench(out: &Path, extra: &[&str]) -> Value {
     if !extra.contains(&"--sizes") {
         args.extend_from_slice(&["--sizes", "2k"]);
     }
+    if !extra.contains(&"--suites") {
+        args.extend_from_slice(&["--suites", "meshes"]);
+    }
     args.extend_from_slice(extra);
     let o = tetvis(&args);
     assert_eq!(o.status.code(), Some(0), "bench failed: {}", stderr(&o));
@@ -192,6 +195,84 @@ fn bench_reads_meshes_from_a_directory_and_picks_settings() {
     assert!(rmse(row(m, "even-100")) > 0.0);
 }
 
+fn suite_row<'a>(suite: &'a Value, name: &str) -> &'a Value {
+    let rows = suite["rows"]
+        .as_array()
+        .map(Vec::as_slice)
+        .unwrap_or_default();
+    match rows.iter().find(|r| r["name"] == name) {
+        Some(r) => r,
+        None => panic!("no row {name} in {suite}"),
+    }
+}
+
+fn suite_error(r: &Value, key: &str) -> f64 {
+    match r["errors"][key].as_f64() {
+        Some(e) => e,
+        None => panic!("no error {key} in {r}"),
+    }
+}
+
+#[test]
+fn bench_grid_and_lic_suites_report_time_against_error() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let v = run_bench(
+        dir.path(),
+        &["--suites", "grids,lic", "--grid-n", "9", "--lic-n", "10"],
+    );
+    assert_eq!(v["meshes"].as_array().map(Vec::len), Some(0));
+    let grids = &v["grids"];
+    let names: Vec<&str> = grids["rows"]
+        .as_array()
+        .expect("grid rows")
+        .iter()
+        .filter_map(|r| r["name"].as_str())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "linear-exact",
+            "trilinear-even-1",
+            "trilinear-even-2",
+            "trilinear-even-4",
+            "linear-even-1",
+            "linear-even-4",
+            "tets-exact"
+        ]
+    );
+    // The native walk with early termination against the reference without it, and the
+    // tetrahedralized grid: the same interpolant, so the same image up to the cut-off.
+    for name in ["linear-exact", "tets-exact"] {
+        let e = suite_error(suite_row(grids, name), "max_abs");
+        assert!(e < 1e-3, "{name}: {e}");
+    }
+    // Sampling the linear interpolant more finely approaches the exact image.
+    let coarse = suite_error(suite_row(grids, "linear-even-1"), "rmse");
+    let fine = suite_error(suite_row(grids, "linear-even-4"), "rmse");
+    assert!(fine < coarse, "linear even: {fine} !< {coarse}");
+    // Trilinear converges to its own finely sampled reference.
+    let t1 = suite_error(suite_row(grids, "trilinear-even-1"), "rmse_vs_trilinear");
+    let t4 = suite_error(suite_row(grids, "trilinear-even-4"), "rmse_vs_trilinear");
+    assert!(t4 < t1, "trilinear even: {t4} !< {t1}");
+    let lic = &v["lic"];
+    for kernel in ["box", "ripple"] {
+        let exact = suite_row(lic, &format!("exact-{kernel}"));
+        assert_eq!(
+            suite_error(exact, "rmse"),
+            0.0,
+            "exact is its own reference"
+        );
+        let fast = suite_row(lic, &format!("fast-{kernel}"));
+        let e = suite_error(fast, "rmse");
+        assert!(e.is_finite() && e > 0.0 && e < 0.5, "fast-{kernel}: {e}");
+        assert!(fast["counters"]["mean_hits"]
+            .as_f64()
+            .is_some_and(|h| h >= 1.0));
+    }
+    let md = std::fs::read_to_string(dir.path().join("bench.md")).expect("bench.md");
+    assert!(md.contains("## grids") && md.contains("## lic"), "{md}");
+}
+
 #[test]
 fn bad_bench_arguments_exit_2_with_a_message() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -199,7 +280,7 @@ fn bad_bench_arguments_exit_2_with_a_message() {
     let missing = dir.path().join("nothing").to_string_lossy().into_owned();
     // A directory without the {shape}_{size}.vtu files.
     let no_meshes = fixture("core").to_string_lossy().into_owned();
-    let cases: [&[&str]; 10] = [
+    let cases: [&[&str]; 13] = [
         &["--sizes", "10x"],
         &["--sizes", "5"],
         &["--shapes", "cube"],
@@ -210,6 +291,9 @@ fn bad_bench_arguments_exit_2_with_a_message() {
         &["--material", "glass"],
         &["--meshes", &missing, "--sizes", "2k"],
         &["--meshes", &no_meshes, "--sizes", "2k", "--shapes", "ball"],
+        &["--suites", "splines"],
+        &["--suites", "grids", "--grid-n", "1"],
+        &["--suites", "lic", "--lic-n", "0"],
     ];
     for extra in cases {
         let mut args = vec!["bench", "--out", &out, "--size", "8", "--repeat", "1"];
