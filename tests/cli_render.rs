@@ -113,6 +113,43 @@ fn the_default_scene_renders_to_tetvis_png() {
 }
 
 #[test]
+fn repeat_renders_the_same_frame_and_reports_every_time_and_the_median() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let once = dir.path().join("once.exr");
+    let thrice = dir.path().join("thrice.exr");
+    let stats = dir.path().join("stats.json");
+    let common = ["render", "--size", "24x16", "-o"];
+    let mut a = common.to_vec();
+    a.push(once.to_str().expect("utf-8"));
+    let o = tetvis(&a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut b = common.to_vec();
+    b.extend([thrice.to_str().expect("utf-8"), "--repeat", "3"]);
+    let v = run_with_stats(&b, &stats);
+    let all = v["all_seconds"].as_array().expect("all_seconds");
+    assert_eq!(all.len(), 3);
+    assert_eq!(v["repeat"], 3);
+    let mut t: Vec<f64> = all.iter().filter_map(serde_json::Value::as_f64).collect();
+    t.sort_by(f64::total_cmp);
+    assert_eq!(v["median_seconds"].as_f64(), Some(t[1]));
+    assert!(v["first_seconds"].as_f64().is_some_and(|s| s > 0.0));
+    // The frame kept between repeats draws the same image as a single render.
+    let (a, b) = (
+        std::fs::read(&once).expect("once"),
+        std::fs::read(&thrice).expect("thrice"),
+    );
+    assert!(a == b, "the repeated frame differs from the single one");
+    let o = tetvis(&[
+        "render",
+        "--repeat",
+        "0",
+        "-o",
+        once.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
 fn a_constant_slab_matches_the_closed_form() {
     // Orthographic view straight down z through the slab of thickness 1: every covered
     // pixel is (C/τ)(1 − e^{−τρL}) with ρ = 0.5, L = 1.
