@@ -28,6 +28,12 @@
 //! f(u) = f₀₀₀ + u_a·(f[e_a] − f₀₀₀) + u_b·(f[e_a + e_b] − f[e_a]) + u_c·(f₁₁₁ − f[e_a + e_b])
 //! ```
 //!
+//! Summed over the corners' Möbius coefficients m_S = Σ_{T ⊆ S} (−1)^{|S∖T|} f_T (S a set
+//! of axes, f_S the corner one step along those axes) this is the Lovász extension
+//! (Lovász, "Submodular functions and convexity", 1983) f(u) = Σ_S m_S·min_{a ∈ S} u_a,
+//! evaluated with three minima and no branch; the trilinear interpolant is the same sum
+//! with products Π_{a ∈ S} u_a instead of minima.
+//!
 //! The ray's local coordinates are affine in t inside a cell, so its segment there is cut
 //! into at most four linear pieces by the planes u_a = u_b it crosses (each pair changes
 //! order at most once: at most three breakpoints); the fields are evaluated at the
@@ -38,9 +44,10 @@
 //! fields are constant per hexahedron (its tetrahedra inherit the value).
 //!
 //! One material (glow C·ρ, extinction τ·ρ): E = (C/τ)(1 − T) depends only on ∫ρ, so the
-//! pieces of one cell add their ∫ρ (the trapezoid of the clamped end densities, as each
-//! segment integral takes them) and the cell is integrated once; the result is the
-//! composite of the pieces' integrals up to rounding.
+//! pieces of the whole ray add their ∫ρ (the trapezoid of the clamped end densities, as
+//! each segment integral takes them) and the ray is integrated once, at its end; the result
+//! is the composite of the pieces' integrals up to rounding. Early termination is then
+//! τ∫ρ > −ln(threshold), tested after each cell.
 //!
 //! # Even sampling and the trilinear interpolant
 //! `even:H` takes samples at depths (k + ½)·H as the walk of tetrahedra does, of the
@@ -129,8 +136,11 @@ struct Frame<'a> {
     sc_cell: bool,
     /// Colour and opacity read the same point values (one set of corners).
     same: bool,
-    /// One material: a cell's pieces add their ∫ρ and are integrated once.
+    /// One material: the pieces add their ∫ρ and the ray is integrated once.
     one_material: bool,
+    /// One material: the ∫ρ past which the transmittance is below the threshold (∞ when
+    /// nothing absorbs or the threshold is 0).
+    stop_depth: f64,
     integ: &'a SegmentIntegrator,
     /// Bit c set: cell c has zero extinction and glow.
     empty: Vec<u64>,
@@ -185,6 +195,12 @@ pub(super) fn draw(
         sc_cell,
         same: resolved.same_scalar && so_cell == sc_cell,
         one_material: matches!(resolved.material, Material::Constant { .. }),
+        stop_depth: match resolved.material {
+            Material::Constant { absorb, .. } if absorb > 0.0 && inputs.min_transmittance > 0.0 => {
+                -inputs.min_transmittance.ln() / absorb
+            }
+            _ => f64::INFINITY,
+        },
         integ: &integ,
         empty: Vec::new(),
         sampling: settings.sampling,
@@ -297,34 +313,56 @@ fn corners(v: &[f32], base: usize, sj: usize, sk: usize) -> [f64; 8] {
     ]
 }
 
-/// The interpolant of the cell's six Kuhn tetrahedra at local coordinates u (module docs).
+/// The Möbius coefficients of a cell's corner values (f indexed by the bits (i, j, k) of
+/// the corner): m_S = Σ_{T ⊆ S} (−1)^{|S∖T|} f_T, so that f_S = Σ_{T ⊆ S} m_T. Both
+/// interpolants are sums over them (module docs). Exact for f32 corner values (sums of at
+/// most eight of them, in f64).
 #[inline(always)]
-fn kuhn(u: [f64; 3], f: &[f64; 8]) -> f64 {
-    let (mut a, mut b, mut c) = (0, 1, 2);
-    if u[b] > u[a] {
-        std::mem::swap(&mut a, &mut b);
-    }
-    if u[c] > u[b] {
-        std::mem::swap(&mut b, &mut c);
-        if u[b] > u[a] {
-            std::mem::swap(&mut a, &mut b);
-        }
-    }
-    let ea = 1 << a;
-    let eab = ea | 1 << b;
-    f[0] + u[a] * (f[ea] - f[0]) + u[b] * (f[eab] - f[ea]) + u[c] * (f[7] - f[eab])
+fn mobius(f: [f64; 8]) -> [f64; 8] {
+    [
+        f[0],
+        f[1] - f[0],
+        f[2] - f[0],
+        f[3] - f[1] - f[2] + f[0],
+        f[4] - f[0],
+        f[5] - f[1] - f[4] + f[0],
+        f[6] - f[2] - f[4] + f[0],
+        f[7] - f[3] - f[5] - f[6] + f[1] + f[2] + f[4] - f[0],
+    ]
 }
 
-/// The trilinear interpolant of the cell at local coordinates u.
+/// The interpolant of the cell's six Kuhn tetrahedra at local coordinates u, from the
+/// Möbius coefficients m: Σ_S m_S·min_{a ∈ S} u_a (the Lovász extension of the corner
+/// values; on the simplex u_a ≥ u_b ≥ u_c it is the barycentric blend of the module docs).
+/// No branch and no table.
 #[inline(always)]
-fn trilinear(u: [f64; 3], f: &[f64; 8]) -> f64 {
-    let x = |a: f64, b: f64| a + u[0] * (b - a);
-    let y0 = x(f[0], f[1]) + u[1] * (x(f[2], f[3]) - x(f[0], f[1]));
-    let y1 = x(f[4], f[5]) + u[1] * (x(f[6], f[7]) - x(f[4], f[5]));
-    y0 + u[2] * (y1 - y0)
+fn kuhn(u: [f64; 3], m: &[f64; 8]) -> f64 {
+    let m01 = u[0].min(u[1]);
+    m[0] + m[1] * u[0]
+        + m[2] * u[1]
+        + m[4] * u[2]
+        + m[3] * m01
+        + m[5] * u[0].min(u[2])
+        + m[6] * u[1].min(u[2])
+        + m[7] * m01.min(u[2])
 }
 
-/// Both scalars of a cell: the eight corners of a point field, or the cell's value.
+/// The trilinear interpolant of the cell at local coordinates u, from the Möbius
+/// coefficients m: Σ_S m_S·Π_{a ∈ S} u_a.
+#[inline(always)]
+fn trilinear(u: [f64; 3], m: &[f64; 8]) -> f64 {
+    let u01 = u[0] * u[1];
+    m[0] + m[1] * u[0]
+        + m[2] * u[1]
+        + m[4] * u[2]
+        + m[3] * u01
+        + m[5] * u[0] * u[2]
+        + m[6] * u[1] * u[2]
+        + m[7] * u01 * u[2]
+}
+
+/// Both scalars of a cell: the Möbius coefficients of a point field's corners, or the
+/// cell's value.
 struct CellValues {
     so: [f64; 8],
     sc: [f64; 8],
@@ -339,14 +377,14 @@ impl CellValues {
         let (so, so_c) = if frame.so_cell {
             ([0.0; 8], f64::from(frame.so[cell]))
         } else {
-            (corners(frame.so, base, sj, sk), 0.0)
+            (mobius(corners(frame.so, base, sj, sk)), 0.0)
         };
         let (sc, sc_c) = if frame.same {
             (so, so_c)
         } else if frame.sc_cell {
             ([0.0; 8], f64::from(frame.sc[cell]))
         } else {
-            (corners(frame.sc, base, sj, sk), 0.0)
+            (mobius(corners(frame.sc, base, sj, sk)), 0.0)
         };
         Self { so, sc, so_c, sc_c }
     }
@@ -380,7 +418,7 @@ struct Dda {
 
 /// One pixel's ray through the grid, front to back.
 fn trace(frame: &Frame<'_>, p: [f64; 3], q: [f64; 3], stats: &mut RayStats) -> Accum {
-    let mut acc = Accum::new();
+    let acc = Accum::new();
     let d = sub(q, p);
     let n = norm(d);
     let dir = d.map(|x| x / n);
@@ -405,6 +443,7 @@ fn trace(frame: &Frame<'_>, p: [f64; 3], q: [f64; 3], stats: &mut RayStats) -> A
     }
     stats.rays_hit += 1;
     stats.entries += 1;
+    let mut ray = RayAccum { acc, depth: 0.0 };
     let x: [f64; 3] = std::array::from_fn(|a| p[a] + t_in * dir[a]);
     let mut dda = Dda {
         idx: [0; 3],
@@ -439,15 +478,16 @@ fn trace(frame: &Frame<'_>, p: [f64; 3], q: [f64; 3], stats: &mut RayStats) -> A
             2
         };
         let t_next = dda.t_next[m];
-        let last = t_next.partial_cmp(&t_out) != Some(std::cmp::Ordering::Less);
+        // (A NaN depth ends the walk.)
+        let last = t_next >= t_out || t_next.is_nan();
         let t1 = if last { t_out } else { t_next };
         steps += 1;
         if t1 > t {
             let [i, j, k] = dda.idx;
             let cell = i + frame.ci * j + frame.cij * k;
             if frame.empty[cell / 64] >> (cell % 64) & 1 == 0 {
-                segments += integrate_cell(frame, &mut acc, &dda, cell, p, dir, [t, t1]);
-                if acc.done {
+                segments += integrate_cell(frame, &mut ray, &dda, cell, p, dir, [t, t1]);
+                if ray.acc.done {
                     break;
                 }
             }
@@ -476,10 +516,25 @@ fn trace(frame: &Frame<'_>, p: [f64; 3], q: [f64; 3], stats: &mut RayStats) -> A
     }
     stats.steps += steps;
     stats.segments += segments;
+    let mut acc = ray.acc;
+    if frame.one_material && ray.depth > 0.0 {
+        // The whole ray's one-material integral: (C/τ)(1 − exp(−τ∫ρ)).
+        let depth = ray.depth;
+        acc.add(
+            frame.integ.segment([depth, depth], [depth, depth], 1.0),
+            frame.min_t,
+        );
+    }
     if acc.done && acc.t < frame.min_t {
         stats.terminated_early += 1;
     }
     acc
+}
+
+/// A ray's accumulation: front to back, or (one material) its ∫ρ so far.
+struct RayAccum {
+    acc: Accum,
+    depth: f64,
 }
 
 /// The depth at which the ray leaves cell `i` of axis `ax` going `step`.
@@ -499,11 +554,12 @@ fn local(frame: &Frame<'_>, dda: &Dda, p: [f64; 3], dir: [f64; 3], t: f64) -> [f
     })
 }
 
-/// Integrates the ray over [t0, t1] in `cell`; returns the segments integrated.
+/// Integrates the ray over [t0, t1] in `cell`; returns the segments integrated (the linear
+/// pieces, or 1 for a cell that holds samples).
 #[inline(always)]
 fn integrate_cell(
     frame: &Frame<'_>,
-    acc: &mut Accum,
+    ray: &mut RayAccum,
     dda: &Dda,
     cell: usize,
     p: [f64; 3],
@@ -519,51 +575,53 @@ fn integrate_cell(
             let u0 = local(frame, dda, p, dir, t0);
             let u1 = local(frame, dda, p, dir, t1);
             // The breakpoints: where the ray crosses a plane u_a = u_b of the Kuhn split
-            // (only point fields change between the pieces).
-            let mut s = [0.0f64; 5];
+            // (only point fields change between the pieces). Branch-free: a pair that does
+            // not cross gives 1 (a piece of length 0 at the end), and the three are sorted
+            // by min and max.
+            let mut s = [0.0, 1.0, 1.0, 1.0, 1.0];
             let mut n = 1;
+            let mut pieces = 1;
             if !(frame.so_cell && (frame.same || frame.sc_cell)) {
-                for (a, b) in [(0, 1), (1, 2), (0, 2)] {
+                let cross = |a: usize, b: usize| {
                     let g0 = u0[a] - u0[b];
                     let g1 = u1[a] - u1[b];
                     if g0 * g1 < 0.0 {
-                        let x = g0 / (g0 - g1);
-                        // Keep sorted (at most three).
-                        let mut m = n;
-                        while m > 1 && s[m - 1] > x {
-                            s[m] = s[m - 1];
-                            m -= 1;
-                        }
-                        s[m] = x;
-                        n += 1;
+                        g0 / (g0 - g1)
+                    } else {
+                        1.0
                     }
-                }
+                };
+                let (x, y, z) = (cross(0, 1), cross(1, 2), cross(0, 2));
+                s[1] = x.min(y).min(z);
+                s[2] = x.min(y).max(x.max(y).min(z));
+                s[3] = x.max(y).max(z);
+                n = 4;
+                pieces = 1 + u64::from(x < 1.0) + u64::from(y < 1.0) + u64::from(z < 1.0);
             }
-            s[n] = 1.0;
             let at = |x: f64| {
                 let u = std::array::from_fn(|a| u0[a] + x * (u1[a] - u0[a]));
                 v.at(frame, u, false)
             };
             let mut front = at(0.0);
             if frame.one_material {
-                // E = (C/τ)(1 − T) depends only on ∫ρ: add the pieces' trapezoids.
+                // E = (C/τ)(1 − T) depends only on ∫ρ: add the pieces' trapezoids (of the
+                // clamped end densities, as each segment integral takes them) to the ray's.
                 let mut depth = 0.0;
                 for w in 1..=n {
-                    let back = if w == n { at(1.0) } else { at(s[w]) };
+                    let back = at(s[w]);
                     let l = (s[w] - s[w - 1]) * len;
                     depth += l * 0.5 * (nonneg(front.0) + nonneg(back.0));
                     front = back;
                 }
-                if depth > 0.0 {
-                    acc.add(
-                        frame.integ.segment([depth, depth], [depth, depth], 1.0),
-                        frame.min_t,
-                    );
+                ray.depth += depth;
+                if ray.depth > frame.stop_depth {
+                    ray.acc.done = true;
                 }
-                return n as u64;
+                return pieces;
             }
+            let acc = &mut ray.acc;
             for w in 1..=n {
-                let back = if w == n { at(1.0) } else { at(s[w]) };
+                let back = at(s[w]);
                 let l = (s[w] - s[w - 1]) * len;
                 if l > 0.0 {
                     acc.add(
@@ -571,14 +629,15 @@ fn integrate_cell(
                         frame.min_t,
                     );
                     if acc.done {
-                        return w as u64;
+                        break;
                     }
                 }
                 front = back;
             }
-            n as u64
+            pieces
         }
         Sampling::Even { step } => {
+            let acc = &mut ray.acc;
             // Samples at (k + ½)·step in [t0, t1); `next_sample` never goes back, so a
             // sample on a face is taken once.
             let first = ((t0 / step) - 0.5).ceil().max(0.0) as u64;
@@ -592,7 +651,6 @@ fn integrate_cell(
             let trilin = frame.interp == Interp::Trilinear;
             let u0 = local(frame, dda, p, dir, t0);
             let u1 = local(frame, dda, p, dir, t1);
-            let mut taken = 0;
             loop {
                 let tk = (kk as f64 + 0.5) * step;
                 if tk >= t1 {
@@ -603,14 +661,13 @@ fn integrate_cell(
                 let (so, sc) = v.at(frame, u, trilin);
                 let (g, kappa) = frame.integ.point(so, sc);
                 acc.add(optics::constant(g, kappa, step), frame.min_t);
-                taken += 1;
                 kk += 1;
                 if acc.done {
                     break;
                 }
             }
             acc.next_sample = kk;
-            taken
+            1
         }
     }
 }
@@ -622,5 +679,45 @@ fn nonneg(x: f64) -> f64 {
         x
     } else {
         0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Möbius forms against the formulas they stand for: the barycentric blend of the
+    /// Kuhn simplex that holds u (its order found by sorting) and the nested lerps of
+    /// trilinear interpolation, at seeded points and corner values.
+    #[test]
+    fn the_mobius_forms_are_the_kuhn_blend_and_trilinear_interpolation() {
+        let mut rng = tetvis_mesh::random::SplitMix64::new(13);
+        let mut uniform = || rng.next_u64() as f64 / u64::MAX as f64;
+        for _ in 0..2000 {
+            let f: [f64; 8] = std::array::from_fn(|_| 4.0 * uniform() - 2.0);
+            let u: [f64; 3] = std::array::from_fn(|_| uniform());
+            let m = mobius(f);
+            let mut axes = [0usize, 1, 2];
+            axes.sort_by(|&x, &y| u[y].total_cmp(&u[x]));
+            let [a, b, c] = axes;
+            let (ea, eab) = (1 << a, (1 << a) | (1 << b));
+            let blend =
+                f[0] + u[a] * (f[ea] - f[0]) + u[b] * (f[eab] - f[ea]) + u[c] * (f[7] - f[eab]);
+            assert!((kuhn(u, &m) - blend).abs() < 1e-13, "{u:?} {f:?}");
+            let lerp = |x: f64, y: f64, t: f64| x + t * (y - x);
+            let tri = lerp(
+                lerp(lerp(f[0], f[1], u[0]), lerp(f[2], f[3], u[0]), u[1]),
+                lerp(lerp(f[4], f[5], u[0]), lerp(f[6], f[7], u[0]), u[1]),
+                u[2],
+            );
+            assert!((trilinear(u, &m) - tri).abs() < 1e-13);
+        }
+        // At the corners both give the corner values.
+        for k in 0..8 {
+            let f: [f64; 8] = std::array::from_fn(|i| i as f64 * 0.5 - 1.0);
+            let u = [k & 1, (k >> 1) & 1, (k >> 2) & 1].map(|b| b as f64);
+            assert_eq!(kuhn(u, &mobius(f)), f[k]);
+            assert_eq!(trilinear(u, &mobius(f)), f[k]);
+        }
     }
 }

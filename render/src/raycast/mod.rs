@@ -81,9 +81,11 @@ pub struct RayStats {
     pub rays_hit: u64,
     /// Boundary entries walked from.
     pub entries: u64,
-    /// Cells visited (steps of the walk).
+    /// Cells visited (steps of the walk; hexahedra for a grid walked as it is).
     pub steps: u64,
-    /// Segments integrated (cells with non-zero extinction, in front of the start).
+    /// Segments integrated (cells with non-zero extinction, in front of the start; for a
+    /// grid walked as it is, the linear pieces of its hexahedra, one per implicit
+    /// tetrahedron crossed, or with even sampling the cells that hold a sample).
     pub segments: u64,
     /// Rays stopped early because the transmittance fell below the threshold.
     pub terminated_early: u64,
@@ -92,7 +94,8 @@ pub struct RayStats {
     pub degenerate_rays: u64,
     /// Edge signs the float filter could not certify (decided exactly).
     pub exact_fallbacks: u64,
-    /// Boundary faces that could face the camera.
+    /// Boundary faces that could face the camera (0 for a grid walked as it is: rays are
+    /// clipped to its box).
     pub candidate_faces: u64,
 }
 
