@@ -17,7 +17,9 @@
 //!   h ← h·min(5, max(0.2, 0.9·(tol·scale/err)^{1/5})) (Hairer, Nørsett & Wanner, *Solving
 //!   ODEs I*, §II.4).
 //!
-//! A trace stops ([`Stop`]) at the domain's boundary, where the vector is zero, at its
+//! A trace stops ([`Stop`]) at the domain's boundary, where the vector is zero or reverses
+//! within one step (a step that passed a sink or a source; on a direction field the trace
+//! would otherwise zig-zag across it at the smallest step until a budget ran out), at its
 //! length budget (arc length) or at its step budget. The last step before the boundary is
 //! clipped: a Runge–Kutta step that would leave is halved down to 2⁻¹² × scale, and the rest
 //! is one straight step along f to the boundary, so the arc length a trace reports is its
@@ -162,7 +164,8 @@ pub enum Direction {
 pub enum Stop {
     /// It reached the domain's boundary.
     Boundary,
-    /// The vector was zero (a stagnation point).
+    /// The vector was zero, or reversed within one step (the step passed a zero of the
+    /// interpolated field, a sink or a source): a stagnation point.
     ZeroVector,
     /// It used its length budget.
     Length,
@@ -446,6 +449,20 @@ impl<S: VectorSource> Walker<'_, S> {
         cur: &mut S::Cursor,
         sink: &mut impl FnMut(&Piece),
     ) -> (Stop, usize) {
+        self.run_while(seed, cur, &mut |p: &Piece| {
+            sink(p);
+            true
+        })
+    }
+
+    /// As [`Walker::run`], but the trace also ends (as [`Stop::Length`]) after a piece for
+    /// which `sink` returns false.
+    pub fn run_while(
+        &self,
+        seed: DVec3,
+        cur: &mut S::Cursor,
+        sink: &mut impl FnMut(&Piece) -> bool,
+    ) -> (Stop, usize) {
         let k1 = match self.eval(seed, cur) {
             Eval::Vector(v) => v,
             Eval::Outside => return (Stop::Boundary, 0),
@@ -473,7 +490,7 @@ impl<S: VectorSource> Walker<'_, S> {
 
     /// Hands the step `a → b` (parameter step `dtau`, end tangents `m`, `None` for a
     /// straight step) to the sink, cut at the length budget; true when the budget is
-    /// reached.
+    /// reached or the sink says stop.
     #[inline]
     fn advance(
         &self,
@@ -481,7 +498,7 @@ impl<S: VectorSource> Walker<'_, S> {
         b: DVec3,
         dtau: f64,
         m: Option<[DVec3; 2]>,
-        sink: &mut impl FnMut(&Piece),
+        sink: &mut impl FnMut(&Piece) -> bool,
     ) -> bool {
         let a = st.p;
         let c = match self.opts.parameter {
@@ -508,11 +525,11 @@ impl<S: VectorSource> Walker<'_, S> {
             piece.s1 = self.opts.max_length;
             piece.tau = st.tau + dtau * f;
         }
-        sink(&piece);
+        let go_on = sink(&piece);
         st.arc = piece.s1;
         st.tau = piece.tau;
         st.p = piece.end();
-        cut
+        cut || !go_on
     }
 
     fn euler(
@@ -520,7 +537,7 @@ impl<S: VectorSource> Walker<'_, S> {
         st: &mut State,
         mut k: DVec3,
         cur: &mut S::Cursor,
-        sink: &mut impl FnMut(&Piece),
+        sink: &mut impl FnMut(&Piece) -> bool,
     ) -> Stop {
         loop {
             if st.steps >= self.opts.max_steps {
@@ -536,11 +553,15 @@ impl<S: VectorSource> Walker<'_, S> {
             if e.leaves {
                 return Stop::Boundary;
             }
-            k = match self.eval(st.p, cur) {
+            let next = match self.eval(st.p, cur) {
                 Eval::Vector(v) => v,
                 Eval::Outside => return Stop::Boundary,
                 Eval::Zero => return Stop::ZeroVector,
             };
+            if next.dot(k) < 0.0 {
+                return Stop::ZeroVector;
+            }
+            k = next;
         }
     }
 
@@ -552,7 +573,7 @@ impl<S: VectorSource> Walker<'_, S> {
         h0: f64,
         tol: Option<f64>,
         cur: &mut S::Cursor,
-        sink: &mut impl FnMut(&Piece),
+        sink: &mut impl FnMut(&Piece) -> bool,
     ) -> Stop {
         let floor = match tol {
             None => h0 * (-12f64).exp2(),
@@ -571,11 +592,15 @@ impl<S: VectorSource> Walker<'_, S> {
                 hh = hh.min(1.05 * (self.opts.max_length - st.arc));
             }
             let tried = match tol {
-                None => self.rk4_step(st.p, k1, hh, cur).map(|(q, k)| (q, k, 0.0)),
+                None => self.rk4_step(st.p, k1, hh, cur),
                 Some(_) => self.dp_step(st.p, k1, hh, cur),
             };
             match tried {
-                Ok((q, k_end, err)) => {
+                Ok((q, k_end, err, turned)) => {
+                    // A step where f reverses passed a zero of the field (fixed RK4 can
+                    // even stall there, its stages cancelling); the adaptive pair shrinks
+                    // such a step to the floor first.
+                    let reversed = turned && tol.is_none_or(|_| hh <= floor);
                     if let Some(tol) = tol {
                         if err > tol && hh > floor {
                             h = (hh * (0.9 * (tol / err).powf(0.2)).max(0.2)).max(floor);
@@ -592,6 +617,9 @@ impl<S: VectorSource> Walker<'_, S> {
                     st.steps += 1;
                     if self.advance(st, q, hh, Some([k1 * hh, k_end * hh]), sink) {
                         return Stop::Length;
+                    }
+                    if reversed {
+                        return Stop::ZeroVector;
                     }
                     k1 = k_end;
                 }
@@ -614,7 +642,8 @@ impl<S: VectorSource> Walker<'_, S> {
         }
     }
 
-    /// One RK4 step: the new point and f there.
+    /// One RK4 step: the new point, f there, no error estimate, and whether f reversed
+    /// (some stage against the first).
     #[inline]
     fn rk4_step(
         &self,
@@ -622,16 +651,18 @@ impl<S: VectorSource> Walker<'_, S> {
         k1: DVec3,
         h: f64,
         cur: &mut S::Cursor,
-    ) -> Result<(DVec3, DVec3), Fail> {
+    ) -> Result<(DVec3, DVec3, f64, bool), Fail> {
         let k2 = self.f(p + k1 * (0.5 * h), cur)?;
         let k3 = self.f(p + k2 * (0.5 * h), cur)?;
         let k4 = self.f(p + k3 * h, cur)?;
         let q = p + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
         let k = self.f(q, cur)?;
-        Ok((q, k))
+        let turned = [k2, k3, k4, k].iter().any(|s| s.dot(k1) < 0.0);
+        Ok((q, k, 0.0, turned))
     }
 
-    /// One Dormand–Prince step: the fifth-order point, f there, and the error estimate.
+    /// One Dormand–Prince step: the fifth-order point, f there, the error estimate, and
+    /// whether f reversed (some stage against the first).
     #[inline]
     fn dp_step(
         &self,
@@ -639,7 +670,7 @@ impl<S: VectorSource> Walker<'_, S> {
         k1: DVec3,
         h: f64,
         cur: &mut S::Cursor,
-    ) -> Result<(DVec3, DVec3, f64), Fail> {
+    ) -> Result<(DVec3, DVec3, f64, bool), Fail> {
         use dp::{A2, A3, A4, A5, A6, B, E};
         let k2 = self.f(p + k1 * (h * A2[0]), cur)?;
         let k3 = self.f(p + (k1 * A3[0] + k2 * A3[1]) * h, cur)?;
@@ -655,7 +686,8 @@ impl<S: VectorSource> Walker<'_, S> {
         let q = p + (k1 * B[0] + k3 * B[2] + k4 * B[3] + k5 * B[4] + k6 * B[5]) * h;
         let k7 = self.f(q, cur)?;
         let e = (k1 * E[0] + k3 * E[2] + k4 * E[3] + k5 * E[4] + k6 * E[5] + k7 * E[6]) * h;
-        Ok((q, k7, e.length()))
+        let turned = [k2, k3, k4, k5, k6, k7].iter().any(|s| s.dot(k1) < 0.0);
+        Ok((q, k7, e.length(), turned))
     }
 }
 

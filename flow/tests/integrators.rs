@@ -261,3 +261,43 @@ fn integrators_parse_and_print() {
         assert!(e.to_string().contains("integrator"), "{e}");
     }
 }
+
+#[test]
+fn a_trace_into_a_sink_stops_there_instead_of_zig_zagging() {
+    // v = c − p: every streamline runs straight into c, where the direction field turns
+    // back on itself. A sink off the grid points, on a grid and on its tetrahedra.
+    let c = DVec3::new(1.3, 1.45, 1.6);
+    let g = uniform_grid([4, 4, 4], [0.0; 3], [1.0; 3], |p| c - p);
+    let (mesh, _) = g.to_tet_mesh().expect("mesh");
+    let grid = GridField::new(&g, "v").expect("field");
+    let mesh = MeshField::new(&mesh, "v").expect("field");
+    let seed = [0.2, 0.4, 2.9];
+    for integrator in [
+        Integrator::DEFAULT,
+        Integrator::Rk4 { step: 0.05 },
+        Integrator::Euler,
+    ] {
+        let o = TraceOptions::DEFAULT
+            .with_integrator(integrator)
+            .with_direction(Direction::Forward);
+        for (what, line) in [
+            ("grid", trace(&grid, seed, &o).expect("trace")),
+            ("mesh", trace(&mesh, seed, &o).expect("trace")),
+        ] {
+            let end = line.points[line.points.len() - 1];
+            assert_eq!(line.forward, Some(Stop::ZeroVector), "{integrator} {what}");
+            // It ends within the step that passed the sink: a whole cell for Euler.
+            let h = match integrator {
+                Integrator::Rk4 { step } => step,
+                Integrator::Euler => 3f64.sqrt(),
+                Integrator::Adaptive { .. } => 1e-3,
+            };
+            assert!((end - c).length() <= h, "{integrator} {what}: {end}");
+            assert!(
+                line.steps < 1000,
+                "{integrator} {what}: {} steps",
+                line.steps
+            );
+        }
+    }
+}

@@ -3,4 +3,5 @@
 mod common;
 mod integrators;
 mod lic_closed_forms;
+mod lic_methods;
 mod sources;

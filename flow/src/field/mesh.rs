@@ -193,7 +193,8 @@ impl VectorSource for MeshField<'_> {
             return None;
         }
         let q = p.to_array();
-        if !(cur.cell.is_some() && contains(&cur.pts, q)) && !self.locate(q, cur) {
+        let in_cell = cur.cell.is_some() && contains(&cur.pts, q);
+        if !in_cell && !self.locate(q, cur) {
             return None;
         }
         let b = Self::bary(cur, p);

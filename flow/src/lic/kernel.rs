@@ -22,7 +22,6 @@ pub(crate) struct Terms {
     pub waves: [(f64, f64, f64); 4],
     /// How many waves.
     pub n: usize,
-    kernel: Kernel,
 }
 
 impl Terms {
@@ -32,7 +31,6 @@ impl Terms {
             c0: 0.0,
             waves: [(0.0, 0.0, 0.0); 4],
             n: 0,
-            kernel,
         };
         match kernel {
             Kernel::Box => t.c0 = 1.0,
@@ -56,17 +54,6 @@ impl Terms {
             }
         }
         t
-    }
-
-    /// k(s), from the product form.
-    pub fn value(&self, s: f64) -> f64 {
-        match self.kernel {
-            Kernel::Box => 1.0,
-            Kernel::Ripple { phase, freq } => {
-                let a = std::f64::consts::PI / self.l;
-                0.25 * (1.0 + (a * s).cos()) * (1.0 + (freq * a * s + phase).cos())
-            }
-        }
     }
 
     /// An antiderivative K(s).
@@ -98,12 +85,24 @@ impl Terms {
 mod tests {
     use super::*;
 
+    /// k(s) from the product form.
+    fn value(kernel: Kernel, l: f64, s: f64) -> f64 {
+        match kernel {
+            Kernel::Box => 1.0,
+            Kernel::Ripple { phase, freq } => {
+                let a = std::f64::consts::PI / l;
+                0.25 * (1.0 + (a * s).cos()) * (1.0 + (freq * a * s + phase).cos())
+            }
+        }
+    }
+
     /// Composite Simpson on [a, b] with `n` (even) intervals.
-    fn simpson(t: &Terms, a: f64, b: f64, n: usize) -> f64 {
+    fn simpson(kernel: Kernel, l: f64, a: f64, b: f64, n: usize) -> f64 {
         let h = (b - a) / n as f64;
-        let mut s = t.value(a) + t.value(b);
+        let k = |s| value(kernel, l, s);
+        let mut s = k(a) + k(b);
         for i in 1..n {
-            s += t.value(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+            s += k(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
         }
         s * h / 3.0
     }
@@ -127,7 +126,7 @@ mod tests {
         ] {
             let t = Terms::new(kernel, 1.7);
             for (a, b) in [(-1.7, 1.7), (-0.3, 0.9), (0.2, 0.2001), (-1.7, -1.0)] {
-                let want = simpson(&t, a, b, 4000);
+                let want = simpson(kernel, 1.7, a, b, 4000);
                 let got = t.integral(a, b);
                 assert!(
                     (got - want).abs() < 1e-11,

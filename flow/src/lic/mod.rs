@@ -222,7 +222,7 @@ fn output_grid<S: VectorSource>(
             reason: format!("more than 2^31 = {MAX_POINTS} points"),
         });
     }
-    if let Some(a) = (0..3).find(|&a| !(ext[a] > 0.0)) {
+    if let Some(a) = (0..3).find(|&a| ext[a].is_nan() || ext[a] <= 0.0) {
         return Err(FlowError::BadOutputGrid {
             dims,
             reason: format!("the domain is flat along axis {a}"),
@@ -243,7 +243,7 @@ fn run<S: VectorSource>(
         return Err(FlowError::BadLength(l));
     }
     let max_step = opts.max_step.unwrap_or(out.min_spacing());
-    if !(max_step > 0.0) {
+    if max_step.is_nan() || max_step <= 0.0 {
         return Err(FlowError::BadOption(format!(
             "the largest step must be positive, not {max_step}"
         )));
