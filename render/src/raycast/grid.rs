@@ -138,6 +138,10 @@ struct Frame<'a> {
     same: bool,
     /// One material: the pieces add their ∫ρ and the ray is integrated once.
     one_material: bool,
+    /// Point fields and an integrator with vertex optics: a cell whose scalar ranges lie
+    /// in one interval of the transfer functions integrates its pieces with κ and L
+    /// linear in the scalars, with no function evaluation.
+    one_piece: bool,
     /// One material: the ∫ρ past which the transmittance is below the threshold (∞ when
     /// nothing absorbs or the threshold is 0).
     stop_depth: f64,
@@ -195,6 +199,7 @@ pub(super) fn draw(
         sc_cell,
         same: resolved.same_scalar && so_cell == sc_cell,
         one_material: matches!(resolved.material, Material::Constant { .. }),
+        one_piece: integ.has_vertex_optics() && !so_cell && !sc_cell,
         stop_depth: match resolved.material {
             Material::Constant { absorb, .. } if absorb > 0.0 && inputs.min_transmittance > 0.0 => {
                 -inputs.min_transmittance.ln() / absorb
@@ -409,6 +414,75 @@ impl CellValues {
     }
 }
 
+/// A cell whose opacity and colour scalars (over its eight corners, which bound both
+/// interpolants) each lie in one interval of their transfer functions: there κ is linear
+/// in the opacity scalar and L in the colour scalar, so both follow from their values at
+/// the ranges' ends ([`SegmentIntegrator::vertex_optics`]), and each piece is integrated by
+/// [`SegmentIntegrator::linear_piece`], as the walk of tetrahedra does for a tetrahedron
+/// whose four vertices share an interval.
+struct OnePiece {
+    so_lo: f64,
+    dk: f64,
+    k_lo: f64,
+    sc_lo: f64,
+    dl: [f64; 3],
+    l_lo: [f64; 3],
+}
+
+impl OnePiece {
+    /// The cell with corner point `base`, or `None` when its scalars span more than one
+    /// interval (or are not finite).
+    #[inline(always)]
+    fn of(frame: &Frame<'_>, base: usize) -> Option<Self> {
+        let range = |v: &[f32]| {
+            let f = corners(v, base, frame.sj, frame.sk);
+            let lo = f.iter().fold(f64::INFINITY, |m, &x| m.min(x));
+            let hi = f.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x));
+            (lo, hi)
+        };
+        let (o_lo, o_hi) = range(frame.so);
+        let (c_lo, c_hi) = if frame.same {
+            (o_lo, o_hi)
+        } else {
+            range(frame.sc)
+        };
+        if !(o_lo.is_finite() && o_hi.is_finite() && c_lo.is_finite() && c_hi.is_finite()) {
+            return None;
+        }
+        let a = frame.integ.vertex_optics(o_lo, c_lo)?;
+        let b = frame.integ.vertex_optics(o_hi, c_hi)?;
+        if a.piece != b.piece {
+            return None;
+        }
+        let slope = |lo: f64, hi: f64, ya: f64, yb: f64| {
+            if hi > lo {
+                (yb - ya) / (hi - lo)
+            } else {
+                0.0
+            }
+        };
+        Some(Self {
+            so_lo: o_lo,
+            dk: slope(o_lo, o_hi, a.kappa, b.kappa),
+            k_lo: a.kappa,
+            sc_lo: c_lo,
+            dl: std::array::from_fn(|i| slope(c_lo, c_hi, a.lum[i], b.lum[i])),
+            l_lo: a.lum,
+        })
+    }
+
+    /// κ and L at opacity and colour scalars (so, sc) of the cell.
+    #[inline(always)]
+    fn at(&self, (so, sc): (f64, f64)) -> (f64, [f64; 3]) {
+        let k = self.k_lo + (so - self.so_lo) * self.dk;
+        let x = sc - self.sc_lo;
+        (
+            k.max(0.0),
+            std::array::from_fn(|i| self.l_lo[i] + x * self.dl[i]),
+        )
+    }
+}
+
 /// The ray state per axis: cell index, step (+1, −1 or 0), the depth of the next plane.
 struct Dda {
     idx: [usize; 3],
@@ -620,14 +694,23 @@ fn integrate_cell(
                 return pieces;
             }
             let acc = &mut ray.acc;
+            let linear = if frame.one_piece {
+                OnePiece::of(frame, base)
+            } else {
+                None
+            };
             for w in 1..=n {
                 let back = at(s[w]);
                 let l = (s[w] - s[w - 1]) * len;
                 if l > 0.0 {
-                    acc.add(
-                        frame.integ.segment([front.0, back.0], [front.1, back.1], l),
-                        frame.min_t,
-                    );
+                    let seg = match &linear {
+                        Some(lp) => {
+                            let ((kf, lf), (kb, lb)) = (lp.at(front), lp.at(back));
+                            frame.integ.linear_piece(lf, lb, kf, kb, l)
+                        }
+                        None => frame.integ.segment([front.0, back.0], [front.1, back.1], l),
+                    };
+                    acc.add(seg, frame.min_t);
                     if acc.done {
                         break;
                     }
