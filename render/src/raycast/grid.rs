@@ -454,19 +454,14 @@ impl OnePiece {
         if a.piece != b.piece {
             return None;
         }
-        let slope = |lo: f64, hi: f64, ya: f64, yb: f64| {
-            if hi > lo {
-                (yb - ya) / (hi - lo)
-            } else {
-                0.0
-            }
-        };
+        let inv = |lo: f64, hi: f64| if hi > lo { 1.0 / (hi - lo) } else { 0.0 };
+        let (io, ic) = (inv(o_lo, o_hi), inv(c_lo, c_hi));
         Some(Self {
             so_lo: o_lo,
-            dk: slope(o_lo, o_hi, a.kappa, b.kappa),
+            dk: (b.kappa - a.kappa) * io,
             k_lo: a.kappa,
             sc_lo: c_lo,
-            dl: std::array::from_fn(|i| slope(c_lo, c_hi, a.lum[i], b.lum[i])),
+            dl: std::array::from_fn(|i| (b.lum[i] - a.lum[i]) * ic),
             l_lo: a.lum,
         })
     }
