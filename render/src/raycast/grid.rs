@@ -651,19 +651,25 @@ fn integrate_cell(
             let mut n = 1;
             let mut pieces = 1;
             if !(frame.so_cell && (frame.same || frame.sc_cell)) {
+                // (The quotient is taken whether or not it is used, so that the choice is a
+                // select, not a branch: crossings are data-dependent and unpredictable.)
                 let cross = |a: usize, b: usize| {
                     let g0 = u0[a] - u0[b];
                     let g1 = u1[a] - u1[b];
+                    let r = g0 / (g0 - g1);
                     if g0 * g1 < 0.0 {
-                        g0 / (g0 - g1)
+                        r
                     } else {
                         1.0
                     }
                 };
                 let (x, y, z) = (cross(0, 1), cross(1, 2), cross(0, 2));
-                s[1] = x.min(y).min(z);
-                s[2] = x.min(y).max(x.max(y).min(z));
-                s[3] = x.max(y).max(z);
+                // Plain compares (all three are finite, in (0, 1]).
+                let mn = |a: f64, b: f64| if a < b { a } else { b };
+                let mx = |a: f64, b: f64| if a > b { a } else { b };
+                s[1] = mn(mn(x, y), z);
+                s[2] = mx(mn(x, y), mn(mx(x, y), z));
+                s[3] = mx(mx(x, y), z);
                 n = 4;
                 pieces = 1 + u64::from(x < 1.0) + u64::from(y < 1.0) + u64::from(z < 1.0);
             }
