@@ -16,8 +16,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use tetvis_flow::{
-    lic, trace, GridField, Integrator, Kernel, Length, LicInput, LicOptions, Method,
-    TraceOptions,
+    lic, trace, GridField, Integrator, Kernel, Length, LicInput, LicOptions, Method, TraceOptions,
 };
 
 fn bench_lic(c: &mut Criterion) {
@@ -26,7 +25,13 @@ fn bench_lic(c: &mut Criterion) {
     group.sample_size(10);
     group.throughput(Throughput::Elements(grid.num_points() as u64));
     for method in [Method::Exact, Method::Fast] {
-        for kernel in [Kernel::Box, Kernel::Ripple { phase: 0.0, freq: 4.0 }] {
+        for kernel in [
+            Kernel::Box,
+            Kernel::Ripple {
+                phase: 0.0,
+                freq: 4.0,
+            },
+        ] {
             let mut o = LicOptions::new("E");
             o.length = Length::Spacings(10.0);
             o.method = method;
