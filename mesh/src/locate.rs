@@ -19,15 +19,22 @@ pub struct Located {
     pub by_walk: bool,
 }
 
-/// The sign of the tetrahedron with vertex `i` of `c` replaced by `p`: Negative means `p`
-/// is strictly beyond face `i`.
-fn side(pts: &[[f64; 3]; 4], i: usize, p: [f64; 3]) -> Orientation {
+/// The exact sign of the tetrahedron `pts` with vertex `i` replaced by `p`: `Negative`
+/// means `p` is strictly beyond face `i` (the face opposite vertex `i`) of a positively
+/// oriented tetrahedron.
+#[inline]
+#[must_use]
+pub fn side(pts: &[[f64; 3]; 4], i: usize, p: [f64; 3]) -> Orientation {
     let mut q = *pts;
     q[i] = p;
     orient3d(q[0], q[1], q[2], q[3])
 }
 
-fn contains(pts: &[[f64; 3]; 4], p: [f64; 3]) -> bool {
+/// Whether the positively oriented tetrahedron `pts` contains `p` (its boundary included),
+/// decided exactly.
+#[inline]
+#[must_use]
+pub fn contains(pts: &[[f64; 3]; 4], p: [f64; 3]) -> bool {
     (0..4).all(|i| side(pts, i, p) != Orientation::Negative)
 }
 

@@ -21,44 +21,13 @@
 //!   difference relative to the image's largest value.
 
 use std::error::Error;
-use std::f64::consts::PI;
 use std::time::Instant;
 
-use tetvis_mesh::{Bounds, Field, Grid, GridGeometry};
+use tetvis_mesh::Bounds;
+use tetvis_render::internals::bench::suites::marschner_lobb_grid;
 use tetvis_render::mapping::{Mapping, Rescale};
 use tetvis_render::tf::{Material, Pwl};
 use tetvis_render::{render, Camera, Image, Numbering, RenderOptions, RenderStats, Scene};
-
-/// The Marschner–Lobb signal at (x, y, z) ∈ [−1, 1]³.
-fn marschner_lobb(x: f64, y: f64, z: f64) -> f64 {
-    let (fm, alpha) = (6.0, 0.25);
-    let r = (x * x + y * y).sqrt();
-    let rho_r = (2.0 * PI * fm * (PI * r / 2.0).cos()).cos();
-    (1.0 - (PI * z / 2.0).sin() + alpha * (1.0 + rho_r)) / (2.0 * (1.0 + alpha))
-}
-
-/// The N³ grid with its one point field `ml`, filled in place (no array of points).
-fn grid(n: usize) -> Result<Grid, Box<dyn Error>> {
-    let h = 2.0 / (n - 1) as f64;
-    let mut g = Grid::new(
-        [n; 3],
-        GridGeometry::Uniform {
-            origin: [-1.0; 3],
-            spacing: [h; 3],
-        },
-    )?;
-    let mut v = Vec::with_capacity(n * n * n);
-    for k in 0..n {
-        for j in 0..n {
-            for i in 0..n {
-                let c = |i: usize| -1.0 + i as f64 * h;
-                v.push(marschner_lobb(c(i), c(j), c(k)) as f32);
-            }
-        }
-    }
-    g.point_data.insert(Field::scalar("ml", v)?);
-    Ok(g)
-}
 
 fn mapping() -> Result<Mapping, Box<dyn Error>> {
     let mut m = Mapping::constant("ml", [1.0; 3], 1.0)?;
@@ -123,7 +92,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         return Err("usage: grid_vs_tets [both|native|tets] [N ≥ 2] [SIZE] [FRAMES]".into());
     }
     let t = Instant::now();
-    let g = grid(n)?;
+    let g = marschner_lobb_grid(n)?;
     let bounds = Bounds {
         min: [-1.0; 3],
         max: [1.0; 3],

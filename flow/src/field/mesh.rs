@@ -1,7 +1,8 @@
 //! The vector field of a tetrahedral mesh, barycentric inside each tetrahedron.
 
 use glam::{DMat3, DVec3};
-use tetvis_mesh::predicates::{orient3d, Orientation};
+use tetvis_mesh::locate::{contains, side};
+use tetvis_mesh::predicates::Orientation;
 use tetvis_mesh::{CellId, TetMesh};
 
 use super::{check_points, max_norm, vector_field, ExitStep, VectorSource};
@@ -158,19 +159,6 @@ impl<'a> MeshField<'a> {
             None => false,
         }
     }
-}
-
-/// The sign of the tetrahedron with vertex `i` replaced by `p`: Negative when `p` is
-/// strictly beyond face `i`.
-#[inline]
-fn side(pts: &[[f64; 3]; 4], i: usize, p: [f64; 3]) -> Orientation {
-    let mut q = *pts;
-    q[i] = p;
-    orient3d(q[0], q[1], q[2], q[3])
-}
-
-fn contains(pts: &[[f64; 3]; 4], p: [f64; 3]) -> bool {
-    (0..4).all(|i| side(pts, i, p) != Orientation::Negative)
 }
 
 impl VectorSource for MeshField<'_> {

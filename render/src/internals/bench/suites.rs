@@ -161,11 +161,16 @@ pub fn marschner_lobb_grid(n: usize) -> Result<Grid, RenderError> {
         },
     )
     .map_err(|e| RenderError::BadOptions(e.to_string()))?;
-    let values: Vec<f32> = g
-        .points()
-        .iter()
-        .map(|&p| marschner_lobb(p) as f32)
-        .collect();
+    // Filled in place, i fastest as the grid numbers its points (no array of points).
+    let c = |i: usize| -1.0 + i as f64 * h;
+    let mut values = Vec::with_capacity(n * n * n);
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                values.push(marschner_lobb([c(i), c(j), c(k)]) as f32);
+            }
+        }
+    }
     g.point_data
         .insert(Field::scalar("ml", values).map_err(|e| RenderError::BadOptions(e.to_string()))?);
     Ok(g)
