@@ -644,11 +644,9 @@ fn integrate_cell(
             let u0 = local(frame, dda, p, dir, t0);
             let u1 = local(frame, dda, p, dir, t1);
             // The breakpoints: where the ray crosses a plane u_a = u_b of the Kuhn split
-            // (only point fields change between the pieces). Branch-free: a pair that does
-            // not cross gives 1 (a piece of length 0 at the end), and the three are sorted
-            // by min and max.
+            // (only point fields change between the pieces). A pair that does not cross
+            // gives 1, and the three are sorted by min and max.
             let mut s = [0.0, 1.0, 1.0, 1.0, 1.0];
-            let mut n = 1;
             let mut pieces = 1;
             if !(frame.so_cell && (frame.same || frame.sc_cell)) {
                 // (The quotient is taken whether or not it is used, so that the choice is a
@@ -670,9 +668,13 @@ fn integrate_cell(
                 s[1] = mn(mn(x, y), z);
                 s[2] = mx(mn(x, y), mn(mx(x, y), z));
                 s[3] = mx(mx(x, y), z);
-                n = 4;
-                pieces = 1 + u64::from(x < 1.0) + u64::from(y < 1.0) + u64::from(z < 1.0);
+                // The crossings (< 1) come first; the piece after the last ends at the exit.
+                pieces = 1 + usize::from(x < 1.0) + usize::from(y < 1.0) + usize::from(z < 1.0);
+                s[pieces] = 1.0;
             }
+            // Only the pieces of positive length are evaluated (the interpolant at the
+            // breakpoints and the exit).
+            let n = pieces;
             let at = |x: f64| {
                 let u = std::array::from_fn(|a| u0[a] + x * (u1[a] - u0[a]));
                 v.at(frame, u, false)
@@ -692,7 +694,7 @@ fn integrate_cell(
                 if ray.depth > frame.stop_depth {
                     ray.acc.done = true;
                 }
-                return pieces;
+                return pieces as u64;
             }
             let acc = &mut ray.acc;
             let linear = if frame.one_piece {
@@ -718,7 +720,7 @@ fn integrate_cell(
                 }
                 front = back;
             }
-            pieces
+            pieces as u64
         }
         Sampling::Even { step } => {
             let acc = &mut ray.acc;
