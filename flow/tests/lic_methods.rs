@@ -5,7 +5,7 @@ use tetvis_flow::lic::{lic_rmse, noise};
 use tetvis_flow::{
     lic, FlowError, Integrator, Kernel, Length, LicInput, LicOptions, Method, Normalization, Weight,
 };
-use tetvis_mesh::{Field, Grid, GridGeometry, TetMesh};
+use tetvis_mesh::{Field, Grid, GridGeometry};
 
 use crate::common::{uniform_grid, values};
 
@@ -166,21 +166,7 @@ fn points_outside_a_mesh_are_marked_and_zero() {
     let g = uniform_grid([3, 3, 3], [0.0; 3], [1.0; 3], |p| {
         DVec3::new(1.0, 0.5, 0.25 + 0.1 * p.x)
     });
-    let (full, _) = g.to_tet_mesh().expect("mesh");
-    let keep: Vec<[u32; 4]> = full
-        .cells()
-        .iter()
-        .copied()
-        .filter(|c| {
-            c.iter()
-                .map(|&v| full.points()[v as usize].iter().sum::<f64>())
-                .sum::<f64>()
-                < 12.0
-        })
-        .collect();
-    let mut mesh = TetMesh::new(full.points().to_vec(), keep).expect("mesh");
-    mesh.insert_point_field(full.point_data().get("v").expect("v").clone())
-        .expect("field");
+    let mesh = crate::common::cut_mesh(&g, 3.0);
     let mut o = LicOptions::new("v");
     o.grid = Some([9, 9, 9]);
     let (out, stats) = lic(LicInput::Mesh(&mesh), &o).expect("lic");

@@ -89,21 +89,7 @@ fn points_outside_the_domain_have_no_vector() {
         .is_none());
     assert!(f.sample(DVec3::new(f64::NAN, 1.0, 1.0), &mut c).is_none());
     // A mesh that fills half of its box: the corner beyond the diagonal plane is outside.
-    let (full, _) = g.to_tet_mesh().expect("mesh");
-    let keep: Vec<[u32; 4]> = full
-        .cells()
-        .iter()
-        .copied()
-        .filter(|c| {
-            c.iter()
-                .map(|&v| full.points()[v as usize].iter().sum::<f64>())
-                .sum::<f64>()
-                < 4.0 * 3.0
-        })
-        .collect();
-    let mut mesh = tetvis_mesh::TetMesh::new(full.points().to_vec(), keep).expect("mesh");
-    mesh.insert_point_field(full.point_data().get("v").expect("v").clone())
-        .expect("field");
+    let mesh = crate::common::cut_mesh(&g, 3.0);
     let f = MeshField::new(&mesh, "v").expect("field");
     let mut c = Default::default();
     assert!(f.sample(DVec3::new(0.2, 0.2, 0.2), &mut c).is_some());
