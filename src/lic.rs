@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use serde_json::json;
 use tetvis::flow::{
-    demo, lic, Integrator, Kernel, Length, LicInput, LicOptions, LicStats, Method, Normalization,
-    Weight,
+    demo, lic_with_progress, Integrator, Kernel, Length, LicInput, LicOptions, LicStats, Method,
+    Normalization, Weight,
 };
 use tetvis::mesh::io::{self, Dataset, WriteOptions};
 use tetvis::mesh::{Grid, TetMesh};
@@ -171,9 +171,10 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         Source::Grid(g) => LicInput::Grid(g),
         Source::Mesh(m) => LicInput::Mesh(m),
     };
-    stages.stage(format!("line integral convolution ({})", args.method));
-    let (grid, stats) =
-        lic(input, &opts).with_context(|| format!("{name}: cannot compute the LIC"))?;
+    let what = format!("line integral convolution ({})", args.method);
+    stages.stage(what.clone());
+    let (grid, stats) = lic_with_progress(input, &opts, &|f| stages.percent(&what, f))
+        .with_context(|| format!("{name}: cannot compute the LIC"))?;
     drop(source);
     stages.stage(format!("writing {}", out.display()));
     io::write_grid(&grid, out, &WriteOptions::DEFAULT)?;

@@ -1,6 +1,7 @@
 //! Progress reporting on standard error: a spinner with the current stage, hidden with `-q`
 //! or when standard error is not a terminal.
 
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -8,6 +9,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 /// A spinner that names the stage of a long job.
 pub struct Stages {
     bar: ProgressBar,
+    /// The last whole percentage shown (`u32::MAX`: none yet).
+    percent: AtomicU32,
 }
 
 impl Stages {
@@ -22,12 +25,24 @@ impl Stages {
             bar.set_style(style);
         }
         bar.enable_steady_tick(Duration::from_millis(120));
-        Self { bar }
+        Self {
+            bar,
+            percent: AtomicU32::new(u32::MAX),
+        }
     }
 
     /// Shows the stage now running.
     pub fn stage(&self, msg: impl Into<String>) {
         self.bar.set_message(msg.into());
+    }
+
+    /// Shows `stage` with the fraction `f` of it done, as a whole percentage (callable
+    /// from any thread; the message changes only when the percentage does).
+    pub fn percent(&self, stage: &str, f: f64) {
+        let p = (f.clamp(0.0, 1.0) * 100.0).floor() as u32;
+        if self.percent.swap(p, Ordering::Relaxed) != p {
+            self.bar.set_message(format!("{stage}: {p}%"));
+        }
     }
 
     /// Removes the spinner.

@@ -27,5 +27,8 @@ mod streamline;
 pub use error::FlowError;
 pub use field::{ExitStep, GridField, MeshField, VectorSource};
 pub use integrate::{Direction, Integrator, Parameter, Stop, TraceOptions};
-pub use lic::{lic, Kernel, Length, LicInput, LicOptions, LicStats, Method, Normalization, Weight};
+pub use lic::{
+    lic, lic_with_progress, Kernel, Length, LicInput, LicOptions, LicStats, Method, Normalization,
+    Weight,
+};
 pub use streamline::{trace, Streamline};

@@ -353,3 +353,26 @@ fn options_parse_with_messages_for_the_cli() {
     assert_eq!(Normalization::Fixed.to_string(), "fixed");
     assert_eq!(Length::Spacings(10.0).to_string(), "10v");
 }
+
+#[test]
+fn progress_rises_to_the_end_and_changes_no_value() {
+    let g = charges(16);
+    for method in [Method::Exact, Method::Fast] {
+        let mut o = LicOptions::new("E");
+        o.method = method;
+        o.length = Length::Spacings(3.0);
+        let seen = std::sync::Mutex::new(Vec::new());
+        let (a, _) = tetvis_flow::lic_with_progress(LicInput::Grid(&g), &o, &|f| {
+            seen.lock().expect("lock").push(f);
+        })
+        .expect("lic");
+        let (b, _) = lic(LicInput::Grid(&g), &o).expect("lic");
+        assert_eq!(bits(&a, "lic"), bits(&b, "lic"), "{method}");
+        let mut seen = seen.into_inner().expect("lock");
+        assert!(!seen.is_empty(), "{method}: no progress");
+        assert!(seen.iter().all(|f| (0.0..=1.0).contains(f)), "{method}");
+        // From worker threads the calls may interleave; their largest is the end.
+        seen.sort_by(f64::total_cmp);
+        assert!(seen[seen.len() - 1] > 0.9, "{method}: {seen:?}");
+    }
+}

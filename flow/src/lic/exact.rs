@@ -8,6 +8,8 @@
 //! ([`super::kernel`]). The backward half runs over s ∈ [−L, 0].
 
 use glam::DVec3;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use rayon::prelude::*;
 
 use super::kernel::Terms;
@@ -68,13 +70,20 @@ impl<S: VectorSource> Conv<'_, S> {
     /// Every output point, rows in parallel (each row one task with its own cursor, so the
     /// cells found and the values do not depend on the thread count). Returns `lic` and
     /// the steps taken.
-    pub fn run(&self, inside: &[bool]) -> (Vec<f32>, u64) {
+    pub fn run(&self, inside: &[bool], progress: &(dyn Fn(f64) + Sync)) -> (Vec<f32>, u64) {
         let nx = self.out.dims[0];
         let mut lic = vec![0f32; self.out.len()];
+        let rows = self.out.len() / nx;
+        let done = AtomicUsize::new(0);
         let steps = lic
             .par_chunks_mut(nx)
             .enumerate()
             .map(|(row, o)| {
+                // (The count only feeds `progress`; it changes no value.)
+                let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
+                if finished.is_multiple_of(64) {
+                    progress(finished as f64 / rows as f64);
+                }
                 let mut cur = S::Cursor::default();
                 let mut steps = 0u64;
                 for (i, v) in o.iter_mut().enumerate() {

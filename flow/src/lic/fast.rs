@@ -332,12 +332,15 @@ impl<'a, S: VectorSource> Fast<'a, S> {
     }
 
     /// All passes.
-    pub fn run(&self, min_hits: u32) -> FastResult {
+    pub fn run(&self, min_hits: u32, progress: &(dyn Fn(f64) + Sync)) -> FastResult {
         let total = self.out.len();
         let mut sum = vec![0f64; total];
         let mut hits = vec![0u32; total];
         let mut near = vec![f64::INFINITY; total];
         let (mut streamlines, mut steps) = (0u64, 0u64);
+        // Inside points with their hits, for `progress`.
+        let n_inside = self.inside.iter().filter(|&&b| b).count().max(1);
+        let mut covered = 0usize;
         for pass in passes(self.out.dims) {
             for batch in pass.chunks(BATCH) {
                 let seeds: Vec<usize> = batch
@@ -363,8 +366,12 @@ impl<'a, S: VectorSource> Fast<'a, S> {
                             sum[v] = x;
                         }
                         hits[v] += 1;
+                        if hits[v] == min_hits {
+                            covered += 1;
+                        }
                     }
                 }
+                progress(covered as f64 / n_inside as f64);
             }
         }
         let lic = sum

@@ -118,6 +118,22 @@ pub struct LicStats {
 /// input and the default output grid), [`FlowError::UnsupportedGrid`] (curvilinear),
 /// [`FlowError::BadOption`] (integrator, step budget, `min_hits` = 0).
 pub fn lic(input: LicInput<'_>, opts: &LicOptions) -> Result<(Grid, LicStats), FlowError> {
+    lic_with_progress(input, opts, &|_| {})
+}
+
+/// As [`lic`], calling `progress` now and then (from any thread, never after it returns)
+/// with the fraction of the work done, in [0, 1]: output rows finished for `exact` (from
+/// the parallel workers, so two calls may arrive out of order), output points with their
+/// hits for `fast` (after each batch, rising). For a viewer's progress bar; it changes no
+/// value.
+///
+/// # Errors
+/// As [`lic`].
+pub fn lic_with_progress(
+    input: LicInput<'_>,
+    opts: &LicOptions,
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<(Grid, LicStats), FlowError> {
     opts.integrator.validate()?;
     if opts.min_hits == 0 {
         return Err(FlowError::BadOption(
@@ -147,7 +163,7 @@ pub fn lic(input: LicInput<'_>, opts: &LicOptions) -> Result<(Grid, LicStats), F
                 None => None,
             };
             let out = output_grid(&src, opts.grid, uniform)?;
-            run(&src, &out, opts, tex)
+            run(&src, &out, opts, tex, progress)
         }
         LicInput::Mesh(m) => {
             if opts.input.is_some() {
@@ -155,7 +171,7 @@ pub fn lic(input: LicInput<'_>, opts: &LicOptions) -> Result<(Grid, LicStats), F
             }
             let src = MeshField::new(m, &opts.vector)?;
             let out = output_grid(&src, opts.grid, None)?;
-            run(&src, &out, opts, None)
+            run(&src, &out, opts, None, progress)
         }
     }
 }
@@ -237,6 +253,7 @@ fn run<S: VectorSource>(
     out: &OutGrid,
     opts: &LicOptions,
     input_tex: Option<Vec<f64>>,
+    progress: &(dyn Fn(f64) + Sync),
 ) -> Result<(Grid, LicStats), FlowError> {
     let l = opts.length.resolve(out.min_spacing());
     if !(l > 0.0 && l.is_finite()) {
@@ -286,12 +303,12 @@ fn run<S: VectorSource>(
                 trace,
                 norm: opts.normalization,
             };
-            let (lic, steps) = conv.run(&inside);
+            let (lic, steps) = conv.run(&inside, progress);
             (lic, None, n_inside as u64, steps)
         }
         Method::Fast => {
             let f = fast::Fast::new(src, out, &tex, &inside, terms, opts.normalization, trace, l);
-            let r = f.run(opts.min_hits);
+            let r = f.run(opts.min_hits, progress);
             (r.lic, Some(r.hits), r.streamlines, r.steps)
         }
     };
