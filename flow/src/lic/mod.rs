@@ -21,7 +21,7 @@
 //! - **Methods** ([`Method`]): `exact` (one streamline per point, split at the box
 //!   boundaries, see `exact.rs`) and `fast` (FastLIC, see `fast.rs`).
 //!
-//! The streamlines are traced by the chosen [`Integrator`](crate::Integrator) with unit
+//! The streamlines are traced by the chosen [`Integrator`] with unit
 //! speed, each half to arc length L, Runge–Kutta steps at most the smallest output spacing.
 //!
 //! ```

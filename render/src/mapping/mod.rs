@@ -174,7 +174,7 @@ impl Mapping {
     }
 
     /// [`Mapping::resolve`] on any pair of point and cell field sets (the one lookup rule,
-    /// [`find_field`], for meshes and grids alike).
+    /// `inputs::find_field`, for meshes and grids alike).
     ///
     /// # Errors
     /// As [`Mapping::resolve`].
