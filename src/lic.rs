@@ -8,10 +8,10 @@ use tetvis::flow::{
     demo, lic_with_progress, Integrator, Kernel, Length, LicInput, LicOptions, LicStats, Method,
     Normalization, Weight,
 };
-use tetvis::mesh::io::{self, Dataset, WriteOptions};
+use tetvis::mesh::io::{self, WriteOptions};
 use tetvis::mesh::{Grid, TetMesh};
 
-use crate::load::{display_name, read_dataset, InputArgs};
+use crate::load::{display_name, load_drawable, Drawable, InputArgs};
 use crate::progress::Stages;
 use crate::Failure;
 
@@ -144,15 +144,11 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
                 file: file.clone(),
                 q: None,
             };
-            let (_, data, _) = read_dataset(&input, &stages)?;
-            let source = match data {
-                Dataset::Grid(g) => Source::Grid(g),
-                Dataset::Unstructured(m) => {
-                    stages.stage(format!("converting {} to tetrahedra", display_name(file)));
-                    let (mesh, _) = TetMesh::from_mixed(m)
-                        .with_context(|| format!("{}: not a valid mesh", file.display()))?;
-                    Source::Mesh(mesh)
-                }
+            // Every grid is kept as it is (LIC reads uniform and rectilinear grids and names
+            // what it refuses); other data is converted to tetrahedra.
+            let source = match load_drawable(&input, &stages, |_| true)?.0 {
+                Drawable::Grid(g) => Source::Grid(g),
+                Drawable::Tets(mesh) => Source::Mesh(mesh),
             };
             (source, display_name(file), vector)
         }

@@ -5,13 +5,14 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde_json::json;
-use tetvis::mesh::{Bounds, Grid};
+use tetvis::mesh::Bounds;
 use tetvis::render::mapping::{self, Mapping};
 use tetvis::render::optics::Integration;
 use tetvis::render::{
-    internals::demo, render_with, Camera, CellSort, ContourColor, ContourSet, FrameCache, Interp,
-    Numbering, Projection, PtExp, PtSettings, RayCastSettings, RenderMethod, RenderOptions,
-    RenderStats, Sampling, ScanSettings, Scene,
+    internals::{bench, demo},
+    render_with, Camera, CellSort, ContourColor, ContourSet, FrameCache, Interp, Numbering,
+    Projection, PtExp, PtSettings, RayCastSettings, RenderMethod, RenderOptions, RenderStats,
+    Sampling, ScanSettings, Scene,
 };
 
 use crate::load::{display_name, load_drawable, peak_rss_bytes, Drawable, InputArgs};
@@ -324,21 +325,6 @@ fn default_absorb(bounds: &Bounds) -> f64 {
     }
 }
 
-/// The box of a grid: its eight corners (the box of a uniform or rectilinear grid).
-fn grid_bounds(g: &Grid) -> Option<Bounds> {
-    let [a, b, c] = g.dims().map(|n| n.saturating_sub(1));
-    let corners: Vec<[f64; 3]> = (0..8)
-        .map(|k| {
-            g.point(
-                if k & 1 == 0 { 0 } else { a },
-                if k & 2 == 0 { 0 } else { b },
-                if k & 4 == 0 { 0 } else { c },
-            )
-        })
-        .collect();
-    Bounds::of(&corners)
-}
-
 /// The method and its settings from the arguments.
 fn method_of(args: &Args, contours: Vec<ContourSet>) -> anyhow::Result<RenderMethod> {
     let interp = match args.interp {
@@ -433,17 +419,6 @@ fn stats_json(
     })
 }
 
-/// The median of the frame times (the mean of the middle two for an even count).
-fn median(times: &[f64]) -> f64 {
-    let mut t = times.to_vec();
-    t.sort_by(f64::total_cmp);
-    match t.len() {
-        0 => 0.0,
-        n if n % 2 == 1 => t[n / 2],
-        n => 0.5 * (t[n / 2 - 1] + t[n / 2]),
-    }
-}
-
 /// Runs `tetvis render`.
 pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     let stages = Stages::new(quiet);
@@ -522,7 +497,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     let prepare_seconds = t_prep.elapsed().as_secs_f64();
     let bounds = match &data {
         Drawable::Tets(mesh) => mesh.bounds(),
-        Drawable::Grid(g) => grid_bounds(g),
+        Drawable::Grid(g) => g.bounds(),
     }
     .with_context(|| format!("{file}: cannot render: the mesh has no finite points to frame"))?;
     let cam = camera(args, &bounds).with_context(|| format!("{file}: cannot render"))?;
@@ -573,7 +548,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
             break frame;
         }
     };
-    let frame_s = median(&times);
+    let frame_s = bench::median(&times).unwrap_or(0.0);
     stages.stage(format!("writing {}", display_name(&args.output)));
     image
         .write(&args.output, background, args.exposure)

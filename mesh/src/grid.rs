@@ -8,6 +8,7 @@
 use crate::cells::{CellType, MixedMesh};
 use crate::error::MeshError;
 use crate::field::FieldSet;
+use crate::tetmesh::Bounds;
 
 /// Where a grid's points are.
 #[derive(Clone, Debug, PartialEq)]
@@ -156,6 +157,50 @@ impl Grid {
         }
     }
 
+    /// The (i, j, k) of point `index` (i fastest): the inverse of [`Grid::point_index`].
+    #[must_use]
+    pub fn point_ijk(&self, index: usize) -> [usize; 3] {
+        let [ni, nj, _] = self.dims;
+        [index % ni, (index / ni) % nj, index / (ni * nj)]
+    }
+
+    /// The coordinates of point `index` (i fastest).
+    ///
+    /// # Panics
+    /// If the index is out of range.
+    #[must_use]
+    pub fn point_at(&self, index: usize) -> [f64; 3] {
+        let [i, j, k] = self.point_ijk(index);
+        self.point(i, j, k)
+    }
+
+    /// The box of the grid's finite points (`None` when it has none): from the axes'
+    /// extreme coordinates for a uniform or rectilinear grid, from every point for a
+    /// curvilinear one.
+    #[must_use]
+    pub fn bounds(&self) -> Option<Bounds> {
+        let range = |c: &[f64]| {
+            c.iter()
+                .copied()
+                .filter(|v| v.is_finite())
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(v), hi.max(v))
+                })
+        };
+        let r: [(f64, f64); 3] = match &self.geometry {
+            GridGeometry::Curvilinear { points } => return Bounds::of(points),
+            GridGeometry::Uniform { origin, spacing } => std::array::from_fn(|a| {
+                let last = self.dims[a].saturating_sub(1) as f64;
+                range(&[origin[a], origin[a] + last * spacing[a]])
+            }),
+            GridGeometry::Rectilinear { x, y, z } => [range(x), range(y), range(z)],
+        };
+        r.iter().all(|(lo, hi)| lo <= hi).then(|| Bounds {
+            min: r.map(|x| x.0),
+            max: r.map(|x| x.1),
+        })
+    }
+
     /// All points, i fastest.
     #[must_use]
     pub fn points(&self) -> Vec<[f64; 3]> {
@@ -267,6 +312,36 @@ impl Grid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bounds_and_point_indices_of_each_geometry() {
+        let u = Grid::new(
+            [3, 2, 4],
+            GridGeometry::Uniform {
+                origin: [1.0, 0.0, 2.0],
+                spacing: [0.5, -2.0, 1.0],
+            },
+        )
+        .expect("valid grid");
+        let b = u.bounds().expect("bounds");
+        assert_eq!((b.min, b.max), ([1.0, -2.0, 2.0], [2.0, 0.0, 5.0]));
+        assert_eq!(b, Bounds::of(&u.points()).expect("points"));
+        for idx in 0..u.num_points() {
+            let [i, j, k] = u.point_ijk(idx);
+            assert_eq!(u.point_index(i, j, k), idx);
+            assert_eq!(u.point_at(idx), u.points()[idx]);
+        }
+        let r = Grid::new(
+            [2, 3, 2],
+            GridGeometry::Rectilinear {
+                x: vec![0.0, 1.0],
+                y: vec![3.0, 1.0, -1.0],
+                z: vec![0.0, 0.25],
+            },
+        )
+        .expect("valid grid");
+        assert_eq!(r.bounds(), Bounds::of(&r.points()));
+    }
 
     #[test]
     fn a_visibility_of_the_wrong_length_is_an_error_not_a_panic() {

@@ -46,8 +46,7 @@ impl GridField {
     pub fn new(grid: &Grid, name: &str) -> Result<Self, FlowError> {
         let axes = grid_axes(grid)?;
         let vectors = vector_field(&grid.point_data, name, grid.num_points(), |i| {
-            let [ni, nj, _] = grid.dims();
-            grid.point(i % ni, (i / ni) % nj, i / (ni * nj))
+            grid.point_at(i)
         })?;
         Ok(Self::from_parts(grid, axes, vectors))
     }
@@ -66,11 +65,10 @@ impl GridField {
             )));
         }
         if let Some(i) = vectors.iter().position(|v| !v.is_finite()) {
-            let [ni, nj, _] = grid.dims();
             return Err(FlowError::NonFinite {
                 field: "vectors".to_owned(),
                 index: i,
-                point: grid.point(i % ni, (i / ni) % nj, i / (ni * nj)),
+                point: grid.point_at(i),
             });
         }
         Ok(Self::from_parts(grid, axes, vectors))

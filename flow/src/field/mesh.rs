@@ -48,7 +48,7 @@ impl<'a> MeshField<'a> {
         let vectors = vector_field(mesh.point_data(), name, mesh.num_points(), |i| {
             mesh.points()[i]
         })?;
-        Self::from_vectors(mesh, vectors)
+        Self::from_checked(mesh, vectors)
     }
 
     /// A field with the given vectors, one per point of `mesh`.
@@ -56,10 +56,6 @@ impl<'a> MeshField<'a> {
     /// # Errors
     /// As [`MeshField::new`].
     pub fn from_vectors(mesh: &'a TetMesh, vectors: Vec<DVec3>) -> Result<Self, FlowError> {
-        check_points(mesh.points().iter().copied())?;
-        if mesh.num_cells() == 0 {
-            return Err(FlowError::BadOption("the mesh has no cells".to_owned()));
-        }
         if vectors.len() != mesh.num_points() {
             return Err(FlowError::BadOption(format!(
                 "{} vectors for a mesh of {} points",
@@ -73,6 +69,16 @@ impl<'a> MeshField<'a> {
                 index: i,
                 point: mesh.points()[i],
             });
+        }
+        Self::from_checked(mesh, vectors)
+    }
+
+    /// A field with finite vectors, one per point of `mesh` (checked by the caller); the
+    /// mesh is checked here.
+    fn from_checked(mesh: &'a TetMesh, vectors: Vec<DVec3>) -> Result<Self, FlowError> {
+        check_points(mesh.points().iter().copied())?;
+        if mesh.num_cells() == 0 {
+            return Err(FlowError::BadOption("the mesh has no cells".to_owned()));
         }
         let b = mesh
             .bounds()

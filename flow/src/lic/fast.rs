@@ -331,15 +331,20 @@ impl<'a, S: VectorSource> Fast<'a, S> {
         steps
     }
 
-    /// All passes.
-    pub fn run(&self, min_hits: u32, progress: &(dyn Fn(f64) + Sync)) -> FastResult {
+    /// All passes; `n_inside`: the output points in the domain, for `progress`.
+    pub fn run(
+        &self,
+        min_hits: u32,
+        n_inside: usize,
+        progress: &(dyn Fn(f64) + Sync),
+    ) -> FastResult {
         let total = self.out.len();
         let mut sum = vec![0f64; total];
         let mut hits = vec![0u32; total];
         let mut near = vec![f64::INFINITY; total];
         let (mut streamlines, mut steps) = (0u64, 0u64);
         // Inside points with their hits, for `progress`.
-        let n_inside = self.inside.iter().filter(|&&b| b).count().max(1);
+        let n_inside = n_inside.max(1);
         let mut covered = 0usize;
         for pass in passes(self.out.dims) {
             for batch in pass.chunks(BATCH) {

@@ -185,7 +185,6 @@ fn scalar_texture(g: &Grid, name: &str) -> Result<Vec<f64>, FlowError> {
             components: f.components(),
         });
     }
-    let [ni, nj, _] = g.dims();
     f.values()
         .iter()
         .enumerate()
@@ -196,7 +195,7 @@ fn scalar_texture(g: &Grid, name: &str) -> Result<Vec<f64>, FlowError> {
                 Err(FlowError::NonFinite {
                     field: name.to_owned(),
                     index: i,
-                    point: g.point(i % ni, (i / ni) % nj, i / (ni * nj)),
+                    point: g.point_at(i),
                 })
             }
         })
@@ -308,7 +307,7 @@ fn run<S: VectorSource>(
         }
         Method::Fast => {
             let f = fast::Fast::new(src, out, &tex, &inside, terms, opts.normalization, trace, l);
-            let r = f.run(opts.min_hits, progress);
+            let r = f.run(opts.min_hits, n_inside, progress);
             (r.lic, Some(r.hits), r.streamlines, r.steps)
         }
     };
@@ -371,27 +370,25 @@ fn texture<S: VectorSource>(
     let n = out.len();
     let nx = out.dims[0];
     let mut inside = vec![false; n];
-    let mut mag = vec![0f64; n];
+    let mut tex = input_tex.unwrap_or_else(|| noise(opts.seed, n));
+    // |v|/max|v| scales the texture only for `Weight::Magnitude` (0 outside the domain).
+    let max = src.max_magnitude();
+    let weigh = opts.weight == Weight::Magnitude;
     inside
         .par_chunks_mut(nx)
-        .zip(mag.par_chunks_mut(nx))
+        .zip(tex.par_chunks_mut(nx))
         .enumerate()
-        .for_each(|(row, (ins, m))| {
+        .for_each(|(row, (ins, t))| {
             let mut cur = S::Cursor::default();
             for i in 0..nx {
-                if let Some(v) = src.sample(out.point(row * nx + i), &mut cur) {
-                    ins[i] = true;
-                    m[i] = v.length();
+                let v = src.sample(out.point(row * nx + i), &mut cur);
+                ins[i] = v.is_some();
+                if weigh {
+                    let m = v.map_or(0.0, |v| v.length());
+                    t[i] *= if max > 0.0 { m / max } else { 0.0 };
                 }
             }
         });
-    let mut tex = input_tex.unwrap_or_else(|| noise(opts.seed, n));
-    if opts.weight == Weight::Magnitude {
-        let max = src.max_magnitude();
-        tex.par_iter_mut().zip(&mag).for_each(|(t, &m)| {
-            *t *= if max > 0.0 { m / max } else { 0.0 };
-        });
-    }
     (inside, tex)
 }
 

@@ -636,34 +636,41 @@ fn frames(
     let _ = mesh.take_adjacency();
     // The mesh is drawn as numbered: `tetvis bench` has put it in spatial order already.
     let scene = Scene::new(&*mesh, mapping).with_numbering(Numbering::AsGiven);
-    let run = || -> Result<Frames, RenderError> {
-        // Per-mesh state is kept from the first frame to the repeats (as VTK's mappers keep
-        // theirs): the first frame is the cold one.
-        let mut cache = FrameCache::new();
-        let t = Instant::now();
-        let (image, first) = render_with(&scene, camera, options, &mut cache)?;
-        let first_s = t.elapsed().as_secs_f64();
-        let mut last = first.clone();
-        let mut times_s = Vec::with_capacity(repeat);
-        let mut repeats_identical = true;
-        for _ in 0..repeat {
-            let t = Instant::now();
-            let (again, stats) = render_with(&scene, camera, options, &mut cache)?;
-            times_s.push(t.elapsed().as_secs_f64());
-            repeats_identical &= again.pixels() == image.pixels();
-            last = stats;
-        }
-        Ok(Frames {
-            image,
-            first,
-            last,
-            first_s,
-            times_s,
-            repeats_identical,
-        })
-    };
-    let out = run();
+    let out = time_scene(&scene, camera, options, repeat);
     (scene.mapping, out)
+}
+
+/// Renders a cold first frame of `scene` and `repeat` more through one frame cache:
+/// per-scene state is kept from the first frame to the repeats (as VTK's mappers keep
+/// theirs), so the first frame is the cold one.
+fn time_scene(
+    scene: &Scene<'_>,
+    camera: &Camera,
+    options: &RenderOptions,
+    repeat: usize,
+) -> Result<Frames, RenderError> {
+    let mut cache = FrameCache::new();
+    let t = Instant::now();
+    let (image, first) = render_with(scene, camera, options, &mut cache)?;
+    let first_s = t.elapsed().as_secs_f64();
+    let mut last = first.clone();
+    let mut times_s = Vec::with_capacity(repeat);
+    let mut repeats_identical = true;
+    for _ in 0..repeat {
+        let t = Instant::now();
+        let (again, stats) = render_with(scene, camera, options, &mut cache)?;
+        times_s.push(t.elapsed().as_secs_f64());
+        repeats_identical &= again.pixels() == image.pixels();
+        last = stats;
+    }
+    Ok(Frames {
+        image,
+        first,
+        last,
+        first_s,
+        times_s,
+        repeats_identical,
+    })
 }
 
 /// The benchmark's mapping of `material` (adding [`CONSTANT_FIELD`] for the constant one).
@@ -677,7 +684,9 @@ fn material_mapping(mesh: &mut TetMesh, material: MaterialChoice) -> Result<Mapp
     }
 }
 
-fn median(v: &[f64]) -> Option<f64> {
+/// The median of `v` (the mean of the middle two for an even count; `None` for none).
+#[must_use]
+pub fn median(v: &[f64]) -> Option<f64> {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     let n = s.len();

@@ -19,11 +19,11 @@ use serde_json::{json, Value};
 use tetvis_flow::{demo, lic, Kernel, LicInput, LicOptions, Method};
 use tetvis_mesh::{Field, Grid, GridGeometry};
 
-use super::{compare, median, peer_mapping_fields, MaterialChoice};
+use super::{compare, median, peer_mapping_fields, time_scene, MaterialChoice};
 use crate::camera::Camera;
 use crate::optics::Integration;
 use crate::raycast::{Interp, RayCastSettings, Sampling};
-use crate::{render_with, FrameCache, RenderError, RenderMethod, RenderOptions, Scene};
+use crate::{RenderError, RenderMethod, RenderOptions, Scene};
 
 /// One timed row of a suite.
 #[derive(Clone, Debug, PartialEq)]
@@ -176,27 +176,6 @@ pub fn marschner_lobb_grid(n: usize) -> Result<Grid, RenderError> {
     Ok(g)
 }
 
-/// Times a cold first frame and `repeat` more of `options` on `scene`.
-fn grid_frames(
-    scene: &Scene<'_>,
-    camera: &Camera,
-    options: &RenderOptions,
-    repeat: usize,
-) -> Result<(crate::Image, f64, f64, crate::RenderStats), RenderError> {
-    let mut cache = FrameCache::new();
-    let t = Instant::now();
-    let (image, mut stats) = render_with(scene, camera, options, &mut cache)?;
-    let first = t.elapsed().as_secs_f64();
-    let mut times = Vec::with_capacity(repeat);
-    for _ in 0..repeat {
-        let t = Instant::now();
-        let (_, s) = render_with(scene, camera, options, &mut cache)?;
-        times.push(t.elapsed().as_secs_f64());
-        stats = s;
-    }
-    Ok((image, first, median(&times).unwrap_or(first), stats))
-}
-
 /// The grid suite on an n³ Marschner–Lobb grid at `size`² pixels.
 ///
 /// # Errors
@@ -223,17 +202,18 @@ pub fn run_grids(n: usize, size: u32, repeat: usize) -> Result<SuiteReport, Rend
         min_transmittance: min_t,
     };
     let native = Scene::grid(&grid, mapping.clone());
-    let (reference, ..) = grid_frames(&native, &camera, &opts(exact.clone(), 0.0), 0)?;
+    let reference = time_scene(&native, &camera, &opts(exact.clone(), 0.0), 0)?.image;
     let tri_ref_method = ray(Sampling::Even { step: h / 16.0 }, Interp::Trilinear);
-    let (tri_reference, ..) = grid_frames(&native, &camera, &opts(tri_ref_method, 0.0), 0)?;
+    let tri_reference = time_scene(&native, &camera, &opts(tri_ref_method, 0.0), 0)?.image;
     let mut rows = Vec::new();
     let mut row = |name: String,
                    scene: &Scene<'_>,
                    method: RenderMethod,
                    trilinear: bool|
      -> Result<(), RenderError> {
-        let (image, first_s, median_s, stats) =
-            grid_frames(scene, &camera, &opts(method, 1e-4), repeat)?;
+        let f = time_scene(scene, &camera, &opts(method, 1e-4), repeat)?;
+        let (image, first_s, stats) = (f.image, f.first_s, f.last);
+        let median_s = median(&f.times_s).unwrap_or(first_s);
         let e = compare(reference.pixels(), image.pixels(), size)?;
         let peak = reference
             .pixels()
