@@ -4,8 +4,10 @@
 //! E(x) = Σ qᵢ (x − cᵢ) / (|x − cᵢ|² + ε²)^{3/2}, +1 at (−0.45, 0, 0) and −1 at
 //! (0.45, 0, 0), softened by ε = 0.12.
 
+use glam::DVec3;
 use tetvis_mesh::{Field, Grid, GridGeometry};
 
+use crate::field::{ExitStep, VectorSource};
 use crate::FlowError;
 
 /// The charges: (position, charge).
@@ -63,4 +65,75 @@ pub fn two_charge_grid(n: usize) -> Result<Grid, FlowError> {
     g.point_data.insert(Field::new("E", 3, e)?);
     g.point_data.insert(Field::scalar("density", mag)?);
     Ok(g)
+}
+
+/// The two-charge field in closed form ([`field_at`]) inside the unit ball, as a
+/// [`VectorSource`]: the embedded scene's field, exact at every point (no mesh between).
+/// Straight (Euler) steps go to the next plane of a virtual lattice of spacing 2/128 or to
+/// the sphere, whichever is nearer.
+#[derive(Copy, Clone, Debug, Default)]
+pub struct TwoChargeBall;
+
+/// The virtual lattice's spacing (the default LIC grid's).
+const BALL_CELL: f64 = 2.0 / 128.0;
+
+impl TwoChargeBall {
+    /// Where the line p + t·d (|p| ≤ 1) meets the unit sphere, t ≥ 0.
+    fn to_sphere(p: DVec3, d: DVec3) -> f64 {
+        let (a, b, c) = (d.length_squared(), p.dot(d), p.length_squared() - 1.0);
+        if a == 0.0 {
+            return 0.0;
+        }
+        let disc = (b * b - a * c).max(0.0);
+        ((-b + disc.sqrt()) / a).max(0.0)
+    }
+}
+
+impl VectorSource for TwoChargeBall {
+    type Cursor = ();
+
+    fn bounds(&self) -> [DVec3; 2] {
+        [DVec3::splat(-1.0), DVec3::splat(1.0)]
+    }
+
+    /// The ball's box diagonal / 1000, as for a mesh.
+    fn scale(&self) -> f64 {
+        2.0 * 3f64.sqrt() / 1000.0
+    }
+
+    /// An upper bound: one charge's softened peak 2/(3√3·ε²) plus the other's field there.
+    fn max_magnitude(&self) -> f64 {
+        2.0 / (3.0 * 3f64.sqrt() * SOFTENING * SOFTENING) + 1.0 / (0.9 - SOFTENING).powi(2)
+    }
+
+    fn sample(&self, p: DVec3, _: &mut ()) -> Option<DVec3> {
+        (p.length_squared() <= 1.0).then(|| DVec3::from(field_at(p.to_array())))
+    }
+
+    fn exit_step(&self, p: DVec3, d: DVec3, _: &mut ()) -> Option<ExitStep> {
+        if d == DVec3::ZERO || p.length_squared() > 1.0 {
+            return None;
+        }
+        let sphere = Self::to_sphere(p, d);
+        let mut t = sphere;
+        for k in 0..3 {
+            if d[k] != 0.0 {
+                let cell = (p[k] / BALL_CELL).floor();
+                let plane = if d[k] > 0.0 { cell + 1.0 } else { cell } * BALL_CELL;
+                let s = (plane - p[k]) / d[k];
+                if s > 0.0 {
+                    t = t.min(s);
+                }
+            }
+        }
+        Some(ExitStep {
+            t,
+            point: p + d * t,
+            leaves: t >= sphere,
+        })
+    }
+
+    fn boundary_distance(&self, p: DVec3, d: DVec3, limit: f64, _: &mut ()) -> f64 {
+        Self::to_sphere(p, d).min(limit)
+    }
 }

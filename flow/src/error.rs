@@ -61,6 +61,10 @@ pub enum FlowError {
     /// `--input FIELD` with an input or output grid that cannot carry it.
     #[error("an input texture field needs a grid input and the default output grid: {0}")]
     InputTexture(String),
+    /// A flow-volume seed that cannot be triangulated (too few points, collinear, a
+    /// self-intersecting polygon, a disk without radius or normal).
+    #[error("{0}")]
+    BadSeed(String),
     /// A streamline seed outside the field's domain.
     #[error("the seed {0:?} lies outside the field's domain")]
     SeedOutside([f64; 3]),

@@ -399,7 +399,7 @@ mod dp {
 
 /// Why a Runge–Kutta step could not be taken.
 #[derive(Copy, Clone, PartialEq, Eq)]
-enum Fail {
+pub(crate) enum Fail {
     Outside,
     Zero,
 }
@@ -433,7 +433,7 @@ impl<S: VectorSource> Walker<'_, S> {
     }
 
     #[inline]
-    fn f(&self, p: DVec3, cur: &mut S::Cursor) -> Result<DVec3, Fail> {
+    pub(crate) fn f(&self, p: DVec3, cur: &mut S::Cursor) -> Result<DVec3, Fail> {
         match self.eval(p, cur) {
             Eval::Vector(v) => Ok(v),
             Eval::Outside => Err(Fail::Outside),
@@ -645,7 +645,7 @@ impl<S: VectorSource> Walker<'_, S> {
     /// One RK4 step: the new point, f there, no error estimate, and whether f reversed
     /// (some stage against the first).
     #[inline]
-    fn rk4_step(
+    pub(crate) fn rk4_step(
         &self,
         p: DVec3,
         k1: DVec3,
@@ -664,7 +664,7 @@ impl<S: VectorSource> Walker<'_, S> {
     /// One Dormand–Prince step: the fifth-order point, f there, the error estimate, and
     /// whether f reversed (some stage against the first).
     #[inline]
-    fn dp_step(
+    pub(crate) fn dp_step(
         &self,
         p: DVec3,
         k1: DVec3,

@@ -11,6 +11,8 @@
 //! - [`lic()`] with [`LicOptions`] ([`Kernel`], [`Normalization`], [`Method`], [`Weight`],
 //!   [`Length`]) gives the LIC volume as a uniform [`Grid`](tetvis_mesh::Grid) and
 //!   [`LicStats`].
+//! - [`volume::flow_volume`] with [`volume::FlowVolumeOptions`] (a [`volume::Seed`]) gives a
+//!   [`volume::FlowVolume`]: the tetrahedralized smoke of a seed polygon, cut at any time.
 //! - [`demo`]: the two-charge field of the seed paper's Figure 1.
 //!
 //! Every option type reads the CLI's text with `FromStr` (`rk4:0.01`, `ripple:1.5,4`,
@@ -23,6 +25,7 @@ pub mod field;
 mod integrate;
 pub mod lic;
 mod streamline;
+pub mod volume;
 
 pub use error::FlowError;
 pub use field::{ExitStep, GridField, MeshField, VectorSource};

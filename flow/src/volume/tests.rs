@@ -1,0 +1,366 @@
+//! Flow volumes against the closed forms of linear fields (Liouville: V/V₀ = e^{tr(A)·t}).
+
+use std::collections::HashMap;
+
+use glam::{DMat3, DVec3};
+use tetvis_mesh::TetMesh;
+
+use super::*;
+use crate::field::{ExitStep, VectorSource};
+
+/// v = A·x + c inside a box.
+struct Linear {
+    a: DMat3,
+    c: DVec3,
+    lo: DVec3,
+    hi: DVec3,
+}
+
+impl Linear {
+    fn new(rows: [[f64; 3]; 3], c: [f64; 3], half: f64) -> Self {
+        Self {
+            a: DMat3::from_cols_array_2d(&rows).transpose(),
+            c: DVec3::from(c),
+            lo: DVec3::splat(-half),
+            hi: DVec3::splat(half),
+        }
+    }
+    fn to_box(&self, p: DVec3, d: DVec3) -> f64 {
+        (0..3)
+            .filter(|&k| d[k] != 0.0)
+            .map(|k| {
+                let wall = if d[k] > 0.0 { self.hi[k] } else { self.lo[k] };
+                ((wall - p[k]) / d[k]).max(0.0)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+impl VectorSource for Linear {
+    type Cursor = ();
+    fn bounds(&self) -> [DVec3; 2] {
+        [self.lo, self.hi]
+    }
+    fn scale(&self) -> f64 {
+        (self.hi - self.lo).length() / 1000.0
+    }
+    fn max_magnitude(&self) -> f64 {
+        1.0
+    }
+    fn sample(&self, p: DVec3, _: &mut ()) -> Option<DVec3> {
+        (p.cmpge(self.lo).all() && p.cmple(self.hi).all()).then(|| self.a * p + self.c)
+    }
+    fn exit_step(&self, p: DVec3, d: DVec3, _: &mut ()) -> Option<ExitStep> {
+        let t = self.to_box(p, d);
+        t.is_finite().then(|| ExitStep {
+            t,
+            point: p + d * t,
+            leaves: true,
+        })
+    }
+}
+
+fn square(x: [f64; 2], y: [f64; 2], z: f64) -> Seed {
+    Seed::Polygon(vec![
+        [x[0], y[0], z],
+        [x[1], y[0], z],
+        [x[1], y[1], z],
+        [x[0], y[1], z],
+    ])
+}
+
+fn volumes(mesh: &TetMesh) -> Vec<f64> {
+    (0..mesh.num_cells())
+        .map(|c| tetvis_mesh::tet_volume(mesh.cell_points(tetvis_mesh::CellId(c as u32))))
+        .collect()
+}
+
+fn cell_field<'a>(mesh: &'a TetMesh, name: &str) -> &'a [f32] {
+    mesh.cell_data().get(name).expect("field").values()
+}
+
+/// The largest |ρ − 1| over the cells.
+fn off_rho0(mesh: &TetMesh) -> f64 {
+    cell_field(mesh, "density")
+        .iter()
+        .map(|&d| (f64::from(d) - 1.0).abs())
+        .fold(0.0, f64::max)
+}
+
+/// No flat or inverted cell; every face in at most two cells; the boundary a closed
+/// surface (every boundary edge in exactly two boundary faces: a hanging node would leave
+/// an edge in one) whose enclosed volume is the cells' total.
+fn assert_conforming(mesh: &TetMesh) {
+    assert!(mesh.degenerate_cells().is_empty(), "flat cells");
+    assert_eq!(mesh.num_reoriented(), 0, "the builder orients every cell");
+    let mut faces: HashMap<[u32; 3], (u32, [u32; 3])> = HashMap::new();
+    for c in mesh.cells() {
+        for f in tetvis_mesh::FACE_VERTICES {
+            let tri = [c[f[0]], c[f[1]], c[f[2]]];
+            let mut k = tri;
+            k.sort_unstable();
+            faces.entry(k).or_insert((0, tri)).0 += 1;
+        }
+    }
+    assert!(
+        faces.values().all(|(n, _)| *n <= 2),
+        "a face in three cells"
+    );
+    let mut edges: HashMap<(u32, u32), i32> = HashMap::new();
+    let p = mesh.points();
+    let mut enclosed = 0.0;
+    for (_, tri) in faces.values().filter(|(n, _)| *n == 1) {
+        for (a, b) in [(tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])] {
+            *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+        let [a, b, c] = tri.map(|v| DVec3::from(p[v as usize]));
+        enclosed += a.dot(b.cross(c)) / 6.0;
+    }
+    assert!(
+        edges.values().all(|&n| n == 2),
+        "a boundary edge in one face: a crack"
+    );
+    let total: f64 = volumes(mesh).iter().sum();
+    assert!(
+        (enclosed.abs() - total).abs() <= 1e-9 * total,
+        "{enclosed} {total}"
+    );
+}
+
+#[test]
+fn a_uniform_field_sweeps_a_straight_prism_of_density_rho0() {
+    let f = Linear::new([[0.0; 3]; 3], [0.0, 0.0, 2.0], 4.0);
+    let opts = FlowVolumeOptions::new(square([0.0, 1.0], [0.0, 1.0], 0.0), 1.0);
+    let vol = flow_volume(&f, &opts).expect("volume");
+    let mesh = vol.mesh().expect("mesh");
+    assert_conforming(&mesh);
+    let total: f64 = volumes(&mesh).iter().sum();
+    assert!((total - 2.0).abs() < 1e-10, "{total}");
+    assert!(cell_field(&mesh, "density")
+        .iter()
+        .all(|&d| (d - 1.0).abs() < 1e-6));
+    let s = vol.stats();
+    assert_eq!(s.refinements, 0);
+    assert_eq!(s.layers, 101);
+    assert_eq!(s.cells, 3 * 100 * s.seed_triangles);
+    assert!((s.mass - 2.0).abs() < 1e-10, "{}", s.mass);
+}
+
+#[test]
+fn a_rigid_rotation_keeps_every_cell_volume() {
+    // v = ω × x about z: the seed in the plane y = 0 at x > 0 is crossed along +y.
+    let f = Linear::new(
+        [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+        [0.0; 3],
+        3.0,
+    );
+    let seed = Seed::Polygon(vec![
+        [0.5, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 0.0, 0.5],
+        [0.5, 0.0, 0.5],
+    ]);
+    let vol = flow_volume(&f, &FlowVolumeOptions::new(seed, 2.0)).expect("volume");
+    let mesh = vol.mesh().expect("mesh");
+    assert_conforming(&mesh);
+    let worst = off_rho0(&mesh);
+    assert!(worst < 1e-6, "{worst}");
+    assert_eq!(vol.stats().refinements, 0, "distances are kept");
+}
+
+#[test]
+fn a_strain_field_refines_the_front_and_keeps_density() {
+    // v = (kx, −ky, 0): volume-preserving, stretching along x.
+    let f = Linear::new(
+        [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 0.0]],
+        [0.0; 3],
+        8.0,
+    );
+    let seed = Seed::Polygon(vec![
+        [0.1, 1.0, 0.0],
+        [0.1, 1.0, 0.5],
+        [0.6, 1.0, 0.5],
+        [0.6, 1.0, 0.0],
+    ]);
+    let opts = FlowVolumeOptions::new(seed, 1.5);
+    let vol = flow_volume(&f, &opts).expect("volume");
+    let s = vol.stats().clone();
+    let e = 2.0 * 0.5 * std::f64::consts::SQRT_2 / 8.0;
+    assert!(s.refinements > 20, "{s:?}");
+    assert!(s.max_front_edge <= e, "{} > {e}", s.max_front_edge);
+    let mesh = vol.mesh().expect("mesh");
+    assert_conforming(&mesh);
+    // Every edge between points of one layer is at most E.
+    let age = mesh.point_data().get("age").expect("age").values();
+    let p = mesh.points();
+    for c in mesh.cells() {
+        for i in 0..4 {
+            for j in i + 1..4 {
+                let (a, b) = (c[i] as usize, c[j] as usize);
+                if age[a] == age[b] {
+                    let d = DVec3::from(p[a]).distance(DVec3::from(p[b]));
+                    assert!(d <= e * (1.0 + 1e-12), "{d} > {e}");
+                }
+            }
+        }
+    }
+    let worst = off_rho0(&mesh);
+    assert!(worst < 1e-5, "{worst}");
+}
+
+/// v = (kx, ky, 0) through the seed in the plane x = 0.5.
+fn spreading(k: f64) -> (Linear, Seed, f64) {
+    let f = Linear::new(
+        [[k, 0.0, 0.0], [0.0, k, 0.0], [0.0, 0.0, 0.0]],
+        [0.0; 3],
+        8.0,
+    );
+    let seed = Seed::Polygon(vec![
+        [0.5, 0.1, 0.0],
+        [0.5, 0.4, 0.0],
+        [0.5, 0.4, 0.3],
+        [0.5, 0.1, 0.3],
+    ]);
+    // Flux through the seed: v·n = k·0.5 over the area 0.09.
+    (f, seed, k * 0.5 * 0.09)
+}
+
+/// The largest |ρ/(ρ₀e^{−2ka}) − 1| over the cells (a: the younger layer's age).
+fn density_error(vol: &FlowVolume) -> f64 {
+    let mesh = vol.mesh().expect("mesh");
+    let age = mesh.point_data().get("age").expect("age").values();
+    let rho = cell_field(&mesh, "density");
+    mesh.cells()
+        .iter()
+        .zip(rho)
+        .map(|(c, &r)| {
+            let a = c
+                .iter()
+                .map(|&v| f64::from(age[v as usize]))
+                .fold(f64::INFINITY, f64::min);
+            (f64::from(r) / (-2.0 * 0.5 * a).exp() - 1.0).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_spreading_field_thins_as_e_to_the_minus_2ka_and_conserves_mass() {
+    let (f, seed, flux) = spreading(0.5);
+    let mut opts = FlowVolumeOptions::new(seed.clone(), 1.0);
+    let vol = flow_volume(&f, &opts).expect("volume");
+    assert_conforming(&vol.mesh().expect("mesh"));
+    // f32 densities: 1e-6.
+    let err = density_error(&vol);
+    assert!(err < 2e-6, "{err}");
+    // Mass → ρ₀·flux·T as Δt → 0, the error O(Δt).
+    let mass_err = |dt: f64| {
+        let mut o = FlowVolumeOptions::new(seed.clone(), 1.0);
+        o.dt = Some(dt);
+        let v = flow_volume(&f, &o).expect("volume");
+        (v.stats().mass - flux).abs() / flux
+    };
+    let (e1, e2) = (mass_err(0.02), mass_err(0.01));
+    assert!(e1 < 0.02, "{e1}");
+    assert!((1.6..2.4).contains(&(e1 / e2)), "{e1} {e2}");
+    // The integrator's part: RK4's det error falls at order 4 as Δt halves.
+    opts.dt = Some(0.25);
+    let big = density_error(&flow_volume(&f, &opts).expect("volume"));
+    opts.dt = Some(0.125);
+    let small = density_error(&flow_volume(&f, &opts).expect("volume"));
+    assert!(big / small > 10.0, "{big} {small}");
+    // The adaptive integrator's error is at its tolerance.
+    opts.dt = Some(0.25);
+    opts.advection = Advection::Adaptive { tol: 1e-10 };
+    let adaptive = density_error(&flow_volume(&f, &opts).expect("volume"));
+    assert!(adaptive < 1e-6 && adaptive < small, "{adaptive} {small}");
+}
+
+#[test]
+fn puffs_and_frames_are_cuts_of_the_same_traces() {
+    let f = Linear::new([[0.0; 3]; 3], [0.0, 0.0, 1.0], 4.0);
+    let mut opts = FlowVolumeOptions::new(square([0.0, 1.0], [0.0, 1.0], 0.0), 1.0);
+    opts.frames = Some(4);
+    let vol = flow_volume(&f, &opts).expect("volume");
+    assert_eq!(vol.frame_times(), &[0.25, 0.5, 0.75, 1.0]);
+    let counts: Vec<usize> = vol
+        .frame_times()
+        .iter()
+        .map(|&t| vol.mesh_at(t).expect("frame").num_cells())
+        .collect();
+    assert_eq!(counts, [1, 2, 3, 4].map(|k| k * counts[0]));
+    let last = vol.mesh_at(1.0).expect("last");
+    let whole = vol.mesh().expect("whole");
+    assert_eq!(last.points(), whole.points());
+    assert_eq!(last.cells(), whole.cells());
+    // Puffs: smoke only released in [0.3k, 0.3k + 0.1): every cell's release time in a
+    // window, the total volume 4 puffs × 0.1 × unit speed × area 1 (the last one cut at
+    // T = 1: released in [0.9, 1.0)).
+    opts.frames = None;
+    opts.puffs = Some(Puffs {
+        period: 0.3,
+        duration: 0.1,
+    });
+    let vol = flow_volume(&f, &opts).expect("volume");
+    let mesh = vol.mesh().expect("mesh");
+    assert_conforming(&mesh);
+    let total: f64 = volumes(&mesh).iter().sum();
+    assert!((total - 0.4).abs() < 1e-9, "{total}");
+    let age = mesh.point_data().get("age").expect("age").values();
+    for c in mesh.cells() {
+        let a = c
+            .iter()
+            .map(|&v| f64::from(age[v as usize]))
+            .fold(0.0, f64::max);
+        let released = 1.0 - a;
+        let r = released.rem_euclid(0.3);
+        assert!(r > -1e-6 && r < 0.1 + 1e-6 || r > 0.3 - 1e-6, "{released}");
+    }
+}
+
+#[test]
+fn traces_stop_at_the_boundary_and_the_volume_ends_there() {
+    let f = Linear::new([[0.0; 3]; 3], [0.0, 0.0, 1.0], 1.0);
+    let opts = FlowVolumeOptions::new(square([0.0, 0.5], [0.0, 0.5], 0.0), 2.0);
+    let vol = flow_volume(&f, &opts).expect("volume");
+    let s = vol.stats();
+    assert_eq!(s.stopped_boundary, s.seed_points);
+    let mesh = vol.mesh().expect("mesh");
+    assert_conforming(&mesh);
+    let top = mesh.points().iter().map(|p| p[2]).fold(0.0, f64::max);
+    assert!(top <= 1.0 && top > 0.97, "{top}");
+}
+
+#[test]
+fn bad_options_are_refused_with_their_reason() {
+    let f = Linear::new([[0.0; 3]; 3], [0.0, 0.0, 1.0], 1.0);
+    let ok = FlowVolumeOptions::new(square([0.0, 0.5], [0.0, 0.5], 0.0), 1.0);
+    let fails = |o: &FlowVolumeOptions| flow_volume(&f, o).expect_err("refused").to_string();
+    let mut o = ok.clone();
+    o.time = 0.0;
+    assert!(fails(&o).contains("time T"));
+    let mut o = ok.clone();
+    o.dt = Some(f64::NAN);
+    assert!(fails(&o).contains("Δt"));
+    let mut o = ok.clone();
+    o.max_edge = Some(0.01);
+    assert!(fails(&o).contains("below the seed spacing"));
+    let mut o = ok.clone();
+    o.seed = square([0.0, 2.0], [0.0, 0.5], 0.0);
+    assert!(fails(&o).contains("outside"), "{}", fails(&o));
+    let mut o = ok;
+    o.seed = Seed::Polygon(vec![[0.0; 3], [0.1, 0.1, 0.1], [0.2, 0.2, 0.2]]);
+    assert!(fails(&o).contains("collinear"));
+}
+
+#[test]
+fn the_two_charge_ball_volume_is_valid() {
+    let seed = Seed::parse_disk("-0.3,0,0,1,0,0,0.15").expect("seed");
+    let vol = flow_volume(
+        &crate::demo::TwoChargeBall,
+        &FlowVolumeOptions::new(seed, 0.05),
+    )
+    .expect("volume");
+    let mesh = vol.mesh().expect("mesh");
+    assert_conforming(&mesh);
+    assert!(vol.stats().refinements > 0, "{:?}", vol.stats());
+}
