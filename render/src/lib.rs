@@ -23,7 +23,7 @@
 //! - [`render`] / [`render_with`] (with a [`FrameCache`] for frame sequences), giving an
 //!   [`Image`] and [`RenderStats`];
 //! - the methods' settings: [`RayCastSettings`], [`PtSettings`], [`ScanSettings`] (with
-//!   [`ContourSet`]s), and the visibility sort [`CellSort`];
+//!   [`ContourSet`]s), [`AdditiveSettings`], and the visibility sort [`CellSort`];
 //! - for new methods: the ordered tile sink ([`CellPainter`], [`Tile`], [`Screen`],
 //!   [`draw_in_order`]) and the [`inputs`] (vector fields, a point sampler);
 //! - [`RenderError`], every way a render fails.
@@ -37,6 +37,7 @@
 //! | [`inputs`] | resolved scalar and vector fields, a sampler of fields at any point |
 //! | [`internals`] | the CLI's benchmark harness and default scene (not stable) |
 
+mod additive;
 mod cache;
 mod camera;
 mod error;
@@ -53,6 +54,7 @@ mod raycast;
 mod scan;
 pub mod tf;
 
+pub use additive::AdditiveSettings;
 pub use cache::FrameCache;
 pub use camera::{Camera, Projection, AUTO_VIEW_FROM};
 pub use error::RenderError;

@@ -1,7 +1,7 @@
 //! The renderer contract: [`RenderMethod`], the closed set of techniques, and what each
 //! declares to the frame.
 //!
-//! Each technique lives wholly in its own module (`raycast`, `project`, `scan`) with a
+//! Each technique lives wholly in its own module (`raycast`, `project`, `scan`, `additive`) with a
 //! settings struct that implements the crate-internal [`Technique`] trait: what it needs
 //! ([`Needs`]: the face adjacency, how it draws — by rays, in visibility order into the
 //! tile sink, or order-free ([`Drawing`]) — and whether it draws uniform and rectilinear
@@ -21,6 +21,7 @@
 //! **Adding a method** touches its own module and one line of [`technique`], the
 //! registration, plus its variant of [`RenderMethod`].
 
+use crate::additive::AdditiveSettings;
 use crate::camera::Camera;
 use crate::image::Image;
 use crate::mapping::Mapping;
@@ -47,6 +48,9 @@ pub enum RenderMethod {
     /// in visibility order, give every pixel's segment, integrated exactly; contour
     /// surfaces are inserted into the segments.
     ScanConvert(ScanSettings),
+    /// One constant material, order-free: each cell's optical depth added per pixel in
+    /// exact fixed point (flow volumes' smoke; overlapping cells drawn exactly).
+    Additive(AdditiveSettings),
 }
 
 impl RenderMethod {
@@ -86,6 +90,7 @@ pub(crate) fn technique(method: &RenderMethod) -> &dyn Technique {
         RenderMethod::RayCast(s) => s,
         RenderMethod::ProjectedTetrahedra(s) => s,
         RenderMethod::ScanConvert(s) => s,
+        RenderMethod::Additive(s) => s,
     }
 }
 
@@ -157,7 +162,6 @@ pub(crate) enum Drawing {
     InOrder(CellSort),
     /// Contributions accumulated in any order (additive splats, emission-only volumes):
     /// no sort.
-    #[expect(dead_code, reason = "the order-free methods (splats) register next")]
     OrderFree,
 }
 
