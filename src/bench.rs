@@ -7,11 +7,12 @@ use std::time::Instant;
 use anyhow::Context;
 use tetvis::render::image::Image;
 use tetvis::render::internals::bench::report::{self, Machine};
-use tetvis::render::internals::bench::suites::{self, SuiteReport};
+use tetvis::render::internals::bench::suites::SuiteReport;
 use tetvis::render::internals::bench::{
     self as rbench, svg, Config, MaterialChoice, MeshInfo, Observer, Outcome, Report, Row, Setting,
     Shape,
 };
+use tetvis::render::internals::bench::{flowvol, suites};
 
 use crate::load::{display_name, load, peak_rss_bytes, InputArgs};
 use crate::progress::Stages;
@@ -33,6 +34,9 @@ pub enum Suite {
     Grids,
     /// 3D LIC of the two-charge field: exact and fast, box and ripple kernels.
     Lic,
+    /// Flow volumes: building one, drawing it additively against ray casting and sorted
+    /// projected tetrahedra, and the integrator's step against the closed-form error.
+    Flowvol,
 }
 
 /// Arguments of `tetvis bench`.
@@ -49,7 +53,9 @@ Suites (--suites): meshes (the settings above on each mesh), grids (a Marschner�
 --grid-n³ points: linear-exact, the reference without early termination; trilinear-even-k and \
 linear-even-k, k samples per spacing; tets-exact, the same grid tetrahedralized), lic (the \
 two-charge field on --lic-n³ points, L = 10 spacings: exact and fast for the box and ripple \
-kernels, fast's RMSE against exact).
+kernels, fast's RMSE against exact), flowvol (a flow volume of about 100k cells in the \
+two-charge field: build, raycast, additive and pt-mpvo at --size, and the integrator's step \
+against the closed-form density and mass errors of v = (x, y, 0)).
 
 Writes OUT/bench.json, OUT/bench.md and OUT/bench.svg (rewritten after every mesh and suite).
 
@@ -98,8 +104,8 @@ pub struct Args {
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "meshes,grids,lic",
-        value_name = "meshes,grids,lic"
+        default_value = "meshes,grids,lic,flowvol",
+        value_name = "meshes,grids,lic,flowvol"
     )]
     suites: Vec<Suite>,
     /// Points per axis of the grid suite's Marschner–Lobb grid.
@@ -369,6 +375,17 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         }
         let s =
             suites::run_lic(n, repeat).with_context(|| format!("the LIC suite ({n}³ points)"))?;
+        if !quiet {
+            print_suite(&s);
+        }
+        suite_reports.push(s);
+        write_outputs(&args.out, &report, &machine, &suite_reports)?;
+    }
+    if args.suites.contains(&Suite::Flowvol) {
+        if !quiet {
+            errln!("bench: flowvol: the two-charge field at {0}×{0}", args.size);
+        }
+        let s = flowvol::run_flowvol(args.size, repeat).context("the flow-volume suite")?;
         if !quiet {
             print_suite(&s);
         }

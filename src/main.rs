@@ -19,9 +19,11 @@ macro_rules! errln {
 }
 
 mod bench;
+mod camera_args;
 mod check_delaunay;
 mod convert;
 mod delaunay;
+mod flowvol;
 mod info;
 mod lic;
 mod load;
@@ -69,6 +71,9 @@ enum Command {
     /// Line integral convolution of a vector field (or, with no file, the embedded two-charge
     /// field) onto a uniform grid, written as .vti.
     Lic(Box<lic::Args>),
+    /// The flow volume of a seed polygon or disk (smoke swept by a velocity field), as a
+    /// tetrahedral mesh with its density, per frame, or rendered as smoke.
+    Flowvol(Box<flowvol::Args>),
     /// Time every ray-casting setting against its error on seeded meshes; JSON, markdown and SVG.
     Bench(bench::Args),
 }
@@ -111,6 +116,7 @@ fn main() -> ExitCode {
         Command::SortCheck(a) => sort_check::run(a, cli.quiet),
         Command::Render(a) => render::run(a, cli.quiet),
         Command::Lic(a) => lic::run(a, cli.quiet),
+        Command::Flowvol(a) => flowvol::run(a, cli.quiet),
         Command::Bench(a) => bench::run(a, cli.quiet),
     };
     match result {

@@ -10,9 +10,9 @@ use tetvis::render::mapping::{self, Mapping};
 use tetvis::render::optics::Integration;
 use tetvis::render::{
     internals::{bench, demo},
-    render_with, Camera, CellSort, ContourColor, ContourSet, FrameCache, Interp, Numbering,
-    Projection, PtExp, PtSettings, RayCastSettings, RenderMethod, RenderOptions, RenderStats,
-    Sampling, ScanSettings, Scene,
+    render_with, AdditiveSettings, Camera, CellSort, ContourColor, ContourSet, FrameCache, Interp,
+    Numbering, Projection, PtExp, PtSettings, RayCastSettings, RenderMethod, RenderOptions,
+    RenderStats, Sampling, ScanSettings, Scene,
 };
 
 use crate::load::{display_name, load_drawable, peak_rss_bytes, Drawable, InputArgs};
@@ -33,6 +33,9 @@ pub enum MethodArg {
     /// Exact scan conversion of front and back faces (Max–Hanrahan–Crawfis), in visibility
     /// order, with optional contour surfaces.
     Scan,
+    /// One constant material (--glow, --absorb) without a sort: each cell's optical depth
+    /// added per pixel (smoke, flow volumes; overlapping cells drawn exactly).
+    Additive,
 }
 
 /// How grid scalars are reconstructed, as named on the command line.
@@ -116,7 +119,9 @@ charges, density = field magnitude) to tetvis.png.
 Methods: raycast (exact cell-walking rays, the default), pt (projected tetrahedra) and scan \
 (exact scan conversion, with --contour surfaces) draw the same scene; pt and scan composite \
 the cells in a visibility order (--sort, exact MPVO by default) and need the whole mesh in \
-front of a perspective eye.
+front of a perspective eye. additive draws one constant material (--glow, --absorb) with no \
+sort: optical depths add, so cells in any order, overlapping or not, give the same image \
+(smoke, tetvis flowvol); a transfer function is refused, its colours depend on the order.
 
 Uniform and rectilinear grids (legacy STRUCTURED_POINTS and RECTILINEAR_GRID, VTK image \
 data) are ray cast as they are, without tetrahedra: the same image as their \
@@ -131,7 +136,8 @@ Examples:
   tetvis render ball.vtu --field rho --tf cool-warm.json --method pt --pt-exp table:256
   tetvis render volume.vtk --field rho --tf cool-warm.json --interp trilinear --sampling even:0.01
   tetvis render ball.vtu --field rho --glow 1,1,1 --absorb 2 --method scan --contour rho=0.3,0.6 \
-      --contour-opacity 0.4 --contour-color temperature")]
+      --contour-opacity 0.4 --contour-color temperature
+  tetvis render flow.vtu --field density --method additive --glow 1,0.9,0.8 --absorb 40")]
 pub struct Args {
     /// The mesh file (any format `tetvis info` reads); none: the embedded default scene.
     file: Option<PathBuf>,
@@ -359,6 +365,7 @@ fn method_of(args: &Args, contours: Vec<ContourSet>) -> anyhow::Result<RenderMet
             sort: args.sort,
             contours,
         }),
+        MethodArg::Additive => RenderMethod::Additive(AdditiveSettings),
     })
 }
 
@@ -504,6 +511,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     let mapping = match &data {
         Drawable::Tets(mesh)
             if default_scene
+                && args.method != MethodArg::Additive
                 && args.tf.is_none()
                 && args.glow.is_none()
                 && args.absorb.is_none() =>

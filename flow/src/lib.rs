@@ -28,7 +28,7 @@ mod streamline;
 pub mod volume;
 
 pub use error::FlowError;
-pub use field::{ExitStep, GridField, MeshField, VectorSource};
+pub use field::{AffineField, ExitStep, GridField, MeshField, VectorSource};
 pub use integrate::{Direction, Integrator, Parameter, Stop, TraceOptions};
 pub use lic::{
     lic, lic_with_progress, Kernel, Length, LicInput, LicOptions, LicStats, Method, Normalization,

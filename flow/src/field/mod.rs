@@ -11,6 +11,7 @@
 //!   (trilinear inside each cell; curvilinear grids are refused).
 //! - [`MeshField`]: a 3-component point field of a [`TetMesh`] (barycentric inside each
 //!   tetrahedron; point location decided exactly by `orient3d`, walking from the cursor's cell).
+//! - [`AffineField`]: v = A·x + c in a box, in closed form (the reference of linear flows).
 //!
 //! Both reproduce a linear field exactly (to round-off), and both check every value once, up
 //! front: a non-finite value is an error naming the point.
@@ -18,9 +19,11 @@
 //! [`Grid`]: tetvis_mesh::Grid
 //! [`TetMesh`]: tetvis_mesh::TetMesh
 
+mod affine;
 mod grid;
 mod mesh;
 
+pub use affine::AffineField;
 pub use grid::{GridCursor, GridField};
 pub use mesh::{MeshCursor, MeshField};
 

@@ -330,6 +330,17 @@ impl FlowVolumeOptions {
     }
 }
 
+/// One cell of a state ([`FlowVolume::records_at`]).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct CellRecord {
+    /// The age of the cell's younger layer.
+    pub age: f64,
+    /// ρ₀·V₀/V (clamped).
+    pub density: f64,
+    /// V.
+    pub volume: f64,
+}
+
 /// A built flow volume: its traces and layers, cut into meshes at any frame time.
 #[derive(Debug)]
 pub struct FlowVolume {
@@ -442,6 +453,28 @@ impl FlowVolume {
                     let r = t - 0.5 * (ages[j] + ages[j + 1]);
                     r >= 0.0 && r.rem_euclid(p.period) < p.duration
                 })
+            })
+            .collect()
+    }
+
+    /// The cells of the state at time `t`, in the order of [`FlowVolume::mesh_at`]'s cells:
+    /// the age of each one's younger layer, its density (f64, before the mesh's f32) and
+    /// its volume.
+    #[must_use]
+    pub fn records_at(&self, t: f64) -> Vec<CellRecord> {
+        let ages = &self.built.ages;
+        self.slabs_at(t)
+            .into_iter()
+            .flat_map(|j| {
+                let slab = &self.built.slabs[j];
+                slab.cells
+                    .iter()
+                    .zip(&slab.density)
+                    .map(move |(c, &density)| CellRecord {
+                        age: ages[j],
+                        density,
+                        volume: build::volume(c.map(|k| glam::DVec3::from(self.position(k)))),
+                    })
             })
             .collect()
     }

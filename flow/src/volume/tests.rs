@@ -2,63 +2,11 @@
 
 use std::collections::HashMap;
 
-use glam::{DMat3, DVec3};
+use glam::DVec3;
 use tetvis_mesh::TetMesh;
 
 use super::*;
-use crate::field::{ExitStep, VectorSource};
-
-/// v = A·x + c inside a box.
-struct Linear {
-    a: DMat3,
-    c: DVec3,
-    lo: DVec3,
-    hi: DVec3,
-}
-
-impl Linear {
-    fn new(rows: [[f64; 3]; 3], c: [f64; 3], half: f64) -> Self {
-        Self {
-            a: DMat3::from_cols_array_2d(&rows).transpose(),
-            c: DVec3::from(c),
-            lo: DVec3::splat(-half),
-            hi: DVec3::splat(half),
-        }
-    }
-    fn to_box(&self, p: DVec3, d: DVec3) -> f64 {
-        (0..3)
-            .filter(|&k| d[k] != 0.0)
-            .map(|k| {
-                let wall = if d[k] > 0.0 { self.hi[k] } else { self.lo[k] };
-                ((wall - p[k]) / d[k]).max(0.0)
-            })
-            .fold(f64::INFINITY, f64::min)
-    }
-}
-
-impl VectorSource for Linear {
-    type Cursor = ();
-    fn bounds(&self) -> [DVec3; 2] {
-        [self.lo, self.hi]
-    }
-    fn scale(&self) -> f64 {
-        (self.hi - self.lo).length() / 1000.0
-    }
-    fn max_magnitude(&self) -> f64 {
-        1.0
-    }
-    fn sample(&self, p: DVec3, _: &mut ()) -> Option<DVec3> {
-        (p.cmpge(self.lo).all() && p.cmple(self.hi).all()).then(|| self.a * p + self.c)
-    }
-    fn exit_step(&self, p: DVec3, d: DVec3, _: &mut ()) -> Option<ExitStep> {
-        let t = self.to_box(p, d);
-        t.is_finite().then(|| ExitStep {
-            t,
-            point: p + d * t,
-            leaves: true,
-        })
-    }
-}
+use crate::field::AffineField;
 
 fn square(x: [f64; 2], y: [f64; 2], z: f64) -> Seed {
     Seed::Polygon(vec![
@@ -129,7 +77,7 @@ fn assert_conforming(mesh: &TetMesh) {
 
 #[test]
 fn a_uniform_field_sweeps_a_straight_prism_of_density_rho0() {
-    let f = Linear::new([[0.0; 3]; 3], [0.0, 0.0, 2.0], 4.0);
+    let f = AffineField::new([[0.0; 3]; 3], [0.0, 0.0, 2.0], 4.0);
     let opts = FlowVolumeOptions::new(square([0.0, 1.0], [0.0, 1.0], 0.0), 1.0);
     let vol = flow_volume(&f, &opts).expect("volume");
     let mesh = vol.mesh().expect("mesh");
@@ -149,7 +97,7 @@ fn a_uniform_field_sweeps_a_straight_prism_of_density_rho0() {
 #[test]
 fn a_rigid_rotation_keeps_every_cell_volume() {
     // v = ω × x about z: the seed in the plane y = 0 at x > 0 is crossed along +y.
-    let f = Linear::new(
+    let f = AffineField::new(
         [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
         [0.0; 3],
         3.0,
@@ -171,7 +119,7 @@ fn a_rigid_rotation_keeps_every_cell_volume() {
 #[test]
 fn a_strain_field_refines_the_front_and_keeps_density() {
     // v = (kx, −ky, 0): volume-preserving, stretching along x.
-    let f = Linear::new(
+    let f = AffineField::new(
         [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 0.0]],
         [0.0; 3],
         8.0,
@@ -209,8 +157,8 @@ fn a_strain_field_refines_the_front_and_keeps_density() {
 }
 
 /// v = (kx, ky, 0) through the seed in the plane x = 0.5.
-fn spreading(k: f64) -> (Linear, Seed, f64) {
-    let f = Linear::new(
+fn spreading(k: f64) -> (AffineField, Seed, f64) {
+    let f = AffineField::new(
         [[k, 0.0, 0.0], [0.0, k, 0.0], [0.0, 0.0, 0.0]],
         [0.0; 3],
         8.0,
@@ -277,7 +225,7 @@ fn a_spreading_field_thins_as_e_to_the_minus_2ka_and_conserves_mass() {
 
 #[test]
 fn puffs_and_frames_are_cuts_of_the_same_traces() {
-    let f = Linear::new([[0.0; 3]; 3], [0.0, 0.0, 1.0], 4.0);
+    let f = AffineField::new([[0.0; 3]; 3], [0.0, 0.0, 1.0], 4.0);
     let mut opts = FlowVolumeOptions::new(square([0.0, 1.0], [0.0, 1.0], 0.0), 1.0);
     opts.frames = Some(4);
     let vol = flow_volume(&f, &opts).expect("volume");
@@ -319,7 +267,7 @@ fn puffs_and_frames_are_cuts_of_the_same_traces() {
 
 #[test]
 fn traces_stop_at_the_boundary_and_the_volume_ends_there() {
-    let f = Linear::new([[0.0; 3]; 3], [0.0, 0.0, 1.0], 1.0);
+    let f = AffineField::new([[0.0; 3]; 3], [0.0, 0.0, 1.0], 1.0);
     let opts = FlowVolumeOptions::new(square([0.0, 0.5], [0.0, 0.5], 0.0), 2.0);
     let vol = flow_volume(&f, &opts).expect("volume");
     let s = vol.stats();
@@ -332,7 +280,7 @@ fn traces_stop_at_the_boundary_and_the_volume_ends_there() {
 
 #[test]
 fn bad_options_are_refused_with_their_reason() {
-    let f = Linear::new([[0.0; 3]; 3], [0.0, 0.0, 1.0], 1.0);
+    let f = AffineField::new([[0.0; 3]; 3], [0.0, 0.0, 1.0], 1.0);
     let ok = FlowVolumeOptions::new(square([0.0, 0.5], [0.0, 0.5], 0.0), 1.0);
     let fails = |o: &FlowVolumeOptions| flow_volume(&f, o).expect_err("refused").to_string();
     let mut o = ok.clone();

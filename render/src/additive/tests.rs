@@ -39,7 +39,9 @@ fn overlapping() -> TetMesh {
     mesh
 }
 
-fn cameras() -> [Camera; 2] {
+/// Perspective and orthographic views from outside (the face path), and a perspective
+/// eye inside the cube (vertices behind it: the cell path).
+fn cameras() -> [Camera; 3] {
     [
         Camera::new(
             [2.2, 1.4, 2.9],
@@ -55,6 +57,15 @@ fn cameras() -> [Camera; 2] {
             [0.5, 0.5, 0.5],
             [0.0, 1.0, 0.0],
             Projection::Orthographic { height: 1.6 },
+            48,
+            40,
+        )
+        .expect("camera"),
+        Camera::new(
+            [0.5, 0.45, 0.5],
+            [0.9, 0.6, 0.2],
+            [0.0, 1.0, 0.0],
+            Projection::Perspective { fov_deg: 60.0 },
             48,
             40,
         )
@@ -235,4 +246,71 @@ fn coloured_smoke_is_refused_with_the_reason() {
         .expect_err("refused")
         .to_string();
     assert!(err.contains("order") && err.contains("raycast"), "{err}");
+}
+
+/// Shared faces (rasterized once for both cells) and a linear point density: the image is
+/// the per-pixel integral still.
+#[test]
+fn a_conforming_mesh_with_a_linear_density_is_the_per_pixel_integral() {
+    let mut g = Grid::new(
+        [4, 4, 4],
+        GridGeometry::Uniform {
+            origin: [0.1, 0.05, 0.0],
+            spacing: [0.3, 0.3, 0.3],
+        },
+    )
+    .expect("grid");
+    let rho: Vec<f32> = g
+        .points()
+        .iter()
+        .map(|p| (0.3 + p[0] * p[0] + 0.5 * p[1] + p[2] * p[1]) as f32)
+        .collect();
+    g.point_data
+        .insert(Field::scalar("rho", rho).expect("field"));
+    let (mesh, _) = g.to_tet_mesh().expect("tets");
+    let (glow, tau) = ([0.8, 0.9, 1.0], 1.7);
+    let mapping = Mapping::constant("rho", glow, tau).expect("mapping");
+    for cam in cameras() {
+        let (img, _) =
+            render(&Scene::new(&mesh, mapping.clone()), &cam, &options()).expect("render");
+        let depth = reference(&mesh, "rho", &cam);
+        for (px, x) in img.pixels().iter().zip(&depth) {
+            let a = 1.0 - (-tau * x).exp();
+            assert!((f64::from(px[3]) - a).abs() <= 1e-6, "{px:?} {a}");
+            assert!((f64::from(px[2]) - a / tau).abs() <= 1e-6, "{px:?} {a}");
+        }
+    }
+}
+
+/// The floating-point rasterizer (for vertices projected past 2¹⁴ pixels) gives the image
+/// of the snapped one.
+#[test]
+fn both_rasterizers_give_the_image() {
+    let mesh = overlapping();
+    let mapping = Mapping::constant("rho", [1.0, 0.8, 0.6], 1.1).expect("mapping");
+    let resolved = mapping.resolve(&mesh).expect("resolved");
+    for cam in &cameras()[..2] {
+        let n = (cam.width() * cam.height()) as usize;
+        let (mut a, mut b) = (vec![[0.0f32; 4]; n], vec![[0.0f32; 4]; n]);
+        for (px, snapping) in [(&mut a, true), (&mut b, false)] {
+            super::additive_with(
+                &mesh,
+                &resolved.opacity,
+                [1.0, 0.8, 0.6],
+                1.1,
+                cam,
+                None,
+                px,
+                snapping,
+            )
+            .expect("draw");
+        }
+        let worst = a
+            .iter()
+            .zip(&b)
+            .flat_map(|(x, y)| (0..4).map(move |k| (x[k] - y[k]).abs()))
+            .fold(0.0f32, f32::max);
+        assert!(worst <= 1e-6, "{worst}");
+        assert!(a.iter().any(|p| p[3] > 0.1));
+    }
 }

@@ -20,10 +20,12 @@
 //!
 //! | module | holds |
 //! |---|---|
+//! | [`flowvol`] | the flow-volume suite: build, order-free against sorted drawing, step against error |
 //! | [`meshes`] | the seeded ball, torus and box-with-hole meshes and the field `rho` |
 //! | [`report`] | `bench.json` and `bench.md` |
 //! | [`svg`] | `bench.svg`: error against seconds, log–log |
 
+pub mod flowvol;
 pub mod meshes;
 pub mod report;
 pub mod suites;
