@@ -227,6 +227,40 @@ impl Camera {
         }
     }
 
+    /// The pixels whose centres the projection of triangle `x` may cover, as an inclusive
+    /// box `[c0, r0, c1, r1]` of columns and rows with one pixel of margin against the
+    /// rounding of the projection; the whole image for a perspective view when the triangle
+    /// reaches across the eye's plane (or touches it: its projection is unusable there) or
+    /// projects to non-finite coordinates; `None` when its box misses the image.
+    #[must_use]
+    pub(crate) fn triangle_pixels(&self, x: [[f64; 3]; 3]) -> Option<[u32; 4]> {
+        let (w, h) = (self.width, self.height);
+        let pr = x.map(|p| self.project(p));
+        let full = Some([0, 0, w - 1, h - 1]);
+        if self.is_perspective() && !(pr.iter().all(|p| p.2 > 0.0) || pr.iter().all(|p| p.2 < 0.0))
+        {
+            return full;
+        }
+        let (mut c0, mut c1, mut r0, mut r1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for p in &pr {
+            c0 = c0.min(p.0);
+            c1 = c1.max(p.0);
+            r0 = r0.min(p.1);
+            r1 = r1.max(p.1);
+        }
+        if !(c0.is_finite() && c1.is_finite() && r0.is_finite() && r1.is_finite()) {
+            return full;
+        }
+        let lo_c = (c0.floor() - 1.0).max(0.0);
+        let lo_r = (r0.floor() - 1.0).max(0.0);
+        let hi_c = (c1.ceil() + 1.0).min(f64::from(w - 1));
+        let hi_r = (r1.ceil() + 1.0).min(f64::from(h - 1));
+        if lo_c > hi_c || lo_r > hi_r {
+            return None;
+        }
+        Some([lo_c as u32, lo_r as u32, hi_c as u32, hi_r as u32])
+    }
+
     /// Where the point x lands on the image, in continuous pixel coordinates (column, row;
     /// pixel (i, j) covers [i, i+1) × [j, j+1)), and its depth along the view direction
     /// from the eye (or from the eye plane). For perspective the coordinates come from the

@@ -451,7 +451,7 @@ fn check_step(sampling: Sampling, diagonal: f64) -> Result<(), RenderError> {
 const RAY_HEADROOM_BITS: u32 = 1;
 
 /// The coordinates the ray caster accepts: [`Domain::EXACT`] less [`RAY_HEADROOM_BITS`].
-const RAY_DOMAIN: Domain = Domain::EXACT.with_headroom(RAY_HEADROOM_BITS);
+pub(crate) const RAY_DOMAIN: Domain = Domain::EXACT.with_headroom(RAY_HEADROOM_BITS);
 
 /// Refuses points the exact predicates cannot decide for: non-finite coordinates, or
 /// magnitudes outside [2⁻¹⁴², 2²⁰⁰] (other than 0), where their evaluation could
@@ -506,7 +506,7 @@ pub(crate) fn empty_cells(
 /// The static orient3d error bound over every point a predicate of this frame can see
 /// (mesh, eye, the rays' second points), and whether the mesh's box reaches behind the
 /// ray starts.
-fn frame_bound(camera: &Camera, b: &tetvis_mesh::Bounds) -> (f64, bool) {
+pub(crate) fn frame_bound(camera: &Camera, b: &tetvis_mesh::Bounds) -> (f64, bool) {
     let (r, u, f) = camera.basis();
     let (x0, y0) = camera.pixel_offset(0, 0);
     let (x1, y1) = camera.pixel_offset(camera.width() - 1, camera.height() - 1);
@@ -553,7 +553,7 @@ fn frame_bound(camera: &Camera, b: &tetvis_mesh::Bounds) -> (f64, bool) {
 
 /// d·(v×w), the rounding order of the orient3d filter (so its static bound applies).
 #[inline(always)]
-fn det(d: [f64; 3], v: [f64; 3], w: [f64; 3]) -> f64 {
+pub(crate) fn det(d: [f64; 3], v: [f64; 3], w: [f64; 3]) -> f64 {
     d[0] * (v[1] * w[2] - v[2] * w[1])
         + d[1] * (v[2] * w[0] - v[0] * w[2])
         + d[2] * (v[0] * w[1] - v[1] * w[0])
@@ -613,20 +613,29 @@ impl Ray {
         self.side_exact(frame, a, b, x)
     }
 
-    #[cold]
-    #[inline(never)]
+    #[inline(always)]
     fn side_exact(&self, frame: &Frame<'_>, a: u32, b: u32, x: f64) -> f64 {
-        let pa = frame.points[a as usize];
-        let pb = frame.points[b as usize];
-        let s = predicates::orient3d_sos([self.p, self.q, pa, pb], [0, 1, rank(a), rank(b)]);
-        let positive = s == Orientation::Positive;
-        if (x > 0.0) == positive && x != 0.0 {
-            x
-        } else if positive {
-            f64::MIN_POSITIVE
-        } else {
-            -f64::MIN_POSITIVE
-        }
+        let (pa, pb) = (frame.points[a as usize], frame.points[b as usize]);
+        side_exact([self.p, self.q, pa, pb], [a, b], x)
+    }
+}
+
+/// A value of the exact sign of orient3d(p, q, a, b) for `pts` = [p, q, a, b], the ray's two
+/// points and two vertices with ids `ids` (ranked by [`rank`], after p and q, for the
+/// symbolic perturbation): the float value `x` when its sign is that one, else ±the
+/// smallest normal number. Never zero. (The ray caster's fallback when the static bound
+/// does not certify `x`; also the opaque surface's edge tests.)
+#[cold]
+#[inline(never)]
+pub(crate) fn side_exact(pts: [[f64; 3]; 4], ids: [u32; 2], x: f64) -> f64 {
+    let s = predicates::orient3d_sos(pts, [0, 1, rank(ids[0]), rank(ids[1])]);
+    let positive = s == Orientation::Positive;
+    if (x > 0.0) == positive && x != 0.0 {
+        x
+    } else if positive {
+        f64::MIN_POSITIVE
+    } else {
+        -f64::MIN_POSITIVE
     }
 }
 
@@ -640,7 +649,6 @@ fn candidates(frame: &Frame<'_>, mesh: &TetMesh) -> Vec<Candidate> {
     let cam = frame.camera;
     let (_, _, fwd) = cam.basis();
     let eye = cam.eye();
-    let (w, h) = (cam.width(), cam.height());
     let faces: Vec<_> = adjacency
         .boundary_faces()
         .iter()
@@ -668,34 +676,7 @@ fn candidates(frame: &Frame<'_>, mesh: &TetMesh) -> Vec<Candidate> {
                     }
                 }
             }
-            let pr = [a, b, c].map(|x| cam.project(x));
-            let full = [0, 0, w - 1, h - 1];
-            let box_ = if cam.is_perspective()
-                && !(pr.iter().all(|p| p.2 > 0.0) || pr.iter().all(|p| p.2 < 0.0))
-            {
-                full
-            } else {
-                let (mut c0, mut c1, mut r0, mut r1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-                for p in &pr {
-                    c0 = c0.min(p.0);
-                    c1 = c1.max(p.0);
-                    r0 = r0.min(p.1);
-                    r1 = r1.max(p.1);
-                }
-                if !(c0.is_finite() && c1.is_finite() && r0.is_finite() && r1.is_finite()) {
-                    full
-                } else {
-                    // One pixel of margin against the rounding of the projection.
-                    let lo_c = (c0.floor() - 1.0).max(0.0);
-                    let lo_r = (r0.floor() - 1.0).max(0.0);
-                    let hi_c = (c1.ceil() + 1.0).min(f64::from(w - 1));
-                    let hi_r = (r1.ceil() + 1.0).min(f64::from(h - 1));
-                    if lo_c > hi_c || lo_r > hi_r {
-                        return None;
-                    }
-                    [lo_c as u32, lo_r as u32, hi_c as u32, hi_r as u32]
-                }
-            };
+            let box_ = cam.triangle_pixels([a, b, c])?;
             Some(Candidate {
                 cell: f.cell.0,
                 tri,
