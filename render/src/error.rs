@@ -20,6 +20,11 @@ pub enum RenderError {
     /// transmittance threshold outside [0, 1)).
     #[error("bad render options: {0}")]
     BadOptions(String),
+    /// An opaque surface that cannot be drawn: no triangles (or only degenerate ones),
+    /// coordinates that are not finite or outside the exact ray tests' range, a colour that
+    /// is negative or not finite.
+    #[error("bad surface: {0}")]
+    BadSurface(String),
     /// The mesh cannot be rendered by the chosen method (for example non-manifold faces for
     /// the cell-walking ray caster).
     #[error("cannot render this mesh: {0}")]

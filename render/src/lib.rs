@@ -52,6 +52,7 @@ mod ordered;
 mod project;
 mod raycast;
 mod scan;
+mod surface;
 pub mod tf;
 
 pub use additive::AdditiveSettings;
@@ -66,3 +67,4 @@ pub use project::{PtExp, PtSettings};
 pub use raycast::{Interp, RayCastSettings, RayStats, Sampling};
 pub use scan::contour::{cool_to_warm, ContourColor, ContourSet, COOL_TO_WARM};
 pub use scan::{ScanSettings, MAX_SETS as MAX_CONTOUR_SETS};
+pub use surface::{DepthBuffer, OpaqueSurface};
