@@ -12,12 +12,14 @@ use crate::mapping::Mapping;
 use crate::method::{technique, FrameInputs, RenderMethod};
 use crate::ordered::{self, SortStats};
 use crate::raycast::RayStats;
+use crate::surface::{DepthBuffer, OpaqueSurface};
 use crate::RenderError;
 
 #[cfg(doc)]
 use crate::scan::ScanSettings;
 
-/// What to draw: a dataset with its fields, and how the fields map to optics.
+/// What to draw: a dataset with its fields, how the fields map to optics, and opaque
+/// geometry mixed with the volume.
 ///
 /// What lies behind the volume is the image writer's business
 /// ([`Image::write`](crate::image::Image::write) takes the background), and contour
@@ -31,6 +33,9 @@ pub struct Scene<'m> {
     /// Whether the frame cache renumbers the mesh along a space-filling curve first
     /// ([`Numbering::Spatial`], the default).
     pub numbering: Numbering,
+    /// Opaque triangles drawn with the volume ([`Scene::with_surface`]): every method stops
+    /// each pixel's ray at them and the volume is laid over their shaded colour.
+    pub surface: Option<&'m OpaqueSurface>,
 }
 
 impl<'m> Scene<'m> {
@@ -41,6 +46,7 @@ impl<'m> Scene<'m> {
             data: SceneData::Tets(mesh),
             mapping,
             numbering: Numbering::Spatial,
+            surface: None,
         }
     }
 
@@ -54,6 +60,7 @@ impl<'m> Scene<'m> {
             data: SceneData::Grid(grid),
             mapping,
             numbering: Numbering::Spatial,
+            surface: None,
         }
     }
 
@@ -61,6 +68,15 @@ impl<'m> Scene<'m> {
     #[must_use]
     pub fn with_numbering(mut self, numbering: Numbering) -> Self {
         self.numbering = numbering;
+        self
+    }
+
+    /// The same scene with opaque `surface` mixed in: each pixel's volume is integrated up
+    /// to the nearest triangle only and composited over its shaded colour (the rule of
+    /// [`OpaqueSurface`]); pixels where no triangle is hit are unchanged.
+    #[must_use]
+    pub fn with_surface(mut self, surface: &'m OpaqueSurface) -> Self {
+        self.surface = Some(surface);
         self
     }
 }
@@ -127,6 +143,10 @@ pub struct RenderStats {
     pub seconds: f64,
     /// Seconds spent building the face adjacency (0 when the mesh had it already).
     pub adjacency_seconds: f64,
+    /// Seconds spent on the opaque surface's depth buffer (0 without a surface).
+    pub surface_seconds: f64,
+    /// Pixels where the opaque surface is hit (0 without a surface).
+    pub surface_pixels: u64,
     /// Bytes of the drawn data in memory: a mesh's points, cells, fields and adjacency, or a
     /// grid's coordinates and fields.
     pub mesh_bytes: usize,
@@ -187,12 +207,19 @@ pub fn render_with<'m>(
         Some(sort) => Some(ordered::sort(&drawn, camera, sort, cache)?),
         None => None,
     };
+    let t_surface = Instant::now();
+    let depth = match scene.surface {
+        Some(surface) => Some(DepthBuffer::new(surface, camera)?),
+        None => None,
+    };
+    let surface_seconds = t_surface.elapsed().as_secs_f64();
     let inputs = FrameInputs {
         data: drawn.data(),
         mapping: &scene.mapping,
         camera,
         min_transmittance: options.min_transmittance,
         order: order.as_ref(),
+        depth: depth.as_ref(),
     };
     let drew = match method.draw(&inputs, &mut image) {
         Ok(drew) => drew,
@@ -205,6 +232,12 @@ pub fn render_with<'m>(
             return Err(e);
         }
     };
+    // The volume over the surface, where it is hit (the methods stopped there).
+    let t_composite = Instant::now();
+    if let Some(d) = &depth {
+        d.composite_under(&mut image)?;
+    }
+    let surface_seconds = surface_seconds + t_composite.elapsed().as_secs_f64();
     let sort = order.map(|o| {
         let mut stats = o.stats;
         stats.fragments = drew.fragments;
@@ -225,8 +258,13 @@ pub fn render_with<'m>(
         pixels,
         seconds: start.elapsed().as_secs_f64(),
         adjacency_seconds,
+        surface_seconds,
+        surface_pixels: depth.as_ref().map_or(0, DepthBuffer::hits),
         mesh_bytes,
-        frame_bytes: pixels as usize * 16 + drew.bytes + cells / 8,
+        frame_bytes: pixels as usize * 16
+            + drew.bytes
+            + cells / 8
+            + depth.as_ref().map_or(0, DepthBuffer::heap_bytes),
         min_transmittance: options.min_transmittance,
         rays: drew.rays,
         sort,

@@ -26,6 +26,8 @@
 //!   [`ContourSet`]s), [`AdditiveSettings`], and the visibility sort [`CellSort`];
 //! - for new methods: the ordered tile sink ([`CellPainter`], [`Tile`], [`Screen`],
 //!   [`draw_in_order`]) and the [`inputs`] (vector fields, a point sampler);
+//! - [`OpaqueSurface`]: opaque triangles the volume is drawn with
+//!   ([`Scene::with_surface`]), and the [`DepthBuffer`] a frame makes of them;
 //! - [`RenderError`], every way a render fails.
 //!
 //! | public module | holds |

@@ -30,6 +30,7 @@ use crate::ordered::{CellSort, FrameOrder};
 use crate::project::PtSettings;
 use crate::raycast::{Interp, RayCastSettings, RayStats, Sampling};
 use crate::scan::ScanSettings;
+use crate::surface::DepthBuffer;
 use crate::RenderError;
 use tetvis_mesh::{Grid, GridGeometry, TetMesh};
 
@@ -180,6 +181,14 @@ pub(crate) struct FrameInputs<'a> {
     /// The cells back to front (and the split mesh, when the sort split cells), when
     /// [`Needs::order`] asked for it.
     pub order: Option<&'a FrameOrder>,
+    /// The scene's opaque surface for this frame, when it has one. Each method integrates
+    /// pixel (i, j) only over the part of its ray in front of the surface: t in
+    /// [0, [`DepthBuffer::t`]`(i, j)`), t the distance along the unit direction of
+    /// [`Camera::ray`]`(i, j)` from its first point p (∞ where no triangle is hit; the
+    /// cell-projection methods use the same hit in view depth, [`DepthBuffer::depth`]).
+    /// The method draws only the volume; the frame composites it over the surface after
+    /// `draw` ([`DepthBuffer::composite_under`]).
+    pub depth: Option<&'a DepthBuffer>,
 }
 
 impl<'a> FrameInputs<'a> {

@@ -5,3 +5,4 @@ mod grid;
 mod pt;
 mod raycast;
 mod scan;
+mod surface;

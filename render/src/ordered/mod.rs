@@ -31,6 +31,7 @@ use crate::image::Image;
 use crate::mapping::{Resolved, Scalar};
 use crate::method::{Drawing, FrameInputs, MethodStats, Needs};
 use crate::optics::{Integration, Segment, SegmentIntegrator};
+use crate::surface::DepthBuffer;
 use crate::RenderError;
 
 pub(crate) use raster::Clip;
@@ -291,6 +292,9 @@ pub(crate) struct CellScene<'a> {
     pub screen: &'a Screen,
     /// The cells back to front.
     pub order: &'a [u32],
+    /// The opaque surface's depth per pixel, when the scene has one: painters integrate
+    /// each pixel only in front of it ([`CellScene::stop`]).
+    pub depth: Option<&'a DepthBuffer>,
 }
 
 /// The sink of renderers that draw cells in visibility order: composites one cell over the
@@ -457,6 +461,13 @@ pub(crate) fn needs(sort: CellSort) -> Needs {
 }
 
 impl CellScene<'_> {
+    /// The view depth (along the camera's forward axis, as [`Screen::depth`]) of the opaque
+    /// surface at pixel (i, j), where the pixel's segments end; ∞ without one.
+    #[inline]
+    pub(crate) fn stop(&self, i: u32, j: u32) -> f64 {
+        self.depth.map_or(f64::INFINITY, |d| d.depth(i, j))
+    }
+
     /// Draws the ordered cells with `painter` into `pixels` ([`draw_in_order`]).
     pub(crate) fn draw<P: CellPainter>(&self, painter: &P, pixels: &mut [[f32; 4]]) -> u64 {
         draw_in_order(
@@ -510,6 +521,7 @@ pub(crate) fn draw_cells(
         camera: inputs.camera,
         screen: &screen,
         order: &order.cells,
+        depth: inputs.depth,
     };
     let fragments = paint(&cells, image.pixels_mut())?;
     Ok(MethodStats {

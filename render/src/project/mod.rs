@@ -46,6 +46,16 @@
 //!    - [`PtExp::Linear`]: the thick point's exact segment (E, T), and (0, 1) at the
 //!      silhouette vertices, interpolated linearly in screen space over each PT triangle.
 //!
+//! **Opaque surfaces.** With an opaque surface in the scene, each pixel's segment ends at the
+//! surface's view depth there (`DepthBuffer::depth`; view depth is what the planes
+//! interpolate): a cell wholly behind it draws nothing, a cell it cuts ends at it with the
+//! scalars there interpolated linearly in depth along the segment (exact: the fields and the
+//! depth are both affine along a ray), and the length shrinks in proportion.
+//! [`PtExp::Table`] integrates the clipped segment as any other; [`PtExp::Linear`], whose
+//! transparency is interpolated over the cell's projection and has no per-pixel depth,
+//! integrates the cells the surface cuts exactly per pixel (up to the surface) and keeps its
+//! interpolation for the cells wholly in front.
+//!
 //! **Errors** (measured by this module's tests and `render/tests/pt.rs`, which assert
 //! each):
 //! - [`PtExp::Exact`] against the closed form of a single tetrahedron (α = 1 − e^{−τ l ρ̄},
@@ -469,7 +479,10 @@ impl<'a> PtPainter<'a> {
     }
 
     /// The segment's scalars and length from the front and back attributes at screen point
-    /// (col, row), or `None` when it is empty.
+    /// (col, row), ending at view depth `stop` (the opaque surface's; ∞ without one), or
+    /// `None` when it is empty. A segment the surface cuts ends there, its scalars at the
+    /// end interpolated linearly in depth (the fields are linear along the ray, and so is
+    /// the depth).
     #[inline(always)]
     fn sample(
         &self,
@@ -478,8 +491,9 @@ impl<'a> PtPainter<'a> {
         bk: &Attr,
         col: f64,
         row: f64,
+        stop: f64,
     ) -> Option<([f64; 2], [f64; 2], f64)> {
-        let (mut so, mut sc, l);
+        let (mut so, mut sc, mut l);
         if self.perspective {
             let dw = fr[0] - bk[0];
             if !positive(dw) {
@@ -492,6 +506,16 @@ impl<'a> PtPainter<'a> {
             l = dw * zf * zb * (1.0 + x * x + y * y).sqrt();
             so = [fr[1] * zf, bk[1] * zb];
             sc = [fr[2] * zf, bk[2] * zb];
+            if zb > stop {
+                if !positive(stop - zf) {
+                    return None;
+                }
+                // zb − zf = dw·zf·zb.
+                let u = (stop - zf) / (dw * zf * zb);
+                l *= u;
+                so[1] = so[0] + u * (so[1] - so[0]);
+                sc[1] = sc[0] + u * (sc[1] - sc[0]);
+            }
         } else {
             let dz = bk[0] - fr[0];
             if !positive(dz) {
@@ -512,6 +536,18 @@ impl<'a> PtPainter<'a> {
                 l = zb;
             } else {
                 l = dz;
+            }
+            let zb = bk[0] + local.base;
+            if zb > stop {
+                // The segment is [zb − l, zb] now (clipped at the eye plane or not).
+                let z0 = zb - l;
+                if !positive(stop - z0) {
+                    return None;
+                }
+                let u = (stop - z0) / l;
+                l = stop - z0;
+                so[1] = so[0] + u * (so[1] - so[0]);
+                sc[1] = sc[0] + u * (sc[1] - sc[0]);
             }
         }
         if let Some(v) = local.so {
@@ -558,7 +594,7 @@ impl<'a> PtPainter<'a> {
     /// The exact segment between attributes `p` and `q` (in either order of depth) at
     /// screen point `x`: the thick point's segment of [`PtExp::Linear`].
     fn thick_segment(&self, local: &Local, front: &Attr, back: &Attr, x: [f64; 2]) -> Segment {
-        self.sample(local, front, back, x[0], x[1])
+        self.sample(local, front, back, x[0], x[1], f64::INFINITY)
             .map_or(Segment::EMPTY, |(so, sc, l)| {
                 self.scene.integ.segment(so, sc, l)
             })
@@ -579,6 +615,11 @@ impl<'a> PtPainter<'a> {
             let g = piece.weight.gx;
             for i in first..end {
                 let u = if w > 0.0 { w.min(1.0) } else { 0.0 };
+                let stop = self.scene.stop(i, j);
+                if stop < f64::INFINITY && self.cut(piece, local, (i, j), stop, tile) {
+                    w += g;
+                    continue;
+                }
                 if u > 0.0 {
                     tile.over(
                         i,
@@ -597,7 +638,8 @@ impl<'a> PtPainter<'a> {
         let mut bk = piece.back.at(x0, y);
         let (gf, gb) = (piece.front.gx, piece.back.gx);
         for i in first..end {
-            if let Some((so, sc, l)) = self.sample(local, &fr, &bk, f64::from(i) + 0.5, y) {
+            let stop = self.scene.stop(i, j);
+            if let Some((so, sc, l)) = self.sample(local, &fr, &bk, f64::from(i) + 0.5, y, stop) {
                 tile.over(i, j, self.segment(local, so, sc, l));
             }
             for (v, g) in fr.iter_mut().zip(gf) {
@@ -607,6 +649,34 @@ impl<'a> PtPainter<'a> {
                 *v += g;
             }
         }
+    }
+
+    /// [`PtExp::Linear`] at pixel (i, j) with the opaque surface at view depth `stop`: when
+    /// the cell reaches behind the surface there, composites its exact segment in front of
+    /// it (nothing for a cell wholly behind) and returns `true`; a cell wholly in front
+    /// keeps the interpolated transparency (`false`).
+    fn cut(
+        &self,
+        piece: &Piece,
+        local: &Local,
+        (i, j): (u32, u32),
+        stop: f64,
+        tile: &mut Tile<'_>,
+    ) -> bool {
+        let (x, y) = (f64::from(i) + 0.5, f64::from(j) + 0.5);
+        let (fr, bk) = (piece.front.at(x, y), piece.back.at(x, y));
+        let back = if self.perspective {
+            1.0 / (bk[0] + local.base)
+        } else {
+            bk[0] + local.base
+        };
+        if !positive(back - stop) {
+            return false;
+        }
+        if let Some((so, sc, l)) = self.sample(local, &fr, &bk, x, y, stop) {
+            tile.over(i, j, self.segment(local, so, sc, l));
+        }
+        true
     }
 
     /// Rasterizes triangle `tri` with `pieces[0]` only, or split by `split`.

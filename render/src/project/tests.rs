@@ -99,6 +99,7 @@ fn paint(
         camera: cam,
         screen: &screen,
         order,
+        depth: None,
     };
     let painter = PtPainter::new(&scene, exp).expect("painter");
     let mut px = vec![

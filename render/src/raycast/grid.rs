@@ -55,6 +55,12 @@
 //! ([`Interp::Trilinear`], f = Σ f_c·Π(u or 1 − u) over the eight corners), each standing
 //! for a step H with the glow and extinction at the sample.
 //!
+//! # Opaque surfaces
+//! With an opaque surface in the scene, each ray is clipped to [0, t) with t the surface's
+//! depth at its pixel (as measured here, along the unit direction from p) before the walk:
+//! the last cell's piece ends there (the interpolant evaluated at the clipped end), and
+//! even sampling takes no sample at or beyond it.
+//!
 //! # Empty space and early termination
 //! A per-frame bit per cell (computed in parallel) marks the cells whose opacity scalar
 //! range (over the eight corners, which bounds both interpolants) maps to zero extinction
@@ -232,7 +238,8 @@ pub(super) fn draw(
                 for j in 0..th {
                     for i in x0..(x0 + TILE).min(w) {
                         let (p, q) = camera.ray(i, y0 + j);
-                        let acc = trace(&frame, p, q, &mut s);
+                        let stop = inputs.depth.map_or(f64::INFINITY, |d| d.t(i, y0 + j));
+                        let acc = trace(&frame, p, q, stop, &mut s);
                         rows[(j * w + i) as usize] = [
                             acc.e[0] as f32,
                             acc.e[1] as f32,
@@ -485,15 +492,16 @@ struct Dda {
     t_next: [f64; 3],
 }
 
-/// One pixel's ray through the grid, front to back.
-fn trace(frame: &Frame<'_>, p: [f64; 3], q: [f64; 3], stats: &mut RayStats) -> Accum {
+/// One pixel's ray through the grid, front to back, up to depth `stop` (the opaque
+/// surface's, ∞ without one).
+fn trace(frame: &Frame<'_>, p: [f64; 3], q: [f64; 3], stop: f64, stats: &mut RayStats) -> Accum {
     let acc = Accum::new();
     let d = sub(q, p);
     let n = norm(d);
     let dir = d.map(|x| x / n);
     let inv = dir.map(|x| 1.0 / x);
-    // Clip to the box (slabs), in front of the ray start.
-    let (mut t_in, mut t_out) = (0.0f64, f64::INFINITY);
+    // Clip to the box (slabs), in front of the ray start and of the opaque surface.
+    let (mut t_in, mut t_out) = (0.0f64, stop);
     for a in 0..3 {
         let ax = &frame.axes[a];
         if dir[a] == 0.0 {

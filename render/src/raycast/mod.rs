@@ -41,6 +41,11 @@
 //! - `even:H`: samples at depths (k + ½)·H, each standing for a step of length H with the
 //!   glow and extinction at the sample (exact for piecewise-constant fields; O(H) overall).
 //!
+//! With an opaque surface in the scene, each ray stops at the surface's depth at its pixel
+//! (`DepthBuffer::t`, measured as the walk measures depth): the cell that holds it is
+//! integrated up to it (the far end's fields interpolated along the segment; no even
+//! sample at or beyond it), and the entries and cells behind it are not walked.
+//!
 //! Front-to-back compositing stops once the transmittance falls below the threshold. Cells
 //! whose opacity scalar maps to zero extinction everywhere on them are walked through but
 //! not integrated. Work is parallel over 16×16 tiles; every pixel is computed by one thread
@@ -57,6 +62,7 @@ use crate::image::Image;
 use crate::mapping::Scalar;
 use crate::method::{Drawing, DrawnData, FrameInputs, MethodStats, Needs, Technique};
 use crate::optics::{self, Integration, Segment, SegmentIntegrator};
+use crate::surface::DepthBuffer;
 use crate::RenderError;
 use tetvis_mesh::vector::{cross, dot, norm, sub};
 
@@ -243,6 +249,7 @@ impl Technique for RayCastSettings {
             inputs.camera,
             self.sampling,
             inputs.min_transmittance,
+            inputs.depth,
             image.pixels_mut(),
         )?;
         Ok(MethodStats {
@@ -281,6 +288,8 @@ struct Frame<'a> {
     min_t: f64,
     sampling: Sampling,
     max_steps: u64,
+    /// The opaque surface's depth per pixel, where rays stop.
+    depth: Option<&'a DepthBuffer>,
 }
 
 /// A boundary face that can face the camera: its cell and its vertices in inward order.
@@ -311,6 +320,7 @@ fn raycast(
     camera: &Camera,
     sampling: Sampling,
     min_transmittance: f64,
+    depth: Option<&DepthBuffer>,
     pixels: &mut [[f32; 4]],
 ) -> Result<RayStats, RenderError> {
     check_options(sampling, min_transmittance)?;
@@ -375,6 +385,7 @@ fn raycast(
         min_t: min_transmittance,
         sampling,
         max_steps: mesh.num_cells() as u64 + 8,
+        depth,
     };
     let candidates = candidates(&frame, mesh);
     let tiles_x = w.div_ceil(TILE);
@@ -572,6 +583,9 @@ struct Ray {
     d: [f64; 3],
     /// Unit direction.
     dir: [f64; 3],
+    /// The depth of the opaque surface (∞ without one): the ray is integrated in front of
+    /// it only.
+    stop: f64,
 }
 
 impl Ray {
@@ -583,6 +597,7 @@ impl Ray {
             q,
             d,
             dir: d.map(|x| x / n),
+            stop: f64::INFINITY,
         }
     }
 
@@ -735,8 +750,13 @@ fn render_tile(
     let mut hits: Vec<(u32, Entry)> = Vec::new();
     let rays: Vec<Ray> = (0..tw * th)
         .map(|k| {
-            let (p, q) = cam.ray(x0 + k % tw, y0 + k / tw);
-            Ray::new(p, q)
+            let (i, j) = (x0 + k % tw, y0 + k / tw);
+            let (p, q) = cam.ray(i, j);
+            let mut ray = Ray::new(p, q);
+            if let Some(d) = frame.depth {
+                ray.stop = d.t(i, j);
+            }
+            ray
         })
         .collect();
     for &fi in faces {
@@ -1122,7 +1142,7 @@ impl Walk {
             integrate(
                 frame,
                 acc,
-                [self.t_in, t_out],
+                [self.t_in, t_out, ray.stop],
                 &self.f_in,
                 &f_out,
                 one_piece,
@@ -1131,6 +1151,11 @@ impl Walk {
             if acc.done {
                 return false;
             }
+        }
+        if t_out >= ray.stop {
+            // The opaque surface is in this cell: nothing behind it is seen.
+            acc.done = true;
+            return false;
         }
         self.t_in = t_out;
         self.f_in = f_out;
@@ -1151,6 +1176,10 @@ fn trace<const FAST: bool>(
 ) -> Accum {
     let mut acc = Accum::new();
     for (_, entry) in entries {
+        if entry.t >= ray.stop {
+            // Behind the opaque surface (entries come in order of depth).
+            break;
+        }
         stats.entries += 1;
         let mut w = Walk::new::<FAST>(frame, ray, entry);
         while w.step::<FAST>(frame, ray, &mut acc, stats) {}
@@ -1163,13 +1192,24 @@ fn trace<const FAST: bool>(
     acc
 }
 
-/// Integrates the part of one cell's segment in front of the ray start. `one_piece`: the
-/// cell lies in one piece of the transfer functions, so the blended κ and L are exact.
+/// Integrates the part of one cell's segment `[t[0], t[1]]` in front of the ray start and
+/// of the opaque surface at depth `t[2]` (∞ without one). `one_piece`: the cell lies in one
+/// piece of the transfer functions, so the blended κ and L are exact.
 #[inline(always)]
-fn integrate(frame: &Frame<'_>, acc: &mut Accum, t: [f64; 2], f0: &P, f1: &P, one_piece: bool) {
-    let (mut t0, t1) = (t[0], t[1]);
-    let clipped;
-    let mut f0 = f0;
+fn integrate(frame: &Frame<'_>, acc: &mut Accum, t: [f64; 3], f0: &P, f1: &P, one_piece: bool) {
+    let (mut t0, mut t1, stop) = (t[0], t[1], t[2]);
+    let (clipped, clipped_back);
+    let (mut f0, mut f1) = (f0, f1);
+    if t1 > stop {
+        // Only when the surface is in this cell: end there, with the fields linear along
+        // the segment (a segment wholly behind it is never integrated: the walk stops).
+        if t0 >= stop {
+            return;
+        }
+        clipped_back = f0.lerp(f1, (stop - t0) / (t1 - t0));
+        f1 = &clipped_back;
+        t1 = stop;
+    }
     if t0 < 0.0 {
         // Only when the mesh reaches behind the start: begin at depth 0.
         clipped = f0.lerp(f1, -t0 / (t1 - t0));

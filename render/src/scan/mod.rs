@@ -45,6 +45,13 @@
 //!    between sets: the later set behind), and the cell's result is laid over the pixel
 //!    once.
 //!
+//! 6. **Opaque surfaces**: with an opaque surface in the scene, each pixel's exit is the
+//!    nearer of the cell's exit and the surface's view depth there (`DepthBuffer::depth`,
+//!    which is the ray parameter t above, since q − p has a unit forward component): a cell
+//!    behind the surface gives an empty segment, one it cuts ends at it (the fields there
+//!    are the same a + t·b, clamped into the cell's range), and the contour surfaces behind
+//!    it are not crossed.
+//!
 //! Nothing is allocated per cell: each cell's planes and fields live on the stack. At most
 //! [`MAX_SETS`] contour sets are drawn in one frame.
 //!
@@ -686,6 +693,14 @@ impl ScanPainter<'_> {
                     te = 0.0;
                     ke = 4;
                 }
+            }
+            // The opaque surface ends the segment: its view depth is the ray parameter here
+            // (q − p has a unit forward component); the fields there are clamped into the
+            // cell's range.
+            let stop = self.scene.stop(i, row);
+            if tx > stop {
+                tx = stop;
+                kx = 4;
             }
             if (ke < 4 || !P) && tx > te && tx.is_finite() && te.is_finite() {
                 let dlen = if P { (y2 + x * x).sqrt() } else { self.fwd_len };
