@@ -5,17 +5,18 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde_json::json;
+use tetvis::mesh::surface::Surface;
 use tetvis::mesh::Bounds;
 use tetvis::render::mapping::{self, Mapping};
 use tetvis::render::optics::Integration;
 use tetvis::render::{
     internals::{bench, demo},
     render_with, Camera, CellSort, ContourColor, ContourSet, FrameCache, Interp, Numbering,
-    Projection, PtExp, PtSettings, RayCastSettings, RenderMethod, RenderOptions, RenderStats,
-    Sampling, ScanSettings, Scene,
+    OpaqueSurface, Projection, PtExp, PtSettings, RayCastSettings, RenderMethod, RenderOptions,
+    RenderStats, Sampling, ScanSettings, Scene,
 };
 
-use crate::load::{display_name, load_drawable, peak_rss_bytes, Drawable, InputArgs};
+use crate::load::{display_name, load_drawable, peak_rss_bytes, read_dataset, Drawable, InputArgs};
 use crate::progress::Stages;
 use crate::view_args::parse_vec3;
 use crate::Failure;
@@ -123,6 +124,11 @@ data) are ray cast as they are, without tetrahedra: the same image as their \
 tetrahedralization, or --interp trilinear with --sampling even:STEP. The other methods, and \
 curvilinear or blanked grids, draw the grid's tetrahedra.
 
+--surface draws opaque triangles (any file with triangles, or the boundary of a solid mesh) \
+with the volume: each pixel's volume ends at the nearest triangle and is laid over its \
+colour, shaded by the angle between the face and the ray (0.2 + 0.8 |cos|, two-sided); \
+every method stops there.
+
 Examples:
   tetvis render
   tetvis render ball.vtu --field rho --glow 1,0.8,0.6 --absorb 2 -o ball.png
@@ -131,7 +137,9 @@ Examples:
   tetvis render ball.vtu --field rho --tf cool-warm.json --method pt --pt-exp table:256
   tetvis render volume.vtk --field rho --tf cool-warm.json --interp trilinear --sampling even:0.01
   tetvis render ball.vtu --field rho --glow 1,1,1 --absorb 2 --method scan --contour rho=0.3,0.6 \
-      --contour-opacity 0.4 --contour-color temperature")]
+      --contour-opacity 0.4 --contour-color temperature
+  tetvis render ball.vtu --field rho --glow 1,0.8,0.6 --absorb 2 --surface probe.stl \
+      --surface-color 0.9,0.6,0.3 -o probe.png")]
 pub struct Args {
     /// The mesh file (any format `tetvis info` reads); none: the embedded default scene.
     file: Option<PathBuf>,
@@ -220,6 +228,15 @@ pub struct Args {
     /// Opacity from this field instead of the density field (with --tf).
     #[arg(long, value_name = "F", requires = "tf")]
     opacity_field: Option<String>,
+    /// Opaque triangles drawn with the volume (.obj .stl .off .ply .vtp .gltf/.glb, or any
+    /// mesh file: the boundary of its solid cells): the volume is integrated up to them and
+    /// composited over them.
+    #[arg(long, value_name = "FILE.obj|.stl|.off|.ply|.vtp|.gltf")]
+    surface: Option<PathBuf>,
+    /// The surface's colour (linear RGB, each channel ≥ 0), shaded by 0.2 + 0.8 |cos| of
+    /// the angle between the face and the ray.
+    #[arg(long, value_parser = parse_vec3, value_name = "R,G,B", default_value = "0.8,0.8,0.8", requires = "surface")]
+    surface_color: [f64; 3],
     /// Radiance behind the volume (linear RGB).
     #[arg(long, value_parser = parse_vec3, value_name = "R,G,B", default_value = "0,0,0")]
     background: [f64; 3],
@@ -362,6 +379,23 @@ fn method_of(args: &Args, contours: Vec<ContourSet>) -> anyhow::Result<RenderMet
     })
 }
 
+/// Reads `--surface FILE` into the opaque surface drawn in `--surface-color`.
+fn opaque_surface(args: &Args, stages: &Stages) -> anyhow::Result<Option<OpaqueSurface>> {
+    let Some(path) = &args.surface else {
+        return Ok(None);
+    };
+    let input = InputArgs {
+        file: path.clone(),
+        q: None,
+    };
+    let context = || format!("--surface {}", path.display());
+    let (_, data, _) = read_dataset(&input, stages).with_context(context)?;
+    let surface = Surface::from_dataset(&data).with_context(context)?;
+    drop(data);
+    let opaque = OpaqueSurface::new(&surface, args.surface_color).with_context(context)?;
+    Ok(Some(opaque))
+}
+
 /// The statistics as JSON (the keys `--stats-json` promises, and more).
 fn stats_json(
     file: &str,
@@ -378,6 +412,8 @@ fn stats_json(
         "pixels": stats.pixels,
         "seconds": stats.seconds,
         "adjacency_seconds": stats.adjacency_seconds,
+        "surface_seconds": stats.surface_seconds,
+        "surface_pixels": stats.surface_pixels,
         "peak_bytes": peak,
         "mesh_bytes": stats.mesh_bytes,
         "frame_bytes": stats.frame_bytes,
@@ -448,6 +484,8 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         .collect();
     // The method first: a grid it draws as it is is never tetrahedralized.
     let method = method_of(args, contours)?;
+    // The surface before the mesh: a bad one fails fast.
+    let surface = opaque_surface(args, &stages)?;
     let (data, file, field, default_scene) = match &args.file {
         Some(path) => {
             let input = InputArgs {
@@ -516,6 +554,10 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         // The mesh is ours and already in spatial order: drawn as numbered, no copy.
         Drawable::Tets(mesh) => Scene::new(mesh, mapping).with_numbering(Numbering::AsGiven),
         Drawable::Grid(g) => Scene::grid(g, mapping),
+    };
+    let scene = match &surface {
+        Some(s) => scene.with_surface(s),
+        None => scene,
     };
     let background = bg.map(|v| v as f32);
     let options = RenderOptions {

@@ -9,7 +9,7 @@ use crate::common::{fixture, stderr, stdout, tetvis};
 
 /// A 2×2×2 slab [0,2]×[0,2]×[0,1] of a uniform grid's tetrahedra with a constant density
 /// `rho` and `f = x + y + z`.
-fn slab(dir: &std::path::Path) -> String {
+pub(crate) fn slab(dir: &std::path::Path) -> String {
     let g = Grid::new(
         [3, 3, 2],
         GridGeometry::Uniform {
@@ -36,7 +36,7 @@ fn slab(dir: &std::path::Path) -> String {
 
 /// The arguments that render the slab straight down z (orthographic, glow 0.6,0.3,0.9,
 /// absorb 1.5) with `extra` arguments into `out`.
-fn slab_args<'a>(mesh: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+pub(crate) fn slab_args<'a>(mesh: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     let mut args = vec![
         "render",
         mesh,
@@ -66,7 +66,7 @@ fn render_slab(mesh: &str, out: &std::path::Path, extra: &[&str]) {
 }
 
 /// `tetvis ARGS` exits 2 with one `error: ` message and leaves no `out`.
-fn assert_refused(args: &[&str], out: &std::path::Path) {
+pub(crate) fn assert_refused(args: &[&str], out: &std::path::Path) {
     let o = tetvis(args);
     assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
     assert!(

@@ -7,5 +7,6 @@ mod cli_bench;
 mod cli_delaunay;
 mod cli_lic;
 mod cli_render;
+mod cli_render_surface;
 mod cli_sort;
 mod cli_sort_check;
