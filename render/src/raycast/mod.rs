@@ -628,7 +628,8 @@ impl Ray {
         self.side_exact(frame, a, b, x)
     }
 
-    #[inline(always)]
+    #[cold]
+    #[inline(never)]
     fn side_exact(&self, frame: &Frame<'_>, a: u32, b: u32, x: f64) -> f64 {
         let (pa, pb) = (frame.points[a as usize], frame.points[b as usize]);
         side_exact([self.p, self.q, pa, pb], [a, b], x)
