@@ -96,7 +96,8 @@ impl Technique for AdditiveSettings {
             return Err(refused("a colour or opacity field"));
         }
         let resolved = m.resolve(mesh)?;
-        let stop: Option<&[f64]> = None;
+        // The surface's view depth is the ray parameter in units of D.
+        let stop = inputs.depth.map(crate::surface::DepthBuffer::depths);
         let (fragments, bytes) = additive(
             mesh,
             &resolved.opacity,
@@ -248,7 +249,8 @@ fn forms(view: &View, ids: [u32; 4], p: [[f64; 3]; 4], values: [f64; 4]) -> Cell
 }
 
 /// Draws the optical depth of every cell into `pixels` (premultiplied RGBA). `stop`: per
-/// pixel, the distance along the ray (unit direction) where an opaque surface ends it.
+/// pixel, the view depth where an opaque surface ends the ray (the ray parameter in units
+/// of D: the distance along the unit direction divided by |D|).
 /// Returns the pixel–cell pairs integrated and the bytes allocated.
 ///
 /// # Errors
@@ -341,8 +343,8 @@ impl Setup<'_> {
         }
     }
 
-    /// The length of pixel (i, j)'s ray direction D, and where its opaque surface stops it
-    /// (in units of D).
+    /// Pixel (i, j)'s image-plane offsets, the length of its ray direction D, and where its
+    /// opaque surface stops it (in units of D).
     #[inline]
     fn ray(&self, i: u32, j: u32) -> (f64, f64, f64, f64) {
         let (x, y) = self.camera.pixel_offset(i, j);
@@ -352,9 +354,7 @@ impl Setup<'_> {
             1.0
         };
         let w = self.camera.width();
-        let t_max = self
-            .stop
-            .map_or(f64::INFINITY, |s| s[(j * w + i) as usize] / len);
+        let t_max = self.stop.map_or(f64::INFINITY, |s| s[(j * w + i) as usize]);
         (x, y, len, t_max)
     }
 
@@ -420,10 +420,7 @@ impl<'a> Rays<'a> {
     fn t_max(&self, y0: u32, k: usize) -> f64 {
         match self.stop {
             None => f64::INFINITY,
-            Some(s) => {
-                let at = y0 as usize * self.x.len() + k;
-                s[at] / self.len[at]
-            }
+            Some(s) => s[y0 as usize * self.x.len() + k],
         }
     }
 }

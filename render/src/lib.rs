@@ -26,6 +26,8 @@
 //!   [`ContourSet`]s), [`AdditiveSettings`], and the visibility sort [`CellSort`];
 //! - for new methods: the ordered tile sink ([`CellPainter`], [`Tile`], [`Screen`],
 //!   [`draw_in_order`]) and the [`inputs`] (vector fields, a point sampler);
+//! - [`OpaqueSurface`]: opaque triangles the volume is drawn with
+//!   ([`Scene::with_surface`]), and the [`DepthBuffer`] a frame makes of them;
 //! - [`RenderError`], every way a render fails.
 //!
 //! | public module | holds |
@@ -52,6 +54,7 @@ mod ordered;
 mod project;
 mod raycast;
 mod scan;
+mod surface;
 pub mod tf;
 
 pub use additive::AdditiveSettings;
@@ -66,3 +69,4 @@ pub use project::{PtExp, PtSettings};
 pub use raycast::{Interp, RayCastSettings, RayStats, Sampling};
 pub use scan::contour::{cool_to_warm, ContourColor, ContourSet, COOL_TO_WARM};
 pub use scan::{ScanSettings, MAX_SETS as MAX_CONTOUR_SETS};
+pub use surface::{DepthBuffer, OpaqueSurface};

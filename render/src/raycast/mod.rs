@@ -41,6 +41,11 @@
 //! - `even:H`: samples at depths (k + ½)·H, each standing for a step of length H with the
 //!   glow and extinction at the sample (exact for piecewise-constant fields; O(H) overall).
 //!
+//! With an opaque surface in the scene, each ray stops at the surface's depth at its pixel
+//! (`DepthBuffer::t`, measured as the walk measures depth): the cell that holds it is
+//! integrated up to it (the far end's fields interpolated along the segment; no even
+//! sample at or beyond it), and the entries and cells behind it are not walked.
+//!
 //! Front-to-back compositing stops once the transmittance falls below the threshold. Cells
 //! whose opacity scalar maps to zero extinction everywhere on them are walked through but
 //! not integrated. Work is parallel over 16×16 tiles; every pixel is computed by one thread
@@ -57,6 +62,7 @@ use crate::image::Image;
 use crate::mapping::Scalar;
 use crate::method::{Drawing, DrawnData, FrameInputs, MethodStats, Needs, Technique};
 use crate::optics::{self, Integration, Segment, SegmentIntegrator};
+use crate::surface::DepthBuffer;
 use crate::RenderError;
 use tetvis_mesh::vector::{cross, dot, norm, sub};
 
@@ -243,6 +249,7 @@ impl Technique for RayCastSettings {
             inputs.camera,
             self.sampling,
             inputs.min_transmittance,
+            inputs.depth,
             image.pixels_mut(),
         )?;
         Ok(MethodStats {
@@ -281,6 +288,8 @@ struct Frame<'a> {
     min_t: f64,
     sampling: Sampling,
     max_steps: u64,
+    /// The opaque surface's depth per pixel, where rays stop.
+    depth: Option<&'a DepthBuffer>,
 }
 
 /// A boundary face that can face the camera: its cell and its vertices in inward order.
@@ -311,6 +320,7 @@ fn raycast(
     camera: &Camera,
     sampling: Sampling,
     min_transmittance: f64,
+    depth: Option<&DepthBuffer>,
     pixels: &mut [[f32; 4]],
 ) -> Result<RayStats, RenderError> {
     check_options(sampling, min_transmittance)?;
@@ -375,6 +385,7 @@ fn raycast(
         min_t: min_transmittance,
         sampling,
         max_steps: mesh.num_cells() as u64 + 8,
+        depth,
     };
     let candidates = candidates(&frame, mesh);
     let tiles_x = w.div_ceil(TILE);
@@ -451,7 +462,7 @@ fn check_step(sampling: Sampling, diagonal: f64) -> Result<(), RenderError> {
 const RAY_HEADROOM_BITS: u32 = 1;
 
 /// The coordinates the ray caster accepts: [`Domain::EXACT`] less [`RAY_HEADROOM_BITS`].
-const RAY_DOMAIN: Domain = Domain::EXACT.with_headroom(RAY_HEADROOM_BITS);
+pub(crate) const RAY_DOMAIN: Domain = Domain::EXACT.with_headroom(RAY_HEADROOM_BITS);
 
 /// Refuses points the exact predicates cannot decide for: non-finite coordinates, or
 /// magnitudes outside [2⁻¹⁴², 2²⁰⁰] (other than 0), where their evaluation could
@@ -506,7 +517,7 @@ pub(crate) fn empty_cells(
 /// The static orient3d error bound over every point a predicate of this frame can see
 /// (mesh, eye, the rays' second points), and whether the mesh's box reaches behind the
 /// ray starts.
-fn frame_bound(camera: &Camera, b: &tetvis_mesh::Bounds) -> (f64, bool) {
+pub(crate) fn frame_bound(camera: &Camera, b: &tetvis_mesh::Bounds) -> (f64, bool) {
     let (r, u, f) = camera.basis();
     let (x0, y0) = camera.pixel_offset(0, 0);
     let (x1, y1) = camera.pixel_offset(camera.width() - 1, camera.height() - 1);
@@ -553,7 +564,7 @@ fn frame_bound(camera: &Camera, b: &tetvis_mesh::Bounds) -> (f64, bool) {
 
 /// d·(v×w), the rounding order of the orient3d filter (so its static bound applies).
 #[inline(always)]
-fn det(d: [f64; 3], v: [f64; 3], w: [f64; 3]) -> f64 {
+pub(crate) fn det(d: [f64; 3], v: [f64; 3], w: [f64; 3]) -> f64 {
     d[0] * (v[1] * w[2] - v[2] * w[1])
         + d[1] * (v[2] * w[0] - v[0] * w[2])
         + d[2] * (v[0] * w[1] - v[1] * w[0])
@@ -572,6 +583,9 @@ struct Ray {
     d: [f64; 3],
     /// Unit direction.
     dir: [f64; 3],
+    /// The depth of the opaque surface (∞ without one): the ray is integrated in front of
+    /// it only.
+    stop: f64,
 }
 
 impl Ray {
@@ -583,6 +597,7 @@ impl Ray {
             q,
             d,
             dir: d.map(|x| x / n),
+            stop: f64::INFINITY,
         }
     }
 
@@ -616,17 +631,27 @@ impl Ray {
     #[cold]
     #[inline(never)]
     fn side_exact(&self, frame: &Frame<'_>, a: u32, b: u32, x: f64) -> f64 {
-        let pa = frame.points[a as usize];
-        let pb = frame.points[b as usize];
-        let s = predicates::orient3d_sos([self.p, self.q, pa, pb], [0, 1, rank(a), rank(b)]);
-        let positive = s == Orientation::Positive;
-        if (x > 0.0) == positive && x != 0.0 {
-            x
-        } else if positive {
-            f64::MIN_POSITIVE
-        } else {
-            -f64::MIN_POSITIVE
-        }
+        let (pa, pb) = (frame.points[a as usize], frame.points[b as usize]);
+        side_exact([self.p, self.q, pa, pb], [a, b], x)
+    }
+}
+
+/// A value of the exact sign of orient3d(p, q, a, b) for `pts` = [p, q, a, b], the ray's two
+/// points and two vertices with ids `ids` (ranked by [`rank`], after p and q, for the
+/// symbolic perturbation): the float value `x` when its sign is that one, else ±the
+/// smallest normal number. Never zero. (The ray caster's fallback when the static bound
+/// does not certify `x`; also the opaque surface's edge tests.)
+#[cold]
+#[inline(never)]
+pub(crate) fn side_exact(pts: [[f64; 3]; 4], ids: [u32; 2], x: f64) -> f64 {
+    let s = predicates::orient3d_sos(pts, [0, 1, rank(ids[0]), rank(ids[1])]);
+    let positive = s == Orientation::Positive;
+    if (x > 0.0) == positive && x != 0.0 {
+        x
+    } else if positive {
+        f64::MIN_POSITIVE
+    } else {
+        -f64::MIN_POSITIVE
     }
 }
 
@@ -640,7 +665,6 @@ fn candidates(frame: &Frame<'_>, mesh: &TetMesh) -> Vec<Candidate> {
     let cam = frame.camera;
     let (_, _, fwd) = cam.basis();
     let eye = cam.eye();
-    let (w, h) = (cam.width(), cam.height());
     let faces: Vec<_> = adjacency
         .boundary_faces()
         .iter()
@@ -668,34 +692,7 @@ fn candidates(frame: &Frame<'_>, mesh: &TetMesh) -> Vec<Candidate> {
                     }
                 }
             }
-            let pr = [a, b, c].map(|x| cam.project(x));
-            let full = [0, 0, w - 1, h - 1];
-            let box_ = if cam.is_perspective()
-                && !(pr.iter().all(|p| p.2 > 0.0) || pr.iter().all(|p| p.2 < 0.0))
-            {
-                full
-            } else {
-                let (mut c0, mut c1, mut r0, mut r1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-                for p in &pr {
-                    c0 = c0.min(p.0);
-                    c1 = c1.max(p.0);
-                    r0 = r0.min(p.1);
-                    r1 = r1.max(p.1);
-                }
-                if !(c0.is_finite() && c1.is_finite() && r0.is_finite() && r1.is_finite()) {
-                    full
-                } else {
-                    // One pixel of margin against the rounding of the projection.
-                    let lo_c = (c0.floor() - 1.0).max(0.0);
-                    let lo_r = (r0.floor() - 1.0).max(0.0);
-                    let hi_c = (c1.ceil() + 1.0).min(f64::from(w - 1));
-                    let hi_r = (r1.ceil() + 1.0).min(f64::from(h - 1));
-                    if lo_c > hi_c || lo_r > hi_r {
-                        return None;
-                    }
-                    [lo_c as u32, lo_r as u32, hi_c as u32, hi_r as u32]
-                }
-            };
+            let box_ = cam.triangle_pixels([a, b, c])?;
             Some(Candidate {
                 cell: f.cell.0,
                 tri,
@@ -754,8 +751,13 @@ fn render_tile(
     let mut hits: Vec<(u32, Entry)> = Vec::new();
     let rays: Vec<Ray> = (0..tw * th)
         .map(|k| {
-            let (p, q) = cam.ray(x0 + k % tw, y0 + k / tw);
-            Ray::new(p, q)
+            let (i, j) = (x0 + k % tw, y0 + k / tw);
+            let (p, q) = cam.ray(i, j);
+            let mut ray = Ray::new(p, q);
+            if let Some(d) = frame.depth {
+                ray.stop = d.t(i, j);
+            }
+            ray
         })
         .collect();
     for &fi in faces {
@@ -1141,7 +1143,7 @@ impl Walk {
             integrate(
                 frame,
                 acc,
-                [self.t_in, t_out],
+                [self.t_in, t_out, ray.stop],
                 &self.f_in,
                 &f_out,
                 one_piece,
@@ -1150,6 +1152,11 @@ impl Walk {
             if acc.done {
                 return false;
             }
+        }
+        if t_out >= ray.stop {
+            // The opaque surface is in this cell: nothing behind it is seen.
+            acc.done = true;
+            return false;
         }
         self.t_in = t_out;
         self.f_in = f_out;
@@ -1170,6 +1177,10 @@ fn trace<const FAST: bool>(
 ) -> Accum {
     let mut acc = Accum::new();
     for (_, entry) in entries {
+        if entry.t >= ray.stop {
+            // Behind the opaque surface (entries come in order of depth).
+            break;
+        }
         stats.entries += 1;
         let mut w = Walk::new::<FAST>(frame, ray, entry);
         while w.step::<FAST>(frame, ray, &mut acc, stats) {}
@@ -1182,13 +1193,24 @@ fn trace<const FAST: bool>(
     acc
 }
 
-/// Integrates the part of one cell's segment in front of the ray start. `one_piece`: the
-/// cell lies in one piece of the transfer functions, so the blended κ and L are exact.
+/// Integrates the part of one cell's segment `[t[0], t[1]]` in front of the ray start and
+/// of the opaque surface at depth `t[2]` (∞ without one). `one_piece`: the cell lies in one
+/// piece of the transfer functions, so the blended κ and L are exact.
 #[inline(always)]
-fn integrate(frame: &Frame<'_>, acc: &mut Accum, t: [f64; 2], f0: &P, f1: &P, one_piece: bool) {
-    let (mut t0, t1) = (t[0], t[1]);
-    let clipped;
-    let mut f0 = f0;
+fn integrate(frame: &Frame<'_>, acc: &mut Accum, t: [f64; 3], f0: &P, f1: &P, one_piece: bool) {
+    let (mut t0, mut t1, stop) = (t[0], t[1], t[2]);
+    let (clipped, clipped_back);
+    let (mut f0, mut f1) = (f0, f1);
+    if t1 > stop {
+        // Only when the surface is in this cell: end there, with the fields linear along
+        // the segment (a segment wholly behind it is never integrated: the walk stops).
+        if t0 >= stop {
+            return;
+        }
+        clipped_back = f0.lerp(f1, (stop - t0) / (t1 - t0));
+        f1 = &clipped_back;
+        t1 = stop;
+    }
     if t0 < 0.0 {
         // Only when the mesh reaches behind the start: begin at depth 0.
         clipped = f0.lerp(f1, -t0 / (t1 - t0));
