@@ -14,12 +14,13 @@ use tetvis::mesh::io::{self, WriteOptions};
 use tetvis::mesh::{GridGeometry, TetMesh};
 use tetvis::render::mapping::Mapping;
 use tetvis::render::{
-    render_with, AdditiveSettings, FrameCache, RenderMethod, RenderOptions, Scene,
+    render_with, AdditiveSettings, FrameCache, OpaqueSurface, RenderMethod, RenderOptions, Scene,
 };
 
 use crate::camera_args::CameraArgs;
 use crate::load::{display_name, load_drawable, Drawable, InputArgs};
 use crate::progress::Stages;
+use crate::surface_args::SurfaceArgs;
 use crate::view_args::parse_vec3;
 use crate::Failure;
 
@@ -44,8 +45,10 @@ additively (one constant material, no sort) with the camera options.
 
 Examples:
   tetvis flowvol --seed-disk -0.3,0,0,1,0,0,0.12 --time 0.05 -o flow.vtu
-  tetvis render flow.vtu --field density --method additive --glow 1,0.9,0.8 --absorb 40 -o flow.png
+  tetvis render flow.vtu --field density --method additive --glow 4,3.6,3.2 --absorb 4 -o flow.png
   tetvis flowvol --seed-disk -0.3,0,0,1,0,0,0.12 --time 0.05 --frames 25 --render -o smoke_%04d.png
+  tetvis flowvol --seed-disk -0.3,0,0,1,0,0,0.12 --time 0.05 --render --glow 4,3.6,3.2 --absorb 4 \
+      --surface fixtures/surfaces/cubes.obj --surface-color 0.9,0.55,0.3 -o aerogel.png
   tetvis flowvol wind.vtu --vector velocity --seed-polygon '0,0,0;1,0,0;1,1,0' --time 4 \\
       --puffs 1,0.3 --stats-json stats.json -o puffs.vtu")]
 pub struct Args {
@@ -100,6 +103,8 @@ pub struct Args {
     render: bool,
     #[command(flatten)]
     view: CameraArgs,
+    #[command(flatten)]
+    surface: SurfaceArgs,
     /// --render: glow per unit length per unit density (linear RGB).
     #[arg(long, value_parser = parse_vec3, value_name = "R,G,B", default_value = "1,1,1", requires = "render")]
     glow: [f64; 3],
@@ -187,6 +192,10 @@ fn flowvol(args: &Args, quiet: bool) -> anyhow::Result<()> {
             out.display()
         );
     }
+    anyhow::ensure!(
+        args.render || args.surface.surface.is_none(),
+        "--surface draws opaque geometry in the rendered frames: it needs --render"
+    );
     let has_pattern = frame_path(out, 0).is_some();
     match args.frames {
         Some(_) => anyhow::ensure!(
@@ -215,6 +224,8 @@ fn flowvol(args: &Args, quiet: bool) -> anyhow::Result<()> {
     opts.puffs = args.puffs;
     opts.frames = args.frames.map(|n| n as usize);
     let stages = Stages::new(quiet);
+    // The surface before the volume: a bad one fails fast.
+    let surface = args.surface.load(&stages)?;
     let (field, name) = match &args.file {
         None => {
             if let Some(v) = &args.vector {
@@ -266,7 +277,7 @@ fn flowvol(args: &Args, quiet: bool) -> anyhow::Result<()> {
         "{name}: the flow volume is empty (every trace stopped in its first step)"
     );
     if args.render {
-        render_frames(args, &vol, &last, &times, &stages)?;
+        render_frames(args, &vol, &last, &times, surface.as_ref(), &stages)?;
     } else {
         for (k, &t) in times.iter().enumerate() {
             let path = match args.frames {
@@ -315,6 +326,7 @@ fn render_frames(
     vol: &FlowVolume,
     last: &TetMesh,
     times: &[f64],
+    surface: Option<&OpaqueSurface>,
     stages: &Stages,
 ) -> anyhow::Result<()> {
     let bounds = last
@@ -348,7 +360,10 @@ fn render_frames(
             owned = vol.mesh_at(t)?;
             &owned
         };
-        let scene = Scene::new(mesh, mapping.clone());
+        let mut scene = Scene::new(mesh, mapping.clone());
+        if let Some(s) = surface {
+            scene = scene.with_surface(s);
+        }
         let (image, _) = render_with(&scene, &cam, &options, &mut FrameCache::new())?;
         image
             .write(&path, background, args.exposure)

@@ -31,6 +31,7 @@ mod progress;
 mod render;
 mod sort;
 mod sort_check;
+mod surface_args;
 mod validate;
 mod view_args;
 

@@ -5,19 +5,20 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde_json::json;
-use tetvis::mesh::surface::Surface;
 use tetvis::mesh::Bounds;
 use tetvis::render::mapping::{self, Mapping};
 use tetvis::render::optics::Integration;
 use tetvis::render::{
     internals::{bench, demo},
     render_with, AdditiveSettings, Camera, CellSort, ContourColor, ContourSet, FrameCache, Interp,
-    Numbering, OpaqueSurface, Projection, PtExp, PtSettings, RayCastSettings, RenderMethod,
-    RenderOptions, RenderStats, Sampling, ScanSettings, Scene,
+    Numbering, Projection, PtExp, PtSettings, RayCastSettings, RenderMethod, RenderOptions,
+    RenderStats, Sampling, ScanSettings, Scene,
 };
 
-use crate::load::{display_name, load_drawable, peak_rss_bytes, read_dataset, Drawable, InputArgs};
+use crate::camera_args::CameraArgs;
+use crate::load::{display_name, load_drawable, peak_rss_bytes, Drawable, InputArgs};
 use crate::progress::Stages;
+use crate::surface_args::SurfaceArgs;
 use crate::view_args::parse_vec3;
 use crate::Failure;
 
@@ -83,34 +84,6 @@ fn parse_sampling(s: &str) -> Result<Sampling, String> {
     }
     Err(format!("'{s}' is neither 'faces' nor 'even:STEP'"))
 }
-
-/// `WxH`.
-fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("'{s}' is not WIDTHxHEIGHT (e.g. 512x512)"))?;
-    let p = |v: &str| -> Result<u32, String> {
-        let n: u32 = v
-            .trim()
-            .parse()
-            .map_err(|_| format!("'{v}' is not a pixel count"))?;
-        if n == 0 || n > 8192 {
-            return Err(format!("{n} pixels is outside 1..=8192"));
-        }
-        Ok(n)
-    };
-    Ok((p(w)?, p(h)?))
-}
-
-/// `auto` (the only camera preset).
-fn parse_camera(s: &str) -> Result<String, String> {
-    if s == "auto" {
-        Ok(s.to_string())
-    } else {
-        Err(format!("unknown camera '{s}' (the preset is 'auto')"))
-    }
-}
-
 /// Arguments of `tetvis render`.
 #[derive(clap::Args, Debug)]
 #[command(after_help = "\
@@ -192,28 +165,8 @@ pub struct Args {
     /// range); default white.
     #[arg(long, value_name = "FIELD", requires = "contour")]
     contour_color: Option<String>,
-    /// Eye position (perspective unless --ortho); the default frames the mesh (--camera auto).
-    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    eye: Option<[f64; 3]>,
-    /// The point looked at (default: the centre of the mesh's bounds).
-    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    look_at: Option<[f64; 3]>,
-    /// The image's up direction.
-    #[arg(long, value_parser = parse_vec3, value_name = "X,Y,Z", allow_hyphen_values = true, default_value = "0,1,0")]
-    up: [f64; 3],
-    /// Vertical field of view in degrees (perspective).
-    #[arg(long, value_name = "DEG", default_value_t = 30.0)]
-    fov: f64,
-    /// Orthographic projection with this world height of the image; rays start on the plane
-    /// through the eye perpendicular to the view direction.
-    #[arg(long, value_name = "HEIGHT")]
-    ortho: Option<f64>,
-    /// `auto`: frame the mesh's bounds (the default when --eye is not given).
-    #[arg(long, value_parser = parse_camera, value_name = "auto", conflicts_with_all = ["eye", "look_at"])]
-    camera: Option<String>,
-    /// Image size.
-    #[arg(long, value_parser = parse_size, default_value = "512x512", value_name = "WxH")]
-    size: (u32, u32),
+    #[command(flatten)]
+    view: CameraArgs,
     /// One material: glow per unit length per unit density (linear RGB).
     #[arg(long, value_parser = parse_vec3, value_name = "R,G,B", conflicts_with = "tf")]
     glow: Option<[f64; 3]>,
@@ -234,15 +187,8 @@ pub struct Args {
     /// Opacity from this field instead of the density field (with --tf).
     #[arg(long, value_name = "F", requires = "tf")]
     opacity_field: Option<String>,
-    /// Opaque triangles drawn with the volume (.obj .stl .off .ply .vtp .gltf/.glb, or any
-    /// mesh file: the boundary of its solid cells): the volume is integrated up to them and
-    /// composited over them.
-    #[arg(long, value_name = "FILE.obj|.stl|.off|.ply|.vtp|.gltf")]
-    surface: Option<PathBuf>,
-    /// The surface's colour (linear RGB, each channel ≥ 0), shaded by 0.2 + 0.8 |cos| of
-    /// the angle between the face and the ray.
-    #[arg(long, value_parser = parse_vec3, value_name = "R,G,B", default_value = "0.8,0.8,0.8", requires = "surface")]
-    surface_color: [f64; 3],
+    #[command(flatten)]
+    surface: SurfaceArgs,
     /// Radiance behind the volume (linear RGB).
     #[arg(long, value_parser = parse_vec3, value_name = "R,G,B", default_value = "0,0,0")]
     background: [f64; 3],
@@ -268,51 +214,6 @@ pub struct Args {
         default_value = "tetvis.png"
     )]
     output: PathBuf,
-}
-
-fn finite3(v: [f64; 3], what: &str) -> anyhow::Result<[f64; 3]> {
-    anyhow::ensure!(
-        v.iter().all(|x| x.is_finite()),
-        "{what} {v:?} is not finite"
-    );
-    Ok(v)
-}
-
-fn camera(args: &Args, bounds: &Bounds) -> anyhow::Result<Camera> {
-    let (w, h) = args.size;
-    let bounds = *bounds;
-    let centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (bounds.min[k] + bounds.max[k]));
-    let cam = match args.eye {
-        None => {
-            let auto = Camera::auto(&bounds, args.ortho.is_none(), w, h)?;
-            match args.ortho {
-                Some(height) => Camera::new(
-                    auto.eye(),
-                    auto.look_at(),
-                    auto.up(),
-                    Projection::Orthographic { height },
-                    w,
-                    h,
-                )?,
-                None => auto,
-            }
-        }
-        Some(eye) => {
-            let projection = match args.ortho {
-                Some(height) => Projection::Orthographic { height },
-                None => Projection::Perspective { fov_deg: args.fov },
-            };
-            Camera::new(
-                finite3(eye, "--eye")?,
-                finite3(args.look_at.unwrap_or(centre), "--look-at")?,
-                finite3(args.up, "--up")?,
-                projection,
-                w,
-                h,
-            )?
-        }
-    };
-    Ok(cam)
 }
 
 fn mapping(args: &Args, bounds: &Bounds, field: &str) -> anyhow::Result<Mapping> {
@@ -384,23 +285,6 @@ fn method_of(args: &Args, contours: Vec<ContourSet>) -> anyhow::Result<RenderMet
         }),
         MethodArg::Additive => RenderMethod::Additive(AdditiveSettings),
     })
-}
-
-/// Reads `--surface FILE` into the opaque surface drawn in `--surface-color`.
-fn opaque_surface(args: &Args, stages: &Stages) -> anyhow::Result<Option<OpaqueSurface>> {
-    let Some(path) = &args.surface else {
-        return Ok(None);
-    };
-    let input = InputArgs {
-        file: path.clone(),
-        q: None,
-    };
-    let context = || format!("--surface {}", path.display());
-    let (_, data, _) = read_dataset(&input, stages).with_context(context)?;
-    let surface = Surface::from_dataset(&data).with_context(context)?;
-    drop(data);
-    let opaque = OpaqueSurface::new(&surface, args.surface_color).with_context(context)?;
-    Ok(Some(opaque))
 }
 
 /// The statistics as JSON (the keys `--stats-json` promises, and more).
@@ -492,7 +376,7 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
     // The method first: a grid it draws as it is is never tetrahedralized.
     let method = method_of(args, contours)?;
     // The surface before the mesh: a bad one fails fast.
-    let surface = opaque_surface(args, &stages)?;
+    let surface = args.surface.load(&stages)?;
     let (data, file, field, default_scene) = match &args.file {
         Some(path) => {
             let input = InputArgs {
@@ -545,7 +429,10 @@ pub fn run(args: &Args, quiet: bool) -> Result<(), Failure> {
         Drawable::Grid(g) => g.bounds(),
     }
     .with_context(|| format!("{file}: cannot render: the mesh has no finite points to frame"))?;
-    let cam = camera(args, &bounds).with_context(|| format!("{file}: cannot render"))?;
+    let cam = args
+        .view
+        .camera(&bounds)
+        .with_context(|| format!("{file}: cannot render"))?;
     let mapping = match &data {
         Drawable::Tets(mesh)
             if default_scene

@@ -53,7 +53,11 @@ const MAX_HALVINGS: u32 = 12;
 /// Refinement stops at seed edges this many times shorter than the seed spacing.
 const MIN_SEED_EDGE: f64 = 1.0 / 1024.0;
 /// The most traces a volume may have (refinement stops there).
-const MAX_TRACES: usize = 4_000_000;
+const MAX_TRACES: usize = 1_000_000;
+/// The most cells, and the most stored trace positions, a volume may have: beyond them the
+/// build stops with an error rather than exhausting memory (about 1 GB each).
+pub(crate) const MAX_CELLS: usize = 25_000_000;
+const MAX_POSITIONS: usize = 40_000_000;
 
 /// A candidate edge for refinement: its length at the new layer and its ends.
 #[derive(PartialEq)]
@@ -191,6 +195,9 @@ pub(crate) struct Builder<'a, S: VectorSource> {
     /// Positions at time h after release, by h's bits (for V₀).
     pub release: HashMap<u64, Vec<Option<DVec3>>>,
     pub stats: FlowStats,
+    /// Cells and trace positions stored so far.
+    cells_total: usize,
+    positions_total: usize,
 }
 
 impl<'a, S: VectorSource> Builder<'a, S> {
@@ -230,6 +237,8 @@ impl<'a, S: VectorSource> Builder<'a, S> {
             front: seed.triangles.clone(),
             release: HashMap::new(),
             stats,
+            cells_total: 0,
+            positions_total: 0,
         })
     }
 
@@ -239,6 +248,15 @@ impl<'a, S: VectorSource> Builder<'a, S> {
         let mut halvings = 0u32;
         while j + 1 < self.ages.len() && !self.front.is_empty() {
             let h = self.ages[j + 1] - self.ages[j];
+            if self.cells_total > MAX_CELLS || self.positions_total > MAX_POSITIONS {
+                return Err(FlowError::BadOption(format!(
+                    "the flow volume grew past {} cells and {} trace positions by t = {:.6} \
+                     (of T = {}): its front stretches without bound (a separatrix or a \
+                     stagnation point); choose a shorter --time, a larger --max-edge or \
+                     another seed",
+                    self.cells_total, self.positions_total, self.ages[j], self.opts.time
+                )));
+            }
             match self.layer(j, halvings >= MAX_HALVINGS)? {
                 true => {
                     j += 1;
@@ -331,8 +349,15 @@ impl<'a, S: VectorSource> Builder<'a, S> {
         }
         let mut refinements = 0usize;
         let mut unsplit = 0usize;
+        // One layer may at most about quadruple the front (a front torn apart at a
+        // separatrix would otherwise split without end within one step).
+        let budget = 4 * top.edges.len() + 1024;
         while let Some(Long(_, a, b)) = heap.pop() {
             if !top.edges.contains_key(&ekey(a, b)) {
+                continue;
+            }
+            if refinements >= budget {
+                unsplit += 1;
                 continue;
             }
             let seed = 0.5 * (self.traces[a as usize].seed + self.traces[b as usize].seed);
@@ -462,6 +487,7 @@ impl<'a, S: VectorSource> Builder<'a, S> {
             }
         }
         // Every trace of the new layer, new ones included, moves on from there.
+        let moved = next.len();
         for (t, m) in next {
             self.traces[t as usize].pos.push(m.p);
             self.movers[t as usize] = m;
@@ -469,6 +495,8 @@ impl<'a, S: VectorSource> Builder<'a, S> {
         let edge = longest_edge(&new_front, |t| self.traces[t as usize].at(lk));
         self.stats.max_front_edge = self.stats.max_front_edge.max(edge);
         let density = self.densities(&cells, h, lk);
+        self.cells_total += cells.len();
+        self.positions_total += moved;
         self.slabs.push(Slab { cells, density });
         self.front = new_front;
         Ok(true)
