@@ -5,6 +5,7 @@ mod common;
 mod cli;
 mod cli_bench;
 mod cli_delaunay;
+mod cli_flowvol;
 mod cli_lic;
 mod cli_render;
 mod cli_render_surface;

@@ -314,3 +314,46 @@ fn both_rasterizers_give_the_image() {
         assert!(a.iter().any(|p| p[3] > 0.1));
     }
 }
+
+/// A flow volume of the two-charge field (its cell density): the additive image is the
+/// per-pixel integral over its cells, and its cells shuffled give the same bits.
+#[test]
+fn a_flow_volume_is_the_per_pixel_integral_in_any_order() {
+    use tetvis_flow::volume::{flow_volume, FlowVolumeOptions, Seed};
+    let seed = Seed::parse_disk("-0.3,0,0,1,0,0,0.1").expect("seed");
+    let mut opts = FlowVolumeOptions::new(seed, 0.01);
+    opts.dt = Some(0.0005);
+    opts.seed_spacing = Some(0.05);
+    let vol = flow_volume(&tetvis_flow::demo::TwoChargeBall, &opts).expect("volume");
+    let mesh = vol.mesh().expect("mesh");
+    assert!(mesh.num_cells() > 500);
+    let (glow, tau) = ([3.0, 2.5, 2.0], 3.0);
+    let mapping = Mapping::constant("density", glow, tau).expect("mapping");
+    let bounds = mesh.bounds().expect("bounds");
+    let cam = Camera::auto(&bounds, true, 40, 32).expect("camera");
+    let (img, _) = render(&Scene::new(&mesh, mapping.clone()), &cam, &options()).expect("render");
+    let depth = reference(&mesh, "density", &cam);
+    for (px, x) in img.pixels().iter().zip(&depth) {
+        let a = 1.0 - (-tau * x).exp();
+        assert!((f64::from(px[3]) - a).abs() <= 1e-6, "{px:?} {a}");
+    }
+    let mut cells = mesh.cells().to_vec();
+    cells.reverse();
+    let third = cells.len() / 3;
+    cells.rotate_left(third);
+    let mut density: Vec<f32> = mesh
+        .cell_data()
+        .get("density")
+        .expect("density")
+        .values()
+        .to_vec();
+    density.reverse();
+    density.rotate_left(third);
+    let mut shuffled = TetMesh::new(mesh.points().to_vec(), cells).expect("mesh");
+    shuffled
+        .insert_cell_field(Field::scalar("density", density).expect("field"))
+        .expect("insert");
+    let scene = Scene::new(&shuffled, mapping).with_numbering(Numbering::AsGiven);
+    let (again, _) = render(&scene, &cam, &options()).expect("render");
+    assert!(again.pixels() == img.pixels());
+}
