@@ -18,8 +18,9 @@
 //! and back faces. So each face adds, at the depth t where the pixel's ray crosses it, F(t)
 //! of the cell the ray leaves and −F(t) of the cell it enters: every face is rasterized once
 //! (a shared face once for both its cells), t is interpolated over its projection
-//! (perspective-correct: 1/t is affine on the screen), and F is the cell's own: ρ·(t − z_min)
-//! for a constant density, and for a point density (linear in the cell, its gradient from
+//! (perspective-correct: 1/t is affine on the screen), and F is the cell's own: ρ·t for a
+//! constant density (so a face between two cells of the same density adds nothing and is
+//! skipped), and for a point density (linear in the cell, its gradient from
 //! the four vertex values) r·u + b·u²/2 with u = t − z_min, t clamped to the cell's depth
 //! range, so that only cell-sized numbers are subtracted. The projections of a cell's front
 //! faces, and those of its back faces, each cover every pixel centre of its shadow exactly
@@ -438,8 +439,14 @@ struct CellDepth {
 }
 
 impl CellDepth {
+    /// F(t): ρ·t for a constant density (any offset cancels between a cell's entry and
+    /// exit), else measured from the cell's nearest depth so that only cell-sized numbers
+    /// are subtracted.
     #[inline(always)]
     fn integral(&self, t: f64, x: f64, y: f64) -> f64 {
+        if self.flat {
+            return self.r.0[0] * t;
+        }
         let u = t.clamp(self.zmin, self.zmax) - self.zmin;
         u * (self.r.at(x, y) + 0.5 * u * self.b.at(x, y))
     }
@@ -509,7 +516,8 @@ fn by_faces(
                 lo = (lo.0.min(x), lo.1.min(y));
                 hi = (hi.0.max(x), hi.1.max(y));
             }
-            let u = zmax - zmin;
+            // A constant density's F is ρ·t, t at most the cell's farthest depth.
+            let u = if flat { zmax.max(0.0) } else { zmax - zmin };
             let mut bound: f64 = 0.0;
             for (x, y) in [(lo.0, lo.1), (lo.0, hi.1), (hi.0, lo.1), (hi.0, hi.1)] {
                 let len = if set.view.perspective {
@@ -639,6 +647,11 @@ fn by_faces(
                 let cb = (f.b != NO_NEIGHBOR).then(|| &info[f.b as usize]);
                 let sign = if f.leaves_a { scale } else { -scale };
                 let flat = ca.flat && cb.is_none_or(|c| c.flat);
+                let coef = ca.r.0[0] - cb.map_or(0.0, |c| c.r.0[0]);
+                if flat && coef == 0.0 {
+                    // The same constant density on both sides adds nothing.
+                    continue;
+                }
                 let mut body = |i: u32, j: u32| {
                     let px = f64::from(i) + 0.5 - s[0][0];
                     let py = f64::from(j) + 0.5 - s[0][1];
@@ -647,12 +660,8 @@ fn by_faces(
                     let k = ((j - y0) * w + i) as usize;
                     let t = t.clamp(0.0, rays.t_max(y0, k));
                     let v = if flat {
-                        // Constant densities: ρ·(t − zmin) on each side.
-                        let mut v = ca.r.0[0] * (t.clamp(ca.zmin, ca.zmax) - ca.zmin);
-                        if let Some(cb) = cb {
-                            v -= cb.r.0[0] * (t.clamp(cb.zmin, cb.zmax) - cb.zmin);
-                        }
-                        v
+                        // Constant densities: F = ρ·t on each side.
+                        coef * t
                     } else {
                         let (x, y) = (rays.x[i as usize], rays.y[j as usize]);
                         let mut v = ca.integral(t, x, y);

@@ -59,22 +59,44 @@ pub(super) fn cover(v: [[i64; 2]; 3], y0: u32, y1: u32, w: u32, mut f: impl FnMu
     if i0 > i1 || j0 > j1 {
         return;
     }
+    // Per row: from the float estimate of the span's first column (fixed by exact tests),
+    // the centres are tested exactly until the span ends (covered centres of a row are
+    // contiguous).
+    let inv = step.map(|s| if s > 0 { 1.0 / s as f64 } else { 0.0 });
+    let need = bias.map(|b| 1 - b);
     for j in j0..=j1 {
         let py = j * u + half;
         let px = i0 * u + half;
-        let mut e = ends.map(|(a, b)| edge(a, b, [px, py]));
+        let e0 = ends.map(|(a, b)| edge(a, b, [px, py]));
+        let at = |d: i64| -> [i64; 3] { std::array::from_fn(|k| e0[k] + d * step[k]) };
+        let ok = |e: &[i64; 3]| (e[0] - need[0]) | (e[1] - need[1]) | (e[2] - need[2]) >= 0;
+        let mut d = 0i64;
+        for k in 0..3 {
+            if step[k] > 0 && e0[k] < need[k] {
+                // ⌈x⌉ without a libm call (x > 0 and small here).
+                let x = ((need[k] - e0[k]) as f64 * inv[k]).min((i1 - i0 + 1) as f64);
+                let g = x as i64;
+                d = d.max(g + i64::from((g as f64) < x));
+            }
+        }
+        // The estimate may be one column late or early.
+        while d > 0 && ok(&at(d - 1)) {
+            d -= 1;
+        }
+        let mut e = at(d);
+        let mut i = i0 + d;
         let mut entered = false;
-        for i in i0..=i1 {
-            if (e[0] + bias[0] - 1) | (e[1] + bias[1] - 1) | (e[2] + bias[2] - 1) >= 0 {
+        while i <= i1 {
+            if ok(&e) {
                 entered = true;
                 f(j as u32, i as u32);
             } else if entered {
-                // Covered centres of a row are contiguous.
                 break;
             }
             for k in 0..3 {
                 e[k] += step[k];
             }
+            i += 1;
         }
     }
 }

@@ -2,7 +2,7 @@
 //! sorting it, and the integrator's step against the volume's error.
 //!
 //! - **Build and draw**: the embedded two-charge field, a seed disk of radius 0.12 at
-//!   (−0.3, 0, 0) facing +x, T = 0.05, Δt = T/100, RK4, seed spacing 0.027 (about 100k
+//!   (−0.3, 0, 0) facing +x, T = 0.05, Δt = T/100, RK4, seed spacing 0.025 (about 100k
 //!   cells). Rows `build` (the flow volume), `raycast` (the exact ray caster, no early
 //!   termination: the reference image), `additive` (order-free) and `pt-mpvo` (projected
 //!   tetrahedra after the exact MPVO sort, `tetvis render --method pt`'s defaults), the same one material (glow 4, 3.6, 3.2,
@@ -38,7 +38,7 @@ fn flow(e: tetvis_flow::FlowError) -> RenderError {
 pub fn two_charge_options() -> Result<FlowVolumeOptions, RenderError> {
     let seed = Seed::parse_disk("-0.3,0,0,1,0,0,0.12").map_err(flow)?;
     let mut opts = FlowVolumeOptions::new(seed, 0.05);
-    opts.seed_spacing = Some(0.027);
+    opts.seed_spacing = Some(0.025);
     Ok(opts)
 }
 
