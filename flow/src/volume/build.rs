@@ -48,8 +48,8 @@ pub(crate) struct Built {
     pub stats: FlowStats,
 }
 
-/// Halvings of one time step before a degenerate prism is dropped instead.
-const MAX_HALVINGS: u32 = 12;
+/// Halvings of one planned time step before a degenerate prism is dropped instead.
+const MAX_HALVINGS: u32 = 6;
 /// Refinement stops at seed edges this many times shorter than the seed spacing.
 const MIN_SEED_EDGE: f64 = 1.0 / 1024.0;
 /// The most traces a volume may have (refinement stops there).
@@ -245,7 +245,11 @@ impl<'a, S: VectorSource> Builder<'a, S> {
     /// Builds every layer.
     pub fn run(mut self, progress: &mut dyn FnMut(f64)) -> Result<Built, FlowError> {
         let mut j = 0usize;
-        let mut halvings = 0u32;
+        // How often each time step (ages[k] to ages[k + 1]) was halved from the planned
+        // ones: a step halved MAX_HALVINGS times drops its degenerate prisms instead, so a
+        // front that collapses (into a sink) costs at most about MAX_HALVINGS² sub-steps
+        // per planned step, not 2^MAX_HALVINGS.
+        let mut depth: Vec<u32> = vec![0; self.ages.len().saturating_sub(1)];
         while j + 1 < self.ages.len() && !self.front.is_empty() {
             let h = self.ages[j + 1] - self.ages[j];
             if self.cells_total > MAX_CELLS || self.positions_total > MAX_POSITIONS {
@@ -257,16 +261,16 @@ impl<'a, S: VectorSource> Builder<'a, S> {
                     self.cells_total, self.positions_total, self.ages[j], self.opts.time
                 )));
             }
-            match self.layer(j, halvings >= MAX_HALVINGS)? {
+            match self.layer(j, depth[j] >= MAX_HALVINGS)? {
                 true => {
                     j += 1;
-                    halvings = 0;
                     progress(self.ages[j] / self.opts.time);
                 }
                 false => {
                     let mid = self.ages[j] + 0.5 * h;
                     self.ages.insert(j + 1, mid);
-                    halvings += 1;
+                    depth[j] += 1;
+                    depth.insert(j + 1, depth[j]);
                     self.stats.halvings += 1;
                     if self.ages.len() > super::MAX_LAYERS {
                         return Err(FlowError::BadOption(format!(

@@ -34,7 +34,7 @@
 //! shorter than the spacing (where the front tears at a separatrix). Traces are not merged.
 //!
 //! **Validity.** Every tetrahedron's orientation is decided exactly (`orient3d`); where a
-//! prism would give a flat or inverted tetrahedron, its time step is halved (up to 12
+//! prism would give a flat or inverted tetrahedron, its time step is halved (up to 6
 //! times; then the offending prisms end the volume there, counted in
 //! [`FlowStats::dropped_triangles`]).
 //!
