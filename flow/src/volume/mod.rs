@@ -382,6 +382,17 @@ pub fn flow_volume_with_progress<S: VectorSource>(
     let start = Instant::now();
     let resolved = opts.resolve()?;
     let seed = opts.seed.triangulate(resolved.spacing)?;
+    // Before any work: the unrefined volume's size (refinement only adds to it).
+    let cells = 3.0 * seed.triangles.len() as f64 * (resolved.ages.len() - 1) as f64;
+    if cells > build::MAX_CELLS as f64 {
+        return Err(FlowError::BadOption(format!(
+            "the flow volume would have at least {cells:.0} cells ({} seed triangles × {} \
+             time steps × 3; at most {}): choose a larger --seed-spacing or --dt",
+            seed.triangles.len(),
+            resolved.ages.len() - 1,
+            build::MAX_CELLS
+        )));
+    }
     let Built {
         ages,
         traces,

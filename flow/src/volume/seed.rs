@@ -235,7 +235,7 @@ fn newell(p: &[[f64; 3]]) -> DVec3 {
 }
 
 /// The most points a seed may have.
-const MAX_SEED_POINTS: usize = 4_000_000;
+const MAX_SEED_POINTS: usize = 1_000_000;
 
 fn too_many(n: f64) -> Result<(), FlowError> {
     if n > MAX_SEED_POINTS as f64 {
