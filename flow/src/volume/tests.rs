@@ -295,9 +295,13 @@ fn bad_options_are_refused_with_their_reason() {
     let mut o = ok.clone();
     o.seed = square([0.0, 2.0], [0.0, 0.5], 0.0);
     assert!(fails(&o).contains("outside"), "{}", fails(&o));
-    let mut o = ok;
+    let mut o = ok.clone();
     o.seed = Seed::Polygon(vec![[0.0; 3], [0.1, 0.1, 0.1], [0.2, 0.2, 0.2]]);
     assert!(fails(&o).contains("collinear"));
+    // Too large before any work: 2·354² triangles × 100 steps × 3.
+    let mut o = ok;
+    o.seed_spacing = Some(0.002);
+    assert!(fails(&o).contains("at least"), "{}", fails(&o));
 }
 
 #[test]
