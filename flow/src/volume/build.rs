@@ -250,6 +250,8 @@ impl<'a, S: VectorSource> Builder<'a, S> {
         // front that collapses (into a sink) costs at most about MAX_HALVINGS² sub-steps
         // per planned step, not 2^MAX_HALVINGS.
         let mut depth: Vec<u32> = vec![0; self.ages.len().saturating_sub(1)];
+        // The start and the degenerate prisms of the last failed attempt.
+        let mut last_bad: Option<(f64, usize)> = None;
         while j + 1 < self.ages.len() && !self.front.is_empty() {
             let h = self.ages[j + 1] - self.ages[j];
             if self.cells_total > MAX_CELLS || self.positions_total > MAX_POSITIONS {
@@ -262,11 +264,22 @@ impl<'a, S: VectorSource> Builder<'a, S> {
                 )));
             }
             match self.layer(j, depth[j] >= MAX_HALVINGS)? {
-                true => {
+                None => {
                     j += 1;
+                    last_bad = None;
                     progress(self.ages[j] / self.opts.time);
                 }
-                false => {
+                Some(bad) => {
+                    // A halving that left as many degenerate prisms as before will not
+                    // cure them (a no-slip wall, a shear along the front): drop them now.
+                    if matches!(last_bad, Some((a, n)) if a == self.ages[j] && bad >= n) {
+                        self.layer(j, true)?;
+                        j += 1;
+                        last_bad = None;
+                        progress(self.ages[j] / self.opts.time);
+                        continue;
+                    }
+                    last_bad = Some((self.ages[j], bad));
                     let mid = self.ages[j] + 0.5 * h;
                     self.ages.insert(j + 1, mid);
                     depth[j] += 1;
@@ -292,9 +305,10 @@ impl<'a, S: VectorSource> Builder<'a, S> {
         })
     }
 
-    /// The layer j → j + 1; false when a prism is flat or inverted and the step should be
-    /// halved (unless `last_try`, where such prisms are dropped from the front).
-    fn layer(&mut self, j: usize, last_try: bool) -> Result<bool, FlowError> {
+    /// The layer j → j + 1; `Some(n)` when n polyhedra are flat or inverted and the step
+    /// should be halved (nothing is kept), unless `last_try`, where they are dropped from
+    /// the front and the layer is kept.
+    fn layer(&mut self, j: usize, last_try: bool) -> Result<Option<usize>, FlowError> {
         let h = self.ages[j + 1] - self.ages[j];
         let (lj, lk) = (j as u32, j as u32 + 1);
         // Advect every trace of the front.
@@ -456,11 +470,6 @@ impl<'a, S: VectorSource> Builder<'a, S> {
                 sign = o;
             }
             if !ok {
-                if !last_try {
-                    // Roll back the traces this attempt made.
-                    self.traces.truncate(traces_before);
-                    return Ok(false);
-                }
                 keep[ci] = false;
                 bad += 1;
                 continue;
@@ -472,6 +481,11 @@ impl<'a, S: VectorSource> Builder<'a, S> {
                     *t
                 });
             }
+        }
+        if bad > 0 && !last_try {
+            // Roll back the traces this attempt made; the caller halves the step.
+            self.traces.truncate(traces_before);
+            return Ok(Some(bad));
         }
         // Commit.
         self.stats.refinements += refinements;
@@ -503,7 +517,7 @@ impl<'a, S: VectorSource> Builder<'a, S> {
         self.positions_total += moved;
         self.slabs.push(Slab { cells, density });
         self.front = new_front;
-        Ok(true)
+        Ok(None)
     }
 
     /// A new trace from `seed`, advected through the ages up to layer `layer`; None when it

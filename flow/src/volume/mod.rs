@@ -34,9 +34,10 @@
 //! shorter than the spacing (where the front tears at a separatrix). Traces are not merged.
 //!
 //! **Validity.** Every tetrahedron's orientation is decided exactly (`orient3d`); where a
-//! prism would give a flat or inverted tetrahedron, its time step is halved (up to 6
-//! times; then the offending prisms end the volume there, counted in
-//! [`FlowStats::dropped_triangles`]).
+//! prism would give a flat or inverted tetrahedron, its time step is halved, at most 6
+//! times per planned step, and no further once a halving leaves as many degenerate prisms
+//! as before (a no-slip wall or a shear along the front, which no step cures); then the
+//! offending prisms end the volume there, counted in [`FlowStats::dropped_triangles`].
 //!
 //! **Ends.** A trace stops at the domain's boundary or at a stagnation point (zero or
 //! reversing velocity); the triangles that hold it end at the last layer it reached, so the
