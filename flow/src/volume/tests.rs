@@ -35,10 +35,21 @@ fn off_rho0(mesh: &TetMesh) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// No flat or inverted cell; every face in at most two cells; the boundary a closed
-/// surface (every boundary edge in exactly two boundary faces: a hanging node would leave
-/// an edge in one) whose enclosed volume is the cells' total.
+/// [`assert_combinatorial`], and the boundary encloses the cells' total volume (no fold:
+/// a flow that crosses the seed one way only).
 fn assert_conforming(mesh: &TetMesh) {
+    let enclosed = assert_combinatorial(mesh);
+    let total: f64 = volumes(mesh).iter().sum();
+    assert!(
+        (enclosed.abs() - total).abs() <= 1e-9 * total,
+        "{enclosed} {total}"
+    );
+}
+
+/// No flat or inverted cell; every face in at most two cells; the boundary a closed
+/// surface (every boundary edge in an even number of boundary faces: a hanging node or a
+/// crack would leave an edge in one). Returns the boundary's signed volume.
+fn assert_combinatorial(mesh: &TetMesh) -> f64 {
     assert!(mesh.degenerate_cells().is_empty(), "flat cells");
     assert_eq!(mesh.num_reoriented(), 0, "the builder orients every cell");
     let mut faces: HashMap<[u32; 3], (u32, [u32; 3])> = HashMap::new();
@@ -64,15 +75,12 @@ fn assert_conforming(mesh: &TetMesh) {
         let [a, b, c] = tri.map(|v| DVec3::from(p[v as usize]));
         enclosed += a.dot(b.cross(c)) / 6.0;
     }
+    // Two, or four where parts of the volume touch along an edge (a pinch): never odd.
     assert!(
-        edges.values().all(|&n| n == 2),
-        "a boundary edge in one face: a crack"
+        edges.values().all(|&n| n % 2 == 0),
+        "a boundary edge in an odd number of boundary faces: a crack or a hanging node"
     );
-    let total: f64 = volumes(mesh).iter().sum();
-    assert!(
-        (enclosed.abs() - total).abs() <= 1e-9 * total,
-        "{enclosed} {total}"
-    );
+    enclosed
 }
 
 #[test]
@@ -315,4 +323,87 @@ fn the_two_charge_ball_volume_is_valid() {
     let mesh = vol.mesh().expect("mesh");
     assert_conforming(&mesh);
     assert!(vol.stats().refinements > 0, "{:?}", vol.stats());
+}
+
+mod random_linear_fields {
+    use proptest::prelude::*;
+
+    use super::*;
+
+    /// The convex polygon of `corners` (in the plane z = 0), sorted by angle.
+    fn polygon(corners: &[(f64, f64)]) -> Seed {
+        let n = corners.len() as f64;
+        let (cx, cy) = corners
+            .iter()
+            .fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
+        let mut pts: Vec<[f64; 3]> = corners.iter().map(|&(x, y)| [x, y, 0.0]).collect();
+        pts.sort_by(|p, q| {
+            let ang = |p: &[f64; 3]| (p[1] - cy).atan2(p[0] - cx);
+            ang(p).total_cmp(&ang(q))
+        });
+        Seed::Polygon(pts)
+    }
+
+    /// The flow volume of v = A·x + (0, 0, 1) from `seed` over T = 1, Δt = 0.02, checked
+    /// combinatorially (and for its enclosed volume when `transversal`), every cell's
+    /// density against ρ₀·e^{−tr(A)·a} (Liouville), a the age of its younger layer.
+    fn check(a: [f64; 9], seed: Seed, rho0: f64, transversal: bool) -> Result<(), TestCaseError> {
+        prop_assume!(seed.validate().is_ok() && seed.size() > 0.1);
+        let rows = [[a[0], a[1], a[2]], [a[3], a[4], a[5]], [a[6], a[7], a[8]]];
+        let trace = a[0] + a[4] + a[8];
+        let f = AffineField::new(rows, [0.0, 0.0, 1.0], 8.0);
+        let mut opts = FlowVolumeOptions::new(seed, 1.0);
+        opts.dt = Some(0.02);
+        opts.density = rho0;
+        let vol = match flow_volume(&f, &opts) {
+            Ok(v) => v,
+            // A near-degenerate seed (a sliver) is refused by name, never a panic.
+            Err(FlowError::BadSeed(_)) => return Ok(()),
+            Err(e) => return Err(TestCaseError::fail(e.to_string())),
+        };
+        let mesh = vol.mesh().expect("mesh");
+        if transversal {
+            prop_assert!(mesh.num_cells() > 0);
+            assert_conforming(&mesh);
+        } else {
+            assert_combinatorial(&mesh);
+        }
+        for r in vol.records_at(1.0) {
+            let want = (rho0 * (-trace * r.age).exp()).min(100.0 * rho0);
+            prop_assert!(
+                (r.density / want - 1.0).abs() < 1e-5,
+                "{} {}",
+                r.density,
+                want
+            );
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        /// Mild fields cross the seed one way (v_z ≥ 1 − 0.75 over it): conforming, no
+        /// fold, the Liouville density in every cell.
+        #[test]
+        fn mild_fields_give_conforming_volumes_of_the_liouville_density(
+            a in proptest::array::uniform9(-0.5f64..0.5),
+            corners in proptest::collection::vec((-0.5f64..0.5, -0.5f64..0.5), 3..=4),
+            rho0 in 0.5f64..2.0,
+        ) {
+            check(a, polygon(&corners), rho0, true)?;
+        }
+
+        /// Strong fields (crossing the seed both ways, stretching, folding the swept sheet,
+        /// leaving the box): no crack, no hanging node, no face in three cells, and still
+        /// the Liouville density in every cell kept.
+        #[test]
+        fn strong_fields_keep_the_mesh_conforming(
+            a in proptest::array::uniform9(-2.0f64..2.0),
+            corners in proptest::collection::vec((-0.5f64..0.5, -0.5f64..0.5), 3..=4),
+            rho0 in 0.5f64..2.0,
+        ) {
+            check(a, polygon(&corners), rho0, false)?;
+        }
+    }
 }
