@@ -8,7 +8,7 @@ use serde_json::Value;
 use tetvis::mesh::io::{self, WriteOptions};
 use tetvis::mesh::{Field, Grid, GridGeometry};
 
-use crate::cli_render::assert_refused;
+use crate::cli_render::{assert_refused, png_pixels};
 use crate::common::{fixture, stderr, tetvis};
 
 const DISK: &str = "-0.3,0,0,1,0,0,0.12";
@@ -122,83 +122,62 @@ fn a_uniform_grid_flow_sweeps_the_closed_form_volume_and_frames_are_written() {
     assert_eq!(json(&stats)["refinements"], 0);
 }
 
+/// `flowvol --render` draws the state at T as `tetvis render --method additive` draws the
+/// mesh `flowvol` writes: the same camera (framing the state at T), material and surface.
 #[test]
 fn rendered_frames_with_a_surface_and_additive_render_agree() {
     let dir = tempfile::tempdir().expect("tempdir");
     let cubes = fixture("surfaces/cubes.obj");
     let cubes = cubes.to_str().expect("utf-8");
+    let look = [
+        "--size",
+        "64x48",
+        "--glow",
+        "4,3.6,3.2",
+        "--absorb",
+        "4",
+        "--surface",
+        cubes,
+    ];
+    let flow = ["flowvol", "-q", "--seed-disk", DISK, "--time", "0.02"];
     let png = dir.path().join("smoke_%02d.png");
-    run(&[
-        "flowvol",
-        "-q",
-        "--seed-disk",
-        DISK,
-        "--time",
-        "0.02",
+    let frames = [
         "--frames",
         "2",
         "--render",
-        "--size",
-        "64x48",
-        "--glow",
-        "4,3.6,3.2",
-        "--absorb",
-        "4",
-        "--surface",
-        cubes,
         "-o",
         png.to_str().expect("utf-8"),
-    ]);
-    assert!(dir.path().join("smoke_00.png").exists() && dir.path().join("smoke_01.png").exists());
-    // The mesh rendered additively by tetvis render, and coloured smoke refused.
+    ];
+    run(&[&flow[..], &frames, &look].concat());
+    assert!(dir.path().join("smoke_00.png").exists());
     let vtu = dir.path().join("flow.vtu");
     let v = vtu.to_str().expect("utf-8");
-    run(&[
-        "flowvol",
-        "-q",
-        "--seed-disk",
-        DISK,
-        "--time",
-        "0.02",
-        "-o",
-        v,
-    ]);
+    run(&[&flow[..], &["-o", v]].concat());
     let img = dir.path().join("a.png");
-    run(&[
-        "render",
-        "-q",
-        v,
-        "--field",
-        "density",
-        "--method",
-        "additive",
-        "--glow",
-        "4,3.6,3.2",
-        "--absorb",
-        "4",
-        "--size",
-        "64x48",
-        "--surface",
-        cubes,
-        "-o",
-        img.to_str().expect("utf-8"),
-    ]);
-    assert!(img.exists());
+    let additive = [
+        "render", "-q", v, "--field", "density", "--method", "additive",
+    ];
+    run(&[&additive[..], &look, &["-o", img.to_str().expect("utf-8")]].concat());
+    let (w, h, last) = png_pixels(&dir.path().join("smoke_01.png"));
+    let (w2, h2, same) = png_pixels(&img);
+    assert_eq!((w, h), (w2, h2));
+    let worst = last.iter().zip(&same).map(|(a, b)| a.abs_diff(*b)).max();
+    assert!(worst <= Some(1), "{worst:?}");
+    assert!(
+        last.iter().any(|&b| b > 20),
+        "the frame shows the smoke or the cubes"
+    );
+    // Coloured smoke is refused, with the reason.
     let refused = dir.path().join("no.png");
     let tf = fixture("render/presets/lic_smoke.json");
-    let o = tetvis(&[
-        "render",
-        "-q",
-        v,
-        "--field",
-        "density",
-        "--method",
-        "additive",
-        "--tf",
-        tf.to_str().expect("utf-8"),
-        "-o",
-        refused.to_str().expect("utf-8"),
-    ]);
+    let r = refused.to_str().expect("utf-8");
+    let o = tetvis(
+        &[
+            &additive[..],
+            &["--tf", tf.to_str().expect("utf-8"), "-o", r],
+        ]
+        .concat(),
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("order"), "{}", stderr(&o));
     assert!(!refused.exists());

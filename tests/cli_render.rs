@@ -77,7 +77,7 @@ pub(crate) fn assert_refused(args: &[&str], out: &std::path::Path) {
     assert!(!out.exists(), "{args:?} left a file");
 }
 
-fn png_pixels(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
+pub(crate) fn png_pixels(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
     let dec = png::Decoder::new(std::io::BufReader::new(
         std::fs::File::open(path).expect("png exists"),
     ));
