@@ -233,6 +233,17 @@ fn bad_input_exits_2_and_writes_nothing() {
             "E",
         ),
         (base(&["--time", "0.02"]), "seed"),
+        (
+            base(&[
+                "--seed-disk",
+                DISK,
+                "--time",
+                "0.02",
+                "--surface",
+                "cubes.obj",
+            ]),
+            "--render",
+        ),
     ];
     for (args, needle) in &cases {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
@@ -240,6 +251,24 @@ fn bad_input_exits_2_and_writes_nothing() {
         let e = stderr(&tetvis(&args));
         assert!(e.contains(needle), "{args:?}: {e}");
     }
+    // A missing surface file is named before anything is built.
+    let png = dir.path().join("never.png");
+    let p = png.to_str().expect("utf-8");
+    let args = [
+        "flowvol",
+        "-q",
+        "--seed-disk",
+        DISK,
+        "--time",
+        "0.02",
+        "--render",
+        "--surface",
+        "nope.obj",
+        "-o",
+        p,
+    ];
+    assert_refused(&args, &png);
+    assert!(stderr(&tetvis(&args)).contains("nope.obj"));
     // A missing field, and one that is not a 3-vector.
     for (field, needle) in [("nope", "no point field"), ("s", "3")] {
         let args = [

@@ -302,10 +302,11 @@ impl FlowVolumeOptions {
         // Cuts within 10⁻⁶·Δt of one another are one layer.
         let mut merged: Vec<f64> = Vec::with_capacity(ages.len());
         for a in ages {
-            match merged.last() {
-                Some(&l) if a - l <= 1e-6 * dt => {
+            match merged.last_mut() {
+                // T itself wins over a cut just before it.
+                Some(l) if a - *l <= 1e-6 * dt => {
                     if a == time {
-                        *merged.last_mut().unwrap_or(&mut 0.0) = time;
+                        *l = time;
                     }
                 }
                 _ => merged.push(a),
@@ -415,7 +416,7 @@ pub fn flow_volume_with_progress<S: VectorSource>(
     for j in vol.slabs_at(t) {
         let slab = &vol.built.slabs[j];
         for (c, rho) in slab.cells.iter().zip(&slab.density) {
-            let v = build::volume(c.map(|k| glam::DVec3::from(vol.position(k))));
+            let v = build::volume(c.map(|k| vol.position(k)));
             min_v = min_v.min(v);
             mass += rho * v;
         }
@@ -447,10 +448,8 @@ impl FlowVolume {
         &self.built.ages
     }
 
-    fn position(&self, k: cells::Key) -> [f64; 3] {
-        self.built.traces[cells::trace_of(k) as usize]
-            .at(cells::layer_of(k))
-            .to_array()
+    fn position(&self, k: cells::Key) -> glam::DVec3 {
+        self.built.traces[cells::trace_of(k) as usize].at(cells::layer_of(k))
     }
 
     /// The slabs present at time `t`: every layer of age ≤ t, and with puffs only the
@@ -485,7 +484,7 @@ impl FlowVolume {
                     .map(move |(c, &density)| CellRecord {
                         age: ages[j],
                         density,
-                        volume: build::volume(c.map(|k| glam::DVec3::from(self.position(k)))),
+                        volume: build::volume(c.map(|k| self.position(k))),
                     })
             })
             .collect()
@@ -521,7 +520,7 @@ impl FlowVolume {
         keys.sort_unstable();
         keys.dedup();
         let id = |k: cells::Key| keys.binary_search(&k).unwrap_or(0) as u32;
-        let points: Vec<[f64; 3]> = keys.iter().map(|&k| self.position(k)).collect();
+        let points: Vec<[f64; 3]> = keys.iter().map(|&k| self.position(k).to_array()).collect();
         let ages = &self.built.ages;
         let age: Vec<f32> = keys
             .iter()

@@ -11,7 +11,6 @@
 //! orientation where the flow crosses the seed along that normal.
 
 use std::collections::HashMap;
-use std::str::FromStr;
 
 use glam::DVec3;
 use tetvis_mesh::predicates::{self, Orientation};
@@ -205,24 +204,6 @@ impl Seed {
             triangles,
             area,
         })
-    }
-}
-
-impl FromStr for Seed {
-    type Err = FlowError;
-    /// `polygon:x,y,z;...` or `disk:CX,CY,CZ,NX,NY,NZ,R`.
-    fn from_str(s: &str) -> Result<Self, FlowError> {
-        if let Some(rest) = s.strip_prefix("polygon:") {
-            Self::parse_polygon(rest)
-        } else if let Some(rest) = s.strip_prefix("disk:") {
-            Self::parse_disk(rest)
-        } else {
-            Err(FlowError::parse(
-                "seed",
-                s,
-                "expected polygon:x,y,z;... or disk:CX,CY,CZ,NX,NY,NZ,R",
-            ))
-        }
     }
 }
 
